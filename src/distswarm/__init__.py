@@ -1,0 +1,84 @@
+"""distswarm: distance-based behaviours for robot swarms.
+
+Implements P. Pierpaoli, *Distance-Based Behaviors for Low-Complexity Control
+in Multiagent Robotics* (PhD thesis, 2017). Positions are ``(n, 2)`` arrays,
+one row per agent. Plotting lives in :mod:`distswarm.viz` only, which this
+package does not import.
+"""
+
+from ._version import __version__
+from .behaviors import Aggregation, Behavior
+from .errors import CoincidentAgentsError, DistswarmError, ParameterError, SimulationError
+from .graphs import (
+    ProximityGraph,
+    algebraic_connectivity,
+    connected_components,
+    edge_laplacian,
+    incidence_matrix,
+    is_connected,
+    is_generically_rigid,
+    is_infinitesimally_rigid,
+    is_laman,
+    is_minimally_rigid,
+    laplacian,
+    normalized_rigidity_matrix,
+    numerical_rank,
+    pebble_game,
+    proximity_graph,
+    rigidity_matrix,
+    rigidity_rank,
+    triangle_composition,
+    weighted_laplacian,
+)
+from .initial import as_positions, lattice, random_connected
+from .potentials import DistancePotential, PairPotential
+from .sim import (
+    DisconnectedStartWarning,
+    Event,
+    EventKind,
+    SimulationResult,
+    Status,
+    load,
+    simulate,
+)
+
+__all__ = [
+    "Aggregation",
+    "Behavior",
+    "CoincidentAgentsError",
+    "DisconnectedStartWarning",
+    "DistancePotential",
+    "DistswarmError",
+    "Event",
+    "EventKind",
+    "PairPotential",
+    "ParameterError",
+    "ProximityGraph",
+    "SimulationError",
+    "SimulationResult",
+    "Status",
+    "__version__",
+    "algebraic_connectivity",
+    "as_positions",
+    "connected_components",
+    "edge_laplacian",
+    "incidence_matrix",
+    "is_connected",
+    "is_generically_rigid",
+    "is_infinitesimally_rigid",
+    "is_laman",
+    "is_minimally_rigid",
+    "lattice",
+    "laplacian",
+    "load",
+    "normalized_rigidity_matrix",
+    "numerical_rank",
+    "pebble_game",
+    "proximity_graph",
+    "random_connected",
+    "rigidity_matrix",
+    "rigidity_rank",
+    "simulate",
+    "triangle_composition",
+    "weighted_laplacian",
+]

@@ -1,0 +1,134 @@
+"""Input validation shared by every public entry point.
+
+Public functions validate where input enters; inner kernels trust their input.
+"""
+
+from __future__ import annotations
+
+import math
+from numbers import Integral, Real
+
+import numpy as np
+
+from .errors import CoincidentAgentsError, ParameterError
+
+__all__ = [
+    "check_edges",
+    "check_int",
+    "check_positions",
+    "check_positive",
+    "check_radii",
+    "check_rng",
+]
+
+
+def check_positive(name: str, value, *, allow_zero: bool = False) -> float:
+    """Return ``value`` as a float after checking it is finite and > 0 (or >= 0)."""
+    if isinstance(value, bool) or not isinstance(value, Real):
+        raise ParameterError(f"{name} must be a real number, got {name}={value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ParameterError(f"{name} must be finite, got {name}={v!r}")
+    if allow_zero:
+        if v < 0:
+            raise ParameterError(f"{name} must be >= 0, got {name}={v!r}")
+    elif v <= 0:
+        raise ParameterError(f"{name} must be > 0, got {name}={v!r}")
+    return v
+
+
+def check_int(name: str, value, *, minimum: int | None = None) -> int:
+    """Return ``value`` as an int after checking its type and lower bound."""
+    if isinstance(value, bool) or not isinstance(value, Integral):
+        raise ParameterError(f"{name} must be an integer, got {name}={value!r}")
+    v = int(value)
+    if minimum is not None and v < minimum:
+        raise ParameterError(f"{name} must be >= {minimum}, got {name}={v}")
+    return v
+
+
+def check_radii(r, s) -> tuple[float, float]:
+    """Validate the desired distance ``r`` and sensing radius ``s`` (need 0 < r < s)."""
+    r = check_positive("r", r)
+    s = check_positive("s", s)
+    if not s > r:
+        raise ParameterError(f"s must be > r, got s={s!r}, r={r!r}")
+    return r, s
+
+
+def check_positions(x, *, name: str = "x", min_agents: int = 1) -> np.ndarray:
+    """Return positions as a C-contiguous ``(n, 2)`` float64 array.
+
+    Raises
+    ------
+    ParameterError
+        If the array is not two-dimensional with two columns (agents are rows),
+        has fewer than ``min_agents`` rows, or holds a non-finite value.
+    """
+    arr = np.asarray(x, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        hint = ""
+        if arr.ndim == 2 and arr.shape[0] == 2:
+            hint = " (agents must be rows: pass x.T?)"
+        raise ParameterError(
+            f"{name} must have shape (n, 2) with one row per agent, got shape {arr.shape}{hint}"
+        )
+    if arr.shape[0] < min_agents:
+        raise ParameterError(
+            f"{name} must hold at least {min_agents} agents, got n={arr.shape[0]}"
+        )
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        i, c = np.argwhere(bad)[0]
+        raise ParameterError(
+            f"{name} must be finite, got {name}[{i}, {c}]={arr[i, c]!r}"
+        )
+    return np.ascontiguousarray(arr)
+
+
+def check_edges(edges, n: int, *, name: str = "edges") -> np.ndarray:
+    """Return edges as an ``(m, 2)`` int64 array of node indices in ``[0, n)``."""
+    arr = np.asarray(edges)
+    if arr.size == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise ParameterError(f"{name} must have shape (m, 2), got shape {arr.shape}")
+    if not np.issubdtype(arr.dtype, np.integer):
+        raise ParameterError(f"{name} must hold integer node indices, got dtype {arr.dtype}")
+    arr = arr.astype(np.int64, copy=False)
+    lo, hi = int(arr.min()), int(arr.max())
+    if lo < 0 or hi >= n:
+        bad = lo if lo < 0 else hi
+        raise ParameterError(f"{name} must index nodes in [0, {n}), got node {bad}")
+    loops = arr[:, 0] == arr[:, 1]
+    if loops.any():
+        k = int(np.flatnonzero(loops)[0])
+        raise ParameterError(f"{name} must not contain self-loops, got {name}[{k}]={arr[k].tolist()}")
+    return arr
+
+
+def check_no_coincident(x: np.ndarray, edges: np.ndarray, *, atol: float = 0.0) -> None:
+    """Raise :class:`CoincidentAgentsError` if an edge has length <= ``atol``."""
+    if edges.shape[0] == 0:
+        return
+    d = np.linalg.norm(x[edges[:, 0]] - x[edges[:, 1]], axis=1)
+    bad = d <= atol
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        i, j = (int(v) for v in edges[k])
+        raise CoincidentAgentsError(
+            f"agents {i} and {j} are coincident (distance {d[k]!r}): the direction "
+            "between them is undefined (thesis eq. 4.12)",
+            i,
+            j,
+        )
+
+
+def check_rng(rng) -> np.random.Generator:
+    """Return ``rng`` if it is a :class:`numpy.random.Generator`; seeds are not accepted here."""
+    if not isinstance(rng, np.random.Generator):
+        raise ParameterError(
+            f"rng must be a numpy.random.Generator (e.g. numpy.random.default_rng(seed)), "
+            f"got {type(rng).__name__}"
+        )
+    return rng

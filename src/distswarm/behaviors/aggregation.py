@@ -1,0 +1,130 @@
+"""The distance-based aggregation protocol (thesis Ch. 4, eqs. 4.5-4.16)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validate import check_positions
+from ..graphs.proximity import proximity_edges
+from ..potentials import (
+    DistancePotential,
+    PairPotential,
+    agent_control,
+    edge_energy,
+    edge_lengths,
+    saturated_energy,
+    swarm_control,
+)
+
+__all__ = ["Aggregation", "Behavior"]
+
+
+class Behavior:
+    """A pair-potential behaviour over the s-disk proximity graph.
+
+    The runner (:func:`distswarm.simulate`) talks to a behaviour through
+    :meth:`edges`, :meth:`field`, :meth:`energy` and :meth:`continuous_energy`
+    on trusted arrays; the public methods (:meth:`control`, :meth:`potential`,
+    …) validate their input first. Later behaviours (leaders, flocking) plug
+    in by overriding :meth:`field`.
+
+    Parameters
+    ----------
+    potential : PairPotential
+        The pair potential; its ``cutoff`` is the sensing radius ``s``.
+    """
+
+    def __init__(self, potential: PairPotential):
+        self.pair_potential = potential
+
+    @property
+    def s(self) -> float:
+        """Sensing radius: agents within ``s`` are neighbours."""
+        return self.pair_potential.cutoff
+
+    # -- trusted kernels used by the runner -------------------------------------
+    def edges(self, x: np.ndarray) -> np.ndarray:
+        """Edges of the s-disk graph at ``x``, shape (m, 2), ``i < j``."""
+        return proximity_edges(x, self.s)
+
+    def field(self, x: np.ndarray, edges: np.ndarray) -> np.ndarray:
+        """Velocity of every agent, shape (n, 2), over the given edges."""
+        return swarm_control(self.pair_potential, x, edges)
+
+    def energy(self, x: np.ndarray, edges: np.ndarray) -> float:
+        """Potential summed over the given (current) edges (thesis eq. 4.8)."""
+        return edge_energy(self.pair_potential, x, edges)
+
+    def continuous_energy(self, x: np.ndarray, edges: np.ndarray) -> float:
+        """Saturated all-pairs potential, continuous across switches."""
+        return saturated_energy(self.pair_potential, x, edges)
+
+    # -- public, validated API --------------------------------------------------
+    def control(self, x) -> np.ndarray:
+        """Swarm control at positions ``x`` (n, 2) over the s-disk graph, shape (n, 2)."""
+        x = check_positions(x, min_agents=1)
+        return self.field(x, self.edges(x))
+
+    def agent_control(self, relative_positions) -> np.ndarray:
+        """Control of one agent from the relative positions ``x_j − x_i`` it senses, shape (2,)."""
+        return agent_control(self.pair_potential, relative_positions)
+
+    def potential(self, x) -> float:
+        """Total potential over the current edges of the s-disk graph (thesis eq. 4.8).
+
+        Jumps by ``φ(s)`` each time an edge appears or disappears; see
+        :meth:`continuous_potential` for the one that is non-increasing.
+        """
+        x = check_positions(x, min_agents=1)
+        return self.energy(x, self.edges(x))
+
+    def continuous_potential(self, x) -> float:
+        """All-pairs saturated potential (reading notes on Lemma 2): non-increasing."""
+        x = check_positions(x, min_agents=1)
+        return self.continuous_energy(x, self.edges(x))
+
+
+class Aggregation(Behavior):
+    """The aggregation protocol of thesis Ch. 4.
+
+    Each agent follows the negative gradient of ``φ(d) = ½(d − r)²`` (eq. 4.5)
+    summed over the neighbours within ``s``:
+    ``u_i = −Σ_{j∈N_i} (‖x_i − x_j‖ − r)/‖x_i − x_j‖ · (x_i − x_j)`` (eq. 4.6),
+    in compact form ``ẋ = −A(x)ᵀδ(x)`` (eq. 4.15).
+
+    Parameters
+    ----------
+    r : float, keyword-only
+        Desired distance, > 0.
+    s : float, keyword-only
+        Sensing radius, > r.
+
+    Examples
+    --------
+    >>> import numpy as np, distswarm as ds
+    >>> agg = ds.Aggregation(r=1.0, s=1.5)
+    >>> agg.control(np.array([[0.0, 0.0], [1.2, 0.0]]))
+    array([[ 0.2,  0. ],
+           [-0.2,  0. ]])
+    """
+
+    def __init__(self, *, r: float, s: float):
+        super().__init__(DistancePotential(r, s))
+        self.r = self.pair_potential.r
+
+    def residuals(self, x, edges=None) -> np.ndarray:
+        """Edge residuals ``δ_k = ‖z_k‖ − r`` (thesis eq. 4.14), shape (m,).
+
+        ``edges`` defaults to the s-disk graph of ``x``.
+        """
+        x = check_positions(x)
+        if edges is None:
+            edges = self.edges(x)
+        else:
+            from .._validate import check_edges
+
+            edges = check_edges(edges, x.shape[0])
+        return edge_lengths(x, edges)[1] - self.r
+
+    def __repr__(self) -> str:
+        return f"Aggregation(r={self.r!r}, s={self.s!r})"

@@ -1,0 +1,54 @@
+"""Connected components, connectivity and algebraic connectivity (thesis Def. 3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components as _cc
+
+from .._validate import check_edges, check_int
+from .matrices import laplacian
+
+__all__ = ["algebraic_connectivity", "connected_components", "is_connected"]
+
+
+def _adjacency(n: int, edges: np.ndarray) -> sp.csr_array:
+    m = edges.shape[0]
+    return sp.csr_array((np.ones(m), (edges[:, 0], edges[:, 1])), shape=(n, n))
+
+
+def connected_components(n, edges) -> tuple[int, np.ndarray]:
+    """Connected components of an undirected graph.
+
+    Returns
+    -------
+    count : int
+        Number of components.
+    labels : ndarray, shape (n,), int
+        Component label of each node, in ``[0, count)``.
+    """
+    n = check_int("n", n, minimum=1)
+    edges = check_edges(edges, n)
+    count, labels = _cc(_adjacency(n, edges), directed=False)
+    return int(count), labels
+
+
+def is_connected(n, edges) -> bool:
+    """Whether the graph is connected (thesis Definition 3); a single node is."""
+    return connected_components(n, edges)[0] == 1
+
+
+def algebraic_connectivity(n, edges) -> float:
+    """Algebraic connectivity λ₂, the second-smallest eigenvalue of ``L = D Dᵀ``.
+
+    Positive iff the graph is connected (Fiedler). Computed with a dense
+    symmetric eigensolver, so meant for graphs up to a few thousand nodes;
+    ``n = 1`` returns 0.
+    """
+    n = check_int("n", n, minimum=1)
+    if n == 1:
+        return 0.0
+    L = laplacian(n, edges).toarray()
+    ev = scipy.linalg.eigh(L, eigvals_only=True, subset_by_index=[1, 1])
+    return float(max(ev[0], 0.0))

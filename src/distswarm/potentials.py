@@ -1,0 +1,185 @@
+"""Pair potentials and their three lifts (DESIGN: one behaviour, three uses).
+
+A distance-based behaviour is a pair potential ``φ(d)`` acting on every edge of
+the proximity graph (pairs at distance ``<= cutoff``). From that one definition
+come
+
+* :func:`swarm_control` — ``u = −∇Φ(x)`` for all agents at once,
+* :func:`agent_control` — the control of one agent from **only** the relative
+  positions ``x_j − x_i`` it senses,
+* :func:`edge_energy` and :func:`saturated_energy` — the total potential over
+  the current edges (thesis eq. 4.8) and its continuous all-pairs version.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from ._validate import check_radii
+from .errors import CoincidentAgentsError
+
+__all__ = [
+    "DistancePotential",
+    "PairPotential",
+    "agent_control",
+    "edge_energy",
+    "edge_lengths",
+    "saturated_energy",
+    "swarm_control",
+]
+
+
+class PairPotential(ABC):
+    """A pair potential ``φ(d)`` acting between agents within ``cutoff``.
+
+    Subclasses define :meth:`energy` and :meth:`derivative` as vectorised
+    functions of the distance ``d``; everything else derives from them.
+    """
+
+    cutoff: float
+
+    @abstractmethod
+    def energy(self, d: np.ndarray) -> np.ndarray:
+        """``φ(d)`` elementwise."""
+
+    @abstractmethod
+    def derivative(self, d: np.ndarray) -> np.ndarray:
+        """``φ'(d)`` elementwise."""
+
+    def gain(self, d: np.ndarray) -> np.ndarray:
+        """Radial gain ``k(d) = φ'(d)/d`` (the weight ``w_ij`` of thesis eq. 4.6)."""
+        return self.derivative(d) / d
+
+
+class DistancePotential(PairPotential):
+    """The aggregation pair potential ``φ(d) = ½(d − r)²`` (thesis eq. 4.5).
+
+    Parameters
+    ----------
+    r : float
+        Desired inter-agent distance, > 0.
+    s : float
+        Sensing radius (the cutoff), > r.
+
+    Notes
+    -----
+    ``φ'(d) = d − r`` and ``k(d) = (d − r)/d``, so the pair force has magnitude
+    ``|d − r| <= r`` for ``d < r``: bounded repulsion (thesis eq. 4.12).
+    """
+
+    def __init__(self, r: float, s: float):
+        self.r, self.s = check_radii(r, s)
+        self.cutoff = self.s
+
+    def energy(self, d):
+        return 0.5 * (d - self.r) ** 2
+
+    def derivative(self, d):
+        return d - self.r
+
+    def __repr__(self) -> str:
+        return f"DistancePotential(r={self.r!r}, s={self.s!r})"
+
+
+def edge_lengths(x: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edge vectors ``z_k = x_i − x_j`` (m, 2) and lengths ``‖z_k‖`` (m,) of trusted input.
+
+    Raises
+    ------
+    CoincidentAgentsError
+        If an edge has zero length.
+    """
+    z = x[edges[:, 0]] - x[edges[:, 1]]
+    d = np.sqrt(np.einsum("ij,ij->i", z, z))
+    if d.size and not d.min() > 0.0:
+        k = int(np.argmin(d))
+        i, j = (int(v) for v in edges[k])
+        raise CoincidentAgentsError(
+            f"agents {i} and {j} are coincident (distance {d[k]!r}): the direction "
+            "between them is undefined (thesis eq. 4.12)",
+            i,
+            j,
+        )
+    return z, d
+
+
+def swarm_control(potential: PairPotential, x: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Gradient control ``u = −∇_x Σ_k φ(‖z_k‖)`` over the given edges (thesis eq. 4.6).
+
+    Parameters
+    ----------
+    potential : PairPotential
+    x : ndarray, shape (n, 2)
+        Positions (trusted).
+    edges : ndarray, shape (m, 2)
+        Edge list (trusted).
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        ``u_i = −Σ_{j∈N_i} k(‖x_i − x_j‖)(x_i − x_j)``; equals ``−A(x)ᵀ φ'(F(x))``,
+        which for the aggregation potential is ``−A(x)ᵀδ`` (eq. 4.15). Cost O(n + m).
+    """
+    n = x.shape[0]
+    u = np.zeros_like(x)
+    if edges.shape[0] == 0:
+        return u
+    z, d = edge_lengths(x, edges)
+    f = z * potential.gain(d)[:, None]  # force pulling the head towards the tail
+    i, j = edges[:, 0], edges[:, 1]
+    for c in range(2):
+        u[:, c] = np.bincount(j, weights=f[:, c], minlength=n) - np.bincount(
+            i, weights=f[:, c], minlength=n
+        )
+    return u
+
+
+def agent_control(potential: PairPotential, relative_positions) -> np.ndarray:
+    """Control of one agent from the relative positions it senses (thesis eq. 4.6).
+
+    Parameters
+    ----------
+    potential : PairPotential
+    relative_positions : array_like, shape (k, 2)
+        ``x_j − x_i`` for the agents the sensor returns. Only those within the
+        potential's cutoff act (the sensor's range); no identities, no global
+        position, no communication (thesis §4.2.1).
+
+    Returns
+    -------
+    ndarray, shape (2,)
+        ``u_i = Σ_j k(‖x_j − x_i‖)(x_j − x_i)``.
+    """
+    rel = np.asarray(relative_positions, dtype=np.float64).reshape(-1, 2)
+    d = np.sqrt(np.einsum("ij,ij->i", rel, rel))
+    sensed = d <= potential.cutoff
+    rel, d = rel[sensed], d[sensed]
+    if d.size and not d.min() > 0.0:
+        raise CoincidentAgentsError(
+            "a sensed neighbour is at distance 0: the direction to it is undefined "
+            "(thesis eq. 4.12)"
+        )
+    return (potential.gain(d)[:, None] * rel).sum(axis=0)
+
+
+def edge_energy(potential: PairPotential, x: np.ndarray, edges: np.ndarray) -> float:
+    """Total potential over the given edges, ``Σ_k φ(‖z_k‖)`` (thesis eq. 4.8)."""
+    if edges.shape[0] == 0:
+        return 0.0
+    z = x[edges[:, 0]] - x[edges[:, 1]]
+    return float(potential.energy(np.sqrt(np.einsum("ij,ij->i", z, z))).sum())
+
+
+def saturated_energy(potential: PairPotential, x: np.ndarray, edges: np.ndarray) -> float:
+    """Continuous total potential over **all** pairs (reading notes on Lemma 2).
+
+    Each pair contributes ``φ(d)`` when ``d <= cutoff`` and ``φ(cutoff)``
+    beyond, so the sum is continuous when edges switch and the protocol is its
+    (almost everywhere) gradient flow. ``edges`` must be the pairs within the
+    cutoff; the far pairs are counted, not enumerated: O(m).
+    """
+    n = x.shape[0]
+    far = n * (n - 1) // 2 - edges.shape[0]
+    return edge_energy(potential, x, edges) + far * float(potential.energy(potential.cutoff))

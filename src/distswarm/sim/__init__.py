@@ -1,0 +1,14 @@
+"""Simulation: the runner, events and recorded results."""
+
+from .result import Event, EventKind, SimulationResult, Status, load
+from .runner import DisconnectedStartWarning, simulate
+
+__all__ = [
+    "DisconnectedStartWarning",
+    "Event",
+    "EventKind",
+    "SimulationResult",
+    "Status",
+    "load",
+    "simulate",
+]

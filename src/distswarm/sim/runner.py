@@ -1,0 +1,421 @@
+"""The simulation runner: single-integrator agents under a behaviour.
+
+Two time models (thesis §1.1):
+
+* ``method="continuous"``: ``ẋ = u(x)`` (eq. 4.4) integrated by an adaptive
+  Runge-Kutta solver (:func:`scipy.integrate.solve_ivp`, DOP853 by default)
+  piecewise over intervals of fixed topology. Each topology switch (a pair
+  crossing distance ``s``) is located as a root of an event function and the
+  integration restarts there with the new edge set, so the right-hand side the
+  solver sees is always smooth.
+* ``method="discrete"``: ``x[k+1] = x[k] + Δt·u(x[k])`` (eq. 1.2 with
+  ``g = Δt·u``), the s-disk graph rebuilt at every step.
+
+Both stop when the largest agent speed falls below ``tol`` (status
+``converged``) or at ``t_final``.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.spatial import cKDTree
+
+from .._validate import check_int, check_positive
+from .._version import __version__
+from ..errors import CoincidentAgentsError, ParameterError
+from ..graphs.connectivity import _adjacency
+from ..graphs.proximity import proximity_edges
+from .result import Event, EventKind, SimulationResult, Status
+
+__all__ = ["DisconnectedStartWarning", "simulate"]
+
+_METHODS = ("continuous", "discrete")
+
+
+class DisconnectedStartWarning(UserWarning):
+    """The initial s-disk graph is not connected."""
+
+
+class _NonFinite(Exception):
+    pass
+
+
+def _is_connected(n: int, edges: np.ndarray) -> bool:
+    from scipy.sparse.csgraph import connected_components
+
+    return n == 1 or connected_components(_adjacency(n, edges), directed=False)[0] == 1
+
+
+def _min_distance(x: np.ndarray) -> float:
+    d, _ = cKDTree(x).query(x, k=2)
+    return float(d[:, 1].min())
+
+
+class _Recorder:
+    """Accumulates records and events; metrics are computed per record."""
+
+    def __init__(self, behavior, n: int):
+        self.b = behavior
+        self.n = n
+        self.t: list[float] = []
+        self.x: list[np.ndarray] = []
+        self.pot: list[float] = []
+        self.cpot: list[float] = []
+        self.m: list[int] = []
+        self.conn: list[bool] = []
+        self.mind: list[float] = []
+        self.speed: list[float] = []
+        self.events: list[Event] = []
+
+    def record(self, t: float, x: np.ndarray, edges: np.ndarray, connected: bool, u=None):
+        if u is None:
+            u = self.b.field(x, edges)
+        self.t.append(float(t))
+        self.x.append(x.copy())
+        self.pot.append(self.b.energy(x, edges))
+        self.cpot.append(self.b.continuous_energy(x, edges))
+        self.m.append(int(edges.shape[0]))
+        self.conn.append(bool(connected))
+        self.mind.append(_min_distance(x))
+        self.speed.append(float(np.sqrt(np.einsum("ij,ij->i", u, u)).max()))
+
+    def event(self, t, kind, i=-1, j=-1, message=""):
+        self.events.append(Event(float(t), EventKind(kind), int(i), int(j), message))
+
+    def result(self, status, message, method, params, seed, final_edges) -> SimulationResult:
+        pos = np.array(self.x).reshape(-1, self.n, 2)
+        return SimulationResult(
+            times=np.array(self.t),
+            positions=pos,
+            potential=np.array(self.pot),
+            continuous_potential=np.array(self.cpot),
+            edge_count=np.array(self.m, dtype=np.int64),
+            connected=np.array(self.conn, dtype=bool),
+            min_distance=np.array(self.mind),
+            max_speed=np.array(self.speed),
+            centroid=pos.mean(axis=1),
+            events=list(self.events),
+            final_edges=np.asarray(final_edges, dtype=np.int64).reshape(-1, 2),
+            status=Status(status),
+            message=message,
+            method=method,
+            parameters=params,
+            seed=seed,
+            version=__version__,
+        )
+
+
+def _topology_events(rec, t, old: set, new: set, was_connected: bool, n: int, new_edges):
+    for i, j in sorted(new - old):
+        rec.event(t, EventKind.EDGE_BORN, i, j)
+    for i, j in sorted(old - new):
+        rec.event(t, EventKind.EDGE_LOST, i, j)
+    connected = _is_connected(n, new_edges)
+    if was_connected and not connected:
+        rec.event(t, EventKind.CONNECTIVITY_LOST, message="the s-disk graph split")
+    elif connected and not was_connected:
+        rec.event(t, EventKind.CONNECTIVITY_REGAINED)
+    return connected
+
+
+def _as_edges(pairs) -> np.ndarray:
+    if not pairs:
+        return np.zeros((0, 2), dtype=np.int64)
+    return np.array(sorted(pairs), dtype=np.int64)
+
+
+def simulate(
+    behavior,
+    x0,
+    *,
+    method: str = "continuous",
+    t_final: float = 100.0,
+    dt: float = 0.05,
+    tol: float = 1e-6,
+    record_dt: float | None = None,
+    record_every: int = 1,
+    rtol: float = 1e-9,
+    atol: float = 1e-12,
+    solver: str = "DOP853",
+    collision_distance: float | None = None,
+    max_events: int = 100_000,
+    seed: int | None = None,
+    parameters: dict | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> SimulationResult:
+    """Simulate single-integrator agents ``ẋ_i = u_i`` (thesis eq. 4.4) under a behaviour.
+
+    Parameters
+    ----------
+    behavior : Behavior
+        E.g. :class:`distswarm.Aggregation`.
+    x0 : array_like, shape (n, 2)
+        Initial positions, one row per agent, n >= 2, finite, no two equal.
+    method : {"continuous", "discrete"}, keyword-only
+        Time model (see the module docstring).
+    t_final : float
+        Final time, > 0.
+    dt : float
+        Step of the discrete model (eq. 1.2), > 0. In continuous time it is
+        the default recording interval.
+    tol : float
+        Convergence tolerance on ``max_i ‖u_i‖`` (the equilibrium
+        ``A(x*)ᵀδ* = 0`` of eq. 4.16), > 0.
+    record_dt : float, optional
+        Continuous time: interval of the recording grid (default ``dt``);
+        topology switches are recorded in addition.
+    record_every : int
+        Discrete time: record every k-th step (the first and last always).
+    rtol, atol : float
+        Solver tolerances (continuous time).
+    solver : str
+        A :func:`scipy.integrate.solve_ivp` method name.
+    collision_distance : float, optional
+        Distance below which two agents count as colliding (a ``collision``
+        event); default ``0.05 r`` for behaviours with a desired distance
+        ``r``, else ``0.05 s``. Point agents never collide in the thesis' sense
+        (Theorem 3 is about distance 0); this threshold stands for a footprint.
+    max_events : int
+        Stop with status ``max_events`` after this many topology switches.
+    seed : int, optional
+        Recorded for provenance (the seed that made ``x0``).
+    parameters : dict, optional
+        Extra JSON-serialisable parameters to record.
+    progress : callable, optional
+        Called with the current simulated time now and then.
+
+    Returns
+    -------
+    SimulationResult
+        ``status`` is ``converged``, ``final_time``, ``failed`` (with the
+        step/time and cause in ``message``) or ``max_events``.
+
+    Warns
+    -----
+    DisconnectedStartWarning
+        If the initial graph is disconnected (also recorded as an event).
+    """
+    from ..initial import as_positions
+
+    if method not in _METHODS:
+        raise ParameterError(f"method must be one of {_METHODS}, got method={method!r}")
+    x0 = as_positions(x0, name="x0")
+    t_final = check_positive("t_final", t_final)
+    dt = check_positive("dt", dt)
+    tol = check_positive("tol", tol)
+    record_dt = dt if record_dt is None else check_positive("record_dt", record_dt)
+    record_every = check_int("record_every", record_every, minimum=1)
+    rtol = check_positive("rtol", rtol)
+    atol = check_positive("atol", atol)
+    max_events = check_int("max_events", max_events, minimum=1)
+    if collision_distance is None:
+        collision_distance = 0.05 * getattr(behavior, "r", behavior.s)
+    collision_distance = check_positive("collision_distance", collision_distance, allow_zero=True)
+    if seed is not None:
+        seed = check_int("seed", seed, minimum=0)
+
+    params = {
+        "behavior": repr(behavior),
+        "method": method,
+        "t_final": t_final,
+        "dt": dt,
+        "tol": tol,
+        "record_dt": record_dt,
+        "record_every": record_every,
+        "rtol": rtol,
+        "atol": atol,
+        "solver": solver,
+        "collision_distance": collision_distance,
+        "max_events": max_events,
+        "n": int(x0.shape[0]),
+        **(parameters or {}),
+    }
+    rec = _Recorder(behavior, x0.shape[0])
+    edges = behavior.edges(x0)
+    connected = _is_connected(x0.shape[0], edges)
+    if not connected:
+        msg = "the initial s-disk graph is disconnected"
+        warnings.warn(msg, DisconnectedStartWarning, stacklevel=2)
+        rec.event(0.0, EventKind.DISCONNECTED_START, message=msg)
+    run = _run_continuous if method == "continuous" else _run_discrete
+    opts = dict(t_final=t_final, dt=dt, tol=tol, record_dt=record_dt,
+                record_every=record_every, rtol=rtol, atol=atol, solver=solver,
+                collision_distance=collision_distance, max_events=max_events,
+                progress=progress)  # fmt: skip
+    status, message, final_edges = run(behavior, x0, edges, connected, rec, **opts)
+    return rec.result(status, message, method, params, seed, final_edges)
+
+
+def _run_discrete(behavior, x, edges, connected, rec, *, t_final, dt, tol, record_every,
+                  collision_distance, max_events, progress, **_):  # fmt: skip
+    n = x.shape[0]
+    steps = math.ceil(t_final / dt - 1e-9)
+    n_switch = 0
+    colliding: set = set()
+    try:
+        u = behavior.field(x, edges)
+    except CoincidentAgentsError as err:
+        return Status.FAILED, f"step 0 (t=0): {err}", edges
+    rec.record(0.0, x, edges, connected, u)
+    for k in range(1, steps + 1):
+        t = k * dt
+        x_new = x + dt * u
+        if not np.all(np.isfinite(x_new)):
+            rec.event(t, EventKind.FAILURE, message=f"non-finite state at step {k}")
+            return Status.FAILED, f"non-finite state at step {k} (t={t:g})", edges
+        x = x_new
+        new_edges = behavior.edges(x)
+        old_set = set(map(tuple, edges.tolist()))
+        new_set = set(map(tuple, new_edges.tolist()))
+        if old_set != new_set:
+            n_switch += len(old_set ^ new_set)
+            connected = _topology_events(rec, t, old_set, new_set, connected, n, new_edges)
+        edges = new_edges
+        colliding = _collisions(rec, t, x, collision_distance, colliding)
+        try:
+            u = behavior.field(x, edges)
+        except CoincidentAgentsError as err:
+            rec.record(t, x, edges, connected, np.zeros_like(x))
+            return Status.FAILED, f"step {k} (t={t:g}): {err}", edges
+        speed = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
+        done = speed < tol
+        if done or k == steps or k % record_every == 0 or n_switch > max_events:
+            rec.record(t, x, edges, connected, u)
+        if progress is not None and k % 100 == 0:
+            progress(t)
+        if done:
+            return Status.CONVERGED, f"max speed {speed:.3g} < tol at step {k} (t={t:g})", edges
+        if n_switch > max_events:
+            return Status.MAX_EVENTS, f"more than {max_events} topology switches", edges
+    return Status.FINAL_TIME, f"reached t_final={t_final:g} after {steps} steps", edges
+
+
+def _collisions(rec, t, x, dist, colliding: set) -> set:
+    """Record a ``collision`` event for each pair that newly comes within ``dist``."""
+    if dist <= 0:
+        return colliding
+    pairs = cKDTree(x).query_pairs(dist, output_type="ndarray")
+    now = set(map(tuple, pairs.tolist()))
+    for i, j in sorted(now - colliding):
+        d = float(np.linalg.norm(x[i] - x[j]))
+        rec.event(t, EventKind.COLLISION, min(i, j), max(i, j), f"distance {d:.3g}")
+    return now
+
+
+def _run_continuous(behavior, x, edges, connected, rec, *, t_final, tol, record_dt, rtol, atol,
+                    solver, collision_distance, max_events, progress, **_):  # fmt: skip
+    n = x.shape[0]
+    s = behavior.s
+    margin = 0.2 * s  # candidate pairs: within s + margin at the segment start
+    hyst = 1e-9 * s  # a switch is declared when a pair crosses s by this much
+    grid = np.arange(1, math.floor(t_final / record_dt + 1e-9) + 1) * record_dt
+    if grid.size == 0 or grid[-1] < t_final:
+        grid = np.append(grid, t_final)
+    edge_set = set(map(tuple, edges.tolist()))
+    t = 0.0
+    n_switch = 0
+    colliding: set = set()
+    try:
+        u0 = behavior.field(x, edges)
+    except CoincidentAgentsError as err:
+        return Status.FAILED, f"t=0: {err}", edges
+    rec.record(0.0, x, edges, connected, u0)
+    if float(np.sqrt(np.einsum("ij,ij->i", u0, u0)).max()) < tol:
+        return Status.CONVERGED, "max speed < tol at t=0", edges
+
+    while True:
+        cand = proximity_edges(x, s + margin)
+        is_edge = np.array([tuple(p) in edge_set for p in cand.tolist()], dtype=bool)
+        sign = np.where(is_edge, -1.0, 1.0)  # term = s - d for edges, d - s otherwise
+        ci, cj = cand[:, 0], cand[:, 1]
+        x_start = x.copy()
+        seg_edges = edges
+
+        def rhs(_t, y, seg_edges=seg_edges):
+            X = y.reshape(n, 2)
+            v = behavior.field(X, seg_edges)
+            if not np.all(np.isfinite(v)):
+                raise _NonFinite(f"non-finite velocity at t={_t:g}")
+            return v.ravel()
+
+        def terms(y, ci=ci, cj=cj, sign=sign):
+            X = y.reshape(n, 2)
+            d = np.linalg.norm(X[ci] - X[cj], axis=1)
+            return sign * (d - s) + hyst, d
+
+        def switch(_t, y, x_start=x_start):
+            g = terms(y)[0]
+            disp = np.linalg.norm(y.reshape(n, 2) - x_start, axis=1).max()
+            return min(g.min(initial=np.inf), 0.5 * margin - disp)
+
+        def converged(_t, y):
+            v = rhs(_t, y).reshape(n, 2)
+            return float(np.sqrt(np.einsum("ij,ij->i", v, v)).max()) - tol
+
+        def collide(_t, y):
+            d = terms(y)[1]
+            return (d.min(initial=np.inf) if d.size else np.inf) - collision_distance
+
+        for ev, term in ((switch, True), (converged, True), (collide, False)):
+            ev.terminal, ev.direction = term, -1.0
+        t_eval = grid[grid > t]
+        try:
+            sol = solve_ivp(rhs, (t, t_final), x.ravel(), method=solver, t_eval=t_eval,
+                            events=[switch, converged, collide], rtol=rtol, atol=atol)  # fmt: skip
+        except CoincidentAgentsError as err:
+            rec.event(t, EventKind.FAILURE, err.i, err.j, str(err))
+            return Status.FAILED, f"after t={t:g}: {err}", edges
+        except _NonFinite as err:
+            rec.event(t, EventKind.FAILURE, message=str(err))
+            return Status.FAILED, str(err), edges
+        for tk, yk in zip(sol.t, np.asarray(sol.y).reshape(2 * n, -1).T, strict=True):
+            rec.record(tk, yk.reshape(n, 2), edges, connected)
+        if collision_distance > 0:
+            for tc, yc in zip(sol.t_events[2], sol.y_events[2], strict=True):
+                _, d = terms(yc)
+                k = int(np.argmin(d))
+                pair = (int(ci[k]), int(cj[k]))
+                if pair not in colliding:
+                    rec.event(tc, EventKind.COLLISION, *pair, f"distance {d[k]:.3g}")
+                    colliding.add(pair)
+        if progress is not None:
+            progress(float(sol.t[-1]) if sol.t.size else t)
+        if sol.status == -1:
+            rec.event(t, EventKind.FAILURE, message=sol.message)
+            return Status.FAILED, f"solver failed after t={t:g}: {sol.message}", edges
+        if sol.status == 0:  # reached t_final
+            return Status.FINAL_TIME, f"reached t_final={t_final:g}", edges
+        # a terminal event: convergence or a switch
+        if sol.t_events[1].size:
+            t = float(sol.t_events[1][-1])
+            x = sol.y_events[1][-1].reshape(n, 2)
+            if not (rec.t and rec.t[-1] == t):
+                rec.record(t, x, edges, connected)
+            return Status.CONVERGED, f"max speed < tol={tol:g} at t={t:g}", edges
+        t = float(sol.t_events[0][-1])
+        x = sol.y_events[0][-1].reshape(n, 2).copy()
+        g, _ = terms(x.ravel())
+        flip = np.flatnonzero(g <= 0.5 * hyst)
+        if flip.size:
+            new_set = set(edge_set)
+            for k in flip.tolist():
+                p = (int(ci[k]), int(cj[k]))
+                new_set.symmetric_difference_update({p})
+            n_switch += flip.size
+            new_edges = _as_edges(new_set)
+            connected = _topology_events(rec, t, edge_set, new_set, connected, n, new_edges)
+            edge_set, edges = new_set, new_edges
+            rec.record(t, x, edges, connected)
+        if collision_distance > 0:
+            d_now = terms(x.ravel())[1]
+            close = np.flatnonzero(d_now < collision_distance).tolist()
+            colliding = {(int(ci[k]), int(cj[k])) for k in close}
+        if n_switch > max_events:
+            return Status.MAX_EVENTS, f"more than {max_events} topology switches by t={t:g}", edges
+        if t >= t_final:
+            return Status.FINAL_TIME, f"reached t_final={t_final:g}", edges
