@@ -74,15 +74,11 @@ def check_positions(x, *, name: str = "x", min_agents: int = 1) -> np.ndarray:
             f"{name} must have shape (n, 2) with one row per agent, got shape {arr.shape}{hint}"
         )
     if arr.shape[0] < min_agents:
-        raise ParameterError(
-            f"{name} must hold at least {min_agents} agents, got n={arr.shape[0]}"
-        )
+        raise ParameterError(f"{name} must hold at least {min_agents} agents, got n={arr.shape[0]}")
     bad = ~np.isfinite(arr)
     if bad.any():
         i, c = np.argwhere(bad)[0]
-        raise ParameterError(
-            f"{name} must be finite, got {name}[{i}, {c}]={arr[i, c]!r}"
-        )
+        raise ParameterError(f"{name} must be finite, got {name}[{i}, {c}]={float(arr[i, c])!r}")
     return np.ascontiguousarray(arr)
 
 
@@ -103,7 +99,9 @@ def check_edges(edges, n: int, *, name: str = "edges") -> np.ndarray:
     loops = arr[:, 0] == arr[:, 1]
     if loops.any():
         k = int(np.flatnonzero(loops)[0])
-        raise ParameterError(f"{name} must not contain self-loops, got {name}[{k}]={arr[k].tolist()}")
+        raise ParameterError(
+            f"{name} must not contain self-loops, got {name}[{k}]={arr[k].tolist()}"
+        )
     return arr
 
 
@@ -117,7 +115,7 @@ def check_no_coincident(x: np.ndarray, edges: np.ndarray, *, atol: float = 0.0) 
         k = int(np.flatnonzero(bad)[0])
         i, j = (int(v) for v in edges[k])
         raise CoincidentAgentsError(
-            f"agents {i} and {j} are coincident (distance {d[k]!r}): the direction "
+            f"agents {i} and {j} are coincident (distance {float(d[k])!r}): the direction "
             "between them is undefined (thesis eq. 4.12)",
             i,
             j,

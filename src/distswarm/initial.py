@@ -22,13 +22,14 @@ def random_connected(
     s,
     rng: np.random.Generator,
     min_separation: float | None = None,
+    min_link: float | None = None,
     max_link: float | None = None,
     max_tries: int = 10_000,
 ) -> np.ndarray:
     """Random positions whose s-disk graph is connected.
 
     Agents are added one at a time: each new agent is placed at a uniformly
-    random direction and a distance uniform in ``[min_separation, max_link]``
+    random direction and a distance uniform in ``[min_link, max_link]``
     from a uniformly chosen earlier agent, and the draw is rejected when it
     lands closer than ``min_separation`` to any agent. The link to its parent
     keeps the graph connected; the swarm is then centred on the origin.
@@ -42,6 +43,9 @@ def random_connected(
     rng : numpy.random.Generator, keyword-only
     min_separation : float, optional
         Smallest distance between any two agents; default ``0.2 r``.
+    min_link : float, optional
+        Smallest parent distance; default ``max(min_separation, 0.5 s)``, which
+        spreads the swarm out like a random tree of links.
     max_link : float, optional
         Largest parent distance, ``<= s``; default ``s``.
     max_tries : int
@@ -58,15 +62,16 @@ def random_connected(
     hi = s if max_link is None else check_positive("max_link", max_link)
     if hi > s:
         raise ParameterError(f"max_link must be <= s={s!r}, got max_link={hi!r}")
+    link_lo = max(lo, 0.5 * s) if min_link is None else check_positive("min_link", min_link)
     if not lo < hi:
-        raise ParameterError(
-            f"min_separation must be < max_link={hi!r}, got min_separation={lo!r}"
-        )
+        raise ParameterError(f"min_separation must be < max_link={hi!r}, got min_separation={lo!r}")
+    if not link_lo <= hi:
+        raise ParameterError(f"min_link must be <= max_link={hi!r}, got min_link={link_lo!r}")
     x = np.zeros((n, 2))
     for k in range(1, n):
         for _ in range(max_tries):
             parent = x[rng.integers(k)]
-            rho = rng.uniform(lo, hi)
+            rho = rng.uniform(link_lo, hi)
             th = rng.uniform(-np.pi, np.pi)
             cand = parent + rho * np.array([np.cos(th), np.sin(th)])
             if np.min(np.linalg.norm(x[:k] - cand, axis=1)) >= lo:

@@ -97,7 +97,7 @@ def edge_lengths(x: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray, np.ndarr
         k = int(np.argmin(d))
         i, j = (int(v) for v in edges[k])
         raise CoincidentAgentsError(
-            f"agents {i} and {j} are coincident (distance {d[k]!r}): the direction "
+            f"agents {i} and {j} are coincident (distance {float(d[k])!r}): the direction "
             "between them is undefined (thesis eq. 4.12)",
             i,
             j,

@@ -280,7 +280,7 @@ def is_generically_rigid(n, edges) -> bool:
 
 
 def is_laman(n, edges) -> bool:
-    """Whether the graph is a Laman graph (generically minimally rigid): m = 2n − 3, all independent."""
+    """Whether the graph is a Laman graph: m = 2n − 3 edges, all independent (minimally rigid)."""
     return pebble_game(n, edges).minimally_rigid
 
 

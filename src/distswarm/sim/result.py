@@ -16,10 +16,8 @@ MATLAB (``ncread``), ``ncdump`` or any HDF5 tool. Layout:
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +27,7 @@ __all__ = ["Event", "EventKind", "SimulationResult", "Status", "load"]
 FORMAT = "distswarm-run/1"
 
 
-class Status(str, Enum):
+class Status(StrEnum):
     """Why a run ended."""
 
     CONVERGED = "converged"  #: max agent speed fell below the tolerance
@@ -38,7 +36,7 @@ class Status(str, Enum):
     MAX_EVENTS = "max_events"  #: too many topology switches (chattering guard)
 
 
-class EventKind(str, Enum):
+class EventKind(StrEnum):
     """What happened at an event."""
 
     EDGE_BORN = "edge_born"
@@ -212,17 +210,10 @@ class SimulationResult:
 
     def save(self, path) -> Path:
         """Write the run to a netCDF-4 file, atomically (temporary file, then rename)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        os.close(fd)
-        try:
-            self.to_dataset().to_netcdf(tmp, engine="h5netcdf", invalid_netcdf=False)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+        from .._io import atomic_write
+
+        ds = self.to_dataset()
+        return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
 
 
 def load(path) -> SimulationResult:

@@ -243,16 +243,39 @@ def simulate(
         warnings.warn(msg, DisconnectedStartWarning, stacklevel=2)
         rec.event(0.0, EventKind.DISCONNECTED_START, message=msg)
     run = _run_continuous if method == "continuous" else _run_discrete
-    opts = dict(t_final=t_final, dt=dt, tol=tol, record_dt=record_dt,
-                record_every=record_every, rtol=rtol, atol=atol, solver=solver,
-                collision_distance=collision_distance, max_events=max_events,
-                progress=progress)  # fmt: skip
+    opts = dict(
+        t_final=t_final,
+        dt=dt,
+        tol=tol,
+        record_dt=record_dt,
+        record_every=record_every,
+        rtol=rtol,
+        atol=atol,
+        solver=solver,
+        collision_distance=collision_distance,
+        max_events=max_events,
+        progress=progress,
+    )
     status, message, final_edges = run(behavior, x0, edges, connected, rec, **opts)
     return rec.result(status, message, method, params, seed, final_edges)
 
 
-def _run_discrete(behavior, x, edges, connected, rec, *, t_final, dt, tol, record_every,
-                  collision_distance, max_events, progress, **_):  # fmt: skip
+def _run_discrete(
+    behavior,
+    x,
+    edges,
+    connected,
+    rec,
+    *,
+    t_final,
+    dt,
+    tol,
+    record_every,
+    collision_distance,
+    max_events,
+    progress,
+    **_,
+):
     n = x.shape[0]
     steps = math.ceil(t_final / dt - 1e-9)
     n_switch = 0
@@ -307,8 +330,24 @@ def _collisions(rec, t, x, dist, colliding: set) -> set:
     return now
 
 
-def _run_continuous(behavior, x, edges, connected, rec, *, t_final, tol, record_dt, rtol, atol,
-                    solver, collision_distance, max_events, progress, **_):  # fmt: skip
+def _run_continuous(
+    behavior,
+    x,
+    edges,
+    connected,
+    rec,
+    *,
+    t_final,
+    tol,
+    record_dt,
+    rtol,
+    atol,
+    solver,
+    collision_distance,
+    max_events,
+    progress,
+    **_,
+):
     n = x.shape[0]
     s = behavior.s
     margin = 0.2 * s  # candidate pairs: within s + margin at the segment start
@@ -365,15 +404,24 @@ def _run_continuous(behavior, x, edges, connected, rec, *, t_final, tol, record_
             ev.terminal, ev.direction = term, -1.0
         t_eval = grid[grid > t]
         try:
-            sol = solve_ivp(rhs, (t, t_final), x.ravel(), method=solver, t_eval=t_eval,
-                            events=[switch, converged, collide], rtol=rtol, atol=atol)  # fmt: skip
+            sol = solve_ivp(
+                rhs,
+                (t, t_final),
+                x.ravel(),
+                method=solver,
+                t_eval=t_eval,
+                events=[switch, converged, collide],
+                rtol=rtol,
+                atol=atol,
+            )
         except CoincidentAgentsError as err:
             rec.event(t, EventKind.FAILURE, err.i, err.j, str(err))
             return Status.FAILED, f"after t={t:g}: {err}", edges
         except _NonFinite as err:
             rec.event(t, EventKind.FAILURE, message=str(err))
             return Status.FAILED, str(err), edges
-        for tk, yk in zip(sol.t, np.asarray(sol.y).reshape(2 * n, -1).T, strict=True):
+        ts = np.asarray(sol.t, dtype=np.float64)
+        for tk, yk in zip(ts, np.asarray(sol.y).reshape(2 * n, -1).T, strict=True):
             rec.record(tk, yk.reshape(n, 2), edges, connected)
         if collision_distance > 0:
             for tc, yc in zip(sol.t_events[2], sol.y_events[2], strict=True):
@@ -384,7 +432,7 @@ def _run_continuous(behavior, x, edges, connected, rec, *, t_final, tol, record_
                     rec.event(tc, EventKind.COLLISION, *pair, f"distance {d[k]:.3g}")
                     colliding.add(pair)
         if progress is not None:
-            progress(float(sol.t[-1]) if sol.t.size else t)
+            progress(float(ts[-1]) if ts.size else t)
         if sol.status == -1:
             rec.event(t, EventKind.FAILURE, message=sol.message)
             return Status.FAILED, f"solver failed after t={t:g}: {sol.message}", edges

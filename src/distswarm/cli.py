@@ -1,0 +1,307 @@
+"""The ``distswarm`` command line. Parses, calls the library, writes files; no numerics."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tomllib
+from dataclasses import replace
+from pathlib import Path
+
+from ._version import __version__
+from .errors import DistswarmError, ParameterError
+
+__all__ = ["main"]
+
+RUN_KEYS = {
+    "n": int,
+    "r": float,
+    "s_over_r": float,
+    "seed": int,
+    "method": str,
+    "dt": float,
+    "t_final": float,
+    "tol": float,
+    "positions": str,
+}
+
+
+def _progress_bar(total: float, desc: str, unit: str = "time"):
+    from tqdm.auto import tqdm
+
+    bar = tqdm(
+        total=total,
+        desc=desc,
+        unit=unit,
+        leave=False,
+        disable=None,
+        bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} [{elapsed}<{remaining}]",
+    )
+
+    def update(t: float):
+        bar.update(max(0.0, min(t, total) - bar.n))
+
+    return bar, update
+
+
+def _load_config(path: str) -> dict:
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"config file not found: {path}")
+    try:
+        cfg = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as err:
+        raise ParameterError(f"config {path} is not valid TOML: {err}") from None
+    cfg = cfg.get("aggregation", cfg)
+    unknown = sorted(set(cfg) - set(RUN_KEYS))
+    if unknown:
+        raise ParameterError(
+            f"config {path}: unknown key(s) {', '.join(unknown)}; known: {', '.join(RUN_KEYS)}"
+        )
+    for k, v in cfg.items():
+        want = RUN_KEYS[k]
+        ok = isinstance(v, want) and not isinstance(v, bool)
+        if want is float and isinstance(v, int) and not isinstance(v, bool):
+            ok = True
+        if not ok:
+            raise ParameterError(f"config {path}: {k} must be {want.__name__}, got {k}={v!r}")
+    return cfg
+
+
+def _read_positions(path: str):
+    import numpy as np
+
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"positions file not found: {path}")
+    if p.suffix == ".npy":
+        return np.load(p)
+    return np.loadtxt(p, delimiter=",", ndmin=2)
+
+
+def _write_run(out: Path, res, claims, summary: dict, title: str, figures: bool):
+    from ._io import write_json
+
+    out.mkdir(parents=True, exist_ok=True)
+    res.save(out / "run.nc")
+    if figures:
+        from .viz import plot_run, save_figure
+
+        save_figure(plot_run(res, title=title), out / "run.png")
+    write_json(out / "summary.json", summary)
+
+
+def _summary(res, claims, extra_params: dict | None = None) -> dict:
+    from .sim.metrics import run_metrics
+
+    return {
+        "version": __version__,
+        "parameters": {**res.parameters, **(extra_params or {})},
+        "seed": res.seed,
+        "status": res.status.value,
+        "message": res.message,
+        "metrics": run_metrics(res),
+        "claims": [c.as_dict() for c in claims],
+    }
+
+
+def cmd_run(args) -> int:
+    import numpy as np
+
+    from .initial import as_positions, random_connected
+    from .scenarios import Scenario, check_claims
+    from .scenarios.registry import AGGREGATION_CLAIMS, make_behavior
+    from .sim import simulate
+
+    cfg = _load_config(args.config) if args.config else {}
+    for k in RUN_KEYS:
+        v = getattr(args, k, None)
+        if v is not None:
+            cfg[k] = v
+    n = cfg.get("n", 12)
+    r = cfg.get("r", 1.0)
+    q = cfg.get("s_over_r", 1.2)
+    seed = cfg.get("seed", 0)
+    sc = Scenario(
+        "aggregation",
+        "run",
+        "thesis Ch. 4, eqs. (4.4)-(4.6)",
+        f"aggregation, n = {n}, s/r = {q:g}",
+        n=n,
+        s_over_r=q,
+        seed=seed,
+        r=r,
+        method=cfg.get("method", "continuous"),
+        t_final=cfg.get("t_final", 300.0),
+        tol=cfg.get("tol", 1e-6),
+        claims=AGGREGATION_CLAIMS,
+    )
+    behavior = make_behavior(sc)
+    if "positions" in cfg:
+        x0 = as_positions(_read_positions(cfg["positions"]), name="positions")
+        sc = replace(sc, n=x0.shape[0], title=f"aggregation, n = {x0.shape[0]}, s/r = {q:g}")
+    else:
+        x0 = random_connected(n, r=r, s=sc.s, rng=np.random.default_rng(seed))
+    bar, update = _progress_bar(sc.t_final, "simulating")
+    try:
+        res = simulate(
+            behavior,
+            x0,
+            method=sc.method,
+            t_final=sc.t_final,
+            dt=cfg.get("dt", 0.05),
+            tol=sc.tol,
+            seed=seed,
+            progress=update,
+            parameters={"r": r, "s": sc.s, "s_over_r": q},
+        )
+    finally:
+        bar.close()
+    claims = check_claims(res, sc, behavior)
+    summary = _summary(res, claims)
+    if args.out:
+        _write_run(Path(args.out), res, claims, summary, sc.title, not args.no_figures)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        m = summary["metrics"]
+        print(f"{res.status.value}: {res.message}")
+        print(
+            f"final potential {m['final_potential']:.6g}, edges {m['edges']} "
+            f"(2n-3 = {m['two_n_minus_3']}), min distance {m['min_distance']:.4g}, "
+            f"connected {m['connected']}"
+        )
+        for c in claims:
+            print(f"  [{'holds' if c.holds else 'FAILS'}] {c.reference}: {c.claim} -- {c.measured}")
+        if args.out:
+            print(
+                f"wrote {args.out}/run.nc, summary.json" + ("" if args.no_figures else ", run.png")
+            )
+    return 0 if res.success else 1
+
+
+def _claims_markdown(claims) -> str:
+    lines = [
+        "# Thesis claims, as measured by `distswarm reproduce`",
+        "",
+        f"distswarm {__version__}. 'holds' says whether the statement held in the run;",
+        "a 'no' is a measured result, not a bug report.",
+        "",
+        "| scenario | thesis reference | claim | measured | holds |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for c in claims:
+        lines.append(
+            f"| {c.scenario} | {c.reference} | {c.claim} | {c.measured} | "
+            f"{'yes' if c.holds else 'no'} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def cmd_reproduce(args) -> int:
+    from tqdm.auto import tqdm
+
+    from ._io import write_json, write_text
+    from .scenarios import SCENARIOS, get_scenario, group_claims, run_scenario
+
+    names = args.only or list(SCENARIOS)
+    scenarios = [get_scenario(nm) for nm in names]
+    out = Path(args.out)
+    all_claims = []
+    groups: dict[str, list] = {}
+    failed = 0
+    for sc in tqdm(scenarios, desc="reproduce", unit="scenario", disable=None):
+        res, claims, behavior = run_scenario(sc)
+        failed += not res.success
+        groups.setdefault(sc.group, []).append((sc, behavior, res))
+        all_claims.extend(claims)
+        summary = _summary(res, claims, {"scenario": sc.as_dict()})
+        _write_run(out / sc.name, res, claims, summary, sc.title, not args.no_figures)
+    for g, runs in groups.items():
+        all_claims.extend(group_claims(g, runs))
+        if not args.no_figures:
+            from .viz import save_figure, scenario_group_figure
+
+            save_figure(scenario_group_figure(g, runs), out / f"{g.replace('.', '_')}.png")
+    write_json(out / "claims.json", [c.as_dict() for c in all_claims])
+    write_text(out / "claims.md", _claims_markdown(all_claims))
+    if args.json:
+        print(json.dumps([c.as_dict() for c in all_claims], indent=2))
+    else:
+        for c in all_claims:
+            print(
+                f"[{'holds' if c.holds else 'FAILS'}] {c.scenario:13s} {c.reference}: "
+                f"{c.claim} -- {c.measured}"
+            )
+        held = sum(c.holds for c in all_claims)
+        print(
+            f"{held} of {len(all_claims)} claims held; wrote {out}/claims.md, claims.json"
+            + ("" if args.no_figures else " and figures")
+        )
+    return 1 if failed else 0
+
+
+def cmd_scenarios(args) -> int:
+    from .scenarios import SCENARIOS
+
+    for sc in SCENARIOS.values():
+        print(f"{sc.name:14s} {sc.reference:24s} {sc.title}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="distswarm", description=__doc__)
+    p.add_argument("--version", action="version", version=f"distswarm {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run one system and record it")
+    rsub = run.add_subparsers(dest="system", required=True)
+    agg = rsub.add_parser("aggregation", help="the aggregation protocol of thesis Ch. 4")
+    agg.add_argument(
+        "config", nargs="?", help="TOML scenario file (keys: " + ", ".join(RUN_KEYS) + ")"
+    )
+    agg.add_argument("--n", type=int, help="number of agents (default 12)")
+    agg.add_argument("--r", type=float, help="desired distance r (default 1)")
+    agg.add_argument(
+        "--s-over-r", dest="s_over_r", type=float, help="sensing radius s/r (default 1.2)"
+    )
+    agg.add_argument("--seed", type=int, help="seed of the random connected start (default 0)")
+    agg.add_argument("--positions", help="initial positions, .npy or CSV with n rows 'x,y'")
+    agg.add_argument("--method", choices=["continuous", "discrete"])
+    agg.add_argument("--dt", type=float, help="discrete step / recording interval (default 0.05)")
+    agg.add_argument("--t-final", dest="t_final", type=float, help="final time (default 300)")
+    agg.add_argument("--tol", type=float, help="convergence tolerance on max speed (default 1e-6)")
+    agg.add_argument("--out", help="folder for run.nc, run.png and summary.json")
+    agg.add_argument("--json", action="store_true", help="print the summary as JSON")
+    agg.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    agg.set_defaults(func=cmd_run)
+
+    rep = sub.add_parser(
+        "reproduce", help="run every registered thesis scenario and check its claims"
+    )
+    rep.add_argument(
+        "--out", default="distswarm-reproduce", help="output folder (default ./distswarm-reproduce)"
+    )
+    rep.add_argument("--only", nargs="+", metavar="NAME", help="run only these scenarios")
+    rep.add_argument("--json", action="store_true", help="print the claims as JSON")
+    rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    rep.set_defaults(func=cmd_reproduce)
+
+    ls = sub.add_parser("scenarios", help="list the registered scenarios")
+    ls.set_defaults(func=cmd_scenarios)
+    return p
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (DistswarmError, OSError) as err:
+        print(f"distswarm: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

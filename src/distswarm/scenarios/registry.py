@@ -1,0 +1,230 @@
+"""The thesis' figures as named, declarative scenarios.
+
+A scenario holds data only: parameters, the initial-condition recipe, the
+thesis reference and the names of the claims it checks. :func:`run_scenario`
+runs one; :mod:`distswarm.viz` draws it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..behaviors import Aggregation
+from ..errors import ParameterError
+from ..initial import random_connected
+from ..sim import SimulationResult, simulate
+from .claims import Claim, check_claims
+
+__all__ = ["SCENARIOS", "Scenario", "get_scenario", "make_behavior", "run_scenario"]
+
+AGGREGATION_CLAIMS = (
+    "centroid",
+    "continuous_potential",
+    "edge_potential",
+    "collisions",
+    "connectivity",
+    "equilibrium",
+    "edge_count",
+)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A reproducible run of the thesis.
+
+    Attributes
+    ----------
+    name : str
+        Registry key, e.g. ``"fig4.4a"``.
+    group : str
+        The figure it belongs to (figures and group claims are per group).
+    reference : str
+        Thesis section / figure / equations.
+    title : str
+        One line for plots and tables.
+    n, r, s_over_r, seed : parameters of the aggregation run.
+    initial : {"random_connected", "hexagon"}
+        Initial-condition recipe, seeded by ``numpy.random.default_rng(seed)``:
+        :func:`distswarm.random_connected`, or a centred regular hexagon of side
+        ``r`` (n = 7) with Gaussian noise of standard deviation
+        ``initial_noise · r`` on every coordinate.
+    method, t_final, tol : passed to :func:`distswarm.simulate`.
+    claims : names of the checks in :mod:`distswarm.scenarios.claims`.
+    notes : choices the thesis leaves open.
+    """
+
+    name: str
+    group: str
+    reference: str
+    title: str
+    n: int
+    s_over_r: float
+    seed: int
+    r: float = 1.0
+    behavior: str = "aggregation"
+    initial: str = "random_connected"
+    initial_noise: float = 0.0
+    method: str = "continuous"
+    t_final: float = 300.0
+    tol: float = 1e-6
+    claims: tuple[str, ...] = AGGREGATION_CLAIMS
+    notes: str = ""
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def s(self) -> float:
+        return self.s_over_r * self.r
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["claims"] = list(self.claims)
+        return d
+
+
+_N44 = 12
+_NOTE44 = (
+    "The thesis gives only s/r for Fig. 4.4; n = 12 and random connected initial "
+    "conditions (distswarm.random_connected) are our choice."
+)
+_NOTE47 = "The thesis does not give s/r for Fig. 4.7; s/r = 1.3 is our choice."
+_NOTE_HEX = (
+    "Not a thesis figure: a test of Corollary 1's reading that equal separation needs "
+    "m <= 2n − 3. A hexagon with its centre (a patch of the α-lattice) has n = 7, "
+    "m = 12 > 11 edges of length r, all within s = 1.2 r and none of the √3 r "
+    "diagonals."
+)
+
+SCENARIOS: dict[str, Scenario] = {
+    sc.name: sc
+    for sc in (
+        Scenario(
+            "fig4.4a",
+            "fig4.4",
+            "§4.2.2, Fig. 4.4(a)",
+            "aggregation, s/r = 1.14",
+            n=_N44,
+            s_over_r=1.14,
+            seed=0,
+            notes=_NOTE44,
+        ),
+        Scenario(
+            "fig4.4b",
+            "fig4.4",
+            "§4.2.2, Fig. 4.4(b)",
+            "aggregation, s/r = 1.2, run 1",
+            n=_N44,
+            s_over_r=1.2,
+            seed=0,
+            notes=_NOTE44,
+        ),
+        Scenario(
+            "fig4.4c",
+            "fig4.4",
+            "§4.2.2, Fig. 4.4(c)",
+            "aggregation, s/r = 1.2, run 2",
+            n=_N44,
+            s_over_r=1.2,
+            seed=1,
+            notes=_NOTE44,
+        ),
+        Scenario(
+            "fig4.4d",
+            "fig4.4",
+            "§4.2.2, Fig. 4.4(d)",
+            "aggregation, s/r = 1.51",
+            n=_N44,
+            s_over_r=1.51,
+            seed=0,
+            notes=_NOTE44,
+        ),
+        Scenario(
+            "fig4.7-n6",
+            "fig4.7",
+            "§4.4, Fig. 4.7(a),(c)",
+            "aggregation, n = 6",
+            n=6,
+            s_over_r=1.3,
+            seed=0,
+            notes=_NOTE47,
+        ),
+        Scenario(
+            "fig4.7-n12",
+            "fig4.7",
+            "§4.4, Fig. 4.7(b),(d)",
+            "aggregation, n = 12",
+            n=12,
+            s_over_r=1.3,
+            seed=0,
+            notes=_NOTE47,
+        ),
+        Scenario(
+            "cor1-hexagon",
+            "cor1",
+            "§4.2.3, Corollary 1",
+            "aggregation from a perturbed centred hexagon",
+            n=7,
+            s_over_r=1.2,
+            seed=0,
+            initial="hexagon",
+            initial_noise=0.05,
+            notes=_NOTE_HEX,
+        ),
+    )
+}
+
+
+def get_scenario(name: str) -> Scenario:
+    """The registered scenario ``name``; a clear error lists the known ones."""
+    try:
+        return SCENARIOS[name]
+    except KeyError:
+        raise ParameterError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}") from None
+
+
+def make_behavior(sc: Scenario):
+    """The behaviour object a scenario describes."""
+    if sc.behavior == "aggregation":
+        return Aggregation(r=sc.r, s=sc.s)
+    raise ParameterError(f"unknown behavior {sc.behavior!r} in scenario {sc.name!r}")
+
+
+def initial_positions(sc: Scenario) -> np.ndarray:
+    """The scenario's initial condition (seeded, reproducible)."""
+    rng = np.random.default_rng(sc.seed)
+    if sc.initial == "random_connected":
+        return random_connected(sc.n, r=sc.r, s=sc.s, rng=rng)
+    if sc.initial == "hexagon":
+        if sc.n != 7:
+            raise ParameterError(f"initial='hexagon' needs n=7, got n={sc.n}")
+        th = np.arange(6) * np.pi / 3
+        x = np.vstack([[0.0, 0.0], sc.r * np.c_[np.cos(th), np.sin(th)]])
+        return x + rng.normal(scale=sc.initial_noise * sc.r, size=x.shape)
+    raise ParameterError(
+        f"initial must be 'random_connected' or 'hexagon', got initial={sc.initial!r} "
+        f"in scenario {sc.name!r}"
+    )
+
+
+def run_scenario(sc: Scenario, *, progress=None) -> tuple[SimulationResult, list[Claim], object]:
+    """Run a scenario and check its claims.
+
+    Returns
+    -------
+    result : SimulationResult
+    claims : list of Claim
+    behavior : the behaviour object used
+    """
+    behavior = make_behavior(sc)
+    res = simulate(
+        behavior,
+        initial_positions(sc),
+        method=sc.method,
+        t_final=sc.t_final,
+        tol=sc.tol,
+        seed=sc.seed,
+        parameters={"scenario": sc.name, "r": sc.r, "s": sc.s, "s_over_r": sc.s_over_r},
+        progress=progress,
+    )
+    return res, check_claims(res, sc, behavior), behavior

@@ -1,0 +1,127 @@
+"""Figures. The only module of distswarm that imports matplotlib.
+
+Figures are built on :class:`matplotlib.figure.Figure` directly (no pyplot
+state, no GUI backend) and written atomically as PNG.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+
+from ._io import atomic_write
+
+__all__ = [
+    "plot_configuration",
+    "plot_potentials",
+    "plot_run",
+    "plot_trajectories",
+    "save_figure",
+    "scenario_group_figure",
+]
+
+
+def save_figure(fig: Figure, path, *, dpi: int = 130):
+    """Save ``fig`` as PNG, atomically."""
+    return atomic_write(
+        path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi, bbox_inches="tight")
+    )
+
+
+def plot_configuration(ax, x, edges, *, color="C0", label=None):
+    """Agents as dots and the graph's edges as segments."""
+    x = np.asarray(x)
+    edges = np.asarray(edges).reshape(-1, 2)
+    for i, j in edges:
+        ax.plot(*x[[i, j]].T, color="0.6", lw=0.8, zorder=1)
+    ax.scatter(x[:, 0], x[:, 1], s=28, color=color, zorder=3, label=label)
+    ax.set_aspect("equal", adjustable="datalim")
+
+
+def plot_trajectories(ax, result, *, title: str | None = None):
+    """Trajectories from hollow initial points to the final graph."""
+    pos = result.positions
+    for i in range(result.n):
+        ax.plot(pos[:, i, 0], pos[:, i, 1], lw=0.9, color=f"C{i % 10}", alpha=0.8)
+    ax.scatter(
+        pos[0, :, 0],
+        pos[0, :, 1],
+        s=22,
+        facecolors="none",
+        edgecolors="0.3",
+        zorder=3,
+        label="initial",
+    )
+    plot_configuration(ax, pos[-1], result.final_edges, color="k", label="final")
+    c = result.centroid[0]
+    ax.plot(*c, marker="+", color="r", ms=10, mew=2, zorder=4, label="centroid")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.legend(loc="best", fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=9)
+
+
+def plot_potentials(ax, result, *, title: str | None = None):
+    """Both potentials over time, with the edge count on a second axis."""
+    t = result.times
+    ax.plot(t, result.potential, label="over current edges (eq. 4.8)", color="C0")
+    # The all-pairs potential differs from the edge one by φ(s) per non-edge pair;
+    # shifted to end on the same value so both fit one axis.
+    shift = result.potential[-1] - result.continuous_potential[-1]
+    ax.plot(
+        t,
+        result.continuous_potential + shift,
+        label="all-pairs, continuous (shifted)",
+        color="C1",
+        ls="--",
+    )
+    ax.set_xlabel("time")
+    ax.set_ylabel("total potential")
+    ax2 = ax.twinx()
+    ax2.step(t, result.edge_count, where="post", color="0.5", lw=0.8, label="edges m")
+    ax2.set_ylabel("edges m", color="0.4")
+    ax2.yaxis.set_major_locator(MaxNLocator(integer=True))
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, loc="upper right", fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=9)
+
+
+def plot_run(result, *, title: str = "") -> Figure:
+    """Two panels: trajectories and potentials."""
+    fig = Figure(figsize=(10, 4.2), layout="constrained")
+    a, b = fig.subplots(1, 2)
+    plot_trajectories(a, result, title=f"{title} trajectories")
+    plot_potentials(b, result, title=f"{title} potential")
+    return fig
+
+
+def scenario_group_figure(group: str, runs) -> Figure:
+    """The composite figure of a thesis figure group.
+
+    ``runs`` holds ``(scenario, behavior, result)`` triples. Fig. 4.4: final
+    configurations side by side; Fig. 4.7: trajectories over potentials.
+    """
+    k = len(runs)
+    if group == "fig4.7":
+        fig = Figure(figsize=(5.5 * k, 8.5), layout="constrained")
+        axes = fig.subplots(2, k, squeeze=False)
+        for col, (sc, _, res) in enumerate(runs):
+            plot_trajectories(axes[0, col], res, title=f"{sc.reference}: {sc.title}")
+            plot_potentials(axes[1, col], res, title=f"n = {sc.n}, s/r = {sc.s_over_r:g}")
+        return fig
+    fig = Figure(figsize=(3.6 * k, 3.8), layout="constrained")
+    axes = fig.subplots(1, k, squeeze=False)[0]
+    for ax, (sc, _, res) in zip(axes, runs, strict=True):
+        plot_configuration(ax, res.final_positions, res.final_edges)
+        ax.set_title(
+            f"{sc.reference}\ns/r = {sc.s_over_r:g}, seed {sc.seed}, "
+            f"m* = {res.final_edges.shape[0]}",
+            fontsize=8,
+        )
+        ax.set_xticks([])
+        ax.set_yticks([])
+    return fig
