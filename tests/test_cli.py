@@ -81,6 +81,15 @@ def test_cli_user_errors_are_one_line(argv, match, capsys):
     assert match in err and "\n" not in err and "Traceback" not in err
 
 
+def test_bad_positions_file(tmp_path, capsys):
+    (tmp_path / "x.csv").write_text("0,0\n1,oops\n")
+    assert main(["run", "aggregation", "--positions", str(tmp_path / "x.csv")]) == 2
+    assert "could not be read" in capsys.readouterr().err
+    np.savetxt(tmp_path / "y.csv", [[0, 0], [1, 1], [1, 1]], delimiter=",")
+    assert main(["run", "aggregation", "--positions", str(tmp_path / "y.csv")]) == 2
+    assert "coincident agents 1 and 2" in capsys.readouterr().err
+
+
 def test_toml_unknown_key_and_wrong_type(tmp_path, capsys):
     cfg = tmp_path / "bad.toml"
     cfg.write_text("n = 6\nsover = 1.2\n")

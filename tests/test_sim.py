@@ -236,3 +236,12 @@ def test_import_does_not_load_matplotlib():
     code = "import sys, distswarm; distswarm.simulate; print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_max_events_guard(agg):
+    x0 = ds.random_connected(20, r=1.0, s=1.5, rng=np.random.default_rng(4))
+    for method in ("continuous", "discrete"):
+        res = ds.simulate(agg, x0, method=method, t_final=100.0, max_events=3)
+        assert res.status is Status.MAX_EVENTS
+        assert "more than 3 topology switches" in res.message
+        assert 3 < len(res.events_of("edge_born")) + len(res.events_of("edge_lost")) < 20

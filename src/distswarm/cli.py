@@ -75,9 +75,12 @@ def _read_positions(path: str):
     p = Path(path)
     if not p.is_file():
         raise ParameterError(f"positions file not found: {path}")
-    if p.suffix == ".npy":
-        return np.load(p)
-    return np.loadtxt(p, delimiter=",", ndmin=2)
+    try:
+        if p.suffix == ".npy":
+            return np.load(p)
+        return np.loadtxt(p, delimiter=",", ndmin=2)
+    except ValueError as err:
+        raise ParameterError(f"positions file {path} could not be read: {err}") from None
 
 
 def _write_run(out: Path, res, claims, summary: dict, title: str, figures: bool):

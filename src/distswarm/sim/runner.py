@@ -110,23 +110,24 @@ class _Recorder:
         )
 
 
-def _topology_events(rec, t, old: set, new: set, was_connected: bool, n: int, new_edges):
-    for i, j in sorted(new - old):
-        rec.event(t, EventKind.EDGE_BORN, i, j)
-    for i, j in sorted(old - new):
-        rec.event(t, EventKind.EDGE_LOST, i, j)
+def _keys(edges: np.ndarray, n: int) -> np.ndarray:
+    """Edge ``(i, j)`` as the integer ``i·n + j``; sorted edges give sorted keys."""
+    return edges[:, 0] * n + edges[:, 1]
+
+
+def _topology_events(rec, t, old_edges, new_edges, was_connected: bool, n: int) -> bool:
+    """Record born / lost edges and connectivity changes; return the new connectivity."""
+    old_k, new_k = _keys(old_edges, n), _keys(new_edges, n)
+    for key in np.setdiff1d(new_k, old_k, assume_unique=True).tolist():
+        rec.event(t, EventKind.EDGE_BORN, *divmod(key, n))
+    for key in np.setdiff1d(old_k, new_k, assume_unique=True).tolist():
+        rec.event(t, EventKind.EDGE_LOST, *divmod(key, n))
     connected = _is_connected(n, new_edges)
     if was_connected and not connected:
         rec.event(t, EventKind.CONNECTIVITY_LOST, message="the s-disk graph split")
     elif connected and not was_connected:
         rec.event(t, EventKind.CONNECTIVITY_REGAINED)
     return connected
-
-
-def _as_edges(pairs) -> np.ndarray:
-    if not pairs:
-        return np.zeros((0, 2), dtype=np.int64)
-    return np.array(sorted(pairs), dtype=np.int64)
 
 
 def simulate(
@@ -293,11 +294,9 @@ def _run_discrete(
             return Status.FAILED, f"non-finite state at step {k} (t={t:g})", edges
         x = x_new
         new_edges = behavior.edges(x)
-        old_set = set(map(tuple, edges.tolist()))
-        new_set = set(map(tuple, new_edges.tolist()))
-        if old_set != new_set:
-            n_switch += len(old_set ^ new_set)
-            connected = _topology_events(rec, t, old_set, new_set, connected, n, new_edges)
+        if not np.array_equal(edges, new_edges):
+            n_switch += np.setxor1d(_keys(edges, n), _keys(new_edges, n)).size
+            connected = _topology_events(rec, t, edges, new_edges, connected, n)
         edges = new_edges
         colliding = _collisions(rec, t, x, collision_distance, colliding)
         try:
@@ -355,7 +354,6 @@ def _run_continuous(
     grid = np.arange(1, math.floor(t_final / record_dt + 1e-9) + 1) * record_dt
     if grid.size == 0 or grid[-1] < t_final:
         grid = np.append(grid, t_final)
-    edge_set = set(map(tuple, edges.tolist()))
     t = 0.0
     n_switch = 0
     colliding: set = set()
@@ -369,7 +367,7 @@ def _run_continuous(
 
     while True:
         cand = proximity_edges(x, s + margin)
-        is_edge = np.array([tuple(p) in edge_set for p in cand.tolist()], dtype=bool)
+        is_edge = np.isin(_keys(cand, n), _keys(edges, n), assume_unique=True)
         sign = np.where(is_edge, -1.0, 1.0)  # term = s - d for edges, d - s otherwise
         ci, cj = cand[:, 0], cand[:, 1]
         x_start = x.copy()
@@ -450,14 +448,12 @@ def _run_continuous(
         g, _ = terms(x.ravel())
         flip = np.flatnonzero(g <= 0.5 * hyst)
         if flip.size:
-            new_set = set(edge_set)
-            for k in flip.tolist():
-                p = (int(ci[k]), int(cj[k]))
-                new_set.symmetric_difference_update({p})
+            flipped = _keys(cand[flip], n)
+            new_keys = np.setxor1d(_keys(edges, n), flipped, assume_unique=True)
+            new_edges = np.stack(np.divmod(new_keys, n), axis=1).astype(np.int64)
             n_switch += flip.size
-            new_edges = _as_edges(new_set)
-            connected = _topology_events(rec, t, edge_set, new_set, connected, n, new_edges)
-            edge_set, edges = new_set, new_edges
+            connected = _topology_events(rec, t, edges, new_edges, connected, n)
+            edges = new_edges
             rec.record(t, x, edges, connected)
         if collision_distance > 0:
             d_now = terms(x.ravel())[1]
