@@ -245,6 +245,91 @@ def cmd_reproduce(args) -> int:
     return 1 if failed else 0
 
 
+def cmd_sweep(args) -> int:
+    from tqdm.auto import tqdm
+
+    from ._io import write_text
+    from .experiments import ResultStore, load_spec, study_spec, summarize, sweep
+    from .experiments.studies import STUDIES
+    from .experiments.tasks import TASKS
+
+    given = [a for a in (args.spec, args.study, args.resume) if a]
+    if len(given) != 1:
+        raise ParameterError("give exactly one of SPEC.toml, --study NAME or --resume DIR")
+    if args.resume:
+        store = ResultStore.open(args.resume)
+        spec, out = store.spec, Path(args.resume)
+    else:
+        spec = load_spec(args.spec) if args.spec else study_spec(args.study)
+        if not args.out:
+            raise ParameterError("--out DIR is required (or --resume DIR)")
+        out = Path(args.out)
+    mode = "serial" if args.serial else ("scheduler" if args.scheduler else "local")
+    total = len(spec.tasks())
+    bars = []
+
+    def progress(done, failed, total):
+        if not bars:  # the first report: tasks found on disk count as done
+            bars.append(
+                tqdm(
+                    total=total,
+                    initial=done - 1,
+                    desc=f"sweep {spec.name}",
+                    unit="task",
+                    disable=None,
+                    smoothing=0.05,
+                )
+            )
+        bars[0].update(1)
+        bars[0].set_postfix(failed=failed, remaining=total - done, refresh=False)
+
+    try:
+        res = sweep(
+            spec,
+            out,
+            mode=mode,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            batch_size=args.batch_size,
+            csv=args.csv,
+            progress=progress,
+            connect_timeout=args.connect_timeout,
+        )
+    finally:
+        for b in bars:
+            b.close()
+    if res.interrupted:
+        print(
+            f"interrupted after {res.ran} tasks this session; resume with: "
+            f"distswarm sweep --resume {out}"
+        )
+        return 130
+    swept = spec.swept
+    if args.study:
+        x, line = STUDIES[args.study][1:]
+    else:
+        x = swept[0] if swept else None
+        line = swept[1] if len(swept) > 1 else None
+    if swept:
+        summary = summarize(res.table, swept, TASKS[spec.task].schema)
+        write_text(out / "summary.csv", summary.to_csv(index=False))
+        if not args.no_figures and x is not None:
+            from .viz import plot_sweep_summary, save_figure
+
+            fig = plot_sweep_summary(
+                summary, x=x, line=line, title=f"{spec.name}: {total} tasks, root seed {spec.seed}"
+            )
+            save_figure(fig, out / "summary.png")
+    print(
+        f"{total} tasks: {res.skipped} already done, {res.ran} run now "
+        f"({res.failed} failed) in {res.elapsed_s:.1f} s [{mode}]; "
+        f"wrote {out}/results.parquet"
+        + (", results.csv" if args.csv else "")
+        + (", summary.csv" if swept else "")
+    )
+    return 0
+
+
 def cmd_scenarios(args) -> int:
     from .scenarios import SCENARIOS
 
@@ -290,6 +375,25 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--json", action="store_true", help="print the claims as JSON")
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     rep.set_defaults(func=cmd_reproduce)
+
+    sw = sub.add_parser("sweep", help="Monte Carlo sweep on Dask (resumable)")
+    sw.add_argument("spec", nargs="?", help="TOML sweep spec")
+    sw.add_argument("--study", help="a built-in study instead of a spec file (aggregation)")
+    sw.add_argument("--resume", metavar="DIR", help="resume the sweep in DIR with its stored spec")
+    sw.add_argument("--out", help="sweep folder (results.parquet, parts/, spec.json)")
+    sw.add_argument("--scheduler", metavar="ADDR", help="a running Dask scheduler, tcp://HOST:PORT")
+    sw.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=5.0,
+        help="seconds to wait for the scheduler (default 5)",
+    )
+    sw.add_argument("--workers", type=int, help="LocalCluster worker processes (default: cores)")
+    sw.add_argument("--serial", action="store_true", help="run in this process (debugging)")
+    sw.add_argument("--batch-size", type=int, default=50, help="rows per part file (default 50)")
+    sw.add_argument("--csv", action="store_true", help="also write results.csv")
+    sw.add_argument("--no-figures", action="store_true", help="skip summary.png")
+    sw.set_defaults(func=cmd_sweep)
 
     ls = sub.add_parser("scenarios", help="list the registered scenarios")
     ls.set_defaults(func=cmd_scenarios)

@@ -12,6 +12,7 @@ from __future__ import annotations
 __all__ = [
     "CoincidentAgentsError",
     "DistswarmError",
+    "EngineError",
     "ParameterError",
     "SimulationError",
 ]
@@ -41,3 +42,7 @@ class CoincidentAgentsError(DistswarmError, ValueError):
 
 class SimulationError(DistswarmError, RuntimeError):
     """A simulation could not proceed (non-finite state, solver failure)."""
+
+
+class EngineError(DistswarmError, RuntimeError):
+    """The distributed engine could not be reached or used (e.g. a scheduler address)."""

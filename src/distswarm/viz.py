@@ -16,6 +16,7 @@ __all__ = [
     "plot_configuration",
     "plot_potentials",
     "plot_run",
+    "plot_sweep_summary",
     "plot_trajectories",
     "save_figure",
     "scenario_group_figure",
@@ -94,8 +95,8 @@ def plot_run(result, *, title: str = "") -> Figure:
     """Two panels: trajectories and potentials."""
     fig = Figure(figsize=(10, 4.2), layout="constrained")
     a, b = fig.subplots(1, 2)
-    plot_trajectories(a, result, title=f"{title} trajectories")
-    plot_potentials(b, result, title=f"{title} potential")
+    plot_trajectories(a, result, title=f"{title}: trajectories")
+    plot_potentials(b, result, title=f"{title}: potentials")
     return fig
 
 
@@ -124,4 +125,64 @@ def scenario_group_figure(group: str, runs) -> Figure:
         )
         ax.set_xticks([])
         ax.set_yticks([])
+    return fig
+
+
+#: (column stem, label, kind) of the panels of a sweep summary figure; kind is
+#: "frac" (a fraction) or "spread" (mean with a ±1 std band), "median" (median, IQR band)
+SWEEP_PANELS = (
+    ("connected_kept", "fraction of runs that keep connectivity", "frac"),
+    ("final_potential", "equilibrium potential φ* (eq. 4.8)", "spread"),
+    ("edges_minus_2n3", "edges at equilibrium − (2n − 3)", "spread"),
+    ("min_distance", "minimum distance over the run", "spread"),
+    ("time_to_converge", "time to converge (median, IQR)", "median"),
+    ("rigid", "fraction infinitesimally rigid at equilibrium", "frac"),
+)
+
+
+def plot_sweep_summary(
+    summary, *, x: str, line: str | None = None, panels=SWEEP_PANELS, title: str = ""
+) -> Figure:
+    """Mean and spread of sweep metrics against ``x``, one line per value of ``line``.
+
+    ``summary`` is the output of :func:`distswarm.experiments.summarize`;
+    panels whose columns are missing are skipped.
+    """
+    panels = [p for p in panels if f"{p[0]}_frac" in summary or f"{p[0]}_mean" in summary]
+    cols = 3 if len(panels) > 4 else 2
+    rows = int(np.ceil(len(panels) / cols))
+    fig = Figure(figsize=(5.0 * cols, 3.6 * rows), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    groups = [(None, summary)] if line is None else list(summary.groupby(line, sort=True))
+    for ax, (stem, label, kind) in zip(axes, panels, strict=False):
+        for k, (val, df) in enumerate(groups):
+            df = df.sort_values(x)
+            xs = df[x].to_numpy(dtype=float)
+            lab = None if val is None else f"{line} = {val}"
+            c = f"C{k % 10}"
+            if kind == "frac":
+                ax.plot(xs, df[f"{stem}_frac"].to_numpy(dtype=float), "o-", color=c, label=lab)
+                ax.set_ylim(-0.03, 1.03)
+            elif kind == "spread":
+                m = df[f"{stem}_mean"].to_numpy(dtype=float)
+                sd = df[f"{stem}_std"].to_numpy(dtype=float)
+                ax.plot(xs, m, "o-", color=c, label=lab)
+                ax.fill_between(xs, m - sd, m + sd, color=c, alpha=0.15)
+            else:
+                ax.plot(xs, df[f"{stem}_median"].to_numpy(dtype=float), "o-", color=c, label=lab)
+                ax.fill_between(
+                    xs,
+                    df[f"{stem}_p25"].to_numpy(dtype=float),
+                    df[f"{stem}_p75"].to_numpy(dtype=float),
+                    color=c,
+                    alpha=0.15,
+                )
+        ax.set_xlabel(x)
+        ax.set_title(label, fontsize=9)
+    for ax in axes[len(panels) :]:
+        ax.set_visible(False)
+    if line is not None:
+        axes[0].legend(fontsize=7)
+    if title:
+        fig.suptitle(title, fontsize=10)
     return fig

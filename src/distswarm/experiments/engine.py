@@ -1,0 +1,279 @@
+"""Run a sweep: serially, on a Dask ``LocalCluster``, or on a running scheduler.
+
+Rows stream to disk in batches (:class:`~distswarm.experiments.store.ResultStore`);
+only a bounded window of tasks is in flight, and nothing keeps trajectories.
+Every task is a pure function of its parameters and seed, so the three modes
+give the same table.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import os
+import time
+import traceback
+import uuid
+from collections.abc import Callable
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+
+import pandas as pd
+
+from .._validate import check_int, check_positive
+from .._version import __version__
+from ..errors import EngineError, ParameterError
+from .spec import SweepSpec, Task
+from .store import ResultStore
+from .tasks import TASKS
+
+__all__ = ["SweepOutcome", "execute_task", "resume", "sweep"]
+
+MODES = ("serial", "local", "scheduler")
+
+
+@dataclass
+class SweepOutcome:
+    """What a sweep call did."""
+
+    out: Path
+    table: pd.DataFrame | None  #: the final table (None if interrupted)
+    total: int  #: tasks in the spec
+    ran: int  #: tasks run by this call
+    skipped: int  #: tasks already done before this call
+    failed: int  #: tasks of this call that raised
+    elapsed_s: float
+    interrupted: bool = False
+
+
+def _base_row(task: Task, swept: list[str]) -> dict:
+    return {
+        "task_id": task.task_id,
+        "point": task.point,
+        "replica": task.replica,
+        "seed": task.seed,
+        **{k: task.params[k] for k in swept},
+        "error": None,
+    }
+
+
+def _error_row(task: Task, swept: list[str], err: BaseException) -> dict:
+    where = ""
+    tb = traceback.extract_tb(err.__traceback__)
+    if tb:
+        where = f" ({Path(tb[-1].filename).name}:{tb[-1].lineno})"
+    return {
+        **_base_row(task, swept),
+        "status": "error",
+        "error": f"{type(err).__name__}: {err}{where}",
+    }
+
+
+def execute_task(kind: str, task: Task, swept: list[str]) -> dict:
+    """Run one task and return its row; an exception becomes a row with ``status='error'``."""
+    try:
+        return {**_base_row(task, swept), **TASKS[kind].func(task.params, task.seed)}
+    except Exception as err:  # recorded with its seed, never fatal to the sweep
+        return _error_row(task, swept, err)
+
+
+class _Flusher:
+    def __init__(self, store: ResultStore, batch_size: int, flush_s: float):
+        self.store, self.batch_size, self.flush_s = store, batch_size, flush_s
+        self.rows: list[dict] = []
+        self.last = time.monotonic()
+        self.failed = 0
+
+    def add(self, row: dict):
+        self.rows.append(row)
+        self.failed += row.get("status") == "error"
+        if len(self.rows) >= self.batch_size or time.monotonic() - self.last >= self.flush_s:
+            self.flush()
+
+    def flush(self):
+        self.store.write_part(self.rows)
+        self.rows = []
+        self.last = time.monotonic()
+
+
+def _connect(mode: str, scheduler: str | None, workers: int | None, timeout: float):
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError as err:  # pragma: no cover - a declared dependency
+        raise EngineError(f"dask.distributed is needed for mode={mode!r}: {err}") from None
+    if mode == "local":
+        n = workers or os.cpu_count() or 1
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
+        return Client(cluster), cluster
+    try:
+        client = Client(scheduler, timeout=timeout)
+    except (OSError, TimeoutError, ValueError) as err:
+        raise EngineError(
+            f"could not connect to the Dask scheduler at {scheduler!r} within {timeout:g} s: {err}"
+        ) from None
+    return client, None
+
+
+def sweep(
+    spec: SweepSpec,
+    out,
+    *,
+    mode: str = "local",
+    scheduler: str | None = None,
+    workers: int | None = None,
+    batch_size: int = 50,
+    flush_seconds: float = 10.0,
+    csv: bool = False,
+    connect_timeout: float = 10.0,
+    progress: Callable[[int, int, int], None] | None = None,
+) -> SweepOutcome:
+    """Run every task of ``spec`` that ``out`` does not hold yet.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    out : path
+        Sweep folder. A folder holding another spec is refused; one holding
+        this spec is resumed (only the missing tasks run).
+    mode : {"local", "serial", "scheduler"}, keyword-only
+        ``"local"``: a :class:`dask.distributed.LocalCluster` of ``workers``
+        single-threaded processes (default: one per core). ``"scheduler"``: the
+        running Dask scheduler at ``scheduler`` (``tcp://HOST:PORT``).
+        ``"serial"``: in this process, for debugging.
+    scheduler : str, optional
+        Address for ``mode="scheduler"``; giving it implies that mode.
+    workers : int, optional
+        LocalCluster size.
+    batch_size, flush_seconds
+        Rows are written in a part file every ``batch_size`` rows or
+        ``flush_seconds``, whichever comes first.
+    csv : bool
+        Also write ``results.csv``.
+    connect_timeout : float
+        Seconds to wait for a scheduler before failing.
+    progress : callable, optional
+        ``progress(done, failed, total)`` after each task.
+
+    Returns
+    -------
+    SweepOutcome
+        With the final table (``results.parquet``), or ``interrupted=True``
+        after Ctrl-C (the rows so far are on disk; call again to resume).
+    """
+    if scheduler is not None:
+        mode = "scheduler"
+    if mode not in MODES:
+        raise ParameterError(f"mode must be one of {MODES}, got mode={mode!r}")
+    if mode == "scheduler" and not scheduler:
+        raise ParameterError("mode='scheduler' needs a scheduler address (tcp://HOST:PORT)")
+    if workers is not None:
+        workers = check_int("workers", workers, minimum=1)
+    batch_size = check_int("batch_size", batch_size, minimum=1)
+    flush_seconds = check_positive("flush_seconds", flush_seconds)
+    connect_timeout = check_positive("connect_timeout", connect_timeout)
+
+    store = ResultStore(out, spec)
+    tasks = spec.tasks()
+    done = store.done_ids()
+    todo = [t for t in tasks if t.task_id not in done]
+    skipped = len(tasks) - len(todo)
+    flusher = _Flusher(store, batch_size, flush_seconds)
+    swept = spec.swept
+    t0 = time.perf_counter()
+    started = datetime.now(UTC).isoformat(timespec="seconds")
+    ran = 0
+    interrupted = False
+    n_workers = 1
+
+    def finished(row):
+        nonlocal ran
+        flusher.add(row)
+        ran += 1
+        if progress is not None:
+            progress(skipped + ran, flusher.failed, len(tasks))
+
+    client = cluster = None
+    try:
+        if mode == "serial" or not todo:
+            for t in todo:
+                finished(execute_task(spec.task, t, swept))
+        else:
+            from dask.distributed import as_completed
+
+            client, cluster = _connect(mode, scheduler, workers, connect_timeout)
+            n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+            window = max(16, 4 * n_workers)
+            token = uuid.uuid4().hex[:8]
+            pending = iter(todo)
+
+            by_key = {}
+
+            def submit(t):
+                fut = client.submit(
+                    execute_task,
+                    spec.task,
+                    t,
+                    swept,
+                    pure=False,
+                    key=f"distswarm-{token}-{t.task_id}",
+                )
+                by_key[fut.key] = t
+                return fut
+
+            futures = as_completed([submit(t) for t in itertools.islice(pending, window)])
+            for fut in futures:
+                t = by_key.pop(fut.key)
+                try:
+                    row = fut.result()
+                except Exception as err:  # e.g. KilledWorker after repeated worker deaths
+                    row = _error_row(t, swept, err)
+                finished(row)
+                nxt = next(pending, None)
+                if nxt is not None:
+                    futures.add(submit(nxt))
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        flusher.flush()
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+        store.log_session(
+            {
+                "started": started,
+                "elapsed_s": round(time.perf_counter() - t0, 3),
+                "mode": mode,
+                "scheduler": scheduler,
+                "workers": n_workers if mode != "serial" else 1,
+                "ran": ran,
+                "failed": flusher.failed,
+                "skipped": skipped,
+                "interrupted": interrupted,
+                "version": __version__,
+            }
+        )
+    table = None if interrupted else store.finalize(csv=csv)
+    return SweepOutcome(
+        store.out,
+        table,
+        len(tasks),
+        ran,
+        skipped,
+        flusher.failed,
+        time.perf_counter() - t0,
+        interrupted,
+    )
+
+
+def resume(out, **kwargs) -> SweepOutcome:
+    """Resume the sweep in folder ``out`` with the spec stored there."""
+    store = ResultStore.open(out)
+    return sweep(store.spec, out, **kwargs)

@@ -1,0 +1,137 @@
+"""On-disk results of a sweep: atomic part files, resumable, never mixed.
+
+Layout of a sweep folder::
+
+    spec.json            the spec (a different spec is refused)
+    parts/part-*.parquet rows as they arrived, each file written atomically
+    results.parquet      the final table, one row per task, in spec order
+    results.csv          the same, on request
+    sweep.json           a log of the sessions that ran (mode, workers, times)
+
+A killed client loses at most the rows it had not flushed yet; a resumed sweep
+reruns exactly those tasks.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import uuid
+from pathlib import Path
+
+import pandas as pd
+
+from .._io import atomic_write, write_json, write_text
+from ..errors import ParameterError
+from .spec import SweepSpec
+from .tasks import TASKS
+
+__all__ = ["ResultStore", "table_schema"]
+
+_PANDAS_TYPES = {int: "Int64", float: "Float64", str: "string", bool: "boolean"}
+
+
+def table_schema(spec: SweepSpec) -> dict[str, str]:
+    """Column name to pandas (nullable) dtype of a sweep's table."""
+    kind = TASKS[spec.task]
+    cols = {"task_id": "string", "point": "Int64", "replica": "Int64", "seed": "Int64"}
+    for name in spec.swept:
+        cols[name] = _PANDAS_TYPES[kind.types[name]]
+    cols["error"] = "string"
+    for name in kind.columns:
+        cols[name] = kind.schema[name]
+    return cols
+
+
+class ResultStore:
+    """The folder of one sweep.
+
+    Parameters
+    ----------
+    out : path
+        Folder; created if missing. If it already holds a ``spec.json`` that
+        differs from ``spec``, :class:`ParameterError` is raised and nothing is
+        written.
+    spec : SweepSpec
+    """
+
+    def __init__(self, out, spec: SweepSpec):
+        self.out = Path(out)
+        self.spec = spec
+        self.parts = self.out / "parts"
+        self.schema = table_schema(spec)
+        spec_path = self.out / "spec.json"
+        if spec_path.exists():
+            try:
+                old = SweepSpec.from_dict(json.loads(spec_path.read_text()), source=str(spec_path))
+            except (ValueError, TypeError) as err:
+                raise ParameterError(f"{spec_path} is not a readable sweep spec: {err}") from None
+            if old.canonical_json() != spec.canonical_json():
+                raise ParameterError(
+                    f"output folder {self.out} holds results of a different spec "
+                    f"(name {old.name!r}, task {old.task!r}, {len(old.tasks())} tasks); refusing "
+                    "to mix results: use another --out, or --resume that folder"
+                )
+        else:
+            self.out.mkdir(parents=True, exist_ok=True)
+            write_json(spec_path, spec.as_dict())
+        self.parts.mkdir(exist_ok=True)
+
+    @classmethod
+    def open(cls, out) -> ResultStore:
+        """Open an existing sweep folder with the spec it holds (for resuming)."""
+        path = Path(out) / "spec.json"
+        if not path.is_file():
+            raise ParameterError(f"{out} is not a sweep folder: no spec.json")
+        spec = SweepSpec.from_dict(json.loads(path.read_text()), source=str(path))
+        return cls(out, spec)
+
+    def part_files(self) -> list[Path]:
+        return sorted(p for p in self.parts.glob("part-*.parquet"))
+
+    def frame(self, rows: list[dict]) -> pd.DataFrame:
+        df = pd.DataFrame.from_records(rows, columns=list(self.schema))
+        return df.astype(self.schema)
+
+    def write_part(self, rows: list[dict]) -> Path | None:
+        """Write rows as one new part file, atomically."""
+        if not rows:
+            return None
+        name = f"part-{time.time_ns():020d}-{os.getpid()}-{uuid.uuid4().hex[:6]}.parquet"
+        df = self.frame(rows)
+        return atomic_write(self.parts / name, lambda tmp: df.to_parquet(tmp, index=False))
+
+    def read_parts(self) -> pd.DataFrame:
+        files = self.part_files()
+        if not files:
+            return self.frame([])
+        df = pd.concat([pd.read_parquet(f) for f in files], ignore_index=True)
+        return df.astype(self.schema)
+
+    def done_ids(self) -> set[str]:
+        """Task ids that already have a row."""
+        return set(self.read_parts()["task_id"].tolist())
+
+    def finalize(self, *, csv: bool = False) -> pd.DataFrame:
+        """Merge the parts into ``results.parquet``: one row per task, in spec order.
+
+        Rows of tasks that are not (or no longer) in the spec are dropped, and a
+        task with two rows (it can happen if a client died between writing a part
+        and noting it) keeps the first.
+        """
+        df = self.read_parts().drop_duplicates("task_id", keep="first")
+        order = {t.task_id: k for k, t in enumerate(self.spec.tasks())}
+        df = df[df["task_id"].isin(order)]
+        df = df.assign(_o=df["task_id"].map(order)).sort_values("_o").drop(columns="_o")
+        df = df.reset_index(drop=True)
+        atomic_write(self.out / "results.parquet", lambda tmp: df.to_parquet(tmp, index=False))
+        if csv:
+            write_text(self.out / "results.csv", df.to_csv(index=False))
+        return df
+
+    def log_session(self, entry: dict) -> None:
+        path = self.out / "sweep.json"
+        log = json.loads(path.read_text()) if path.exists() else []
+        log.append(entry)
+        write_json(path, log)

@@ -1,0 +1,28 @@
+"""Built-in studies: sweep specs shipped with the package."""
+
+from __future__ import annotations
+
+from importlib import resources
+
+from ..errors import ParameterError
+from .spec import SweepSpec, load_spec
+
+__all__ = ["STUDIES", "study_path", "study_spec"]
+
+#: study name -> (spec file in distswarm/studies, x axis, line parameter)
+STUDIES = {
+    "aggregation": ("aggregation.toml", "s_over_r", "n"),
+}
+
+
+def study_path(name: str):
+    """Path of a built-in study's TOML spec."""
+    if name not in STUDIES:
+        raise ParameterError(f"unknown study {name!r}; known: {', '.join(STUDIES)}")
+    return resources.files("distswarm").joinpath("studies", STUDIES[name][0])
+
+
+def study_spec(name: str) -> SweepSpec:
+    """The :class:`SweepSpec` of a built-in study."""
+    with resources.as_file(study_path(name)) as p:
+        return load_spec(p)

@@ -1,0 +1,422 @@
+"""Monte Carlo sweeps: specs, seeds, the store, serial / LocalCluster / scheduler modes."""
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import distswarm as ds
+from distswarm.experiments import (
+    ResultStore,
+    SweepSpec,
+    execute_task,
+    load_spec,
+    resume,
+    study_spec,
+    summarize,
+    sweep,
+    task_seed,
+)
+from distswarm.experiments.tasks import TASKS
+
+SMALL = dict(
+    task="aggregation",
+    grid={"s_over_r": [1.2, 1.5], "n": [6, 8]},
+    replicas=3,
+    seed=11,
+    fixed={"t_final": 60.0},
+)
+# tasks that take a few tenths of a second each, for the interruption tests
+SLOW = dict(
+    task="aggregation",
+    grid={"s_over_r": [1.2, 1.4], "n": [30]},
+    replicas=14,
+    seed=5,
+    fixed={"tol": 1e-6},
+)
+
+
+def spec_file(tmp_path, d, name="spec.toml"):
+    lines = [f'task = "{d["task"]}"', f"replicas = {d['replicas']}", f"seed = {d['seed']}"]
+    for section in ("fixed", "grid"):
+        if d.get(section):
+            lines.append(f"[{section}]")
+            lines += [f"{k} = {json.dumps(v)}" for k, v in d[section].items()]
+    p = tmp_path / name
+    p.write_text("\n".join(lines) + "\n")
+    return p
+
+
+def cli(*args, **kw):
+    return subprocess.Popen(
+        [sys.executable, "-m", "distswarm", *map(str, args)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kw,
+    )
+
+
+@pytest.fixture(scope="module")
+def serial_small(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial")
+    return sweep(SweepSpec(**SMALL), out, mode="serial").table
+
+
+@pytest.fixture(scope="module")
+def serial_slow(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial_slow")
+    return sweep(SweepSpec(**SLOW), out, mode="serial").table
+
+
+# -- specs and seeds -------------------------------------------------------------
+
+
+def test_spec_expansion_and_table(serial_small):
+    spec = SweepSpec(**SMALL)
+    tasks = spec.tasks()
+    assert len(tasks) == 12 == len(serial_small)
+    assert [t.params["s_over_r"] for t in tasks[::3]] == [1.2, 1.2, 1.5, 1.5]
+    assert [t.params["n"] for t in tasks[::3]] == [6, 8, 6, 8]
+    assert all(t.params["t_final"] == 60.0 and t.params["method"] == "discrete" for t in tasks)
+    assert list(serial_small["task_id"]) == [t.task_id for t in tasks]
+    assert list(serial_small["seed"]) == [t.seed for t in tasks]
+    assert serial_small["task_id"].is_unique
+    assert set(serial_small["status"]) <= {"converged", "final_time"}
+
+
+def test_explicit_points_are_appended():
+    spec = SweepSpec(
+        task="aggregation", grid={"n": [6, 7]}, points=[{"n": 9, "s_over_r": 1.4}], replicas=1
+    )
+    pts = spec.grid_points()
+    assert pts == [{"n": 6}, {"n": 7}, {"n": 9, "s_over_r": 1.4}]
+    assert spec.swept == ["n", "s_over_r"]
+    assert spec.tasks()[2].params["s_over_r"] == 1.4 and spec.tasks()[0].params["s_over_r"] == 1.2
+
+
+def test_seeds_follow_seedsequence_spawn():
+    # SeedSequence(root, spawn_key=(a, b)) is what SeedSequence(root).spawn yields at a, then b
+    root = np.random.SeedSequence(7)
+    child = root.spawn(3)[2].spawn(5)[4]
+    np.testing.assert_array_equal(
+        np.random.SeedSequence(7, spawn_key=(2, 4)).generate_state(4), child.generate_state(4)
+    )
+    expected = int(child.generate_state(1, np.uint64)[0] >> np.uint64(1))
+    assert task_seed(7, 2, 4) == expected
+
+
+def test_adding_replicas_or_points_keeps_existing_seeds():
+    base = SweepSpec(**SMALL)
+    more = SweepSpec(
+        **{**SMALL, "replicas": 5, "grid": {"s_over_r": [1.1, 1.2, 1.5], "n": [6, 8, 10]}}
+    )
+    old = {t.task_id: t.seed for t in base.tasks()}
+    new = {t.task_id: t.seed for t in more.tasks()}
+    assert old.items() <= new.items()
+    assert len(set(new.values())) == len(new)  # all distinct
+    other_root = SweepSpec(**{**SMALL, "seed": 12})
+    assert not set(old.values()) & {t.seed for t in other_root.tasks()}
+
+
+def test_task_replays_from_its_seed(serial_small):
+    row = serial_small.iloc[4]
+    x0 = ds.random_connected(
+        int(row["n"]), r=1.0, s=float(row["s_over_r"]), rng=np.random.default_rng(int(row["seed"]))
+    )
+    res = ds.simulate(
+        ds.Aggregation(r=1.0, s=float(row["s_over_r"])),
+        x0,
+        method="discrete",
+        dt=0.05,
+        t_final=60.0,
+        tol=1e-5,
+    )
+    assert res.final_edges.shape[0] == row["edges"]
+    assert res.potential[-1] == pytest.approx(row["final_potential"], rel=1e-12, abs=1e-15)
+    assert bool(res.connected.all()) == row["connected_kept"]
+
+
+@pytest.mark.parametrize(
+    "d, match",
+    [
+        (
+            dict(task="aggregation", grid={"sover": [1.2]}),
+            r"unknown parameter\(s\) sover for task 'aggregation'; valid: n, r, s_over_r",
+        ),
+        (dict(task="flocking"), r"unknown task 'flocking'; known: aggregation"),
+        (dict(task="aggregation", grid={"n": []}), r"grid.n must be a non-empty list"),
+        (dict(task="aggregation", grid={"n": 6}), r"grid.n must be a non-empty list, got n=6"),
+        (dict(task="aggregation"), r"empty grid"),
+        (dict(task="aggregation", grid={"n": ["six"]}), r"n must be int, got n='six'"),
+        (
+            dict(task="aggregation", grid={"n": [6]}, replicas=0),
+            r"replicas must be an integer >= 1",
+        ),
+        (dict(task="aggregation", grid={"n": [6, 6]}), r"appears twice"),
+        (dict(task="aggregation", grid={"n": [6]}, fixed={"n": 7}), r"both in grid and fixed"),
+    ],
+)
+def test_spec_bad_input(d, match):
+    with pytest.raises(ds.ParameterError, match=match):
+        SweepSpec(**d)
+
+
+def test_spec_file_unknown_top_key(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text('task = "aggregation"\nreplica = 3\n[grid]\nn = [6]\n')
+    with pytest.raises(ds.ParameterError, match=r"unknown key\(s\) replica; known: .*replicas"):
+        load_spec(p)
+
+
+def test_builtin_study_spec():
+    spec = study_spec("aggregation")
+    assert spec.replicas >= 200
+    assert spec.grid["n"] == [6, 12, 25, 50, 100]
+    assert min(spec.grid["s_over_r"]) == 1.1 and max(spec.grid["s_over_r"]) == 1.6
+
+
+# -- the store -------------------------------------------------------------------
+
+
+def test_task_error_is_recorded_and_sweep_goes_on(tmp_path):
+    spec = SweepSpec(task="aggregation", grid={"method": ["discrete", "rk4"]}, replicas=2)
+    out = sweep(spec, tmp_path / "e", mode="serial")
+    t = out.table
+    assert out.failed == 2 and len(t) == 4
+    bad = t[t["method"] == "rk4"]
+    assert (bad["status"] == "error").all()
+    assert bad["error"].str.contains("ParameterError: method must be one of").all()
+    assert bad["seed"].notna().all() and bad["edges"].isna().all()
+    assert (t[t["method"] == "discrete"]["status"] != "error").all()
+
+
+def test_folder_with_another_spec_is_refused(tmp_path, serial_small):
+    sweep(SweepSpec(**SMALL), tmp_path / "a", mode="serial")
+    with pytest.raises(ds.ParameterError, match="holds results of a different spec"):
+        sweep(SweepSpec(**{**SMALL, "replicas": 4}), tmp_path / "a", mode="serial")
+
+
+def test_duplicate_rows_are_dropped_and_order_restored(tmp_path, serial_small):
+    spec = SweepSpec(**SMALL)
+    store = ResultStore(tmp_path / "d", spec)
+    rows = serial_small.to_dict("records")
+    store.write_part(rows[6:][::-1])
+    store.write_part(rows[:8])  # rows 6, 7 twice
+    (store.parts / ".part-x.parquet.tmp").write_bytes(b"half-written")  # ignored
+    table = store.finalize()
+    pd.testing.assert_frame_equal(table, serial_small)
+
+
+def test_keyboard_interrupt_then_resume(tmp_path, serial_small):
+    spec = SweepSpec(**SMALL)
+    calls = []
+
+    def progress(done, failed, total):
+        calls.append(done)
+        if len(calls) == 5:
+            raise KeyboardInterrupt
+
+    first = sweep(spec, tmp_path / "k", mode="serial", batch_size=100, progress=progress)
+    assert first.interrupted and first.table is None and first.ran == 5
+    assert len(ResultStore(tmp_path / "k", spec).done_ids()) == 5  # flushed on the way out
+    second = resume(tmp_path / "k", mode="serial")
+    assert second.skipped == 5 and second.ran == 7
+    pd.testing.assert_frame_equal(second.table, serial_small)
+    log = json.loads((tmp_path / "k" / "sweep.json").read_text())
+    assert [e["interrupted"] for e in log] == [True, False]
+
+
+def _wait_for_parts(folder: Path, k: int, proc, timeout=120):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        if len(list((folder / "parts").glob("part-*.parquet"))) >= k:
+            return
+        if proc.poll() is not None:
+            raise AssertionError(f"sweep ended early: {proc.communicate()}")
+        time.sleep(0.05)
+    raise AssertionError("no progress")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
+def test_killed_client_then_resume(tmp_path, serial_slow, sig):
+    spec = spec_file(tmp_path, SLOW)
+    out = tmp_path / "run"
+    proc = cli("sweep", spec, "--out", out, "--serial", "--batch-size", 1)
+    _wait_for_parts(out, 3, proc)
+    proc.send_signal(sig)
+    proc.communicate(timeout=60)
+    if sig == signal.SIGINT:
+        assert proc.returncode == 130
+    done = ResultStore.open(out).done_ids()
+    assert 3 <= len(done) < len(serial_slow)
+    proc = cli("sweep", "--resume", out, "--serial")
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 0, stderr
+    assert f"{len(done)} already done" in stdout
+    table = pd.read_parquet(out / "results.parquet").astype(serial_slow.dtypes.to_dict())
+    assert table["task_id"].is_unique and len(table) == len(serial_slow)
+    pd.testing.assert_frame_equal(table, serial_slow)
+
+
+# -- Dask ------------------------------------------------------------------------
+
+
+def test_local_cluster_equals_serial(tmp_path, serial_small):
+    out = sweep(SweepSpec(**SMALL), tmp_path / "local", mode="local", workers=2, batch_size=4)
+    assert out.ran == 12 and out.failed == 0
+    pd.testing.assert_frame_equal(out.table, serial_small)
+    assert json.loads((tmp_path / "local" / "sweep.json").read_text())[0]["workers"] == 2
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def dask_cluster():
+    """A real `dask scheduler` and two `dask worker` processes (no nanny) on 127.0.0.1."""
+    from dask.distributed import Client
+
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    procs = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "distributed.cli.dask_scheduler",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                str(port),
+                "--no-dashboard",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            env=env,
+        )
+    ]
+    try:
+        workers = [
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "distributed.cli.dask_worker",
+                    addr,
+                    "--nthreads",
+                    "1",
+                    "--no-nanny",
+                    "--no-dashboard",
+                    "--host",
+                    "127.0.0.1",
+                ],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                env=env,
+            )
+            for _ in range(2)
+        ]
+        procs += workers
+        with Client(addr, timeout=30) as c:
+            c.wait_for_workers(2, timeout=60)
+        yield addr, workers
+    finally:
+        for p in procs:
+            p.kill()
+            p.wait()
+
+
+def test_scheduler_mode_survives_a_killed_worker(tmp_path, serial_slow, dask_cluster):
+    addr, workers = dask_cluster
+    out = tmp_path / "sched"
+    proc = cli(
+        "sweep", spec_file(tmp_path, SLOW), "--out", out, "--scheduler", addr, "--batch-size", 1
+    )
+    _wait_for_parts(out, 4, proc)
+    workers[0].kill()  # mid-run: its tasks are rescheduled on the other worker
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 0, stderr
+    assert "0 failed" in stdout and "[scheduler]" in stdout
+    assert workers[0].poll() is not None and workers[1].poll() is None
+    table = pd.read_parquet(out / "results.parquet").astype(serial_slow.dtypes.to_dict())
+    assert table["task_id"].is_unique and len(table) == len(serial_slow)  # each task once
+    pd.testing.assert_frame_equal(table, serial_slow)  # row for row
+
+
+def test_scheduler_mode_equals_serial(tmp_path, serial_small, dask_cluster):
+    addr, _ = dask_cluster
+    out = sweep(SweepSpec(**SMALL), tmp_path / "s2", scheduler=addr)
+    pd.testing.assert_frame_equal(out.table, serial_small)
+
+
+def test_unreachable_scheduler_fails_fast(tmp_path):
+    port = _free_port()
+    t0 = time.time()
+    with pytest.raises(ds.DistswarmError, match=f"tcp://127.0.0.1:{port}"):
+        sweep(
+            SweepSpec(**SMALL),
+            tmp_path / "u",
+            scheduler=f"tcp://127.0.0.1:{port}",
+            connect_timeout=1.0,
+        )
+    assert time.time() - t0 < 30
+
+
+def test_cli_sweep_errors(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('task = "aggregation"\n[grid]\nsover = [1.2]\n')
+    proc = cli("sweep", bad, "--out", tmp_path / "o")
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2 and "valid: n, r, s_over_r" in err and "Traceback" not in err
+    proc = cli("sweep", "--resume", tmp_path / "nothing")
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2 and "not a sweep folder" in err
+
+
+def test_cli_sweep_writes_summary_and_figure(tmp_path, serial_small):
+    out = tmp_path / "c"
+    proc = cli("sweep", spec_file(tmp_path, SMALL), "--out", out, "--serial", "--csv")
+    _, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 0, stderr
+    csv = pd.read_csv(out / "results.csv")
+    assert list(csv["task_id"]) == list(serial_small["task_id"])
+    summary = pd.read_csv(out / "summary.csv")
+    assert len(summary) == 4 and (out / "summary.png").stat().st_size > 1000
+
+
+# -- analysis --------------------------------------------------------------------
+
+
+def test_summarize_against_hand_computation(serial_small):
+    s = summarize(serial_small, ["s_over_r", "n"], TASKS["aggregation"].schema)
+    assert len(s) == 4 and (s["tasks"] == 3).all() and (s["errors"] == 0).all()
+    for _, row in s.iterrows():
+        grp = serial_small[
+            (serial_small["s_over_r"] == row["s_over_r"]) & (serial_small["n"] == row["n"])
+        ]
+        pot = grp["final_potential"].to_numpy(dtype=float)
+        assert row["final_potential_mean"] == pytest.approx(pot.mean())
+        assert row["final_potential_std"] == pytest.approx(pot.std(ddof=1))
+        assert row["final_potential_median"] == pytest.approx(np.median(pot))
+        assert row["connected_kept_frac"] == pytest.approx(
+            grp["connected_kept"].astype(float).mean()
+        )
+
+
+def test_execute_task_is_pure():
+    spec = SweepSpec(**SMALL)
+    t = spec.tasks()[3]
+    assert execute_task("aggregation", t, spec.swept) == execute_task("aggregation", t, spec.swept)
