@@ -86,7 +86,7 @@ def test_spec_expansion_and_table(serial_small):
     assert len(tasks) == 12 == len(serial_small)
     assert [t.params["s_over_r"] for t in tasks[::3]] == [1.2, 1.2, 1.5, 1.5]
     assert [t.params["n"] for t in tasks[::3]] == [6, 8, 6, 8]
-    assert all(t.params["t_final"] == 60.0 and t.params["method"] == "discrete" for t in tasks)
+    assert all(t.params["t_final"] == 60.0 and t.params["method"] == "continuous" for t in tasks)
     assert list(serial_small["task_id"]) == [t.task_id for t in tasks]
     assert list(serial_small["seed"]) == [t.seed for t in tasks]
     assert serial_small["task_id"].is_unique
@@ -135,8 +135,6 @@ def test_task_replays_from_its_seed(serial_small):
     res = ds.simulate(
         ds.Aggregation(r=1.0, s=float(row["s_over_r"])),
         x0,
-        method="discrete",
-        dt=0.05,
         t_final=60.0,
         tol=1e-5,
     )

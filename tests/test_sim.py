@@ -215,6 +215,7 @@ def test_collision_event_at_closed_form_time(method):
         ([[0, 0], [1, 0]], dict(dt=-0.1), ds.ParameterError, r"dt must be > 0, got dt=-0.1"),
         ([[0, 0], [1, 0]], dict(tol=0), ds.ParameterError, r"tol must be > 0, got tol=0.0"),
         ([[0, 0], [1, 0]], dict(method="rk4"), ds.ParameterError, r"method must be one of"),
+        ([[0, 0], [1, 0]], dict(solver="euler"), ds.ParameterError, r"solver must be one of"),
         ([[0, 0, 1], [1, 0, 1]], {}, ds.ParameterError, r"shape \(n, 2\).*x\.T"),
         ([[0, 0]], {}, ds.ParameterError, r"at least 2 agents, got n=1"),
         ([[0, 0], [np.inf, 0]], {}, ds.ParameterError, r"x0\[1, 0\]=inf"),
@@ -245,3 +246,20 @@ def test_max_events_guard(agg):
         assert res.status is Status.MAX_EVENTS
         assert "more than 3 topology switches" in res.message
         assert 3 < len(res.events_of("edge_born")) + len(res.events_of("edge_lost")) < 20
+
+
+def test_discrete_step_size_warning():
+    """Euler with dt >= 1/max degree: warned once, and recorded (found in the study)."""
+    agg = ds.Aggregation(r=1.0, s=1.6)
+    x0 = ds.random_connected(50, r=1.0, s=1.6, rng=np.random.default_rng(0))
+    with pytest.warns(ds.StepSizeWarning, match=r"dt=0.05 >= 1/max degree"):
+        res = ds.simulate(agg, x0, method="discrete", dt=0.05, t_final=2.0)
+    assert len(res.events_of("step_size")) == 1
+    deg = np.bincount(ds.proximity_graph(x0, 1.6).edges.ravel()).max()
+    small = 0.5 / deg
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ds.StepSizeWarning)
+        res = ds.simulate(agg, x0, method="discrete", dt=small, t_final=small * 3)
+    assert not res.events_of("step_size")

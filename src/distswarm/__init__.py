@@ -38,6 +38,7 @@ from .sim import (
     EventKind,
     SimulationResult,
     Status,
+    StepSizeWarning,
     load,
     simulate,
 )
@@ -57,6 +58,7 @@ __all__ = [
     "SimulationError",
     "SimulationResult",
     "Status",
+    "StepSizeWarning",
     "__version__",
     "algebraic_connectivity",
     "as_positions",

@@ -130,3 +130,30 @@ def check_rng(rng) -> np.random.Generator:
             f"got {type(rng).__name__}"
         )
     return rng
+
+
+def check_type(name: str, value, want: type) -> None:
+    """Check a value read from a file against ``int``, ``float``, ``str`` or ``bool``.
+
+    Booleans are not numbers here, and an ``int`` is accepted for a ``float``.
+    """
+    is_bool = isinstance(value, bool)
+    ok = is_bool if want is bool else isinstance(value, want) and not is_bool
+    if want is float and isinstance(value, int) and not is_bool:
+        ok = True
+    if not ok:
+        raise ParameterError(f"{name} must be {want.__name__}, got {name}={value!r}")
+
+
+def read_toml(path, *, what: str = "file") -> dict:
+    """Parse a TOML file; a missing or malformed file is a :class:`ParameterError`."""
+    import tomllib
+    from pathlib import Path
+
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"{what} not found: {path}")
+    try:
+        return tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as err:
+        raise ParameterError(f"{what} {path} is not valid TOML: {err}") from None

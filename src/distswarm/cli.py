@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import tomllib
 from dataclasses import replace
 from pathlib import Path
 
@@ -46,13 +45,9 @@ def _progress_bar(total: float, desc: str, unit: str = "time"):
 
 
 def _load_config(path: str) -> dict:
-    p = Path(path)
-    if not p.is_file():
-        raise ParameterError(f"config file not found: {path}")
-    try:
-        cfg = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as err:
-        raise ParameterError(f"config {path} is not valid TOML: {err}") from None
+    from ._validate import check_type, read_toml
+
+    cfg = read_toml(path, what="config file")
     cfg = cfg.get("aggregation", cfg)
     unknown = sorted(set(cfg) - set(RUN_KEYS))
     if unknown:
@@ -60,12 +55,10 @@ def _load_config(path: str) -> dict:
             f"config {path}: unknown key(s) {', '.join(unknown)}; known: {', '.join(RUN_KEYS)}"
         )
     for k, v in cfg.items():
-        want = RUN_KEYS[k]
-        ok = isinstance(v, want) and not isinstance(v, bool)
-        if want is float and isinstance(v, int) and not isinstance(v, bool):
-            ok = True
-        if not ok:
-            raise ParameterError(f"config {path}: {k} must be {want.__name__}, got {k}={v!r}")
+        try:
+            check_type(k, v, RUN_KEYS[k])
+        except ParameterError as err:
+            raise ParameterError(f"config {path}: {err}") from None
     return cfg
 
 
@@ -245,17 +238,50 @@ def cmd_reproduce(args) -> int:
     return 1 if failed else 0
 
 
-def cmd_sweep(args) -> int:
-    from tqdm.auto import tqdm
-
+def _write_sweep_summary(spec, table, out: Path, figures: bool, title: str) -> bool:
+    """summary.csv (and summary.png) of a sweep table; False if nothing is swept."""
     from ._io import write_text
-    from .experiments import ResultStore, load_spec, study_spec, summarize, sweep
+    from .experiments import summarize
     from .experiments.studies import STUDIES
     from .experiments.tasks import TASKS
 
-    given = [a for a in (args.spec, args.study, args.resume) if a]
+    swept = spec.swept
+    if not swept or table.empty:
+        return False
+    if spec.name in STUDIES:
+        x, line = STUDIES[spec.name][1:]
+    else:
+        x, line = swept[0], (swept[1] if len(swept) > 1 else None)
+    summary = summarize(table, swept, TASKS[spec.task].schema)
+    write_text(out / "summary.csv", summary.to_csv(index=False))
+    if figures:
+        from .viz import plot_sweep_summary, save_figure
+
+        save_figure(plot_sweep_summary(summary, x=x, line=line, title=title), out / "summary.png")
+    return True
+
+
+def cmd_sweep(args) -> int:
+    from tqdm.auto import tqdm
+
+    from .experiments import ResultStore, load_spec, study_spec, sweep
+
+    given = [a for a in (args.spec, args.study, args.resume, args.report) if a]
     if len(given) != 1:
-        raise ParameterError("give exactly one of SPEC.toml, --study NAME or --resume DIR")
+        raise ParameterError(
+            "give exactly one of SPEC.toml, --study NAME, --resume DIR or --report DIR"
+        )
+    if args.report:
+        store = ResultStore.open(args.report)
+        table = store.finalize(csv=args.csv)
+        total = len(store.spec.tasks())
+        title = f"{store.spec.name}: {len(table)} of {total} tasks, root seed {store.spec.seed}"
+        wrote = _write_sweep_summary(store.spec, table, store.out, not args.no_figures, title)
+        print(
+            f"{len(table)} of {total} tasks done; wrote {store.out}/results.parquet"
+            + (", summary.csv" if wrote else "")
+        )
+        return 0
     if args.resume:
         store = ResultStore.open(args.resume)
         spec, out = store.spec, Path(args.resume)
@@ -304,28 +330,14 @@ def cmd_sweep(args) -> int:
             f"distswarm sweep --resume {out}"
         )
         return 130
-    swept = spec.swept
-    if args.study:
-        x, line = STUDIES[args.study][1:]
-    else:
-        x = swept[0] if swept else None
-        line = swept[1] if len(swept) > 1 else None
-    if swept:
-        summary = summarize(res.table, swept, TASKS[spec.task].schema)
-        write_text(out / "summary.csv", summary.to_csv(index=False))
-        if not args.no_figures and x is not None:
-            from .viz import plot_sweep_summary, save_figure
-
-            fig = plot_sweep_summary(
-                summary, x=x, line=line, title=f"{spec.name}: {total} tasks, root seed {spec.seed}"
-            )
-            save_figure(fig, out / "summary.png")
+    title = f"{spec.name}: {total} tasks, root seed {spec.seed}"
+    wrote = _write_sweep_summary(spec, res.table, out, not args.no_figures, title)
     print(
         f"{total} tasks: {res.skipped} already done, {res.ran} run now "
         f"({res.failed} failed) in {res.elapsed_s:.1f} s [{mode}]; "
         f"wrote {out}/results.parquet"
         + (", results.csv" if args.csv else "")
-        + (", summary.csv" if swept else "")
+        + (", summary.csv" if wrote else "")
     )
     return 0
 
@@ -380,6 +392,11 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("spec", nargs="?", help="TOML sweep spec")
     sw.add_argument("--study", help="a built-in study instead of a spec file (aggregation)")
     sw.add_argument("--resume", metavar="DIR", help="resume the sweep in DIR with its stored spec")
+    sw.add_argument(
+        "--report",
+        metavar="DIR",
+        help="write the table and summary of what DIR holds so far, run nothing",
+    )
     sw.add_argument("--out", help="sweep folder (results.parquet, parts/, spec.json)")
     sw.add_argument("--scheduler", metavar="ADDR", help="a running Dask scheduler, tcp://HOST:PORT")
     sw.add_argument(

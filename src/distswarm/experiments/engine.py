@@ -108,7 +108,7 @@ def _connect(mode: str, scheduler: str | None, workers: int | None, timeout: flo
             n_workers=n,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            dashboard_address=":0",
             silence_logs=logging.ERROR,
         )
         return Client(cluster), cluster

@@ -14,13 +14,12 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import tomllib
 from dataclasses import dataclass, field
 from numbers import Integral, Real
-from pathlib import Path
 
 import numpy as np
 
+from .._validate import read_toml
 from ..errors import ParameterError
 from .tasks import TASKS
 
@@ -214,11 +213,5 @@ class SweepSpec:
 
 def load_spec(path) -> SweepSpec:
     """Read a TOML sweep spec (see :class:`SweepSpec` for the keys)."""
-    p = Path(path)
-    if not p.is_file():
-        raise ParameterError(f"spec file not found: {path}")
-    try:
-        d = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as err:
-        raise ParameterError(f"spec {path} is not valid TOML: {err}") from None
+    d = read_toml(path, what="spec file")
     return SweepSpec.from_dict(d, source=str(path))

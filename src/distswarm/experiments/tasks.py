@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
+from .._validate import check_type
 
 __all__ = ["TASKS", "TaskKind", "aggregation_task"]
 
@@ -38,12 +38,8 @@ class TaskKind:
         return list(self.defaults)
 
     def check(self, name: str, value) -> None:
-        want = self.types[name]
-        ok = isinstance(value, want) and not isinstance(value, bool)
-        if want is float and isinstance(value, int) and not isinstance(value, bool):
-            ok = True
-        if not ok:
-            raise ParameterError(f"{name} must be {want.__name__}, got {name}={value!r}")
+        """Raise :class:`ParameterError` if ``value`` has the wrong type for ``name``."""
+        check_type(name, value, self.types[name])
 
 
 AGGREGATION_SCHEMA = {
@@ -120,7 +116,7 @@ TASKS: dict[str, TaskKind] = {
             "n": 12,
             "r": 1.0,
             "s_over_r": 1.2,
-            "method": "discrete",
+            "method": "continuous",
             "dt": 0.05,
             "t_final": 300.0,
             "tol": 1e-5,

@@ -1,7 +1,7 @@
 """Simulation: the runner, events and recorded results."""
 
 from .result import Event, EventKind, SimulationResult, Status, load
-from .runner import DisconnectedStartWarning, simulate
+from .runner import DisconnectedStartWarning, StepSizeWarning, simulate
 
 __all__ = [
     "DisconnectedStartWarning",
@@ -9,6 +9,7 @@ __all__ = [
     "EventKind",
     "SimulationResult",
     "Status",
+    "StepSizeWarning",
     "load",
     "simulate",
 ]

@@ -46,6 +46,7 @@ class EventKind(StrEnum):
     DISCONNECTED_START = "disconnected_start"
     COLLISION = "collision"
     FAILURE = "failure"
+    STEP_SIZE = "step_size"  #: discrete step above the stability bound (warning)
 
 
 @dataclass(frozen=True)

@@ -32,13 +32,18 @@ from ..graphs.connectivity import _adjacency
 from ..graphs.proximity import proximity_edges
 from .result import Event, EventKind, SimulationResult, Status
 
-__all__ = ["DisconnectedStartWarning", "simulate"]
+__all__ = ["DisconnectedStartWarning", "StepSizeWarning", "simulate"]
 
 _METHODS = ("continuous", "discrete")
+_SOLVERS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
 
 
 class DisconnectedStartWarning(UserWarning):
     """The initial s-disk graph is not connected."""
+
+
+class StepSizeWarning(UserWarning):
+    """The discrete step may be too large for the graph: Euler can oscillate."""
 
 
 class _NonFinite(Exception):
@@ -214,6 +219,8 @@ def simulate(
     rtol = check_positive("rtol", rtol)
     atol = check_positive("atol", atol)
     max_events = check_int("max_events", max_events, minimum=1)
+    if solver not in _SOLVERS:
+        raise ParameterError(f"solver must be one of {_SOLVERS}, got solver={solver!r}")
     if collision_distance is None:
         collision_distance = 0.05 * getattr(behavior, "r", behavior.s)
     collision_distance = check_positive("collision_distance", collision_distance, allow_zero=True)
@@ -281,6 +288,7 @@ def _run_discrete(
     steps = math.ceil(t_final / dt - 1e-9)
     n_switch = 0
     colliding: set = set()
+    warned_dt = bool(edges.shape[0]) and _check_step(rec, 0.0, 0, dt, edges, n)
     try:
         u = behavior.field(x, edges)
     except CoincidentAgentsError as err:
@@ -298,6 +306,8 @@ def _run_discrete(
             n_switch += np.setxor1d(_keys(edges, n), _keys(new_edges, n)).size
             connected = _topology_events(rec, t, edges, new_edges, connected, n)
         edges = new_edges
+        if not warned_dt and edges.shape[0]:
+            warned_dt = _check_step(rec, t, k, dt, edges, n)
         colliding = _collisions(rec, t, x, collision_distance, colliding)
         try:
             u = behavior.field(x, edges)
@@ -315,6 +325,26 @@ def _run_discrete(
         if n_switch > max_events:
             return Status.MAX_EVENTS, f"more than {max_events} topology switches", edges
     return Status.FINAL_TIME, f"reached t_final={t_final:g} after {steps} steps", edges
+
+
+def _check_step(rec, t, k, dt, edges, n) -> bool:
+    """Warn (once) when ``dt >= 1/max degree``.
+
+    For edges no shorter than r/2 the Hessian of the aggregation potential has
+    spectral radius at most ``2·max degree``, so Euler (eq. 1.2) is stable for
+    ``dt < 1/max degree``; above that it may oscillate and chatter at the
+    sensing circle. The bound is sufficient, not necessary.
+    """
+    deg = int(np.bincount(edges.ravel(), minlength=n).max())
+    if dt * deg < 1.0:
+        return False
+    msg = (
+        f"dt={dt:g} >= 1/max degree = {1 / deg:.3g} at step {k} (t={t:g}): the Euler step "
+        "may be unstable; use a smaller dt or method='continuous'"
+    )
+    warnings.warn(msg, StepSizeWarning, stacklevel=4)
+    rec.event(t, EventKind.STEP_SIZE, message=msg)
+    return True
 
 
 def _collisions(rec, t, x, dist, colliding: set) -> set:
