@@ -7,7 +7,7 @@ runs one; :mod:`distswarm.viz` draws it.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -71,7 +71,6 @@ class Scenario:
     tol: float = 1e-6
     claims: tuple[str, ...] = AGGREGATION_CLAIMS
     notes: str = ""
-    extra: dict = field(default_factory=dict)
 
     @property
     def s(self) -> float:
