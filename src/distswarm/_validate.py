@@ -10,7 +10,7 @@ from numbers import Integral, Real
 
 import numpy as np
 
-from .errors import CoincidentAgentsError, ParameterError
+from .errors import ParameterError
 
 __all__ = [
     "check_edges",
@@ -103,23 +103,6 @@ def check_edges(edges, n: int, *, name: str = "edges") -> np.ndarray:
             f"{name} must not contain self-loops, got {name}[{k}]={arr[k].tolist()}"
         )
     return arr
-
-
-def check_no_coincident(x: np.ndarray, edges: np.ndarray, *, atol: float = 0.0) -> None:
-    """Raise :class:`CoincidentAgentsError` if an edge has length <= ``atol``."""
-    if edges.shape[0] == 0:
-        return
-    d = np.linalg.norm(x[edges[:, 0]] - x[edges[:, 1]], axis=1)
-    bad = d <= atol
-    if bad.any():
-        k = int(np.flatnonzero(bad)[0])
-        i, j = (int(v) for v in edges[k])
-        raise CoincidentAgentsError(
-            f"agents {i} and {j} are coincident (distance {float(d[k])!r}): the direction "
-            "between them is undefined (thesis eq. 4.12)",
-            i,
-            j,
-        )
 
 
 def check_rng(rng) -> np.random.Generator:

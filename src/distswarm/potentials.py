@@ -19,13 +19,13 @@ import numpy as np
 
 from ._validate import check_radii
 from .errors import CoincidentAgentsError
+from .graphs.rigidity import edge_lengths
 
 __all__ = [
     "DistancePotential",
     "PairPotential",
     "agent_control",
     "edge_energy",
-    "edge_lengths",
     "saturated_energy",
     "swarm_control",
 ]
@@ -81,28 +81,6 @@ class DistancePotential(PairPotential):
 
     def __repr__(self) -> str:
         return f"DistancePotential(r={self.r!r}, s={self.s!r})"
-
-
-def edge_lengths(x: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Edge vectors ``z_k = x_i − x_j`` (m, 2) and lengths ``‖z_k‖`` (m,) of trusted input.
-
-    Raises
-    ------
-    CoincidentAgentsError
-        If an edge has zero length.
-    """
-    z = x[edges[:, 0]] - x[edges[:, 1]]
-    d = np.sqrt(np.einsum("ij,ij->i", z, z))
-    if d.size and not d.min() > 0.0:
-        k = int(np.argmin(d))
-        i, j = (int(v) for v in edges[k])
-        raise CoincidentAgentsError(
-            f"agents {i} and {j} are coincident (distance {float(d[k])!r}): the direction "
-            "between them is undefined (thesis eq. 4.12)",
-            i,
-            j,
-        )
-    return z, d
 
 
 def swarm_control(potential: PairPotential, x: np.ndarray, edges: np.ndarray) -> np.ndarray:

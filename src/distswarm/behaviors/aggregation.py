@@ -6,12 +6,12 @@ import numpy as np
 
 from .._validate import check_positions
 from ..graphs.proximity import proximity_edges
+from ..graphs.rigidity import edge_lengths
 from ..potentials import (
     DistancePotential,
     PairPotential,
     agent_control,
     edge_energy,
-    edge_lengths,
     saturated_energy,
     swarm_control,
 )

@@ -73,9 +73,9 @@ def aggregation_task(params: dict, seed: int) -> dict:
     ``edge_switches``, ``rigid`` (rank R(x*) = 2n − 3).
     """
     from ..behaviors import Aggregation
-    from ..graphs.rigidity import rigidity_rank
     from ..initial import random_connected
-    from ..sim import EventKind, Status, simulate
+    from ..sim import Status, simulate
+    from ..sim.metrics import run_metrics
 
     n, r = params["n"], params["r"]
     s = params["s_over_r"] * r
@@ -89,22 +89,22 @@ def aggregation_task(params: dict, seed: int) -> dict:
         tol=params["tol"],
         seed=seed,
     )
-    e = res.final_edges
+    m = run_metrics(res)
     conv = res.status is Status.CONVERGED
-    switches = len(res.events_of(EventKind.EDGE_BORN)) + len(res.events_of(EventKind.EDGE_LOST))
     return {
         "status": res.status.value,
         "converged": conv,
-        "connected_kept": bool(res.connected.all()),
-        "connectivity_losses": len(res.events_of(EventKind.CONNECTIVITY_LOST)),
-        "final_potential": float(res.potential[-1]),
-        "edges": int(e.shape[0]),
-        "edges_minus_2n3": int(e.shape[0]) - (2 * n - 3),
-        "min_distance": float(res.min_distance.min()),
-        "time_to_converge": float(res.times[-1]) if conv else math.nan,
-        "final_time": float(res.times[-1]),
-        "edge_switches": switches,
-        "rigid": bool(e.shape[0] and rigidity_rank(res.final_positions, e).rank == 2 * n - 3),
+        "connected_kept": m["connected"],
+        "connectivity_losses": m["connectivity_losses"],
+        "final_potential": m["final_potential"],
+        "edges": m["edges"],
+        "edges_minus_2n3": m["edges"] - m["two_n_minus_3"],
+        "min_distance": m["min_distance"],
+        "time_to_converge": m["final_time"] if conv else math.nan,
+        "final_time": m["final_time"],
+        "edge_switches": m["edge_switches"],
+        # run_metrics skips the dense rank above n = 2000: then unknown (NA)
+        "rigid": m["rigidity_rank"] == m["two_n_minus_3"] if "rigidity_rank" in m else None,
     }
 
 

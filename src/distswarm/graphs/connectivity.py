@@ -18,6 +18,11 @@ def _adjacency(n: int, edges: np.ndarray) -> sp.csr_array:
     return sp.csr_array((np.ones(m), (edges[:, 0], edges[:, 1])), shape=(n, n))
 
 
+def _component_count(n: int, edges: np.ndarray) -> int:
+    """Number of connected components of trusted input."""
+    return int(_cc(_adjacency(n, edges), directed=False, return_labels=False))
+
+
 def connected_components(n, edges) -> tuple[int, np.ndarray]:
     """Connected components of an undirected graph.
 
@@ -36,7 +41,8 @@ def connected_components(n, edges) -> tuple[int, np.ndarray]:
 
 def is_connected(n, edges) -> bool:
     """Whether the graph is connected (thesis Definition 3); a single node is."""
-    return connected_components(n, edges)[0] == 1
+    n = check_int("n", n, minimum=1)
+    return _component_count(n, check_edges(edges, n)) == 1
 
 
 def algebraic_connectivity(n, edges) -> float:

@@ -12,12 +12,13 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .._validate import check_edges, check_int, check_no_coincident, check_positions
-from ..errors import ParameterError
+from .._validate import check_edges, check_int, check_positions
+from ..errors import CoincidentAgentsError, ParameterError
 
 __all__ = [
     "PebbleGameResult",
     "RankResult",
+    "edge_lengths",
     "edge_vectors",
     "is_generically_rigid",
     "is_infinitesimally_rigid",
@@ -37,6 +38,28 @@ _SCALINGS = ("thesis", "jacobian")
 def edge_vectors(x: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """Edge vectors ``z_k = x_i − x_j`` of trusted input, shape (m, 2) (``z = Dᵀx``)."""
     return x[edges[:, 0]] - x[edges[:, 1]]
+
+
+def edge_lengths(x: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edge vectors ``z_k = x_i − x_j`` (m, 2) and lengths ``‖z_k‖`` (m,) of trusted input.
+
+    Raises
+    ------
+    CoincidentAgentsError
+        If an edge has zero length (its direction ``b_k`` is undefined).
+    """
+    z = edge_vectors(x, edges)
+    d = np.sqrt(np.einsum("ij,ij->i", z, z))
+    if d.size and not d.min() > 0.0:
+        k = int(np.argmin(d))
+        i, j = (int(v) for v in edges[k])
+        raise CoincidentAgentsError(
+            f"agents {i} and {j} are coincident (distance {float(d[k])!r}): the direction "
+            "between them is undefined (thesis eq. 4.12)",
+            i,
+            j,
+        )
+    return z, d
 
 
 def _edge_rows(n: int, edges: np.ndarray, rows: np.ndarray) -> sp.csr_array:
@@ -96,9 +119,8 @@ def normalized_rigidity_matrix(x, edges) -> sp.csr_array:
     """
     x = check_positions(x)
     edges = check_edges(edges, x.shape[0])
-    check_no_coincident(x, edges)
-    z = edge_vectors(x, edges)
-    b = z / np.linalg.norm(z, axis=1, keepdims=True)
+    z, d = edge_lengths(x, edges)
+    b = z / d[:, None]
     return _edge_rows(x.shape[0], edges, b)
 
 

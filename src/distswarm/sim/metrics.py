@@ -21,11 +21,13 @@ def run_metrics(result: SimulationResult, *, rigidity: bool = True) -> dict:
     distance of the centroid from its start), ``connected`` (at every record),
     ``connected_final``, ``edges`` (final m), ``two_n_minus_3``,
     ``algebraic_connectivity`` (final λ₂), ``rigidity_rank`` (final rank R(x)),
-    ``final_time``, ``final_max_speed``, ``records``, ``events`` (count per kind).
+    ``final_time``, ``final_max_speed``, ``records``, ``events`` (count per kind),
+    ``edge_switches`` (edges born + lost), ``connectivity_losses``.
     """
     x = result.final_positions
     e = result.final_edges
     n = result.n
+    events = Counter(ev.kind.value for ev in result.events)
     out = {
         "n": n,
         "final_potential": float(result.potential[-1]),
@@ -39,7 +41,9 @@ def run_metrics(result: SimulationResult, *, rigidity: bool = True) -> dict:
         "final_time": float(result.times[-1]),
         "final_max_speed": float(result.max_speed[-1]),
         "records": int(result.times.size),
-        "events": dict(Counter(ev.kind.value for ev in result.events)),
+        "events": dict(events),
+        "edge_switches": events["edge_born"] + events["edge_lost"],
+        "connectivity_losses": events["connectivity_lost"],
     }
     if rigidity and n <= 2000:
         out["algebraic_connectivity"] = algebraic_connectivity(n, e)

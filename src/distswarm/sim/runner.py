@@ -28,7 +28,7 @@ from scipy.spatial import cKDTree
 from .._validate import check_int, check_positive
 from .._version import __version__
 from ..errors import CoincidentAgentsError, ParameterError
-from ..graphs.connectivity import _adjacency
+from ..graphs.connectivity import _component_count
 from ..graphs.proximity import proximity_edges
 from .result import Event, EventKind, SimulationResult, Status
 
@@ -51,9 +51,7 @@ class _NonFinite(Exception):
 
 
 def _is_connected(n: int, edges: np.ndarray) -> bool:
-    from scipy.sparse.csgraph import connected_components
-
-    return n == 1 or connected_components(_adjacency(n, edges), directed=False)[0] == 1
+    return _component_count(n, edges) == 1
 
 
 def _min_distance(x: np.ndarray) -> float:
