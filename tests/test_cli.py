@@ -113,7 +113,8 @@ def test_reproduce_writes_figures_and_claims(tmp_path):
     assert all(CLAIM_KEYS <= set(c) for c in claims)
     names = {c["scenario"] for c in claims}
     assert {"fig4.4a", "fig4.4b", "fig4.4c", "fig4.4d", "fig4.7-n6", "fig4.7-n12"} <= names
-    for f in ("fig4_4.png", "fig4_7.png", "claims.md"):
+    assert {"fig5.2a", "fig5.2b", "fig5.4", "eq5.3-mixed"} <= names
+    for f in ("fig4_4.png", "fig4_7.png", "fig5_2.png", "fig5_4.png", "claims.md"):
         assert (out / f).stat().st_size > 500
     md = (out / "claims.md").read_text()
     assert md.count("\n| ") == len(claims) + 2  # header, rule, one row per claim
@@ -122,6 +123,11 @@ def test_reproduce_writes_figures_and_claims(tmp_path):
     for c in claims:
         if c["claim"].startswith("the continuous all-pairs potential"):
             assert c["holds"]
+    lead = json.loads((out / "fig5.2b" / "summary.json").read_text())["leader_metrics"]
+    assert (
+        lead["time_to_disconnect"]
+        == ds.load(out / "fig5.2b" / "run.nc").events_of("connectivity_lost")[0].time
+    )
     res = ds.load(out / "fig4.4b" / "run.nc")
     summary = json.loads((out / "fig4.4b" / "summary.json").read_text())
     assert summary["metrics"]["edges"] == len(res.final_edges)

@@ -168,8 +168,8 @@ def test_load_rejects_foreign_file(tmp_path):
 class NaNBehavior(ds.Aggregation):
     """Produces a non-finite velocity once an agent passes x = 0.5."""
 
-    def field(self, x, edges):
-        u = super().field(x, edges)
+    def field(self, x, edges, t=0.0):
+        u = super().field(x, edges, t)
         if x[:, 0].max() > 0.5:
             u[0, 0] = np.nan
         return u
@@ -179,7 +179,7 @@ class NaNBehavior(ds.Aggregation):
 def test_non_finite_state_stops_with_status(method):
     b = NaNBehavior(r=1.0, s=1.5)
     x0 = [[0.0, 0.0], [0.2, 0.0]]  # repel: agent 1 moves right past 0.5
-    res = b and ds.simulate(b, x0, method=method, t_final=10.0)
+    res = ds.simulate(b, x0, method=method, t_final=10.0)
     assert res.status is Status.FAILED
     assert "non-finite" in res.message
     assert ("step" in res.message) if method == "discrete" else ("t=" in res.message)

@@ -24,6 +24,19 @@ RUN_KEYS = {
     "tol": float,
     "positions": str,
 }
+LEADER_KEYS = {
+    **{k: v for k, v in RUN_KEYS.items() if k != "method"},
+    "mode": str,
+    "leader": str,
+    "reference": str,
+    "speed": float,
+    "heading": float,
+    "t0": float,
+    "ramp_end": float,
+    "waypoints": str,
+    "start": str,
+    "isolated": str,
+}
 
 
 def _progress_bar(total: float, desc: str, unit: str = "time"):
@@ -44,19 +57,19 @@ def _progress_bar(total: float, desc: str, unit: str = "time"):
     return bar, update
 
 
-def _load_config(path: str) -> dict:
+def _load_config(path: str, keys: dict = RUN_KEYS, table: str = "aggregation") -> dict:
     from ._validate import check_type, read_toml
 
     cfg = read_toml(path, what="config file")
-    cfg = cfg.get("aggregation", cfg)
-    unknown = sorted(set(cfg) - set(RUN_KEYS))
+    cfg = cfg.get(table, cfg)
+    unknown = sorted(set(cfg) - set(keys))
     if unknown:
         raise ParameterError(
-            f"config {path}: unknown key(s) {', '.join(unknown)}; known: {', '.join(RUN_KEYS)}"
+            f"config {path}: unknown key(s) {', '.join(unknown)}; known: {', '.join(keys)}"
         )
     for k, v in cfg.items():
         try:
-            check_type(k, v, RUN_KEYS[k])
+            check_type(k, v, keys[k])
         except ParameterError as err:
             raise ParameterError(f"config {path}: {err}") from None
     return cfg
@@ -76,22 +89,32 @@ def _read_positions(path: str):
         raise ParameterError(f"positions file {path} could not be read: {err}") from None
 
 
-def _write_run(out: Path, res, claims, summary: dict, title: str, figures: bool):
+def _is_leader(behavior) -> bool:
+    from .behaviors import LeaderFollower
+
+    return isinstance(behavior, LeaderFollower)
+
+
+def _write_run(out: Path, res, behavior, summary: dict, title: str, figures: bool):
     from ._io import write_json
 
     out.mkdir(parents=True, exist_ok=True)
     res.save(out / "run.nc")
     if figures:
-        from .viz import plot_run, save_figure
+        from .viz import plot_leader_run, plot_run, save_figure
 
-        save_figure(plot_run(res, title=title), out / "run.png")
+        if _is_leader(behavior):
+            fig = plot_leader_run(res, behavior, title=title)
+        else:
+            fig = plot_run(res, title=title)
+        save_figure(fig, out / "run.png")
     write_json(out / "summary.json", summary)
 
 
-def _summary(res, claims, extra_params: dict | None = None) -> dict:
-    from .sim.metrics import run_metrics
+def _summary(res, claims, behavior, extra_params: dict | None = None) -> dict:
+    from .sim.metrics import leader_metrics, run_metrics
 
-    return {
+    out = {
         "version": __version__,
         "parameters": {**res.parameters, **(extra_params or {})},
         "seed": res.seed,
@@ -100,15 +123,17 @@ def _summary(res, claims, extra_params: dict | None = None) -> dict:
         "metrics": run_metrics(res),
         "claims": [c.as_dict() for c in claims],
     }
+    if _is_leader(behavior):
+        out["leader_metrics"] = leader_metrics(res, behavior)
+    return out
 
 
 def cmd_run(args) -> int:
     import numpy as np
 
     from .initial import as_positions, random_connected
-    from .scenarios import Scenario, check_claims
+    from .scenarios import Scenario
     from .scenarios.registry import AGGREGATION_CLAIMS, make_behavior
-    from .sim import simulate
 
     cfg = _load_config(args.config) if args.config else {}
     for k in RUN_KEYS:
@@ -139,35 +164,47 @@ def cmd_run(args) -> int:
         sc = replace(sc, n=x0.shape[0], title=f"aggregation, n = {x0.shape[0]}, s/r = {q:g}")
     else:
         x0 = random_connected(n, r=r, s=sc.s, rng=np.random.default_rng(seed))
+
+    def headline(res, summary):
+        m = summary["metrics"]
+        return (
+            f"final potential {m['final_potential']:.6g}, edges {m['edges']} "
+            f"(2n-3 = {m['two_n_minus_3']}), min distance {m['min_distance']:.4g}, "
+            f"connected {m['connected']}"
+        )
+
+    opts = dict(method=sc.method, parameters={"r": r, "s": sc.s, "s_over_r": q})
+    return _simulate_and_report(args, sc, behavior, x0, cfg, opts, headline)
+
+
+def _simulate_and_report(args, sc, behavior, x0, cfg: dict, opts: dict, headline) -> int:
+    """Run, check the scenario's claims, write the files and print (shared by ``run``)."""
+    from .scenarios import check_claims
+    from .sim import simulate
+
     bar, update = _progress_bar(sc.t_final, "simulating")
     try:
         res = simulate(
             behavior,
             x0,
-            method=sc.method,
             t_final=sc.t_final,
             dt=cfg.get("dt", 0.05),
             tol=sc.tol,
-            seed=seed,
+            seed=sc.seed,
             progress=update,
-            parameters={"r": r, "s": sc.s, "s_over_r": q},
+            **opts,
         )
     finally:
         bar.close()
     claims = check_claims(res, sc, behavior)
-    summary = _summary(res, claims)
+    summary = _summary(res, claims, behavior)
     if args.out:
-        _write_run(Path(args.out), res, claims, summary, sc.title, not args.no_figures)
+        _write_run(Path(args.out), res, behavior, summary, sc.title, not args.no_figures)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        m = summary["metrics"]
         print(f"{res.status.value}: {res.message}")
-        print(
-            f"final potential {m['final_potential']:.6g}, edges {m['edges']} "
-            f"(2n-3 = {m['two_n_minus_3']}), min distance {m['min_distance']:.4g}, "
-            f"connected {m['connected']}"
-        )
+        print(headline(res, summary))
         for c in claims:
             print(f"  [{'holds' if c.holds else 'FAILS'}] {c.reference}: {c.claim} -- {c.measured}")
         if args.out:
@@ -175,6 +212,118 @@ def cmd_run(args) -> int:
                 f"wrote {args.out}/run.nc, summary.json" + ("" if args.no_figures else ", run.png")
             )
     return 0 if res.success else 1
+
+
+def _reference(cfg: dict):
+    """The reference signal the leader-follower flags describe."""
+    from .behaviors import Ramp, Step, Waypoints
+
+    kind = cfg.get("reference", "step")
+    speed = cfg.get("speed", 0.05)
+    heading = cfg.get("heading", 0.0)
+    t0 = cfg.get("t0", 0.0)
+    if kind == "step":
+        return Step.polar(speed, heading, t0=t0)
+    if kind == "ramp":
+        import math
+
+        end = cfg.get("ramp_end")
+        if end is None:
+            raise ParameterError(
+                "--reference ramp needs --ramp-end T (the ramp reaches --speed at T)"
+            )
+        if not end > t0:
+            raise ParameterError(f"ramp_end must be > t0={t0:g}, got ramp_end={end!r}")
+        acc = speed / (end - t0)
+        return Ramp([acc * math.cos(heading), acc * math.sin(heading)], t0=t0, t1=end)
+    if kind == "waypoints":
+        text = cfg.get("waypoints")
+        if not text:
+            raise ParameterError("--reference waypoints needs --waypoints 'x,y;x,y;...'")
+        try:
+            pts = [[float(v) for v in p.split(",")] for p in text.split(";") if p.strip()]
+        except ValueError:
+            raise ParameterError(f"waypoints must read 'x,y;x,y;...', got {text!r}") from None
+        return Waypoints(pts, speed=speed, t0=t0)
+    raise ParameterError(f"reference must be step, ramp or waypoints, got reference={kind!r}")
+
+
+def cmd_run_leader(args) -> int:
+    import numpy as np
+
+    from .behaviors import LEADER_RULES, LeaderFollower, choose_leader
+    from .initial import as_positions
+    from .scenarios import Scenario
+    from .scenarios.registry import initial_positions
+
+    cfg = _load_config(args.config, LEADER_KEYS, "leader-follower") if args.config else {}
+    for k in LEADER_KEYS:
+        v = getattr(args, k, None)
+        if v is not None:
+            cfg[k] = v
+    n = cfg.get("n", 12)
+    r = cfg.get("r", 1.0)
+    q = cfg.get("s_over_r", 1.5)
+    seed = cfg.get("seed", 0)
+    mode = cfg.get("mode", "stubborn")
+    start = cfg.get("start", "aggregated")
+    if start not in ("aggregated", "random_connected"):
+        raise ParameterError(f"start must be aggregated or random_connected, got start={start!r}")
+    ref = _reference(cfg)
+    claims = {"mixed": ("centroid_mixed",), "stubborn": ("centroid_leader",)}.get(
+        mode, ("centroid_leader", "psi_range")
+    )
+    sc = Scenario(
+        "leader-follower",
+        "run",
+        "thesis §5.3, eqs. (5.2), (5.6), (5.12)",
+        f"{mode} leader, n = {n}, s/r = {q:g}",
+        n=n,
+        s_over_r=q,
+        seed=seed,
+        r=r,
+        behavior="leader-follower",
+        initial=start,
+        mode=mode,
+        speed=ref.peak_speed,
+        t_final=cfg.get("t_final", 100.0),
+        tol=cfg.get("tol", 1e-6),
+        claims=(*claims, "collisions", "connectivity"),
+    )
+    rng = np.random.default_rng(seed)
+    if "positions" in cfg:
+        x0 = as_positions(_read_positions(cfg["positions"]), name="positions")
+        sc = replace(sc, n=x0.shape[0])
+    else:
+        x0 = initial_positions(sc, rng=rng)
+    lead = cfg.get("leader", "random")
+    if lead in LEADER_RULES:
+        leader = choose_leader(x0, s=sc.s, rule=lead, rng=rng)
+    else:
+        try:
+            index = int(lead)
+        except ValueError:
+            raise ParameterError(
+                f"leader must be an index or one of {', '.join(LEADER_RULES)}, got leader={lead!r}"
+            ) from None
+        leader = choose_leader(x0, s=sc.s, rule="index", index=index)
+    behavior = LeaderFollower(
+        r=r, s=sc.s, leader=leader, mode=mode, reference=ref, isolated=cfg.get("isolated", "stop")
+    )
+
+    def headline(res, summary):
+        m = summary["leader_metrics"]
+        lost = m["time_to_disconnect"]
+        return (
+            f"{mode} leader {leader}: centroid speed {m['centroid_speed']:.4g} against "
+            f"‖u_ref‖ {m['reference_speed']:.4g} (error {m['velocity_error']:.3g}); "
+            f"spread {m['spread_final']:.3g}; "
+            + ("connected throughout" if lost is None else f"split at t={lost:.4g}")
+            + f"; followers with the leader {m['followers_with_leader']:.0%}"
+        )
+
+    opts = dict(parameters={"r": r, "s": sc.s, "s_over_r": q, "reference": ref.as_dict()})
+    return _simulate_and_report(args, sc, behavior, x0, cfg, opts, headline)
 
 
 def _claims_markdown(claims) -> str:
@@ -212,8 +361,8 @@ def cmd_reproduce(args) -> int:
         failed += not res.success
         groups.setdefault(sc.group, []).append((sc, behavior, res))
         all_claims.extend(claims)
-        summary = _summary(res, claims, {"scenario": sc.as_dict()})
-        _write_run(out / sc.name, res, claims, summary, sc.title, not args.no_figures)
+        summary = _summary(res, claims, behavior, {"scenario": sc.as_dict()})
+        _write_run(out / sc.name, res, behavior, summary, sc.title, not args.no_figures)
     for g, runs in groups.items():
         all_claims.extend(group_claims(g, runs))
         if not args.no_figures:
@@ -255,9 +404,11 @@ def _write_sweep_summary(spec, table, out: Path, figures: bool, title: str) -> b
     summary = summarize(table, swept, TASKS[spec.task].schema)
     write_text(out / "summary.csv", summary.to_csv(index=False))
     if figures:
-        from .viz import plot_sweep_summary, save_figure
+        from .viz import STUDY_PANELS, SWEEP_PANELS, plot_sweep_summary, save_figure
 
-        save_figure(plot_sweep_summary(summary, x=x, line=line, title=title), out / "summary.png")
+        panels = STUDY_PANELS.get(spec.name, SWEEP_PANELS)
+        fig = plot_sweep_summary(summary, x=x, line=line, panels=panels, title=title)
+        save_figure(fig, out / "summary.png")
     return True
 
 
@@ -376,6 +527,52 @@ def build_parser() -> argparse.ArgumentParser:
     agg.add_argument("--json", action="store_true", help="print the summary as JSON")
     agg.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     agg.set_defaults(func=cmd_run)
+
+    lf = rsub.add_parser("leader-follower", help="a leader driving the swarm (thesis Ch. 5)")
+    lf.add_argument(
+        "config",
+        nargs="?",
+        help="TOML file, table [leader-follower] or top level (keys: "
+        + ", ".join(LEADER_KEYS)
+        + ")",
+    )
+    lf.add_argument(
+        "--mode", choices=["mixed", "stubborn", "feedback"], help="eq. 5.2, 5.6 or 5.12"
+    )
+    lf.add_argument("--n", type=int, help="number of agents, leader included (default 12)")
+    lf.add_argument("--r", type=float, help="desired distance r (default 1)")
+    lf.add_argument("--s-over-r", dest="s_over_r", type=float, help="s/r (default 1.5)")
+    lf.add_argument("--seed", type=int, help="seed of the start and of a random leader (default 0)")
+    lf.add_argument(
+        "--start",
+        choices=["aggregated", "random_connected"],
+        help="random connected start, run to rest first or not (default aggregated)",
+    )
+    lf.add_argument("--positions", help="initial positions, .npy or CSV with n rows 'x,y'")
+    lf.add_argument(
+        "--leader",
+        help="agent index, or last|random|degree|closeness|eigenvector (default random)",
+    )
+    lf.add_argument("--reference", choices=["step", "ramp", "waypoints"], help="default step")
+    lf.add_argument("--speed", type=float, help="step speed / ramp end speed / path speed")
+    lf.add_argument("--heading", type=float, help="heading of step and ramp, radians (default 0)")
+    lf.add_argument("--t0", type=float, help="time the reference starts (default 0)")
+    lf.add_argument("--ramp-end", dest="ramp_end", type=float, help="time the ramp ends")
+    lf.add_argument(
+        "--waypoints", help="path displacements 'x,y;x,y;...' for --reference waypoints"
+    )
+    lf.add_argument(
+        "--isolated",
+        choices=["stop", "reference"],
+        help="feedback leader with no neighbours: stop (default) or follow u_ref",
+    )
+    lf.add_argument("--dt", type=float, help="recording interval (default 0.05)")
+    lf.add_argument("--t-final", dest="t_final", type=float, help="final time (default 100)")
+    lf.add_argument("--tol", type=float, help="stop when max ‖u_i − u_ℓ‖ < tol (default 1e-6)")
+    lf.add_argument("--out", help="folder for run.nc, run.png and summary.json")
+    lf.add_argument("--json", action="store_true", help="print the summary as JSON")
+    lf.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    lf.set_defaults(func=cmd_run_leader)
 
     rep = sub.add_parser(
         "reproduce", help="run every registered thesis scenario and check its claims"

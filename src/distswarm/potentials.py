@@ -28,6 +28,7 @@ __all__ = [
     "edge_energy",
     "saturated_energy",
     "swarm_control",
+    "swarm_hessian",
 ]
 
 
@@ -47,6 +48,10 @@ class PairPotential(ABC):
     @abstractmethod
     def derivative(self, d: np.ndarray) -> np.ndarray:
         """``φ'(d)`` elementwise."""
+
+    def second_derivative(self, d: np.ndarray) -> np.ndarray:
+        """``φ''(d)`` elementwise (needed only by :func:`swarm_hessian`)."""
+        raise NotImplementedError(f"{type(self).__name__} does not define φ''")
 
     def gain(self, d: np.ndarray) -> np.ndarray:
         """Radial gain ``k(d) = φ'(d)/d`` (the weight ``w_ij`` of thesis eq. 4.6)."""
@@ -78,6 +83,9 @@ class DistancePotential(PairPotential):
 
     def derivative(self, d):
         return d - self.r
+
+    def second_derivative(self, d):
+        return np.ones_like(d)
 
     def __repr__(self) -> str:
         return f"DistancePotential(r={self.r!r}, s={self.s!r})"
@@ -112,6 +120,33 @@ def swarm_control(potential: PairPotential, x: np.ndarray, edges: np.ndarray) ->
             i, weights=f[:, c], minlength=n
         )
     return u
+
+
+def swarm_hessian(potential: PairPotential, x: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Hessian of ``Φ(x) = Σ_k φ(‖z_k‖)`` over fixed edges, dense, shape (2n, 2n).
+
+    Coordinates are ordered ``(x_0, y_0, x_1, y_1, …)``. Edge k = (i, j) with
+    ``z = x_i − x_j``, ``d = ‖z‖``, ``ẑ = z/d`` adds the block
+    ``M_k = φ''(d) ẑẑᵀ + (φ'(d)/d)(I − ẑẑᵀ)`` at (i, i) and (j, j) and ``−M_k`` at
+    (i, j) and (j, i). The Jacobian of :func:`swarm_control` is ``−H``; at a
+    zero-potential equilibrium of the aggregation potential ``H = A(x)ᵀA(x)``
+    (the normalized rigidity matrix of eq. 4.15). Meant for small n (dense).
+    """
+    n = x.shape[0]
+    H = np.zeros((n, 2, n, 2))
+    if edges.shape[0]:
+        z, d = edge_lengths(x, edges)
+        zh = z / d[:, None]
+        P = np.einsum("ka,kb->kab", zh, zh)
+        M = potential.second_derivative(d)[:, None, None] * P + potential.gain(d)[:, None, None] * (
+            np.eye(2) - P
+        )
+        i, j = edges[:, 0], edges[:, 1]
+        np.add.at(H, (i, slice(None), i), M)
+        np.add.at(H, (j, slice(None), j), M)
+        np.add.at(H, (i, slice(None), j), -M)
+        np.add.at(H, (j, slice(None), i), -M)
+    return H.reshape(2 * n, 2 * n)
 
 
 def agent_control(potential: PairPotential, relative_positions) -> np.ndarray:

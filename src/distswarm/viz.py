@@ -14,6 +14,9 @@ from ._io import atomic_write
 
 __all__ = [
     "plot_configuration",
+    "plot_leader_run",
+    "plot_leader_speeds",
+    "plot_leader_trajectories",
     "plot_potentials",
     "plot_run",
     "plot_sweep_summary",
@@ -100,13 +103,92 @@ def plot_run(result, *, title: str = "") -> Figure:
     return fig
 
 
+def plot_leader_trajectories(ax, result, behavior, *, title: str | None = None):
+    """Followers' paths in grey, the leader's in red, the centroid's dashed; final graph."""
+    pos = result.positions
+    ell = behavior.leader
+    for i in range(result.n):
+        if i != ell:
+            ax.plot(pos[:, i, 0], pos[:, i, 1], lw=0.7, color="0.6")
+    ax.plot(pos[:, ell, 0], pos[:, ell, 1], lw=1.4, color="C3", label=f"leader {ell}")
+    ax.plot(*result.centroid.T, lw=1.0, ls="--", color="k", label="centroid")
+    plot_configuration(ax, pos[-1], result.final_edges, color="k")
+    ax.scatter(*pos[-1, ell], s=60, color="C3", zorder=4)
+    ax.scatter(pos[0, :, 0], pos[0, :, 1], s=16, facecolors="none", edgecolors="0.3", zorder=3)
+    for ev in result.events_of("connectivity_lost")[:1]:
+        k = int(np.searchsorted(result.times, ev.time))
+        k = min(k, result.times.size - 1)
+        ax.scatter(*pos[k, ell], marker="x", s=70, color="C1", zorder=5, label="first split")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.legend(loc="best", fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=9)
+
+
+def plot_leader_speeds(ax, result, behavior, *, title: str | None = None, psi: bool = False):
+    """‖ẋ_i‖ of every agent over time (thesis Fig. 5.2 c, d), with ‖u_ref‖ and ‖ẋ̂‖."""
+    from .sim.metrics import leader_series
+
+    ser = leader_series(result, behavior)
+    t = result.times
+    speeds = np.linalg.norm(ser["velocities"], axis=2)
+    for i in range(result.n):
+        if i != behavior.leader:
+            ax.plot(t, speeds[:, i], lw=0.6, color="0.6")
+    ax.plot(t, speeds[:, behavior.leader], lw=1.2, color="C3", label="leader ‖ẋ_ℓ‖")
+    ax.plot(t, np.linalg.norm(ser["centroid_velocity"], axis=1), color="k", label="centroid ‖ẋ̂‖")
+    ax.plot(t, np.linalg.norm(ser["reference_velocity"], axis=1), "--", color="C0", label="‖u_ref‖")
+    for ev in result.events_of("connectivity_lost")[:1]:
+        ax.axvline(ev.time, color="C1", lw=0.8, ls=":", label=f"split at t={ev.time:.3g}")
+    ax.set_xlabel("time")
+    ax.set_ylabel("speed")
+    if psi:
+        ax2 = ax.twinx()
+        ax2.plot(t, ser["psi"], color="C2", lw=0.8, label="ψ (eq. 5.11)")
+        ax2.set_ylabel("ψ", color="C2")
+        h2, l2 = ax2.get_legend_handles_labels()
+    else:
+        h2, l2 = [], []
+    h1, l1 = ax.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, loc="best", fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=9)
+
+
+def plot_leader_run(result, behavior, *, title: str = "") -> Figure:
+    """Two panels: trajectories and speeds of a leader-follower run."""
+    fig = Figure(figsize=(10, 4.2), layout="constrained")
+    a, b = fig.subplots(1, 2)
+    plot_leader_trajectories(a, result, behavior, title=f"{title}: trajectories")
+    plot_leader_speeds(
+        b, result, behavior, title=f"{title}: speeds", psi=behavior.mode == "feedback"
+    )
+    return fig
+
+
 def scenario_group_figure(group: str, runs) -> Figure:
     """The composite figure of a thesis figure group.
 
     ``runs`` holds ``(scenario, behavior, result)`` triples. Fig. 4.4: final
-    configurations side by side; Fig. 4.7: trajectories over potentials.
+    configurations side by side; Fig. 4.7: trajectories over potentials;
+    leader-follower groups (Fig. 5.2, 5.4, eq. 5.3): trajectories over speeds.
     """
     k = len(runs)
+    if runs and runs[0][0].behavior == "leader-follower":
+        fig = Figure(figsize=(5.5 * k, 8.5), layout="constrained")
+        axes = fig.subplots(2, k, squeeze=False)
+        for col, (sc, b, res) in enumerate(runs):
+            head = f"{sc.reference}: {sc.title}\n{sc.mode}, ‖u_ref‖ = {sc.speed:g}"
+            plot_leader_trajectories(axes[0, col], res, b, title=head)
+            plot_leader_speeds(
+                axes[1, col],
+                res,
+                b,
+                title=f"n = {sc.n}, s/r = {sc.s_over_r:g}",
+                psi=sc.mode == "feedback",
+            )
+        return fig
     if group == "fig4.7":
         fig = Figure(figsize=(5.5 * k, 8.5), layout="constrained")
         axes = fig.subplots(2, k, squeeze=False)
@@ -138,6 +220,26 @@ SWEEP_PANELS = (
     ("time_to_converge", "time to converge (median, IQR)", "median"),
     ("rigid", "fraction infinitesimally rigid at equilibrium", "frac"),
 )
+
+
+#: panels of the leader studies' summary figures (same layout as SWEEP_PANELS)
+CRITICAL_PANELS = (
+    ("critical_speed", "stubborn leader's critical step speed (median, IQR)", "median"),
+    ("feedback_kept_1x", "feedback keeps connectivity at 1× the failing speed", "frac"),
+    ("feedback_kept_2x", "… at 2×", "frac"),
+    ("feedback_kept_4x", "… at 4×", "frac"),
+    ("broken_at_leader", "first broken edge touches the leader", "frac"),
+    ("time_to_disconnect", "time to split just above it (median, IQR)", "median"),
+)
+STEP_PANELS = (
+    ("kept_stubborn", "stubborn (eq. 5.6): fraction keeping connectivity", "frac"),
+    ("kept_feedback", "feedback (eq. 5.12): fraction keeping connectivity", "frac"),
+    ("kept_mixed", "mixed (eq. 5.2): fraction keeping connectivity", "frac"),
+    ("followers_with_leader_stubborn", "stubborn: followers still with the leader", "spread"),
+    ("feedback_speed_ratio", "feedback leader's final speed / ‖u_ref‖", "median"),
+    ("velocity_error_feedback", "feedback: final ‖ẋ̂ − u_ref‖ (median, IQR)", "median"),
+)
+STUDY_PANELS = {"critical-speed": CRITICAL_PANELS, "leader-step": STEP_PANELS}
 
 
 def plot_sweep_summary(

@@ -23,10 +23,12 @@ class Behavior:
     """A pair-potential behaviour over the s-disk proximity graph.
 
     The runner (:func:`distswarm.simulate`) talks to a behaviour through
-    :meth:`edges`, :meth:`field`, :meth:`energy` and :meth:`continuous_energy`
-    on trusted arrays; the public methods (:meth:`control`, :meth:`potential`,
-    …) validate their input first. Later behaviours (leaders, flocking) plug
-    in by overriding :meth:`field`.
+    :meth:`edges`, :meth:`field`, :meth:`energy`, :meth:`continuous_energy`,
+    :meth:`equilibrium_speed` and :meth:`breakpoints` on trusted arrays; the
+    public methods (:meth:`control`, :meth:`potential`, …) validate their
+    input first. Other behaviours (leaders, flocking) plug in by overriding
+    :meth:`field`; one whose field depends on time says where it jumps in
+    :meth:`breakpoints`.
 
     Parameters
     ----------
@@ -47,9 +49,27 @@ class Behavior:
         """Edges of the s-disk graph at ``x``, shape (m, 2), ``i < j``."""
         return proximity_edges(x, self.s)
 
-    def field(self, x: np.ndarray, edges: np.ndarray) -> np.ndarray:
-        """Velocity of every agent, shape (n, 2), over the given edges."""
+    def field(self, x: np.ndarray, edges: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """Velocity of every agent at time ``t``, shape (n, 2), over the given edges."""
         return swarm_control(self.pair_potential, x, edges)
+
+    def check_state(self, x: np.ndarray) -> None:
+        """Refuse an initial state this behaviour cannot run from (none here)."""
+
+    def equilibrium_speed(self, u: np.ndarray) -> float:
+        """The speed that must fall below the runner's ``tol`` at an equilibrium.
+
+        ``max_i ‖u_i‖``: every agent at rest (thesis eq. 4.16).
+        """
+        return float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
+
+    def breakpoints(self, t_final: float) -> np.ndarray:
+        """Times in ``(0, t_final)`` where :meth:`field` jumps in ``t`` (none here).
+
+        The continuous runner ends an integration segment at each, and declares
+        convergence only after the last.
+        """
+        return np.empty(0)
 
     def energy(self, x: np.ndarray, edges: np.ndarray) -> float:
         """Potential summed over the given (current) edges (thesis eq. 4.8)."""
@@ -60,10 +80,10 @@ class Behavior:
         return saturated_energy(self.pair_potential, x, edges)
 
     # -- public, validated API --------------------------------------------------
-    def control(self, x) -> np.ndarray:
-        """Swarm control at positions ``x`` (n, 2) over the s-disk graph, shape (n, 2)."""
+    def control(self, x, t: float = 0.0) -> np.ndarray:
+        """Swarm control at positions ``x`` (n, 2) and time ``t`` over the s-disk graph, (n, 2)."""
         x = check_positions(x, min_agents=1)
-        return self.field(x, self.edges(x))
+        return self.field(x, self.edges(x), float(t))
 
     def agent_control(self, relative_positions) -> np.ndarray:
         """Control of one agent from the relative positions ``x_j − x_i`` it senses, shape (2,)."""

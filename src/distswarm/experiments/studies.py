@@ -12,6 +12,8 @@ __all__ = ["STUDIES", "study_path", "study_spec"]
 #: study name -> (spec file in distswarm/studies, x axis, line parameter)
 STUDIES = {
     "aggregation": ("aggregation.toml", "s_over_r", "n"),
+    "critical-speed": ("critical_speed.toml", "s_over_r", "n"),
+    "leader-step": ("leader_step.toml", "speed", None),
 }
 
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from .._validate import check_type
 
-__all__ = ["TASKS", "TaskKind", "aggregation_task"]
+__all__ = ["TASKS", "TaskKind", "aggregation_task", "critical_speed_task", "leader_step_task"]
 
 
 @dataclass(frozen=True)
@@ -108,6 +108,138 @@ def aggregation_task(params: dict, seed: int) -> dict:
     }
 
 
+CENTRALITY_RULES = ("degree", "closeness", "eigenvector")
+FEEDBACK_FACTORS = (1, 2, 4)
+
+CRITICAL_SCHEMA = {
+    "status": "string",
+    "start_connected": "boolean",
+    "leader": "Int64",
+    "leader_degree": "Int64",
+    "critical_speed": "Float64",
+    "upper": "Float64",
+    "runs": "Int64",
+    "steady": "boolean",
+    "time_to_disconnect": "Float64",
+    "broken_at_leader": "boolean",
+    **{f"feedback_kept_{k}x": "boolean" for k in FEEDBACK_FACTORS},
+    **{f"critical_speed_{rule}": "Float64" for rule in CENTRALITY_RULES},
+    **{f"leader_degree_{rule}": "Int64" for rule in CENTRALITY_RULES},
+}
+
+
+def critical_speed_task(params: dict, seed: int) -> dict:
+    """The stubborn leader's critical step speed, and the feedback leader above it (§5.3).
+
+    The start is :func:`distswarm.sim.leader.aggregated_start` (a random
+    connected swarm run to rest by the aggregation protocol) with
+    ``numpy.random.default_rng(seed)``; the leader is then drawn uniformly from
+    the same generator (the thesis' random leader). Parameters: ``n``, ``r``,
+    ``s_over_r``, ``t_final`` (horizon of each run), ``tol``, ``rel_tol`` (of
+    the bisection), ``compare_centrality``.
+
+    Row: ``critical_speed`` and ``upper`` (:func:`distswarm.sim.leader.critical_speed`,
+    heading 0), ``runs``, ``steady``, ``time_to_disconnect`` and
+    ``broken_at_leader`` of the slowest failing run; ``feedback_kept_kx``:
+    whether the feedback leader (eq. 5.10) keeps connectivity at k times
+    ``upper``, a speed where the stubborn leader loses it; with
+    ``compare_centrality``, ``critical_speed_<rule>`` for the most central
+    leader by degree, closeness and eigenvector centrality on the same start
+    (§7.2), else missing.
+    """
+    from ..behaviors import choose_leader
+    from ..graphs.proximity import proximity_edges
+    from ..sim.leader import aggregated_start, critical_speed, keeps_connectivity
+
+    n, r = params["n"], params["r"]
+    s = params["s_over_r"] * r
+    rng = np.random.default_rng(seed)
+    x0, agg = aggregated_start(n, r=r, s=s, rng=rng)
+    ell = choose_leader(x0, s=s, rule="random", rng=rng)
+    edges = proximity_edges(x0, s)
+    degree = np.bincount(edges.ravel(), minlength=n)
+    opts = dict(r=r, s=s, t_final=params["t_final"], tol=params["tol"], rel_tol=params["rel_tol"])
+    row = dict.fromkeys(CRITICAL_SCHEMA)
+    row.update(status="ok", start_connected=bool(agg.connected.all()), leader=ell)
+    row["leader_degree"] = int(degree[ell])
+    c = critical_speed(x0, leader=ell, **opts)
+    row.update({k: c[k] for k in ("critical_speed", "upper", "runs", "steady")})
+    row["time_to_disconnect"] = c["time_to_disconnect"]
+    row["broken_at_leader"] = c["broken_at_leader"]
+    if math.isfinite(c["upper"]):
+        for k in FEEDBACK_FACTORS:
+            kept, _ = keeps_connectivity(
+                x0,
+                r=r,
+                s=s,
+                leader=ell,
+                mode="feedback",
+                speed=k * c["upper"],
+                t_final=params["t_final"],
+                tol=params["tol"],
+            )
+            row[f"feedback_kept_{k}x"] = kept
+    if params["compare_centrality"]:
+        for rule in CENTRALITY_RULES:
+            lead = choose_leader(x0, s=s, rule=rule)
+            row[f"critical_speed_{rule}"] = critical_speed(x0, leader=lead, **opts)[
+                "critical_speed"
+            ]
+            row[f"leader_degree_{rule}"] = int(degree[lead])
+    return row
+
+
+LEADER_MODES_ORDER = ("stubborn", "feedback", "mixed")
+LEADER_STEP_SCHEMA = {
+    "status": "string",
+    "start_connected": "boolean",
+    "leader": "Int64",
+    **{f"kept_{m}": "boolean" for m in LEADER_MODES_ORDER},
+    **{f"time_to_disconnect_{m}": "Float64" for m in LEADER_MODES_ORDER},
+    **{f"velocity_error_{m}": "Float64" for m in LEADER_MODES_ORDER},
+    **{f"followers_with_leader_{m}": "Float64" for m in LEADER_MODES_ORDER},
+    "feedback_speed_ratio": "Float64",
+}
+
+
+def leader_step_task(params: dict, seed: int) -> dict:
+    """The three leader architectures of §5.3 under one step, on the same start.
+
+    Start and leader as in :func:`critical_speed_task`. Each mode runs the
+    step ``speed`` (heading 0) for ``t_final`` (no early stop). Row per mode:
+    ``kept_<mode>`` (connected at every record), ``time_to_disconnect_<mode>``,
+    ``velocity_error_<mode>`` (‖ẋ̂ − u_ref‖ at the end), and
+    ``followers_with_leader_<mode>`` (fraction of followers in the leader's
+    component at the end); ``feedback_speed_ratio``: the feedback leader's
+    final speed over ``speed``.
+    """
+    from ..behaviors import LeaderFollower, Step, choose_leader
+    from ..sim import simulate
+    from ..sim.leader import aggregated_start
+    from ..sim.metrics import leader_metrics
+
+    n, r = params["n"], params["r"]
+    s = params["s_over_r"] * r
+    rng = np.random.default_rng(seed)
+    x0, agg = aggregated_start(n, r=r, s=s, rng=rng)
+    ell = choose_leader(x0, s=s, rule="random", rng=rng)
+    row = dict.fromkeys(LEADER_STEP_SCHEMA)
+    row.update(status="ok", start_connected=bool(agg.connected.all()), leader=ell)
+    for mode in LEADER_MODES_ORDER:
+        b = LeaderFollower(r=r, s=s, leader=ell, mode=mode, reference=Step.polar(params["speed"]))
+        res = simulate(b, x0, t_final=params["t_final"], tol=params["tol"], record_dt=1.0)
+        m = leader_metrics(res, b)
+        row[f"kept_{mode}"] = m["connected"]
+        row[f"time_to_disconnect_{mode}"] = (
+            math.nan if m["time_to_disconnect"] is None else m["time_to_disconnect"]
+        )
+        row[f"velocity_error_{mode}"] = m["velocity_error"]
+        row[f"followers_with_leader_{mode}"] = m["followers_with_leader"]
+        if mode == "feedback":
+            row["feedback_speed_ratio"] = m["leader_speed_final"] / params["speed"]
+    return row
+
+
 TASKS: dict[str, TaskKind] = {
     "aggregation": TaskKind(
         "aggregation",
@@ -131,5 +263,49 @@ TASKS: dict[str, TaskKind] = {
             "tol": float,
         },
         schema=AGGREGATION_SCHEMA,
+    ),
+    "critical_speed": TaskKind(
+        "critical_speed",
+        critical_speed_task,
+        defaults={
+            "n": 12,
+            "r": 1.0,
+            "s_over_r": 1.5,
+            "t_final": 200.0,
+            "tol": 1e-5,
+            "rel_tol": 0.05,
+            "compare_centrality": False,
+        },
+        types={
+            "n": int,
+            "r": float,
+            "s_over_r": float,
+            "t_final": float,
+            "tol": float,
+            "rel_tol": float,
+            "compare_centrality": bool,
+        },
+        schema=CRITICAL_SCHEMA,
+    ),
+    "leader_step": TaskKind(
+        "leader_step",
+        leader_step_task,
+        defaults={
+            "n": 12,
+            "r": 1.0,
+            "s_over_r": 1.5,
+            "speed": 0.2,
+            "t_final": 100.0,
+            "tol": 1e-6,
+        },
+        types={
+            "n": int,
+            "r": float,
+            "s_over_r": float,
+            "speed": float,
+            "t_final": float,
+            "tol": float,
+        },
+        schema=LEADER_STEP_SCHEMA,
     ),
 }

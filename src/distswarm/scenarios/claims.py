@@ -24,6 +24,9 @@ TOLERANCES = {
     "zero_potential": 1e-8,  # times r**2: below this the equilibrium potential counts as 0
     "equilibrium_factor": 10.0,  # ‖A(x*)ᵀδ*‖ must be below this times the run's tol
     "shape_difference": 1e-3,  # times r: equilibria farther apart than this differ
+    "centroid_velocity": 1e-9,  # times max(1, ‖u_ref‖): eqs. (5.3), (5.7) at every record
+    "velocity_tracking": 1e-2,  # times ‖u_ref‖: the swarm moves at u_ℓ (Fig. 5.2a)
+    "speed_adapted": 1e-3,  # the feedback leader is slower than u_ref by this fraction
 }
 
 
@@ -105,9 +108,10 @@ def _collisions(res, sc, agg):
 def _connectivity(res, sc, agg):
     lost = len(res.events_of(EventKind.CONNECTIVITY_LOST))
     frac = float(np.mean(res.connected))
+    ref = "§5.3" if getattr(sc, "behavior", "") == "leader-follower" else "§4.3 (after eq. 4.18)"
     return Claim(
         sc.name,
-        "§4.3 (after eq. 4.18)",
+        ref,
         "connectivity of the s-disk graph is kept",
         f"connected at {frac:.1%} of records; {lost} connectivity-loss events",
         bool(res.connected.all()) and lost == 0,
@@ -154,6 +158,148 @@ def _edge_count(res, sc, agg):
     )
 
 
+_SERIES: dict[int, tuple] = {}  # id(result) -> (result, series), for one check_claims call
+
+
+def _leader_records(res, agg):
+    """Per-record leader series (:func:`distswarm.sim.metrics.leader_series`), computed once."""
+    from ..sim.metrics import leader_series
+
+    hit = _SERIES.get(id(res))
+    if hit is None or hit[0] is not res:
+        hit = _SERIES[id(res)] = (res, leader_series(res, agg))
+    return hit[1]
+
+
+def _centroid_mixed(res, sc, agg):
+    ser = _leader_records(res, agg)
+    err = np.linalg.norm(ser["centroid_velocity"] - ser["reference_velocity"] / res.n, axis=1)
+    worst = float(err.max())
+    tol = TOLERANCES["centroid_velocity"] * max(1.0, agg.reference.peak_speed)
+    return Claim(
+        sc.name,
+        "eq. (5.3)",
+        "with a mixed-input leader the centroid moves at u_ℓ/n",
+        f"max over {res.times.size} records of ‖ẋ̂ − u_ℓ/n‖ = {worst:.3g} (tolerance {tol:.1g})",
+        worst <= tol,
+        worst,
+    )
+
+
+def _centroid_leader(res, sc, agg):
+    from ..graphs.proximity import proximity_edges
+
+    ser = _leader_records(res, agg)
+    ell, worst = agg.leader, 0.0
+    for k, x in enumerate(res.positions):
+        e = proximity_edges(x, agg.s)
+        if e.shape[0] == 0:
+            continue
+        delta = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1) - agg.r
+        a_l = (normalized_rigidity_matrix(x, e).T @ delta)[2 * ell : 2 * ell + 2]
+        want = (a_l + ser["leader_velocity"][k]) / res.n
+        worst = max(worst, float(np.linalg.norm(ser["centroid_velocity"][k] - want)))
+    tol = TOLERANCES["centroid_velocity"] * max(1.0, agg.reference.peak_speed)
+    return Claim(
+        sc.name,
+        "eq. (5.7)",
+        "with a stubborn leader the centroid moves at (A_ℓ(x)ᵀδ + u_ℓ)/n",
+        f"max over {res.times.size} records of the difference {worst:.3g} (tolerance {tol:.1g})",
+        worst <= tol,
+        worst,
+    )
+
+
+def _velocity_tracking(res, sc, agg):
+    ser = _leader_records(res, agg)
+    ref = ser["reference_velocity"][-1]
+    err = float(np.linalg.norm(ser["centroid_velocity"][-1] - ref))
+    spread = float(ser["spread"][-1])
+    tol = TOLERANCES["velocity_tracking"] * float(np.linalg.norm(ref))
+    return Claim(
+        sc.name,
+        "§5.3.1, Fig. 5.2(a)",
+        "at low speed the swarm's velocity converges to the leader's u_ℓ",
+        f"at t={res.times[-1]:.4g} ({res.status.value}): ‖ẋ̂ − u_ℓ‖ = {err:.3g} "
+        f"(‖u_ℓ‖ = {np.linalg.norm(ref):.3g}), velocity spread {spread:.3g}",
+        err <= tol and spread <= tol,
+        err,
+    )
+
+
+def _connectivity_lost(res, sc, agg):
+    lost = res.events_of(EventKind.CONNECTIVITY_LOST)
+    if lost:
+        t = lost[0].time
+        broken = [(e.i, e.j) for e in res.events_of(EventKind.EDGE_LOST) if e.time == t]
+        ell = getattr(agg, "leader", -1)
+        where = ", ".join(
+            f"({i}, {j}){' at the leader' if ell in (i, j) else ''}" for i, j in broken
+        )
+        measured = f"first lost at t={t:.4g} when edge {where} broke"
+    else:
+        measured = f"connected at every record up to t={res.times[-1]:.4g}"
+    return Claim(
+        sc.name,
+        "§5.3.1, Fig. 5.2(b)",
+        "at high speed the stubborn leader's swarm loses connectivity",
+        measured,
+        bool(lost),
+        lost[0].time if lost else None,
+    )
+
+
+def _speed_adapted(res, sc, agg):
+    ser = _leader_records(res, agg)
+    ref = np.linalg.norm(ser["reference_velocity"], axis=1)
+    lead = np.linalg.norm(ser["leader_velocity"], axis=1)
+    ratio = lead / np.where(ref > 0, ref, np.nan)
+    lo, hi = float(np.nanmin(ratio)), float(np.nanmax(ratio))
+    final = float(np.linalg.norm(ser["centroid_velocity"][-1]))
+    ok = lo < 1.0 - TOLERANCES["speed_adapted"] and bool(res.connected.all())
+    return Claim(
+        sc.name,
+        "§5.3.2, Fig. 5.4",
+        "the feedback leader adapts its speed to its neighbours and keeps connectivity",
+        f"leader speed / ‖u_ref‖ in [{lo:.3g}, {hi:.3g}]; final swarm speed {final:.3g} "
+        f"of {ref[-1]:.3g}; connected at every record: {bool(res.connected.all())}",
+        ok,
+        lo,
+    )
+
+
+def _psi_range(res, sc, agg):
+    ser = _leader_records(res, agg)
+    lo, hi = float(ser["psi"].min()), float(ser["psi"].max())
+    bound = -agg.r / (agg.s - agg.r)
+    return Claim(
+        sc.name,
+        "eq. (5.11)",
+        "ψ stays in [−r/(s−r), 1]: the leader never moves against the reference",
+        f"ψ in [{lo:.3g}, {hi:.3g}] (bounds [{bound:.3g}, 1])",
+        bound - 1e-12 <= lo and hi <= 1.0 + 1e-12,
+        hi,
+    )
+
+
+def _controllability(res, sc, agg):
+    from ..behaviors import controllability
+
+    c = controllability(agg, res.positions[0])
+    N = c["dimension"]
+    return Claim(
+        sc.name,
+        "§5.2, refs. [52], [53]",
+        "linearised at the start, the network is controllable from the leader except for "
+        "the rotation about it (rank 2n − 1)",
+        f"controllable subspace {c['rank']} of {N} (Kalman matrix rank {c['kalman_rank']}); "
+        f"rotation about the leader uncontrollable: {c['rotation_uncontrollable']}; "
+        f"equilibrium residual {c['equilibrium_residual']:.2g}",
+        c["rank"] == N - 1 and c["rotation_uncontrollable"],
+        float(c["rank"]),
+    )
+
+
 CHECKS = {
     "centroid": _centroid,
     "continuous_potential": _continuous_potential,
@@ -162,12 +308,22 @@ CHECKS = {
     "connectivity": _connectivity,
     "equilibrium": _equilibrium,
     "edge_count": _edge_count,
+    "centroid_mixed": _centroid_mixed,
+    "centroid_leader": _centroid_leader,
+    "velocity_tracking": _velocity_tracking,
+    "connectivity_lost": _connectivity_lost,
+    "speed_adapted": _speed_adapted,
+    "psi_range": _psi_range,
+    "controllability": _controllability,
 }
 
 
 def check_claims(result: SimulationResult, scenario, behavior) -> list[Claim]:
     """Run every check a scenario names on its result."""
-    return [CHECKS[name](result, scenario, behavior) for name in scenario.claims]
+    try:
+        return [CHECKS[name](result, scenario, behavior) for name in scenario.claims]
+    finally:
+        _SERIES.pop(id(result), None)
 
 
 def _shape_signature(x: np.ndarray) -> np.ndarray:

@@ -11,13 +11,20 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..behaviors import Aggregation
+from ..behaviors import Aggregation, LeaderFollower, Step, choose_leader
 from ..errors import ParameterError
 from ..initial import random_connected
 from ..sim import SimulationResult, simulate
 from .claims import Claim, check_claims
 
-__all__ = ["SCENARIOS", "Scenario", "get_scenario", "make_behavior", "run_scenario"]
+__all__ = [
+    "SCENARIOS",
+    "Scenario",
+    "get_scenario",
+    "make_behavior",
+    "run_scenario",
+    "scenario_setup",
+]
 
 AGGREGATION_CLAIMS = (
     "centroid",
@@ -28,6 +35,7 @@ AGGREGATION_CLAIMS = (
     "equilibrium",
     "edge_count",
 )
+LEADER_CLAIMS = ("centroid_leader", "collisions")
 
 
 @dataclass(frozen=True)
@@ -45,11 +53,19 @@ class Scenario:
     title : str
         One line for plots and tables.
     n, r, s_over_r, seed : parameters of the aggregation run.
-    initial : {"random_connected", "hexagon"}
+    behavior : {"aggregation", "leader-follower"}
+    initial : {"random_connected", "hexagon", "aggregated"}
         Initial-condition recipe, seeded by ``numpy.random.default_rng(seed)``:
-        :func:`distswarm.random_connected`, or a centred regular hexagon of side
+        :func:`distswarm.random_connected`; a centred regular hexagon of side
         ``r`` (n = 7) with Gaussian noise of standard deviation
-        ``initial_noise · r`` on every coordinate.
+        ``initial_noise · r`` on every coordinate; or ``"aggregated"``, a
+        random connected start run to rest by the aggregation protocol
+        (:func:`distswarm.sim.leader.aggregated_start`).
+    mode, speed, heading, leader_rule : leader-follower only
+        Architecture (``mixed``, ``stubborn``, ``feedback``), step speed and
+        heading (radians) of the reference, and how the leader is chosen
+        (:func:`distswarm.behaviors.choose_leader`; ``"random"`` draws from the
+        same generator, after the start).
     method, t_final, tol : passed to :func:`distswarm.simulate`.
     claims : names of the checks in :mod:`distswarm.scenarios.claims`.
     notes : choices the thesis leaves open.
@@ -71,6 +87,10 @@ class Scenario:
     tol: float = 1e-6
     claims: tuple[str, ...] = AGGREGATION_CLAIMS
     notes: str = ""
+    mode: str = ""
+    speed: float = 0.0
+    heading: float = 0.0
+    leader_rule: str = "random"
 
     @property
     def s(self) -> float:
@@ -93,6 +113,22 @@ _NOTE_HEX = (
     "m <= 2n − 3. A hexagon with its centre (a patch of the α-lattice) has n = 7, "
     "m = 12 > 11 edges of length r, all within s = 1.2 r and none of the √3 r "
     "diagonals."
+)
+
+_NOTE52 = (
+    "The thesis gives no speeds, s/r or start for Fig. 5.2 / 5.4: s/r = 1.5, a start at "
+    "rest (random connected, then aggregated), a random leader, heading 0 and the speeds "
+    "0.02 r and 0.2 r (per unit time) are our choice; the low-speed run is 500 long because "
+    "the swarm's velocity error decays slowly (about e^(-t/100))."
+)
+_LEADER = dict(
+    n=12,
+    s_over_r=1.5,
+    seed=0,
+    behavior="leader-follower",
+    initial="aggregated",
+    t_final=100.0,
+    notes=_NOTE52,
 )
 
 SCENARIOS: dict[str, Scenario] = {
@@ -170,6 +206,46 @@ SCENARIOS: dict[str, Scenario] = {
             initial_noise=0.05,
             notes=_NOTE_HEX,
         ),
+        Scenario(
+            "fig5.2a",
+            "fig5.2",
+            "§5.3.1, Fig. 5.2(a),(c)",
+            "stubborn leader, low step speed",
+            mode="stubborn",
+            speed=0.02,
+            claims=(*LEADER_CLAIMS, "velocity_tracking", "connectivity", "controllability"),
+            **{**_LEADER, "t_final": 500.0},
+        ),
+        Scenario(
+            "fig5.2b",
+            "fig5.2",
+            "§5.3.1, Fig. 5.2(b),(d)",
+            "stubborn leader, high step speed",
+            mode="stubborn",
+            speed=0.2,
+            claims=(*LEADER_CLAIMS, "connectivity_lost"),
+            **_LEADER,
+        ),
+        Scenario(
+            "fig5.4",
+            "fig5.4",
+            "§5.3.2, Fig. 5.4",
+            "distance-feedback leader, high step speed",
+            mode="feedback",
+            speed=0.2,
+            claims=(*LEADER_CLAIMS, "connectivity", "speed_adapted", "psi_range"),
+            **_LEADER,
+        ),
+        Scenario(
+            "eq5.3-mixed",
+            "eq5.3",
+            "§5.3.1, eqs. (5.2)-(5.3)",
+            "mixed-input leader, high step speed",
+            mode="mixed",
+            speed=0.2,
+            claims=("centroid_mixed", "collisions", "connectivity"),
+            **_LEADER,
+        ),
     )
 }
 
@@ -182,16 +258,35 @@ def get_scenario(name: str) -> Scenario:
         raise ParameterError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}") from None
 
 
-def make_behavior(sc: Scenario):
-    """The behaviour object a scenario describes."""
+def make_behavior(sc: Scenario, *, leader: int | None = None):
+    """The behaviour object a scenario describes (``leader`` for leader-follower)."""
     if sc.behavior == "aggregation":
         return Aggregation(r=sc.r, s=sc.s)
+    if sc.behavior == "leader-follower":
+        if leader is None:
+            raise ParameterError(f"scenario {sc.name!r} needs a leader index")
+        ref = Step.polar(sc.speed, sc.heading)
+        return LeaderFollower(r=sc.r, s=sc.s, leader=leader, mode=sc.mode, reference=ref)
     raise ParameterError(f"unknown behavior {sc.behavior!r} in scenario {sc.name!r}")
 
 
-def initial_positions(sc: Scenario) -> np.ndarray:
-    """The scenario's initial condition (seeded, reproducible)."""
+def scenario_setup(sc: Scenario):
+    """The behaviour and initial positions of a scenario (seeded, reproducible)."""
     rng = np.random.default_rng(sc.seed)
+    x0 = initial_positions(sc, rng=rng)
+    leader = None
+    if sc.behavior == "leader-follower":
+        leader = choose_leader(x0, s=sc.s, rule=sc.leader_rule, rng=rng)
+    return make_behavior(sc, leader=leader), x0
+
+
+def initial_positions(sc: Scenario, *, rng=None) -> np.ndarray:
+    """The scenario's initial condition (seeded by ``sc.seed`` unless ``rng`` is given)."""
+    rng = np.random.default_rng(sc.seed) if rng is None else rng
+    if sc.initial == "aggregated":
+        from ..sim.leader import aggregated_start
+
+        return aggregated_start(sc.n, r=sc.r, s=sc.s, rng=rng)[0]
     if sc.initial == "random_connected":
         return random_connected(sc.n, r=sc.r, s=sc.s, rng=rng)
     if sc.initial == "hexagon":
@@ -201,7 +296,8 @@ def initial_positions(sc: Scenario) -> np.ndarray:
         x = np.vstack([[0.0, 0.0], sc.r * np.c_[np.cos(th), np.sin(th)]])
         return x + rng.normal(scale=sc.initial_noise * sc.r, size=x.shape)
     raise ParameterError(
-        f"initial must be 'random_connected' or 'hexagon', got initial={sc.initial!r} "
+        "initial must be 'random_connected', 'hexagon' or 'aggregated', got "
+        f"initial={sc.initial!r} "
         f"in scenario {sc.name!r}"
     )
 
@@ -215,10 +311,10 @@ def run_scenario(sc: Scenario, *, progress=None) -> tuple[SimulationResult, list
     claims : list of Claim
     behavior : the behaviour object used
     """
-    behavior = make_behavior(sc)
+    behavior, x0 = scenario_setup(sc)
     res = simulate(
         behavior,
-        initial_positions(sc),
+        x0,
         method=sc.method,
         t_final=sc.t_final,
         tol=sc.tol,

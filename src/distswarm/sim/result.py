@@ -30,10 +30,11 @@ FORMAT = "distswarm-run/1"
 class Status(StrEnum):
     """Why a run ended."""
 
-    CONVERGED = "converged"  #: max agent speed fell below the tolerance
+    CONVERGED = "converged"  #: the equilibrium speed fell below the tolerance
     FINAL_TIME = "final_time"  #: reached t_final before converging
     FAILED = "failed"  #: non-finite state, coincident agents or a solver failure
     MAX_EVENTS = "max_events"  #: too many topology switches (chattering guard)
+    DISCONNECTED = "disconnected"  #: the graph split and the run was told to stop there
 
 
 class EventKind(StrEnum):

@@ -11,8 +11,12 @@ Two time models (thesis §1.1):
 * ``method="discrete"``: ``x[k+1] = x[k] + Δt·u(x[k])`` (eq. 1.2 with
   ``g = Δt·u``), the s-disk graph rebuilt at every step.
 
-Both stop when the largest agent speed falls below ``tol`` (status
-``converged``) or at ``t_final``.
+Both stop when the behaviour's equilibrium speed (for the aggregation
+protocol the largest agent speed) falls below ``tol`` (status ``converged``),
+or at ``t_final``. A behaviour whose field depends on time (a leader with a
+reference signal) is passed ``t``; the continuous runner also ends a segment at
+each of its :meth:`~distswarm.Behavior.breakpoints`, where the reference jumps,
+and declares convergence only after the last one.
 """
 
 from __future__ import annotations
@@ -77,7 +81,7 @@ class _Recorder:
 
     def record(self, t: float, x: np.ndarray, edges: np.ndarray, connected: bool, u=None):
         if u is None:
-            u = self.b.field(x, edges)
+            u = self.b.field(x, edges, t)
         self.t.append(float(t))
         self.x.append(x.copy())
         self.pot.append(self.b.energy(x, edges))
@@ -148,6 +152,7 @@ def simulate(
     solver: str = "DOP853",
     collision_distance: float | None = None,
     max_events: int = 100_000,
+    stop_on_disconnect: bool = False,
     seed: int | None = None,
     parameters: dict | None = None,
     progress: Callable[[float], None] | None = None,
@@ -186,6 +191,9 @@ def simulate(
         (Theorem 3 is about distance 0); this threshold stands for a footprint.
     max_events : int
         Stop with status ``max_events`` after this many topology switches.
+    stop_on_disconnect : bool
+        Stop with status ``disconnected`` as soon as the s-disk graph splits
+        (for searches that only ask whether connectivity is kept).
     seed : int, optional
         Recorded for provenance (the seed that made ``x0``).
     parameters : dict, optional
@@ -197,7 +205,8 @@ def simulate(
     -------
     SimulationResult
         ``status`` is ``converged``, ``final_time``, ``failed`` (with the
-        step/time and cause in ``message``) or ``max_events``.
+        step/time and cause in ``message``), ``max_events`` or
+        ``disconnected``.
 
     Warns
     -----
@@ -209,6 +218,7 @@ def simulate(
     if method not in _METHODS:
         raise ParameterError(f"method must be one of {_METHODS}, got method={method!r}")
     x0 = as_positions(x0, name="x0")
+    behavior.check_state(x0)
     t_final = check_positive("t_final", t_final)
     dt = check_positive("dt", dt)
     tol = check_positive("tol", tol)
@@ -224,6 +234,7 @@ def simulate(
     collision_distance = check_positive("collision_distance", collision_distance, allow_zero=True)
     if seed is not None:
         seed = check_int("seed", seed, minimum=0)
+    stop_on_disconnect = bool(stop_on_disconnect)
 
     params = {
         "behavior": repr(behavior),
@@ -238,6 +249,7 @@ def simulate(
         "solver": solver,
         "collision_distance": collision_distance,
         "max_events": max_events,
+        "stop_on_disconnect": stop_on_disconnect,
         "n": int(x0.shape[0]),
         **(parameters or {}),
     }
@@ -260,10 +272,17 @@ def simulate(
         solver=solver,
         collision_distance=collision_distance,
         max_events=max_events,
+        stop_on_disconnect=stop_on_disconnect,
+        breaks=_breakpoints(behavior, t_final),
         progress=progress,
     )
     status, message, final_edges = run(behavior, x0, edges, connected, rec, **opts)
     return rec.result(status, message, method, params, seed, final_edges)
+
+
+def _breakpoints(behavior, t_final: float) -> np.ndarray:
+    b = np.asarray(behavior.breakpoints(t_final), dtype=np.float64).ravel()
+    return np.unique(b[(b > 0.0) & (b < t_final)])
 
 
 def _run_discrete(
@@ -279,10 +298,13 @@ def _run_discrete(
     record_every,
     collision_distance,
     max_events,
+    stop_on_disconnect,
+    breaks,
     progress,
     **_,
 ):
     n = x.shape[0]
+    t_quiet = float(breaks[-1]) if breaks.size else 0.0  # convergence only after this
     steps = math.ceil(t_final / dt - 1e-9)
     n_switch = 0
     colliding: set = set()
@@ -300,21 +322,25 @@ def _run_discrete(
             return Status.FAILED, f"non-finite state at step {k} (t={t:g})", edges
         x = x_new
         new_edges = behavior.edges(x)
+        split = False
         if not np.array_equal(edges, new_edges):
             n_switch += np.setxor1d(_keys(edges, n), _keys(new_edges, n)).size
+            was = connected
             connected = _topology_events(rec, t, edges, new_edges, connected, n)
+            split = was and not connected
         edges = new_edges
         if not warned_dt and edges.shape[0]:
             warned_dt = _check_step(rec, t, k, dt, edges, n)
         colliding = _collisions(rec, t, x, collision_distance, colliding)
         try:
-            u = behavior.field(x, edges)
+            u = behavior.field(x, edges, t)
         except CoincidentAgentsError as err:
             rec.record(t, x, edges, connected, np.zeros_like(x))
             return Status.FAILED, f"step {k} (t={t:g}): {err}", edges
-        speed = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
-        done = speed < tol
-        if done or k == steps or k % record_every == 0 or n_switch > max_events:
+        speed = behavior.equilibrium_speed(u)
+        done = speed < tol and t >= t_quiet
+        stop = n_switch > max_events or (split and stop_on_disconnect)
+        if done or stop or k == steps or k % record_every == 0:
             rec.record(t, x, edges, connected, u)
         if progress is not None and k % 100 == 0:
             progress(t)
@@ -322,6 +348,8 @@ def _run_discrete(
             return Status.CONVERGED, f"max speed {speed:.3g} < tol at step {k} (t={t:g})", edges
         if n_switch > max_events:
             return Status.MAX_EVENTS, f"more than {max_events} topology switches", edges
+        if split and stop_on_disconnect:
+            return Status.DISCONNECTED, f"the s-disk graph split at step {k} (t={t:g})", edges
     return Status.FINAL_TIME, f"reached t_final={t_final:g} after {steps} steps", edges
 
 
@@ -372,6 +400,8 @@ def _run_continuous(
     solver,
     collision_distance,
     max_events,
+    stop_on_disconnect,
+    breaks,
     progress,
     **_,
 ):
@@ -382,16 +412,19 @@ def _run_continuous(
     grid = np.arange(1, math.floor(t_final / record_dt + 1e-9) + 1) * record_dt
     if grid.size == 0 or grid[-1] < t_final:
         grid = np.append(grid, t_final)
+    grid = np.union1d(grid, breaks)  # a record at each breakpoint ends its segment
+    stops = np.append(breaks, t_final)
+    t_quiet = float(breaks[-1]) if breaks.size else 0.0
     t = 0.0
     n_switch = 0
     colliding: set = set()
     try:
-        u0 = behavior.field(x, edges)
+        u0 = behavior.field(x, edges, 0.0)
     except CoincidentAgentsError as err:
         return Status.FAILED, f"t=0: {err}", edges
     rec.record(0.0, x, edges, connected, u0)
-    if float(np.sqrt(np.einsum("ij,ij->i", u0, u0)).max()) < tol:
-        return Status.CONVERGED, "max speed < tol at t=0", edges
+    if t_quiet == 0.0 and behavior.equilibrium_speed(u0) < tol:
+        return Status.CONVERGED, "equilibrium speed < tol at t=0", edges
 
     while True:
         cand = proximity_edges(x, s + margin)
@@ -403,7 +436,7 @@ def _run_continuous(
 
         def rhs(_t, y, seg_edges=seg_edges):
             X = y.reshape(n, 2)
-            v = behavior.field(X, seg_edges)
+            v = behavior.field(X, seg_edges, _t)
             if not np.all(np.isfinite(v)):
                 raise _NonFinite(f"non-finite velocity at t={_t:g}")
             return v.ravel()
@@ -418,9 +451,12 @@ def _run_continuous(
             disp = np.linalg.norm(y.reshape(n, 2) - x_start, axis=1).max()
             return min(g.min(initial=np.inf), 0.5 * margin - disp)
 
-        def converged(_t, y):
-            v = rhs(_t, y).reshape(n, 2)
-            return float(np.sqrt(np.einsum("ij,ij->i", v, v)).max()) - tol
+        quiet = t >= t_quiet
+
+        def converged(_t, y, quiet=quiet):
+            if not quiet:  # the reference still changes: no equilibrium yet
+                return 1.0
+            return behavior.equilibrium_speed(rhs(_t, y).reshape(n, 2)) - tol
 
         def collide(_t, y):
             d = terms(y)[1]
@@ -428,11 +464,12 @@ def _run_continuous(
 
         for ev, term in ((switch, True), (converged, True), (collide, False)):
             ev.terminal, ev.direction = term, -1.0
-        t_eval = grid[grid > t]
+        t_end = float(stops[stops > t][0])
+        t_eval = grid[(grid > t) & (grid <= t_end)]
         try:
             sol = solve_ivp(
                 rhs,
-                (t, t_final),
+                (t, t_end),
                 x.ravel(),
                 method=solver,
                 t_eval=t_eval,
@@ -462,15 +499,19 @@ def _run_continuous(
         if sol.status == -1:
             rec.event(t, EventKind.FAILURE, message=sol.message)
             return Status.FAILED, f"solver failed after t={t:g}: {sol.message}", edges
-        if sol.status == 0:  # reached t_final
-            return Status.FINAL_TIME, f"reached t_final={t_final:g}", edges
+        if sol.status == 0:  # reached the segment's end: t_final or a breakpoint
+            if t_end >= t_final:
+                return Status.FINAL_TIME, f"reached t_final={t_final:g}", edges
+            t = t_end
+            x = np.asarray(sol.y)[:, -1].reshape(n, 2).copy()  # t_end is on the grid
+            continue
         # a terminal event: convergence or a switch
         if sol.t_events[1].size:
             t = float(sol.t_events[1][-1])
             x = sol.y_events[1][-1].reshape(n, 2)
             if not (rec.t and rec.t[-1] == t):
                 rec.record(t, x, edges, connected)
-            return Status.CONVERGED, f"max speed < tol={tol:g} at t={t:g}", edges
+            return Status.CONVERGED, f"equilibrium speed < tol={tol:g} at t={t:g}", edges
         t = float(sol.t_events[0][-1])
         x = sol.y_events[0][-1].reshape(n, 2).copy()
         g, _ = terms(x.ravel())
@@ -480,9 +521,12 @@ def _run_continuous(
             new_keys = np.setxor1d(_keys(edges, n), flipped, assume_unique=True)
             new_edges = np.stack(np.divmod(new_keys, n), axis=1).astype(np.int64)
             n_switch += flip.size
+            was = connected
             connected = _topology_events(rec, t, edges, new_edges, connected, n)
             edges = new_edges
             rec.record(t, x, edges, connected)
+            if stop_on_disconnect and was and not connected:
+                return Status.DISCONNECTED, f"the s-disk graph split at t={t:g}", edges
         if collision_distance > 0:
             d_now = terms(x.ravel())[1]
             close = np.flatnonzero(d_now < collision_distance).tolist()
