@@ -113,8 +113,8 @@ def test_reproduce_writes_figures_and_claims(tmp_path):
     assert all(CLAIM_KEYS <= set(c) for c in claims)
     names = {c["scenario"] for c in claims}
     assert {"fig4.4a", "fig4.4b", "fig4.4c", "fig4.4d", "fig4.7-n6", "fig4.7-n12"} <= names
-    assert {"fig5.2a", "fig5.2b", "fig5.4", "eq5.3-mixed"} <= names
-    for f in ("fig4_4.png", "fig4_7.png", "fig5_2.png", "fig5_4.png", "claims.md"):
+    assert {"fig5.2a", "fig5.2b", "fig5.4", "eq5.3-mixed", "fig6.3", "fig6.3-microscopic"} <= names
+    for f in ("fig4_4.png", "fig4_7.png", "fig5_2.png", "fig5_4.png", "fig6_3.png", "claims.md"):
         assert (out / f).stat().st_size > 500
     md = (out / "claims.md").read_text()
     assert md.count("\n| ") == len(claims) + 2  # header, rule, one row per claim

@@ -31,6 +31,14 @@ from .graphs import (
     weighted_laplacian,
 )
 from .initial import as_positions, lattice, random_connected
+from .localization import (
+    CollisionModel,
+    HMMFilter,
+    forward_backward,
+    forward_filter,
+    run_localization,
+    viterbi,
+)
 from .potentials import DistancePotential, PairPotential
 from .sim import (
     DisconnectedStartWarning,
@@ -47,11 +55,13 @@ __all__ = [
     "Aggregation",
     "Behavior",
     "CoincidentAgentsError",
+    "CollisionModel",
     "DisconnectedStartWarning",
     "DistancePotential",
     "DistswarmError",
     "Event",
     "EventKind",
+    "HMMFilter",
     "PairPotential",
     "ParameterError",
     "ProximityGraph",
@@ -64,6 +74,8 @@ __all__ = [
     "as_positions",
     "connected_components",
     "edge_laplacian",
+    "forward_backward",
+    "forward_filter",
     "incidence_matrix",
     "is_connected",
     "is_generically_rigid",
@@ -80,7 +92,9 @@ __all__ = [
     "random_connected",
     "rigidity_matrix",
     "rigidity_rank",
+    "run_localization",
     "simulate",
     "triangle_composition",
+    "viterbi",
     "weighted_laplacian",
 ]

@@ -326,6 +326,67 @@ def cmd_run_leader(args) -> int:
     return _simulate_and_report(args, sc, behavior, x0, cfg, opts, headline)
 
 
+LOCALIZATION_KEYS = {
+    "agents": int,
+    "epsilon": float,
+    "steps": int,
+    "robot_radius": float,
+    "thickness": float,
+    "measurements": str,
+    "start": str,
+    "filter_agents": int,
+    "filter_epsilon": float,
+    "seed": int,
+}
+
+
+def cmd_run_localization(args) -> int:
+    from ._io import write_json
+    from .localization import localization_metrics, run_localization
+
+    if args.config:
+        cfg = _load_config(args.config, LOCALIZATION_KEYS, "localization")
+    else:
+        cfg = {}
+    for k in LOCALIZATION_KEYS:
+        v = getattr(args, k, None)
+        if v is not None:
+            cfg[k] = v
+    res = run_localization(**cfg)
+    m = localization_metrics(res)
+    summary = {
+        "version": __version__,
+        "parameters": res.parameters,
+        "seed": res.seed,
+        "metrics": m,
+    }
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        res.save(out / "run.nc")
+        if not args.no_figures:
+            from .viz import plot_localization, save_figure
+
+            title = f"{res.parameters['measurements']} bumps, N = {res.parameters['agents']}"
+            save_figure(plot_localization(res, title=title), out / "run.png")
+        write_json(out / "summary.json", summary)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(
+            f"{res.observations.size} steps, {res.parameters['measurements']} bumps "
+            f"(rate {m['bump_rate']:.3f}, the model expected {m['model_bump_rate']:.3f}): "
+            f"PMAP accuracy {m['accuracy']:.3f} (smoothed {m['smoothed_accuracy']:.3f}, "
+            f"Viterbi {m['viterbi_accuracy']:.3f}), prior alone {m['prior_accuracy']:.3f}, "
+            f"chance {m['chance']:.3f}; mean circular error {m['circular_error']:.2f} cells"
+        )
+        if args.out:
+            print(
+                f"wrote {args.out}/run.nc, summary.json" + ("" if args.no_figures else ", run.png")
+            )
+    return 0
+
+
 def _claims_markdown(claims) -> str:
     lines = [
         "# Thesis claims, as measured by `distswarm reproduce`",
@@ -344,19 +405,52 @@ def _claims_markdown(claims) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _reproduce_localization(sc, out: Path, figures: bool):
+    """Run a Ch. 6 scenario; write run.nc, summary.json (and run.png)."""
+    from ._io import write_json
+    from .localization import localization_metrics
+    from .scenarios import run_localization_scenario
+
+    res, claims = run_localization_scenario(sc)
+    d = out / sc.name
+    d.mkdir(parents=True, exist_ok=True)
+    res.save(d / "run.nc")
+    if figures:
+        from .viz import plot_localization, save_figure
+
+        save_figure(plot_localization(res, title=sc.title), d / "run.png")
+    write_json(
+        d / "summary.json",
+        {
+            "version": __version__,
+            "parameters": {**res.parameters, "scenario": sc.as_dict()},
+            "seed": res.seed,
+            "metrics": localization_metrics(res),
+            "claims": [c.as_dict() for c in claims],
+        },
+    )
+    return res, claims
+
+
 def cmd_reproduce(args) -> int:
     from tqdm.auto import tqdm
 
     from ._io import write_json, write_text
-    from .scenarios import SCENARIOS, get_scenario, group_claims, run_scenario
+    from .scenarios import all_scenarios, get_scenario, group_claims, run_scenario
 
-    names = args.only or list(SCENARIOS)
+    names = args.only or list(all_scenarios())
     scenarios = [get_scenario(nm) for nm in names]
     out = Path(args.out)
     all_claims = []
     groups: dict[str, list] = {}
+    loc_groups: dict[str, list] = {}
     failed = 0
     for sc in tqdm(scenarios, desc="reproduce", unit="scenario", disable=None):
+        if sc.behavior == "localization":
+            res, claims = _reproduce_localization(sc, out, not args.no_figures)
+            loc_groups.setdefault(sc.group, []).append((sc, res))
+            all_claims.extend(claims)
+            continue
         res, claims, behavior = run_scenario(sc)
         failed += not res.success
         groups.setdefault(sc.group, []).append((sc, behavior, res))
@@ -369,6 +463,11 @@ def cmd_reproduce(args) -> int:
             from .viz import save_figure, scenario_group_figure
 
             save_figure(scenario_group_figure(g, runs), out / f"{g.replace('.', '_')}.png")
+    if loc_groups and not args.no_figures:
+        from .viz import localization_group_figure, save_figure
+
+        for g, runs in loc_groups.items():
+            save_figure(localization_group_figure(runs), out / f"{g.replace('.', '_')}.png")
     write_json(out / "claims.json", [c.as_dict() for c in all_claims])
     write_text(out / "claims.md", _claims_markdown(all_claims))
     if args.json:
@@ -403,7 +502,13 @@ def _write_sweep_summary(spec, table, out: Path, figures: bool, title: str) -> b
         x, line = swept[0], (swept[1] if len(swept) > 1 else None)
     summary = summarize(table, swept, TASKS[spec.task].schema)
     write_text(out / "summary.csv", summary.to_csv(index=False))
-    if figures:
+    if figures and spec.name == "localization":
+        from .experiments.studies import LOCALIZATION_BASE
+        from .viz import plot_localization_study, save_figure
+
+        fig = plot_localization_study(summary, base=LOCALIZATION_BASE, title=title)
+        save_figure(fig, out / "summary.png")
+    elif figures:
         from .viz import STUDY_PANELS, SWEEP_PANELS, plot_sweep_summary, save_figure
 
         panels = STUDY_PANELS.get(spec.name, SWEEP_PANELS)
@@ -494,9 +599,9 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_scenarios(args) -> int:
-    from .scenarios import SCENARIOS
+    from .scenarios import all_scenarios
 
-    for sc in SCENARIOS.values():
+    for sc in all_scenarios().values():
         print(f"{sc.name:14s} {sc.reference:24s} {sc.title}")
     return 0
 
@@ -573,6 +678,41 @@ def build_parser() -> argparse.ArgumentParser:
     lf.add_argument("--json", action="store_true", help="print the summary as JSON")
     lf.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     lf.set_defaults(func=cmd_run_leader)
+
+    loc = rsub.add_parser(
+        "localization", help="self-localization from bumps on the circular track (thesis Ch. 6)"
+    )
+    loc.add_argument(
+        "config",
+        nargs="?",
+        help="TOML file, table [localization] or top level (keys: "
+        + ", ".join(LOCALIZATION_KEYS)
+        + ")",
+    )
+    loc.add_argument("--agents", type=int, help="number of robots N (default 45)")
+    loc.add_argument("--epsilon", type=float, help="P(i, i) = epsilon / w_i (default 0.07)")
+    loc.add_argument("--steps", type=int, help="iterations (default 300)")
+    loc.add_argument(
+        "--robot-radius", dest="robot_radius", type=float, help="footprint r (default 0.01)"
+    )
+    loc.add_argument("--thickness", type=float, help="track band thickness (default 0.1)")
+    loc.add_argument(
+        "--measurements",
+        choices=["model", "microscopic"],
+        help="bumps sampled from the model, or from simulated robots (default model)",
+    )
+    loc.add_argument("--start", choices=["known", "unknown"], help="the filter's prior")
+    loc.add_argument(
+        "--filter-agents", dest="filter_agents", type=int, help="N the filter believes"
+    )
+    loc.add_argument(
+        "--filter-epsilon", dest="filter_epsilon", type=float, help="epsilon the filter believes"
+    )
+    loc.add_argument("--seed", type=int, help="seed of everything random (default 0)")
+    loc.add_argument("--out", help="folder for run.nc, run.png and summary.json")
+    loc.add_argument("--json", action="store_true", help="print the summary as JSON")
+    loc.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
+    loc.set_defaults(func=cmd_run_localization)
 
     rep = sub.add_parser(
         "reproduce", help="run every registered thesis scenario and check its claims"

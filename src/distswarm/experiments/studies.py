@@ -7,13 +7,26 @@ from importlib import resources
 from ..errors import ParameterError
 from .spec import SweepSpec, load_spec
 
-__all__ = ["STUDIES", "study_path", "study_spec"]
+__all__ = ["LOCALIZATION_BASE", "STUDIES", "study_path", "study_spec"]
 
 #: study name -> (spec file in distswarm/studies, x axis, line parameter)
 STUDIES = {
     "aggregation": ("aggregation.toml", "s_over_r", "n"),
     "critical-speed": ("critical_speed.toml", "s_over_r", "n"),
     "leader-step": ("leader_step.toml", "speed", None),
+    "localization": ("localization.toml", None, "measurements"),
+}
+
+
+#: The centre of the localization study (the Fig. 6.3 scenario): each factor is varied
+#: alone around it; filter_agents / filter_epsilon = 0 mean "the truth".
+LOCALIZATION_BASE = {
+    "agents": 45,
+    "robot_radius": 0.01,
+    "epsilon": 0.07,
+    "filter_agents": 0,
+    "filter_epsilon": 0.0,
+    "start": "known",
 }
 
 

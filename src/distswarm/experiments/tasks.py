@@ -15,7 +15,14 @@ import numpy as np
 
 from .._validate import check_type
 
-__all__ = ["TASKS", "TaskKind", "aggregation_task", "critical_speed_task", "leader_step_task"]
+__all__ = [
+    "TASKS",
+    "TaskKind",
+    "aggregation_task",
+    "critical_speed_task",
+    "leader_step_task",
+    "localization_task",
+]
 
 
 @dataclass(frozen=True)
@@ -240,6 +247,51 @@ def leader_step_task(params: dict, seed: int) -> dict:
     return row
 
 
+LOCALIZATION_SCHEMA = {
+    "status": "string",
+    "accuracy": "Float64",
+    "circular_error": "Float64",
+    "smoothed_accuracy": "Float64",
+    "viterbi_accuracy": "Float64",
+    "prior_accuracy": "Float64",
+    "prior_circular_error": "Float64",
+    "chance": "Float64",
+    "bump_rate": "Float64",
+    "model_bump_rate": "Float64",
+    "gain_over_prior": "Float64",
+}
+
+
+def localization_task(params: dict, seed: int) -> dict:
+    """One localization run on the thesis' track (§6.3.1) and its scores.
+
+    Parameters: ``agents``, ``epsilon``, ``steps``, ``robot_radius`` (the
+    footprint; the collision area is π(2r)²), ``thickness``, ``measurements``
+    (``model`` or ``microscopic``), ``start`` (``known`` or ``unknown``),
+    ``filter_agents`` and ``filter_epsilon`` (what the filter believes; 0
+    means the truth). Same as ``distswarm run localization --seed SEED``.
+
+    Row: :func:`distswarm.localization.localization_metrics` and
+    ``gain_over_prior`` (accuracy − prior-alone accuracy).
+    """
+    from ..localization import localization_metrics, run_localization
+
+    res = run_localization(
+        epsilon=params["epsilon"],
+        agents=params["agents"],
+        steps=params["steps"],
+        robot_radius=params["robot_radius"],
+        thickness=params["thickness"],
+        measurements=params["measurements"],
+        start=params["start"],
+        filter_agents=params["filter_agents"] or None,
+        filter_epsilon=params["filter_epsilon"] or None,
+        seed=seed,
+    )
+    m = localization_metrics(res)
+    return {"status": "ok", **m, "gain_over_prior": m["accuracy"] - m["prior_accuracy"]}
+
+
 TASKS: dict[str, TaskKind] = {
     "aggregation": TaskKind(
         "aggregation",
@@ -307,5 +359,32 @@ TASKS: dict[str, TaskKind] = {
             "tol": float,
         },
         schema=LEADER_STEP_SCHEMA,
+    ),
+    "localization": TaskKind(
+        "localization",
+        localization_task,
+        defaults={
+            "agents": 45,
+            "epsilon": 0.07,
+            "steps": 300,
+            "robot_radius": 0.01,
+            "thickness": 0.1,
+            "measurements": "model",
+            "start": "known",
+            "filter_agents": 0,
+            "filter_epsilon": 0.0,
+        },
+        types={
+            "agents": int,
+            "epsilon": float,
+            "steps": int,
+            "robot_radius": float,
+            "thickness": float,
+            "measurements": str,
+            "start": str,
+            "filter_agents": int,
+            "filter_epsilon": float,
+        },
+        schema=LOCALIZATION_SCHEMA,
     ),
 }

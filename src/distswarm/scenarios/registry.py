@@ -20,6 +20,7 @@ from .claims import Claim, check_claims
 __all__ = [
     "SCENARIOS",
     "Scenario",
+    "all_scenarios",
     "get_scenario",
     "make_behavior",
     "run_scenario",
@@ -250,12 +251,20 @@ SCENARIOS: dict[str, Scenario] = {
 }
 
 
-def get_scenario(name: str) -> Scenario:
+def all_scenarios() -> dict:
+    """Every registered scenario: the swarm runs, then the Ch. 6 localization runs."""
+    from .localization import LOCALIZATION_SCENARIOS
+
+    return {**SCENARIOS, **LOCALIZATION_SCENARIOS}
+
+
+def get_scenario(name: str):
     """The registered scenario ``name``; a clear error lists the known ones."""
+    known = all_scenarios()
     try:
-        return SCENARIOS[name]
+        return known[name]
     except KeyError:
-        raise ParameterError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}") from None
+        raise ParameterError(f"unknown scenario {name!r}; known: {', '.join(known)}") from None
 
 
 def make_behavior(sc: Scenario, *, leader: int | None = None):

@@ -1,0 +1,279 @@
+"""Localization runs: generate measurements, filter them, score the estimate, save it."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .._validate import check_int, check_positive, check_rng
+from .._version import __version__
+from ..errors import ParameterError
+from .hmm import HMMFilter, forward_backward, forward_filter, pmap, viterbi
+from .model import THESIS_WIDTHS, CircularTrack, CollisionModel, simulate_microscopic
+
+__all__ = [
+    "CollisionLocalizer",
+    "LocalizationResult",
+    "circular_error",
+    "load_localization",
+    "localization_metrics",
+    "run_localization",
+]
+
+FORMAT = "distswarm-localization/1"
+MEASUREMENTS = ("model", "microscopic")
+STARTS = ("known", "unknown")
+
+
+class CollisionLocalizer:
+    """Streaming collision localizer: the forward filter of eq. (6.8) on the model.
+
+    ``step(bump)`` advances the model's occupancy ``μ`` one step (eq. 6.5),
+    forms ``G[k]`` (eq. 6.7), updates the belief and returns it with its PMAP
+    cell (eq. 6.9).
+
+    Parameters
+    ----------
+    model : CollisionModel
+        What the robot believes about the swarm (N, P, A, areas, μ[0]).
+    prior : array_like (M,)
+        Belief about its own cell at k = 0.
+    """
+
+    def __init__(self, model: CollisionModel, prior):
+        self.model = model
+        self.filter = HMMFilter(model.P, prior)
+        self.mu = model.mu0.copy()
+
+    @property
+    def belief(self) -> np.ndarray:
+        return self.filter.belief.copy()
+
+    def step(self, bump) -> tuple[np.ndarray, int]:
+        """One bump reading (0 or 1): the new belief and the PMAP estimate."""
+        if bump not in (0, 1, True, False):
+            raise ParameterError(f"a bump reading must be 0 or 1, got {bump!r}")
+        self.mu = self.model.P @ self.mu
+        m = self.model
+        phi = -np.expm1(-self.mu * m.agents / m.areas * m.collision_area)
+        return self.filter.step(int(bump), np.stack([1.0 - phi, phi]))
+
+
+def circular_error(estimate, truth, M: int) -> np.ndarray:
+    """Cell distance around a ring of M cells, ``min(|a − b|, M − |a − b|)``."""
+    d = np.abs(np.asarray(estimate) - np.asarray(truth)) % M
+    return np.minimum(d, M - d)
+
+
+@dataclass
+class LocalizationResult:
+    """One localization run (T steps, M cells)."""
+
+    cells: np.ndarray  #: (T + 1,) the observed robot's true cell q[0..T]
+    observations: np.ndarray  #: (T,) bumps γ[1..T]
+    beliefs: np.ndarray  #: (T, M) filtered δ_k (eq. 6.8)
+    smoothed: np.ndarray  #: (T, M) forward-backward posteriors
+    viterbi: np.ndarray  #: (T,) most probable path
+    prior_only: np.ndarray  #: (T, M) P^k δ_0: the belief with no measurement
+    occupancy: np.ndarray  #: (T + 1, M) the filter's μ[k] (eq. 6.5)
+    collision_probability: np.ndarray  #: (T + 1, M) the filter's φ[k] (eq. 6.2)
+    parameters: dict = field(default_factory=dict)
+    seed: int | None = None
+    version: str = __version__
+
+    @property
+    def estimate(self) -> np.ndarray:
+        """PMAP cells (eq. 6.9), shape (T,)."""
+        return pmap(self.beliefs)
+
+    @property
+    def M(self) -> int:
+        return self.beliefs.shape[1]
+
+    def to_dataset(self):
+        import xarray as xr
+
+        return xr.Dataset(
+            {
+                "cell": ("step", self.cells[1:]),
+                "observation": ("step", self.observations),
+                "belief": (("step", "cell_index"), self.beliefs),
+                "estimate": ("step", self.estimate),
+                "smoothed": (("step", "cell_index"), self.smoothed),
+                "viterbi": ("step", self.viterbi),
+                "prior_only": (("step", "cell_index"), self.prior_only),
+                "occupancy": (("step0", "cell_index"), self.occupancy),
+                "collision_probability": (("step0", "cell_index"), self.collision_probability),
+            },
+            coords={
+                "step": np.arange(1, self.observations.size + 1),
+                "step0": np.arange(self.observations.size + 1),
+                "cell_index": np.arange(self.M),
+            },
+            attrs={
+                "format": FORMAT,
+                "initial_cell": int(self.cells[0]),
+                "seed": -1 if self.seed is None else int(self.seed),
+                "version": self.version,
+                "parameters": json.dumps(self.parameters, sort_keys=True),
+            },
+        )
+
+    def save(self, path) -> Path:
+        """Write netCDF-4 (xarray/h5netcdf), atomically."""
+        from .._io import atomic_write
+
+        ds = self.to_dataset()
+        return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+
+
+def load_localization(path) -> LocalizationResult:
+    """Read a run written by :meth:`LocalizationResult.save`."""
+    import xarray as xr
+
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        ds.load()
+        if ds.attrs.get("format") != FORMAT:
+            raise ParameterError(f"not a distswarm localization file: {path}")
+        seed = int(ds.attrs["seed"])
+        return LocalizationResult(
+            cells=np.concatenate([[int(ds.attrs["initial_cell"])], ds["cell"].values]),
+            observations=ds["observation"].values,
+            beliefs=ds["belief"].values,
+            smoothed=ds["smoothed"].values,
+            viterbi=ds["viterbi"].values,
+            prior_only=ds["prior_only"].values,
+            occupancy=ds["occupancy"].values,
+            collision_probability=ds["collision_probability"].values,
+            parameters=json.loads(ds.attrs["parameters"]),
+            seed=None if seed < 0 else seed,
+            version=str(ds.attrs["version"]),
+        )
+
+
+def run_localization(
+    *,
+    widths=THESIS_WIDTHS,
+    epsilon: float = 0.07,
+    agents: int = 45,
+    steps: int = 300,
+    robot_radius: float = 0.01,
+    thickness: float = 0.1,
+    collision_area: float | None = None,
+    measurements: str = "model",
+    start: str = "known",
+    filter_agents: int | None = None,
+    filter_epsilon: float | None = None,
+    seed: int = 0,
+) -> LocalizationResult:
+    """Generate bumps on the circular track (§6.3.1) and localize from them.
+
+    Parameters
+    ----------
+    widths, epsilon : the track and its transition matrix (:func:`track_transition`).
+    agents : int
+        N robots, the observed one (robot 0) included.
+    steps : int
+        T iterations.
+    robot_radius, thickness : float
+        Footprint radius r and the track's band thickness (cell j has area
+        ``w_j · thickness``). The thesis gives neither; 0.01 and 0.1 are ours.
+    collision_area : float, optional
+        A of eq. (6.2); default ``π(2r)²``.
+    measurements : {"model", "microscopic"}
+        Bumps sampled from the model, or from :func:`simulate_microscopic`.
+    start : {"known", "unknown"}
+        The filter's prior: the true initial cell, or uniform.
+    filter_agents, filter_epsilon : optional
+        What the filter believes N and ε to be (default: the truth).
+    seed : int
+        ``numpy.random.default_rng(seed)`` draws everything.
+    """
+    if measurements not in MEASUREMENTS:
+        raise ParameterError(
+            f"measurements must be one of {MEASUREMENTS}, got measurements={measurements!r}"
+        )
+    if start not in STARTS:
+        raise ParameterError(f"start must be one of {STARTS}, got start={start!r}")
+    seed = check_int("seed", seed, minimum=0)
+    rng = check_rng(np.random.default_rng(seed))
+    track = CircularTrack(tuple(np.asarray(widths, dtype=float)), thickness)
+    P = track.transition(epsilon)
+    r = check_positive("robot_radius", robot_radius)
+    area = np.pi * (2 * r) ** 2 if collision_area is None else collision_area
+    truth = CollisionModel(P, track.areas, agents=agents, collision_area=area)
+    steps = check_int("steps", steps, minimum=1)
+    if measurements == "model":
+        q, gamma = truth.sample(steps, rng)
+    else:
+        run = simulate_microscopic(track, P, agents=agents, robot_radius=r, steps=steps, rng=rng)
+        q, gamma = run.cells[:, 0], run.observations
+    belief_model = truth.with_parameters(
+        agents=filter_agents,
+        transition=None if filter_epsilon is None else track.transition(filter_epsilon),
+    )
+    M = track.M
+    prior = np.eye(M)[q[0]] if start == "known" else np.full(M, 1.0 / M)
+    G = belief_model.emission(steps)
+    beliefs = forward_filter(belief_model.P, G, gamma, prior)
+    prior_only = np.empty((steps, M))
+    b = prior
+    for k in range(steps):
+        b = belief_model.P @ b
+        prior_only[k] = b
+    return LocalizationResult(
+        cells=q,
+        observations=gamma,
+        beliefs=beliefs,
+        smoothed=forward_backward(belief_model.P, G, gamma, prior),
+        viterbi=viterbi(belief_model.P, G, gamma, prior),
+        prior_only=prior_only,
+        occupancy=belief_model.occupancy(steps),
+        collision_probability=belief_model.collision_probability(steps),
+        parameters={
+            "widths": list(track.widths),
+            "epsilon": float(epsilon),
+            "agents": int(agents),
+            "steps": int(steps),
+            "robot_radius": r,
+            "thickness": float(thickness),
+            "collision_area": float(area),
+            "measurements": measurements,
+            "start": start,
+            "filter_agents": int(belief_model.agents),
+            "filter_epsilon": float(epsilon if filter_epsilon is None else filter_epsilon),
+        },
+        seed=seed,
+    )
+
+
+def localization_metrics(res: LocalizationResult) -> dict:
+    """Scores of a run over k = 1..T.
+
+    ``accuracy`` (fraction of steps whose PMAP cell is the true one),
+    ``circular_error`` (mean cell distance around the ring), the same for the
+    smoothed posteriors (``smoothed_accuracy``), the Viterbi path
+    (``viterbi_accuracy``) and the prior alone with no measurement
+    (``prior_accuracy``, ``prior_circular_error``); ``chance`` = 1/M;
+    ``bump_rate`` (observed) and ``model_bump_rate`` (mean φ along the true
+    path, what the filter expected).
+    """
+    q = res.cells[1:]
+    M = res.M
+    est = res.estimate
+    pri = pmap(res.prior_only)
+    phi = res.collision_probability[np.arange(1, q.size + 1), q]
+    return {
+        "accuracy": float(np.mean(est == q)),
+        "circular_error": float(np.mean(circular_error(est, q, M))),
+        "smoothed_accuracy": float(np.mean(pmap(res.smoothed) == q)),
+        "viterbi_accuracy": float(np.mean(res.viterbi == q)),
+        "prior_accuracy": float(np.mean(pri == q)),
+        "prior_circular_error": float(np.mean(circular_error(pri, q, M))),
+        "chance": 1.0 / M,
+        "bump_rate": float(np.mean(res.observations)),
+        "model_bump_rate": float(np.mean(phi)),
+    }
