@@ -406,11 +406,15 @@ def plot_localization_study(summary, *, base: dict, title: str = "") -> Figure:
     """Accuracy against each factor varied alone around ``base``, per measurement kind.
 
     Solid: PMAP accuracy (mean ± std); dashed: the prior alone; dotted: chance.
+    The last panel tests the mean field: the microscopic bump rate against the
+    rate the model predicts, at every point of the study.
     """
+    from matplotlib.ticker import NullLocator, ScalarFormatter
+
     factors = [f for f in _LOC_LABELS if f in summary]
-    fig = Figure(figsize=(4.6 * len(factors), 3.8), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, len(factors), squeeze=False)[0])
-    for ax, f in zip(axes, factors, strict=True):
+    fig = Figure(figsize=(14, 8), layout="constrained")
+    axes = fig.subplots(2, 3).ravel()
+    for ax, f in zip(axes, factors, strict=False):
         others = [k for k in base if k != f and k in summary]
         sel = summary
         for k in others:
@@ -426,20 +430,32 @@ def plot_localization_study(summary, *, base: dict, title: str = "") -> Figure:
             c = f"C{k}"
             ax.plot(xs, m, "o-", color=c, label=f"PMAP, {meas}")
             ax.fill_between(xs, m - sd, m + sd, color=c, alpha=0.15)
-            ax.plot(
-                xs,
-                df["prior_accuracy_mean"].to_numpy(dtype=float),
-                "--",
-                color=c,
-                label=f"prior alone, {meas}",
-            )
+            prior = df["prior_accuracy_mean"].to_numpy(dtype=float)
+            ax.plot(xs, prior, "--", color=c, label=f"prior alone, {meas}")
         ax.axhline(float(summary["chance_mean"].iloc[0]), color="0.5", ls=":", label="chance")
         if f in ("agents", "robot_radius", "filter_agents"):
             ax.set_xscale("log")
+            ax.xaxis.set_minor_locator(NullLocator())
+        ax.set_xticks(np.unique(sel[f].to_numpy(dtype=float)))
+        ax.xaxis.set_major_formatter(ScalarFormatter())
         ax.set_xlabel(_LOC_LABELS[f])
         ax.set_ylabel("fraction of steps in the right cell")
         ax.set_ylim(0, 1)
     axes[0].legend(fontsize=7)
+    ax = axes[len(factors)] if len(factors) < axes.size else None
+    if ax is not None:
+        micro = summary[summary["measurements"] == "microscopic"]
+        for k in ("filter_agents", "filter_epsilon"):  # a filter that believes the truth
+            if k in micro:
+                micro = micro[micro[k] == 0]
+        ax.plot([0, 1], [0, 1], color="0.5", lw=0.8, label="mean field exact")
+        ax.scatter(micro["model_bump_rate_mean"], micro["bump_rate_mean"], s=18, color="C0")
+        ax.set_xlabel("bump rate the mean-field model predicts (eq. 6.2)")
+        ax.set_ylabel("bump rate of the simulated robots")
+        ax.set_title("mean-field test (microscopic points)", fontsize=9)
+        ax.legend(fontsize=7)
+        for extra in axes[len(factors) + 1 :]:
+            extra.set_visible(False)
     if title:
         fig.suptitle(title, fontsize=10)
     return fig

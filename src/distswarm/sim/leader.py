@@ -73,9 +73,12 @@ def critical_speed(
     result is ``inf``), or halved down to ``1e-3 r`` if the first run already
     loses it; then the bracket is bisected until ``(hi − lo)/hi < rel_tol``.
 
-    Connectivity need not be monotone in the speed; bisection returns a speed
-    ``lo`` that keeps it with ``hi <= lo (1 + rel_tol)/(1 − rel_tol)``… that
-    loses it, i.e. a threshold, not a proof that every slower step keeps it.
+    Connectivity need not be monotone in the speed: the result is a bracket,
+    a speed ``lo`` seen to keep it and a speed ``hi`` within ``rel_tol`` of it
+    seen to lose it, not a proof that every slower step keeps it. "Keeps" means
+    within the horizon ``t_final``: near the threshold the swarm takes long to
+    either settle or split, and a longer horizon can only shrink the set of
+    speeds that keep connectivity.
 
     Returns
     -------

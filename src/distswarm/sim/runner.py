@@ -345,7 +345,8 @@ def _run_discrete(
         if progress is not None and k % 100 == 0:
             progress(t)
         if done:
-            return Status.CONVERGED, f"max speed {speed:.3g} < tol at step {k} (t={t:g})", edges
+            msg = f"equilibrium speed {speed:.3g} < tol at step {k} (t={t:g})"
+            return Status.CONVERGED, msg, edges
         if n_switch > max_events:
             return Status.MAX_EVENTS, f"more than {max_events} topology switches", edges
         if split and stop_on_disconnect:
