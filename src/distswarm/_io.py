@@ -8,7 +8,7 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["atomic_write", "write_json", "write_text"]
+__all__ = ["atomic_write", "read_netcdf", "write_json", "write_netcdf", "write_text"]
 
 
 def atomic_write(path, writer: Callable[[str], None]) -> Path:
@@ -38,3 +38,16 @@ def write_text(path, text: str) -> Path:
 def write_json(path, obj) -> Path:
     """Write ``obj`` as indented JSON atomically."""
     return write_text(path, json.dumps(obj, indent=2, sort_keys=False, allow_nan=True) + "\n")
+
+
+def write_netcdf(path, ds) -> Path:
+    """Write an :class:`xarray.Dataset` as netCDF-4 (h5netcdf) atomically."""
+    return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+
+
+def read_netcdf(path):
+    """Read a netCDF-4 file fully into memory and close it (an :class:`xarray.Dataset`)."""
+    import xarray as xr
+
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        return ds.load()

@@ -326,18 +326,13 @@ def cmd_run_leader(args) -> int:
     return _simulate_and_report(args, sc, behavior, x0, cfg, opts, headline)
 
 
-LOCALIZATION_KEYS = {
-    "agents": int,
-    "epsilon": float,
-    "steps": int,
-    "robot_radius": float,
-    "thickness": float,
-    "measurements": str,
-    "start": str,
-    "filter_agents": int,
-    "filter_epsilon": float,
-    "seed": int,
-}
+def _localization_keys() -> dict:
+    from .experiments.tasks import TASKS  # one list of run parameters and their types
+
+    return {**TASKS["localization"].types, "seed": int}
+
+
+LOCALIZATION_KEYS = _localization_keys()
 
 
 def cmd_run_localization(args) -> int:

@@ -124,34 +124,32 @@ class LocalizationResult:
 
     def save(self, path) -> Path:
         """Write netCDF-4 (xarray/h5netcdf), atomically."""
-        from .._io import atomic_write
+        from .._io import write_netcdf
 
-        ds = self.to_dataset()
-        return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+        return write_netcdf(path, self.to_dataset())
 
 
 def load_localization(path) -> LocalizationResult:
     """Read a run written by :meth:`LocalizationResult.save`."""
-    import xarray as xr
+    from .._io import read_netcdf
 
-    with xr.open_dataset(path, engine="h5netcdf") as ds:
-        ds.load()
-        if ds.attrs.get("format") != FORMAT:
-            raise ParameterError(f"not a distswarm localization file: {path}")
-        seed = int(ds.attrs["seed"])
-        return LocalizationResult(
-            cells=np.concatenate([[int(ds.attrs["initial_cell"])], ds["cell"].values]),
-            observations=ds["observation"].values,
-            beliefs=ds["belief"].values,
-            smoothed=ds["smoothed"].values,
-            viterbi=ds["viterbi"].values,
-            prior_only=ds["prior_only"].values,
-            occupancy=ds["occupancy"].values,
-            collision_probability=ds["collision_probability"].values,
-            parameters=json.loads(ds.attrs["parameters"]),
-            seed=None if seed < 0 else seed,
-            version=str(ds.attrs["version"]),
-        )
+    ds = read_netcdf(path)
+    if ds.attrs.get("format") != FORMAT:
+        raise ParameterError(f"not a distswarm localization file: {path}")
+    seed = int(ds.attrs["seed"])
+    return LocalizationResult(
+        cells=np.concatenate([[int(ds.attrs["initial_cell"])], ds["cell"].values]),
+        observations=ds["observation"].values,
+        beliefs=ds["belief"].values,
+        smoothed=ds["smoothed"].values,
+        viterbi=ds["viterbi"].values,
+        prior_only=ds["prior_only"].values,
+        occupancy=ds["occupancy"].values,
+        collision_probability=ds["collision_probability"].values,
+        parameters=json.loads(ds.attrs["parameters"]),
+        seed=None if seed < 0 else seed,
+        version=str(ds.attrs["version"]),
+    )
 
 
 def run_localization(

@@ -212,16 +212,13 @@ class SimulationResult:
 
     def save(self, path) -> Path:
         """Write the run to a netCDF-4 file, atomically (temporary file, then rename)."""
-        from .._io import atomic_write
+        from .._io import write_netcdf
 
-        ds = self.to_dataset()
-        return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+        return write_netcdf(path, self.to_dataset())
 
 
 def load(path) -> SimulationResult:
     """Read a run written by :meth:`SimulationResult.save`."""
-    import xarray as xr
+    from .._io import read_netcdf
 
-    with xr.open_dataset(path, engine="h5netcdf") as ds:
-        ds.load()
-        return SimulationResult.from_dataset(ds)
+    return SimulationResult.from_dataset(read_netcdf(path))
