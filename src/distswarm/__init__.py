@@ -7,6 +7,7 @@ package does not import.
 """
 
 from ._version import __version__
+from .avoidance import collision_headings
 from .behaviors import Aggregation, Behavior
 from .errors import CoincidentAgentsError, DistswarmError, ParameterError, SimulationError
 from .graphs import (
@@ -72,6 +73,7 @@ __all__ = [
     "__version__",
     "algebraic_connectivity",
     "as_positions",
+    "collision_headings",
     "connected_components",
     "edge_laplacian",
     "forward_backward",

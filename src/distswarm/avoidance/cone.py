@@ -1,0 +1,201 @@
+"""The collision cone / velocity obstacle between unicycles (thesis §3.2.2, eqs. 3.3-3.11).
+
+Notation: the evader at ``q_e`` moves at speed ``v_e`` along heading β; a
+neighbour (the pursuer, or any other agent) at ``q_p`` moves at velocity
+``v_p``. With ``r = q_p − q_e`` and the relative velocity
+``w = v_e (cos β, sin β) − v_p``, the evader's position relative to the
+neighbour is ``−r + w t``. The protected zone has radius ``R_pz``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validate import check_positive
+from ..errors import ParameterError
+from ..geometry import FULL_CIRCLE, arc_contains, arc_union, wrap_angle
+
+__all__ = [
+    "ClosestApproach",
+    "closest_approach",
+    "collision_cone",
+    "collision_headings",
+    "heading_collides",
+    "in_collision_cone",
+]
+
+
+def _vec(name, v) -> np.ndarray:
+    a = np.asarray(v, dtype=np.float64)
+    if a.shape != (2,) or not np.all(np.isfinite(a)):
+        raise ParameterError(f"{name} must be a finite 2-vector, got {name}={v!r}")
+    return a
+
+
+@dataclass(frozen=True)
+class ClosestApproach:
+    """Time and distance of closest approach of two straight-line motions (eqs. 3.5-3.7)."""
+
+    time: float  #: t* >= 0 (0 when the two are already separating)
+    distance: float  #: ‖−r + w t*‖
+
+
+def closest_approach(r, w) -> ClosestApproach:
+    """Closest approach for relative position ``r = q_p − q_e`` and relative velocity ``w``.
+
+    ``t* = max(0, r·w / ‖w‖²)`` (eq. 3.6) and ``d* = ‖−r + w t*‖`` (eq. 3.7);
+    ``w = 0`` keeps the distance ‖r‖ forever (t* = 0).
+    """
+    r = _vec("r", r)
+    w = _vec("w", w)
+    ww = float(w @ w)
+    t = max(0.0, float(r @ w) / ww) if ww > 0 else 0.0
+    return ClosestApproach(t, float(np.linalg.norm(-r + w * t)))
+
+
+def collision_cone(q_e, q_p, R_pz: float) -> tuple[float, float, float]:
+    """The cone's axis angle and its two tangent angles (eq. 3.3), with ``atan2``.
+
+    Returns ``(axis, lambda_r, lambda_f)``: the direction of ``r = q_p − q_e``
+    and ``axis ∓ asin(R_pz/‖r‖)``, wrapped to (−π, π]. The relative velocity
+    ``w`` leads to a collision iff its direction lies strictly between them
+    (Theorem 1).
+
+    Raises
+    ------
+    ParameterError
+        If ``‖r‖ <= R_pz``: the two are already inside each other's protected zone.
+    """
+    R = check_positive("R_pz", R_pz)
+    r = _vec("q_p", q_p) - _vec("q_e", q_e)
+    d = float(np.linalg.norm(r))
+    if not d > R:
+        raise ParameterError(
+            f"the agents are already within R_pz={R:g} of each other (distance {d:.6g}): "
+            "the collision cone is undefined"
+        )
+    axis = math.atan2(r[1], r[0])
+    half = math.asin(R / d)
+    return wrap_angle(axis), wrap_angle(axis - half), wrap_angle(axis + half)
+
+
+def in_collision_cone(r, w, R_pz: float) -> bool:
+    """Theorem 1: ``w`` points strictly inside the cone of ``r`` (``‖r‖ > R_pz``)."""
+    r = _vec("r", r)
+    w = _vec("w", w)
+    R = check_positive("R_pz", R_pz)
+    d = float(np.linalg.norm(r))
+    if not d > R:
+        raise ParameterError(f"‖r‖ = {d:.6g} must be > R_pz = {R:g}")
+    nw = float(np.linalg.norm(w))
+    if nw == 0.0:
+        return False
+    # angle between w and r below asin(R/d)  <=>  cos > cos(half): closing and inside
+    cos_angle = float(r @ w) / (d * nw)
+    return cos_angle > math.sqrt(1.0 - (R / d) ** 2)
+
+
+def _critical_headings(r, v_e, v_p, R, d) -> list[float]:
+    """Headings where w(β) crosses a boundary ray of the cone (or passes the apex)."""
+    axis = math.atan2(r[1], r[0])
+    half = math.asin(R / d)
+    c = -v_p  # w(β) lies on the circle of radius v_e about c
+    # the heading of v_p: where w is smallest, and w = 0 (the apex) when ‖v_p‖ = v_e; an
+    # extra split point costs one more test, a missed one would lose an arc
+    out = [math.atan2(v_p[1], v_p[0])] if np.any(v_p) else []
+    for phi in (axis - half, axis + half):
+        e = np.array([math.cos(phi), math.sin(phi)])
+        b = float(e @ c)
+        disc = b * b - float(c @ c) + v_e * v_e
+        if disc < 0:
+            continue
+        eps = 1e-12 * (v_e + math.sqrt(float(c @ c)))
+        for rho in (b - math.sqrt(disc), b + math.sqrt(disc)):
+            if rho >= -eps:
+                rho = max(rho, 0.0)
+                p = rho * e - c
+                out.append(math.atan2(p[1], p[0]))
+    return out
+
+
+def _one_neighbor(q_e, v_e, q_p, v_p, R) -> list[tuple[float, float]]:
+    r = q_p - q_e
+    d = float(np.linalg.norm(r))
+    if not d > R:
+        raise ParameterError(
+            f"the evader at {q_e.tolist()} is already within R_pz={R:g} of the neighbour "
+            f"at {q_p.tolist()} (distance {d:.6g})"
+        )
+
+    def inside(beta):
+        w = v_e * np.array([math.cos(beta), math.sin(beta)]) - v_p
+        return in_collision_cone(r, w, R)
+
+    crit = sorted(set(wrap_angle(np.asarray(_critical_headings(r, v_e, v_p, R, d))).tolist()))
+    if not crit:
+        return [FULL_CIRCLE] if inside(0.0) else []
+    arcs = []
+    for k, a in enumerate(crit):
+        b = crit[(k + 1) % len(crit)]
+        length = (b - a) % (2 * math.pi) or 2 * math.pi
+        if inside(a + 0.5 * length):
+            arcs.append((a, b) if length < 2 * math.pi else FULL_CIRCLE)
+    return arc_union(arcs)
+
+
+def collision_headings(q_e, v_e, q_p, v_p, R_pz) -> list[tuple[float, float]]:
+    """The set B_ep of the evader's collision headings (eqs. 3.10-3.11), as arcs.
+
+    A heading β is in the set iff an evader moving straight at
+    ``v_e (cos β, sin β)`` comes closer than ``R_pz`` to some neighbour moving
+    straight at its velocity, at some future time (the reading notes'
+    geometric definition). Computed exactly: the headings where the circle of
+    reachable relative velocities crosses a cone boundary split the circle,
+    and each piece is tested once.
+
+    Parameters
+    ----------
+    q_e : array_like (2,)
+        Evader position.
+    v_e : float
+        Evader speed, > 0.
+    q_p : array_like (k, 2) or (2,)
+        Neighbour positions.
+    v_p : array_like (k, 2) or (2,)
+        Neighbour velocities.
+    R_pz : float
+        Protected-zone radius, > 0.
+
+    Returns
+    -------
+    list of (start, end)
+        Counter-clockwise arcs, start in (−π, π], merged over the neighbours;
+        ``[(−π, π)]`` when every heading collides, ``[]`` when none does.
+
+    Raises
+    ------
+    ParameterError
+        For non-positive ``v_e`` or ``R_pz``, or a neighbour already within
+        ``R_pz``.
+    """
+    q_e = _vec("q_e", q_e)
+    v_e = check_positive("v_e", v_e)
+    R = check_positive("R_pz", R_pz)
+    qp = np.asarray(q_p, dtype=np.float64).reshape(-1, 2)
+    vp = np.asarray(v_p, dtype=np.float64).reshape(-1, 2)
+    if qp.shape != vp.shape:
+        raise ParameterError(f"q_p and v_p must have the same shape, got {qp.shape} and {vp.shape}")
+    if not (np.all(np.isfinite(qp)) and np.all(np.isfinite(vp))):
+        raise ParameterError("q_p and v_p must be finite")
+    arcs = []
+    for p, v in zip(qp, vp, strict=True):
+        arcs.extend(_one_neighbor(q_e, v_e, p, v, R))
+    return arc_union(arcs)
+
+
+def heading_collides(q_e, v_e, q_p, v_p, R_pz, beta) -> bool:
+    """Whether heading ``beta`` is in B_ep (open arcs), by :func:`collision_headings`."""
+    return bool(arc_contains(collision_headings(q_e, v_e, q_p, v_p, R_pz), beta))

@@ -1,0 +1,88 @@
+"""Angles on the circle and unions of arcs (reading notes on thesis eqs. 3.3-3.4, 3.10-3.11).
+
+An arc is ``(start, end)`` in radians, running counter-clockwise from
+``start`` to ``end``, with ``start`` in (−π, π]; its length is
+``(end − start) mod 2π`` in (0, 2π). The full circle is ``(−π, π)``; the empty
+set is ``[]``. Every comparison is periodic.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["FULL_CIRCLE", "arc_contains", "arc_union", "wrap_angle"]
+
+TWO_PI = 2.0 * math.pi
+FULL_CIRCLE = (-math.pi, math.pi)
+
+
+def wrap_angle(a):
+    """Wrap angles to (−π, π] (scalar or array)."""
+    w = np.mod(np.asarray(a, dtype=np.float64) + math.pi, TWO_PI) - math.pi
+    w = np.where(w == -math.pi, math.pi, w)
+    return float(w) if np.ndim(w) == 0 else w
+
+
+def _length(arc) -> float:
+    if arc == FULL_CIRCLE:
+        return TWO_PI
+    return float(np.mod(arc[1] - arc[0], TWO_PI))
+
+
+def arc_contains(arcs, angle, *, closed: bool = False) -> np.ndarray | bool:
+    """Whether ``angle`` (scalar or array) lies in the union ``arcs``.
+
+    Open arcs by default (a boundary heading is not inside); ``closed=True``
+    counts the end points.
+    """
+    a = np.atleast_1d(np.asarray(angle, dtype=np.float64))
+    out = np.zeros(a.shape, dtype=bool)
+    for arc in arcs:
+        if arc == FULL_CIRCLE:
+            return True if np.ndim(angle) == 0 else np.ones(a.shape, dtype=bool)
+        d = np.mod(a - arc[0], TWO_PI)
+        length = _length(arc)
+        out |= (d <= length) if closed else ((d > 0) & (d < length))
+        if closed:
+            out |= np.isclose(d, TWO_PI, rtol=0, atol=0)
+    return bool(out[0]) if np.ndim(angle) == 0 else out
+
+
+def arc_union(arcs, *, tol: float = 0.0) -> list[tuple[float, float]]:
+    """The union of arcs, merged and sorted by start; ``[(−π, π)]`` if it covers the circle.
+
+    Arcs that touch or overlap (gap <= ``tol``) are merged. Works on the line
+    [−π, π]: each arc is cut at π, the pieces merged, and a piece ending at π
+    joined to one starting at −π.
+    """
+    pieces = []
+    for a in arcs:
+        if tuple(a) == FULL_CIRCLE:
+            return [FULL_CIRCLE]
+        length = float(np.mod(a[1] - a[0], TWO_PI))
+        if length == 0.0:
+            continue
+        s0 = wrap_angle(a[0])
+        e0 = s0 + length
+        if e0 <= math.pi:
+            pieces.append([s0, e0])
+        else:
+            pieces.append([s0, math.pi])
+            pieces.append([-math.pi, e0 - TWO_PI])
+    if not pieces:
+        return []
+    pieces.sort()
+    merged = [pieces[0]]
+    for lo, hi in pieces[1:]:
+        if lo <= merged[-1][1] + tol:
+            merged[-1][1] = max(merged[-1][1], hi)
+        else:
+            merged.append([lo, hi])
+    if merged[0][0] <= -math.pi + tol and merged[-1][1] >= math.pi - tol:
+        if len(merged) == 1:
+            return [FULL_CIRCLE]
+        first, last = merged.pop(0), merged.pop()
+        merged.append([last[0], first[1]])  # across the wrap: ends past −π
+    return sorted((wrap_angle(lo), wrap_angle(hi)) for lo, hi in merged)

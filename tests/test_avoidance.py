@@ -1,0 +1,150 @@
+"""Collision cone and collision headings (thesis Ch. 3) against brute force."""
+
+import math
+
+import numpy as np
+import pytest
+
+import distswarm as ds
+from distswarm.avoidance import closest_approach, collision_cone, in_collision_cone
+from distswarm.geometry import FULL_CIRCLE, arc_contains, arc_union, wrap_angle
+
+
+def _min_distance_sampled(r, w, t_max=None, n=200_001):
+    """Brute force: straight-line motion sampled densely in time."""
+    ww = float(w @ w)
+    t_max = t_max or (4 * (np.linalg.norm(r) + 1) / math.sqrt(ww) if ww else 1.0)
+    t = np.linspace(0.0, t_max, n)
+    d = np.linalg.norm(-r[None, :] + t[:, None] * w[None, :], axis=1)
+    return float(d.min())
+
+
+def test_wrap_angle_is_half_open():
+    np.testing.assert_allclose(
+        wrap_angle([math.pi, -math.pi, 3 * math.pi, 0.5]), [math.pi, math.pi, math.pi, 0.5]
+    )
+
+
+def test_arc_union_merges_across_the_wrap():
+    assert arc_union([(3.0, -3.0), (-3.1, -2.0)]) == [(3.0, -2.0)]
+    assert arc_union([(0, 1), (1, 2), (2, -3), (-3, 0)]) == [FULL_CIRCLE]
+    assert arc_union([(0, 1), (0.5, 1.5), (2.5, -2.5)]) == [(0.0, 1.5), (2.5, -2.5)]
+    assert arc_union([]) == []
+    assert list(arc_contains([(3.0, -3.0)], [3.1, -3.1, 0.0])) == [True, True, False]
+
+
+def test_theorem_1_against_straight_line_motion():
+    """The cone test (Theorem 1) agrees with the closest approach and with sampled motion."""
+    rng = np.random.default_rng(0)
+    R = 1.0
+    agree = 0
+    for _ in range(400):
+        r = rng.normal(scale=4.0, size=2)
+        if np.linalg.norm(r) <= 1.05 * R:
+            continue
+        w = rng.normal(size=2)
+        ca = closest_approach(r, w)
+        cone = in_collision_cone(r, w, R)
+        if abs(ca.distance - R) < 1e-6:
+            continue  # on the boundary: either answer is right
+        assert cone == (ca.distance < R)
+        sampled = _min_distance_sampled(r, w)
+        assert sampled == pytest.approx(ca.distance, abs=1e-3 * (1 + ca.distance))
+        agree += 1
+    assert agree > 300
+
+
+def test_lemma_1_a_boundary_velocity_grazes_at_r_pz():
+    rng = np.random.default_rng(1)
+    for _ in range(100):
+        q_e = rng.normal(size=2)
+        q_p = q_e + rng.normal(scale=5.0, size=2)
+        R = 0.3 + rng.random()
+        if np.linalg.norm(q_p - q_e) <= 1.1 * R:
+            continue
+        _, lam_r, lam_f = collision_cone(q_e, q_p, R)
+        for lam in (lam_r, lam_f):
+            w = (0.5 + rng.random()) * np.array([math.cos(lam), math.sin(lam)])
+            assert closest_approach(q_p - q_e, w).distance == pytest.approx(R, abs=1e-9)
+
+
+def _brute_headings(q_e, v_e, q_p, v_p, R, betas):
+    """Heading β collides iff some neighbour's closest approach is below R (eq. 3.7)."""
+    hit = np.zeros(betas.size, dtype=bool)
+    for p, v in zip(np.reshape(q_p, (-1, 2)), np.reshape(v_p, (-1, 2)), strict=True):
+        r = p - q_e
+        for k, b in enumerate(betas):
+            w = v_e * np.array([math.cos(b), math.sin(b)]) - v
+            hit[k] |= closest_approach(r, w).distance < R
+    return hit
+
+
+@pytest.mark.parametrize("case", range(12))
+def test_collision_headings_against_sampled_headings(case):
+    rng = np.random.default_rng(100 + case)
+    k = 1 + case % 4
+    R = 0.5 + rng.random()
+    q_e = rng.normal(size=2)
+    while True:
+        q_p = q_e + rng.normal(scale=4.0, size=(k, 2))
+        if np.all(np.linalg.norm(q_p - q_e, axis=1) > 1.2 * R):
+            break
+    v_e = 1.0
+    speed_ratio = [0.5, 1.0, 1.5, 3.0][case % 4]  # includes v_p > v_e
+    th = rng.uniform(-math.pi, math.pi, size=k)
+    v_p = speed_ratio * v_e * np.c_[np.cos(th), np.sin(th)]
+    arcs = ds.collision_headings(q_e, v_e, q_p, v_p, R)
+    for s, e in arcs:
+        assert -math.pi < s <= math.pi or (s, e) == FULL_CIRCLE
+    betas = np.linspace(-math.pi, math.pi, 10_000, endpoint=False)
+    want = _brute_headings(q_e, v_e, q_p, v_p, R, betas)
+    got = arc_contains(arcs, betas)
+    # headings within 1e-9 of an arc end may go either way
+    ends = np.array([a for arc in arcs for a in arc if arc != FULL_CIRCLE])
+    near = np.zeros(betas.size, dtype=bool)
+    if ends.size:
+        near = np.min(np.abs(wrap_angle(betas[:, None] - ends[None, :])), axis=1) < 1e-9
+    assert np.array_equal(got[~near], want[~near])
+
+
+def test_collision_headings_special_cases():
+    # a fast neighbour coming straight at the evader: every heading collides
+    arcs = ds.collision_headings([0, 0], 1.0, [5.0, 0.0], [-10.0, 0.0], 1.0)
+    assert arcs == [FULL_CIRCLE]
+    # a neighbour running away faster than the evader can go: no heading collides
+    assert ds.collision_headings([0, 0], 1.0, [5.0, 0.0], [3.0, 0.0], 1.0) == []
+    # a still neighbour: one arc centred on its direction, half-width asin(R/d)
+    arcs = ds.collision_headings([0, 0], 1.0, [0.0, 4.0], [0.0, 0.0], 2.0)
+    assert len(arcs) == 1
+    s, e = arcs[0]
+    assert s == pytest.approx(math.pi / 2 - math.pi / 6) and e == pytest.approx(
+        math.pi / 2 + math.pi / 6
+    )
+    # faster than the evader, from the side: the set can split into two arcs
+    found_two = False
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        q_p = rng.normal(scale=3.0, size=2)
+        if np.linalg.norm(q_p) <= 1.2:
+            continue
+        v_p = 2.0 * rng.normal(size=2)
+        if np.linalg.norm(v_p) <= 1.0:
+            continue
+        if len(ds.collision_headings([0, 0], 1.0, q_p, v_p, 1.0)) == 2:
+            found_two = True
+            break
+    assert found_two
+
+
+@pytest.mark.parametrize(
+    "args, match",
+    [
+        (([0, 0], 1.0, [3, 0], [0, 0], 0.0), "R_pz must be > 0"),
+        (([0, 0], 0.0, [3, 0], [0, 0], 1.0), "v_e must be > 0"),
+        (([0, 0], 1.0, [0.5, 0], [0, 0], 1.0), "already within R_pz=1"),
+        (([0, 0], 1.0, [[3, 0], [4, 0]], [0, 0], 1.0), "same shape"),
+    ],
+)
+def test_collision_headings_bad_input(args, match):
+    with pytest.raises(ds.ParameterError, match=match):
+        ds.collision_headings(*args)
