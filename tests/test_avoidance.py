@@ -148,3 +148,91 @@ def test_collision_headings_special_cases():
 def test_collision_headings_bad_input(args, match):
     with pytest.raises(ds.ParameterError, match=match):
         ds.collision_headings(*args)
+
+
+# -- deconfliction -------------------------------------------------------------------------
+from distswarm.avoidance import least_bad_heading, safe_heading, turn_crosses  # noqa: E402
+
+
+def _sweep_enters(arcs, start, end, direction, n=20_001):
+    """Brute force: sample the turn and ask each sample whether it is inside B_ep."""
+    sweep = ((end - start) if direction == 1 else (start - end)) % (2 * math.pi)
+    t = np.linspace(0.0, 1.0, n)[1:-1]
+    path = start + direction * sweep * t
+    return bool(np.any(arc_contains(arcs, path)))
+
+
+def test_turn_crosses_against_sampling():
+    rng = np.random.default_rng(8)
+    for _ in range(300):
+        k = rng.integers(1, 4)
+        starts = rng.uniform(-math.pi, math.pi, size=k)
+        arcs = arc_union([(s, s + rng.uniform(0.1, 1.5)) for s in starts])
+        a, b = rng.uniform(-math.pi, math.pi, size=2)
+        for d in (1, -1):
+            got = turn_crosses(arcs, a, b, d)
+            ends = [x for arc in arcs for x in arc]
+            if (
+                min(
+                    abs(wrap_angle(np.array(ends) - a)).min(),
+                    abs(wrap_angle(np.array(ends) - b)).min(),
+                )
+                < 1e-3
+            ):
+                continue  # starting or ending on a boundary: sampling cannot decide
+            assert got == _sweep_enters(arcs, a, b, d)
+
+
+def test_safe_heading_never_turns_through_b_ep():
+    rng = np.random.default_rng(9)
+    checked = 0
+    for _ in range(1000):
+        q_p = rng.normal(scale=4.0, size=(int(rng.integers(1, 4)), 2))
+        if np.any(np.linalg.norm(q_p, axis=1) < 1.3):
+            continue
+        v_p = rng.normal(scale=0.6, size=q_p.shape)
+        arcs = ds.collision_headings([0, 0], 1.0, q_p, v_p, 1.0)
+        if arcs == [FULL_CIRCLE]:
+            continue
+        desired, current = rng.uniform(-math.pi, math.pi, size=2)
+        if arcs and arc_contains(arcs, current):
+            continue  # already on a collision course: crossing cannot be avoided
+        target, active = safe_heading(arcs, desired, current)
+        assert active == (target != wrap_angle(desired))
+        if arcs and arc_contains(arcs, desired):
+            assert active
+        assert not arc_contains(arcs, target)  # a boundary or the desired heading
+        assert not (
+            turn_crosses(arcs, current, target, 1) and turn_crosses(arcs, current, target, -1)
+        )
+        if active:  # no reachable boundary point is closer to the desired heading
+            ends = [x for arc in arcs for x in arc]
+            reach = [
+                x
+                for x in ends
+                if not (turn_crosses(arcs, current, x, 1) and turn_crosses(arcs, current, x, -1))
+            ]
+            offs = [abs(wrap_angle(x - desired)) for x in reach]
+            assert abs(wrap_angle(target - desired)) <= min(offs) + 1e-12
+        checked += 1
+    assert checked > 500
+
+
+def test_safe_heading_special_cases():
+    arcs = [(0.5, 1.5)]
+    assert safe_heading(arcs, 0.0, 0.0) == (0.0, False)
+    assert safe_heading([], 1.0, 0.0) == (1.0, False)
+    assert safe_heading(arcs, 0.7, 0.0) == (0.5, True)  # closest reachable boundary
+    assert safe_heading(arcs, 1.4, 0.0) == (1.5, True)  # reachable the other way round
+    target, active = safe_heading(arcs, 1.0, 1.2)  # already inside: nearest way out
+    assert active and target == 1.5
+    with pytest.raises(ds.ParameterError, match="every heading collides"):
+        safe_heading([FULL_CIRCLE], 0.0, 0.0)
+    # every heading collides: the least bad one maximises the closest approach, here
+    # d*(β) = 5 |sin β| / ‖(cos β + 10, sin β)‖ in closed form (always closing)
+    b = least_bad_heading([0, 0], 1.0, [[5.0, 0.0]], [[-10.0, 0.0]], samples=720)
+    grid = np.linspace(-math.pi, math.pi, 720, endpoint=False)
+    d = 5 * np.abs(np.sin(grid)) / np.hypot(np.cos(grid) + 10, np.sin(grid))
+    assert 5 * abs(math.sin(b)) / math.hypot(math.cos(b) + 10, math.sin(b)) == pytest.approx(
+        d.max(), abs=1e-12
+    )

@@ -1,4 +1,4 @@
-"""Collision avoidance for unicycles (thesis Ch. 3): the collision cone and its headings."""
+"""Collision avoidance for unicycles (thesis Ch. 3): collision cone, headings, deconfliction."""
 
 from .cone import (
     ClosestApproach,
@@ -8,6 +8,7 @@ from .cone import (
     heading_collides,
     in_collision_cone,
 )
+from .deconfliction import least_bad_heading, safe_heading, turn_crosses
 
 __all__ = [
     "ClosestApproach",
@@ -16,4 +17,7 @@ __all__ = [
     "collision_headings",
     "heading_collides",
     "in_collision_cone",
+    "least_bad_heading",
+    "safe_heading",
+    "turn_crosses",
 ]

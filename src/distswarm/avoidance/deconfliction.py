@@ -1,0 +1,96 @@
+"""The deconfliction policy (thesis §3.2.3-3.2.4, eq. 3.12 as read in the notes).
+
+Given the collision headings B_ep (:func:`distswarm.collision_headings`), a
+desired heading and the current heading, the evader steers to the desired
+heading when it is collision-free, and otherwise to the boundary point of
+B_ep closest to it that it can reach **without turning through** B_ep.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..geometry import FULL_CIRCLE, TWO_PI, arc_contains, wrap_angle
+from .cone import closest_approach
+
+__all__ = ["least_bad_heading", "safe_heading", "turn_crosses"]
+
+
+def _ccw(a: float, b: float) -> float:
+    """Counter-clockwise angle from a to b, in [0, 2π)."""
+    return float(np.mod(b - a, TWO_PI))
+
+
+def turn_crosses(arcs, start: float, end: float, direction: int, *, tol: float = 1e-12) -> bool:
+    """Whether turning from ``start`` to ``end`` (``direction`` +1 CCW, −1 CW) enters an arc.
+
+    The arcs are open: touching a boundary is not entering. With the swept
+    interval ``[lo, lo + sweep]`` (CCW) and an arc ``(s, s + L)`` written as
+    offsets from ``lo``, they meet iff the arc starts before the sweep ends or
+    wraps past ``lo``.
+    """
+    if direction not in (1, -1):
+        raise ParameterError(f"direction must be +1 or -1, got direction={direction!r}")
+    sweep = _ccw(start, end) if direction == 1 else _ccw(end, start)
+    lo = start if direction == 1 else end
+    for arc in arcs:
+        if arc == FULL_CIRCLE:
+            return True
+        offset, length = _ccw(lo, arc[0]), _ccw(arc[0], arc[1])
+        if offset < sweep - tol or offset + length > TWO_PI + tol:
+            return True
+    return False
+
+
+def safe_heading(arcs, desired: float, current: float) -> tuple[float, bool]:
+    """The heading to steer to, and whether avoidance is active (ν = 1 of eq. 3.13).
+
+    The evader may reach, without turning through B_ep, the gap of the circle
+    minus B_ep that holds its current heading. If the desired heading lies in
+    that gap it is returned with ``False``; otherwise the gap's end closest to
+    the desired heading (a boundary point of B_ep, eq. 3.12 as read in the
+    notes) with ``True``. If the current heading is itself inside B_ep (already
+    on a collision course) no turn avoids B_ep, and the nearest boundary of
+    the arc holding it is returned. Raises :class:`ParameterError` if every
+    heading collides (``[(−π, π)]``); see :func:`least_bad_heading`.
+    """
+    desired, current = wrap_angle(desired), wrap_angle(current)
+    if not arcs:
+        return desired, False
+    if arcs == [FULL_CIRCLE]:
+        raise ParameterError("every heading collides (B_ep is the whole circle)")
+    if arc_contains(arcs, current):
+        for s, e in arcs:
+            if arc_contains([(s, e)], current):
+                return wrap_angle(s if _ccw(s, current) <= _ccw(current, e) else e), True
+    left = min((e for _, e in arcs), key=lambda e: _ccw(e, current))  # gap start, CW of current
+    right = min((s for s, _ in arcs), key=lambda s: _ccw(current, s))  # gap end, CCW of current
+    if _ccw(left, desired) <= _ccw(left, right):
+        return desired, False
+
+    def off(b):
+        return min(_ccw(b, desired), _ccw(desired, b))
+
+    return wrap_angle(left if off(left) <= off(right) else right), True
+
+
+def least_bad_heading(q_e, v_e, q_p, v_p, *, samples: int = 720) -> float:
+    """When every heading collides: the one that keeps the closest approach largest.
+
+    Maximises ``min_k d*_k(β)`` (eq. 3.7 over the neighbours) on a grid of
+    ``samples`` headings. The thesis does not say what the evader does then;
+    this is distswarm's choice, named so a user can replace it.
+    """
+    q_e = np.asarray(q_e, dtype=np.float64)
+    qp = np.asarray(q_p, dtype=np.float64).reshape(-1, 2)
+    vp = np.asarray(v_p, dtype=np.float64).reshape(-1, 2)
+    betas = np.linspace(-math.pi, math.pi, samples, endpoint=False)
+    worst = np.full(samples, np.inf)
+    for p, v in zip(qp, vp, strict=True):
+        for k, b in enumerate(betas):
+            w = v_e * np.array([math.cos(b), math.sin(b)]) - v
+            worst[k] = min(worst[k], closest_approach(p - q_e, w).distance)
+    return float(betas[int(np.argmax(worst))])
