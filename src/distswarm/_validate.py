@@ -22,12 +22,12 @@ __all__ = [
 ]
 
 
-def check_positive(name: str, value, *, allow_zero: bool = False) -> float:
-    """Return ``value`` as a float after checking it is finite and > 0 (or >= 0)."""
+def check_positive(name: str, value, *, allow_zero: bool = False, allow_inf: bool = False) -> float:
+    """``value`` as a float, checked finite (or +inf if allowed) and > 0 (or >= 0)."""
     if isinstance(value, bool) or not isinstance(value, Real):
         raise ParameterError(f"{name} must be a real number, got {name}={value!r}")
     v = float(value)
-    if not math.isfinite(v):
+    if not (math.isfinite(v) or (allow_inf and v == math.inf)):
         raise ParameterError(f"{name} must be finite, got {name}={v!r}")
     if allow_zero:
         if v < 0:

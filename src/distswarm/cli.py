@@ -427,6 +427,167 @@ def _reproduce_localization(sc, out: Path, figures: bool):
     return res, claims
 
 
+def _hijack_help() -> dict:
+    from .pursuit.run import HIJACK_DEFAULTS
+
+    return {k: repr(v) for k, v in HIJACK_DEFAULTS.items()}
+
+
+HIJACK_HELP = _hijack_help()
+
+
+def _hijack_keys() -> dict:
+    from .pursuit.run import HIJACK_DEFAULTS
+
+    return {k: (type(v) if not isinstance(v, float) else float) for k, v in HIJACK_DEFAULTS.items()}
+
+
+def cmd_run_pursuit(args) -> int:
+    from ._io import write_json
+    from .pursuit import hijack_metrics, run_hijack
+
+    keys = _hijack_keys()
+    cfg = _load_config(args.config, keys, "pursuit") if args.config else {}
+    for k in keys:
+        v = getattr(args, k, None)
+        if v is not None:
+            cfg[k] = v
+    res = run_hijack(**cfg)
+    m = hijack_metrics(res)
+    summary = {"version": __version__, "parameters": res.parameters, "metrics": m}
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        res.save(out / "run.nc")
+        if not args.no_figures:
+            from .viz import plot_hijack, save_figure
+
+            save_figure(
+                plot_hijack(res, title=f"hijack, {res.parameters['method']} MPC"), out / "run.png"
+            )
+        write_json(out / "summary.json", summary)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        p = res.parameters
+        print(
+            f"evader heading {res.poses[-1, 0, 2]:.4f} at t = {res.times[-1]:g} "
+            f"(target {p['phi_T']:g}, {'held' if m['captured'] else 'NOT held'} within 0.02 "
+            f"over the last 5 s); min distance "
+            f"{m['min_distance']:.3f}; {m['solves']} {p['method']} solves, mean "
+            f"{1e3 * m['mean_solve_time']:.1f} ms, max {1e3 * m['max_solve_time']:.1f} ms, "
+            f"{m['failed_solves']} failed"
+        )
+    return 0
+
+
+def cmd_run_avoidance(args) -> int:
+    from ._io import write_json
+    from .avoidance.encounters import encounter_metrics, run_encounter
+
+    rows = []
+    for k in range(args.encounters):
+        res = run_encounter(
+            seed=args.seed + k,
+            intruders=args.intruders,
+            policy=args.policy,
+            R_pz=args.R_pz,
+            t_final=args.t_final,
+            dt=args.dt,
+        )
+        rows.append(encounter_metrics(res))
+        if k == 0 and args.out:
+            out = Path(args.out)
+            out.mkdir(parents=True, exist_ok=True)
+            res.save(out / "run.nc")
+            if not args.no_figures:
+                from matplotlib.figure import Figure
+
+                from .viz import plot_unicycle_paths, save_figure
+
+                fig = Figure(figsize=(7, 4), layout="constrained")
+                plot_unicycle_paths(
+                    fig.subplots(),
+                    res,
+                    labels=["evader"] + [f"intruder {i}" for i in range(1, res.n)],
+                    R_pz=args.R_pz,
+                    title=f"encounter, seed {args.seed}",
+                )
+                save_figure(fig, out / "run.png")
+    kept = sum(r["separation_kept"] for r in rows)
+    summary = {
+        "version": __version__,
+        "parameters": {
+            "encounters": args.encounters,
+            "intruders": args.intruders,
+            "policy": args.policy,
+            "seed": args.seed,
+            "R_pz": args.R_pz,
+            "dt": args.dt,
+            "t_final": args.t_final,
+        },
+        "separation_kept": kept,
+        "min_distance": min(r["min_distance"] for r in rows),
+        "mean_time_avoiding": sum(r["time_avoiding"] for r in rows) / len(rows),
+        "encounters": rows,
+    }
+    if args.out:
+        write_json(Path(args.out) / "summary.json", summary)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(
+            f"{args.encounters} encounters ({args.intruders} intruder(s), {args.policy}): "
+            "separation kept in "
+            f"{kept}, smallest distance {summary['min_distance']:.3f} (R_pz = {args.R_pz:g})"
+        )
+    return 0
+
+
+def _reproduce_pursuit(sc, out: Path, figures: bool):
+    """Run a Ch. 3 scenario; write run.nc (and alone.nc for §3.5), summary.json, run.png."""
+    from ._io import write_json
+    from .pursuit import hijack_metrics
+    from .scenarios import run_pursuit_scenario
+
+    res, claims = run_pursuit_scenario(sc)
+    d = out / sc.name
+    d.mkdir(parents=True, exist_ok=True)
+    if sc.kind == "navigation":
+        herded, alone = res
+        herded.save(d / "run.nc")
+        alone.save(d / "alone.nc")
+        metrics = {
+            "reached_target": herded.reached_target,
+            "time_in_target": herded.time_in_target,
+            "min_target_distance": herded.min_target_distance,
+            "baseline_min_target_distance": alone.min_target_distance,
+        }
+        parameters = herded.parameters
+    else:
+        res.save(d / "run.nc")
+        metrics, parameters = hijack_metrics(res), res.parameters
+    if figures:
+        from .viz import plot_hijack, plot_navigation, save_figure
+
+        fig = (
+            plot_navigation(*res, title=sc.title)
+            if sc.kind == "navigation"
+            else plot_hijack(res, title=sc.title)
+        )
+        save_figure(fig, d / "run.png")
+    write_json(
+        d / "summary.json",
+        {
+            "version": __version__,
+            "parameters": {**parameters, "scenario": sc.as_dict()},
+            "metrics": metrics,
+            "claims": [c.as_dict() for c in claims],
+        },
+    )
+    return res, claims
+
+
 def cmd_reproduce(args) -> int:
     from tqdm.auto import tqdm
 
@@ -444,6 +605,10 @@ def cmd_reproduce(args) -> int:
         if sc.behavior == "localization":
             res, claims = _reproduce_localization(sc, out, not args.no_figures)
             loc_groups.setdefault(sc.group, []).append((sc, res))
+            all_claims.extend(claims)
+            continue
+        if sc.behavior == "pursuit":
+            _, claims = _reproduce_pursuit(sc, out, not args.no_figures)
             all_claims.extend(claims)
             continue
         res, claims, behavior = run_scenario(sc)
@@ -708,6 +873,51 @@ def build_parser() -> argparse.ArgumentParser:
     loc.add_argument("--json", action="store_true", help="print the summary as JSON")
     loc.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
     loc.set_defaults(func=cmd_run_localization)
+
+    pur = rsub.add_parser(
+        "pursuit", help="the MPC pursuer hijacking an avoiding evader (thesis Ch. 3)"
+    )
+    pur.add_argument(
+        "config",
+        nargs="?",
+        help="TOML file, table [pursuit] or top level (keys: " + ", ".join(_hijack_keys()) + ")",
+    )
+    for k, t in _hijack_keys().items():
+        if t is bool:
+            pur.add_argument(
+                f"--{k.replace('_', '-')}",
+                dest=k,
+                action="store_const",
+                const=True,
+                help=f"(default {HIJACK_HELP[k]})",
+            )
+        else:
+            pur.add_argument(
+                f"--{k.replace('_', '-')}", dest=k, type=t, help=f"default {HIJACK_HELP[k]}"
+            )
+    pur.add_argument("--out", help="folder for run.nc, run.png and summary.json")
+    pur.add_argument("--json", action="store_true", help="print the summary as JSON")
+    pur.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
+    pur.set_defaults(func=cmd_run_pursuit)
+
+    avo = rsub.add_parser(
+        "avoidance", help="the collision-cone safety filter in random encounters (Ch. 3)"
+    )
+    avo.add_argument("--encounters", type=int, default=1, help="how many (seeds seed, seed+1, ...)")
+    avo.add_argument(
+        "--intruders", type=int, default=1, help="straight-line intruders per encounter"
+    )
+    from .avoidance.evader import POLICIES
+
+    avo.add_argument("--policy", choices=POLICIES, default="deterministic")
+    avo.add_argument("--seed", type=int, default=0)
+    avo.add_argument("--R-pz", dest="R_pz", type=float, default=1.0, help="protected-zone radius")
+    avo.add_argument("--dt", type=float, default=0.1, help="control period")
+    avo.add_argument("--t-final", dest="t_final", type=float, default=24.0)
+    avo.add_argument("--out", help="folder for the first run's run.nc, run.png and summary.json")
+    avo.add_argument("--json", action="store_true", help="print the summary as JSON")
+    avo.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
+    avo.set_defaults(func=cmd_run_avoidance)
 
     rep = sub.add_parser(
         "reproduce", help="run every registered thesis scenario and check its claims"

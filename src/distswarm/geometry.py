@@ -20,6 +20,9 @@ FULL_CIRCLE = (-math.pi, math.pi)
 
 def wrap_angle(a):
     """Wrap angles to (−π, π] (scalar or array)."""
+    if isinstance(a, float | int):
+        w = (a + math.pi) % TWO_PI - math.pi
+        return math.pi if w == -math.pi else float(w)
     w = np.mod(np.asarray(a, dtype=np.float64) + math.pi, TWO_PI) - math.pi
     w = np.where(w == -math.pi, math.pi, w)
     return float(w) if np.ndim(w) == 0 else w

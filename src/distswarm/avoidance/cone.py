@@ -123,16 +123,19 @@ def _critical_headings(r, v_e, v_p, R, d) -> list[float]:
 
 def _one_neighbor(q_e, v_e, q_p, v_p, R) -> list[tuple[float, float]]:
     r = q_p - q_e
-    d = float(np.linalg.norm(r))
+    d = math.hypot(r[0], r[1])
     if not d > R:
         raise ParameterError(
             f"the evader at {q_e.tolist()} is already within R_pz={R:g} of the neighbour "
             f"at {q_p.tolist()} (distance {d:.6g})"
         )
 
-    def inside(beta):
-        w = v_e * np.array([math.cos(beta), math.sin(beta)]) - v_p
-        return in_collision_cone(r, w, R)
+    cos_half = math.sqrt(1.0 - (R / d) ** 2)
+
+    def inside(beta):  # Theorem 1, as in_collision_cone without its input checks
+        wx, wy = v_e * math.cos(beta) - v_p[0], v_e * math.sin(beta) - v_p[1]
+        nw = math.hypot(wx, wy)
+        return nw > 0.0 and (r[0] * wx + r[1] * wy) / (d * nw) > cos_half
 
     crit = sorted(set(wrap_angle(np.asarray(_critical_headings(r, v_e, v_p, R, d))).tolist()))
     if not crit:

@@ -45,7 +45,9 @@ def turn_crosses(arcs, start: float, end: float, direction: int, *, tol: float =
     return False
 
 
-def safe_heading(arcs, desired: float, current: float) -> tuple[float, bool]:
+def safe_heading(
+    arcs, desired: float, current: float, *, side: str | None = None
+) -> tuple[float, bool]:
     """The heading to steer to, and whether avoidance is active (ν = 1 of eq. 3.13).
 
     The evader may reach, without turning through B_ep, the gap of the circle
@@ -56,7 +58,13 @@ def safe_heading(arcs, desired: float, current: float) -> tuple[float, bool]:
     on a collision course) no turn avoids B_ep, and the nearest boundary of
     the arc holding it is returned. Raises :class:`ParameterError` if every
     heading collides (``[(−π, π)]``); see :func:`least_bad_heading`.
+
+    ``side`` picks the gap end instead of the closest: ``"cw"`` the end
+    clockwise of the current heading, ``"ccw"`` the other (the stochastic
+    countermeasure of thesis §7.1 draws it at random). ``None`` is eq. 3.12.
     """
+    if side not in (None, "cw", "ccw"):
+        raise ParameterError(f"side must be None, 'cw' or 'ccw', got side={side!r}")
     desired, current = wrap_angle(desired), wrap_angle(current)
     if not arcs:
         return desired, False
@@ -70,6 +78,8 @@ def safe_heading(arcs, desired: float, current: float) -> tuple[float, bool]:
     right = min((s for s, _ in arcs), key=lambda s: _ccw(current, s))  # gap end, CCW of current
     if _ccw(left, desired) <= _ccw(left, right):
         return desired, False
+    if side is not None:
+        return wrap_angle(left if side == "cw" else right), True
 
     def off(b):
         return min(_ccw(b, desired), _ccw(desired, b))

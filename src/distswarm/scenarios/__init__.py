@@ -2,6 +2,7 @@
 
 from .claims import TOLERANCES, Claim, check_claims, group_claims
 from .localization import LOCALIZATION_SCENARIOS, LocalizationScenario, run_localization_scenario
+from .pursuit import PURSUIT_SCENARIOS, PursuitScenario, run_pursuit_scenario
 from .registry import (
     SCENARIOS,
     Scenario,
@@ -13,10 +14,12 @@ from .registry import (
 
 __all__ = [
     "LOCALIZATION_SCENARIOS",
+    "PURSUIT_SCENARIOS",
     "SCENARIOS",
     "TOLERANCES",
     "Claim",
     "LocalizationScenario",
+    "PursuitScenario",
     "Scenario",
     "all_scenarios",
     "check_claims",
@@ -24,5 +27,6 @@ __all__ = [
     "group_claims",
     "make_behavior",
     "run_localization_scenario",
+    "run_pursuit_scenario",
     "run_scenario",
 ]

@@ -252,10 +252,11 @@ SCENARIOS: dict[str, Scenario] = {
 
 
 def all_scenarios() -> dict:
-    """Every registered scenario: the swarm runs, then the Ch. 6 localization runs."""
+    """Every registered scenario: the swarm runs, the Ch. 6 localization runs, the Ch. 3 runs."""
     from .localization import LOCALIZATION_SCENARIOS
+    from .pursuit import PURSUIT_SCENARIOS
 
-    return {**SCENARIOS, **LOCALIZATION_SCENARIOS}
+    return {**SCENARIOS, **LOCALIZATION_SCENARIOS, **PURSUIT_SCENARIOS}
 
 
 def get_scenario(name: str):

@@ -35,6 +35,8 @@ class Status(StrEnum):
     FAILED = "failed"  #: non-finite state, coincident agents or a solver failure
     MAX_EVENTS = "max_events"  #: too many topology switches (chattering guard)
     DISCONNECTED = "disconnected"  #: the graph split and the run was told to stop there
+    ARRIVED = "arrived"  #: every agent with a goal reached it (unicycle runs)
+    SEPARATION_LOST = "separation_lost"  #: two agents came within R_pz and the run was told to stop
 
 
 class EventKind(StrEnum):
@@ -48,6 +50,13 @@ class EventKind(StrEnum):
     COLLISION = "collision"
     FAILURE = "failure"
     STEP_SIZE = "step_size"  #: discrete step above the stability bound (warning)
+    GOAL_REACHED = "goal_reached"  #: an agent reached its goal
+    SOLVE_FAILED = (
+        "solve_failed"  #: an optimal-control solve did not succeed (its input is still applied)
+    )
+    MODE_SWITCH = (
+        "mode_switch"  #: a controller changed mode (e.g. the pursuer: approach to forcing)
+    )
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,271 @@
+"""The hybrid evader of thesis eq. (3.13): navigation, collision cone, deconfliction.
+
+An :class:`AvoidingUnicycle` flies at constant speed toward its goal (a fixed
+heading, a goal point or waypoints: :class:`Navigator`) and, every control
+period, computes its collision headings B_ep from the neighbours it senses
+(positions and velocities, eqs. 3.10-3.11), picks the heading to steer to by
+the deconfliction policy (:func:`~distswarm.avoidance.safe_heading`, eq. 3.12
+as read in the notes) and turns toward it with the proportional law
+``φ̇ = γ·wrap(target − φ)`` saturated at the turn-rate limit (eq. 3.13 as
+read in the notes). It is a safety filter on any nominal heading and works
+for any number of agents: every agent of a swarm can carry one.
+
+Policies (:class:`CollisionAvoidance`): ``"deterministic"`` (the thesis),
+``"random-side"`` (at each activation, the boundary to turn to is drawn with
+probability ½ each), ``"random-margin"`` (at each activation, the protected
+radius is inflated by a margin drawn uniformly in ``[0, margin_spread]``),
+and ``"random"`` (both): the stochastic countermeasures of thesis §7.1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validate import check_positive
+from ..dynamics import UnicycleLimits
+from ..errors import ParameterError
+from ..geometry import FULL_CIRCLE, arc_union, wrap_angle
+from .cone import collision_headings
+from .deconfliction import least_bad_heading, safe_heading
+
+__all__ = ["POLICIES", "AvoidingUnicycle", "CollisionAvoidance", "ConstantVelocity", "Navigator"]
+
+POLICIES = ("deterministic", "random-side", "random-margin", "random")
+
+
+@dataclass(frozen=True)
+class CollisionAvoidance:
+    """How an agent detects and resolves conflicts (thesis §3.2.2-3.2.3).
+
+    Parameters
+    ----------
+    R_pz : float
+        Protected-zone radius: separation is lost below it (Definition 1).
+    margin : float
+        The cone is computed for ``R_pz·(1 + margin)``, so that the grazing
+        manoeuvre keeps a buffer against the discrete control period.
+    sensing_range : float
+        Neighbours farther than this are ignored (``inf``: all).
+    policy : str
+        One of :data:`POLICIES`.
+    margin_spread : float
+        Upper bound of the random extra margin (``"random-margin"``, ``"random"``).
+    """
+
+    R_pz: float
+    margin: float = 0.05
+    sensing_range: float = math.inf
+    policy: str = "deterministic"
+    margin_spread: float = 0.5
+
+    def __post_init__(self):
+        check_positive("R_pz", self.R_pz)
+        check_positive("margin", self.margin, allow_zero=True)
+        check_positive("sensing_range", self.sensing_range, allow_inf=True)
+        check_positive("margin_spread", self.margin_spread, allow_zero=True)
+        if self.policy not in POLICIES:
+            raise ParameterError(f"policy must be one of {POLICIES}, got policy={self.policy!r}")
+
+    @property
+    def random_side(self) -> bool:
+        return self.policy in ("random-side", "random")
+
+    @property
+    def random_margin(self) -> bool:
+        return self.policy in ("random-margin", "random")
+
+
+@dataclass
+class Navigator:
+    """The desired heading φ0: a fixed heading, or toward a goal through waypoints.
+
+    ``waypoints`` (k, 2) are visited in order; the last one is the goal. A
+    waypoint within ``tolerance`` counts as reached. With ``heading`` set the
+    agent has no goal and never arrives.
+    """
+
+    heading: float | None = None
+    waypoints: np.ndarray | None = None
+    tolerance: float = 0.1
+    index: int = field(default=0, init=False)
+
+    def __post_init__(self):
+        if (self.heading is None) == (self.waypoints is None):
+            raise ParameterError(
+                "give exactly one of heading= or waypoints= (a goal is one waypoint)"
+            )
+        if self.waypoints is not None:
+            w = np.asarray(self.waypoints, dtype=np.float64).reshape(-1, 2)
+            if len(w) == 0 or not np.all(np.isfinite(w)):
+                raise ParameterError(
+                    f"waypoints must be finite (k, 2) with k >= 1, got {self.waypoints!r}"
+                )
+            self.waypoints = w
+        elif not math.isfinite(self.heading):
+            raise ParameterError(f"heading must be finite, got heading={self.heading!r}")
+        check_positive("tolerance", self.tolerance)
+
+    @classmethod
+    def to_goal(cls, goal, *, tolerance: float = 0.1) -> Navigator:
+        return cls(waypoints=np.asarray(goal, dtype=np.float64).reshape(1, 2), tolerance=tolerance)
+
+    @property
+    def goal(self) -> np.ndarray | None:
+        return None if self.waypoints is None else self.waypoints[-1]
+
+    def desired(self, q) -> tuple[float, bool]:
+        """``(φ0, arrived)`` at position ``q``; advances past reached waypoints."""
+        if self.waypoints is None:
+            return wrap_angle(self.heading), False
+        while self.index < len(self.waypoints):
+            d = self.waypoints[self.index] - q
+            if math.hypot(d[0], d[1]) > self.tolerance:
+                return math.atan2(d[1], d[0]), False
+            self.index += 1
+        d = self.waypoints[-1] - q
+        return math.atan2(d[1], d[0]), True
+
+
+class ConstantVelocity:
+    """Non-reactive traffic: constant speed and turn rate (default straight)."""
+
+    def __init__(self, speed: float, omega: float = 0.0):
+        self.speed = check_positive("speed", speed, allow_zero=True)
+        self.omega = float(omega)
+        self.info: dict = {}
+        self.events: list = []
+        self.done = False
+
+    def control(self, i, t, poses, velocities, dt, rng):
+        return self.speed, self.omega
+
+
+class AvoidingUnicycle:
+    """The evader of eq. (3.13), usable for every agent of a swarm.
+
+    Parameters
+    ----------
+    speed : float
+        Constant cruise speed v_e > 0 (avoidance by heading only, §3.2.1).
+    navigator : Navigator
+        Where it wants to go (φ0).
+    avoidance : CollisionAvoidance
+    gain : float
+        γ of the heading law; ``gain·dt <= 1`` keeps the zero-order hold from
+        overshooting (the turn is also capped at the remaining error).
+    omega_max : float
+        Turn-rate limit.
+    stop_at_goal : bool
+        Stop (speed 0, no longer an obstacle that moves) when the goal is reached.
+
+    After each :meth:`control` call, ``info`` holds ``nu`` (1 when avoiding),
+    ``target`` (the heading steered to: φ0 or β̂), ``desired`` (φ0),
+    ``blocked`` (1 when every heading collided) and ``side`` (the drawn
+    boundary of a stochastic policy: −1 clockwise, +1 counter-clockwise, 0
+    the closest, eq. 3.12).
+    """
+
+    def __init__(
+        self,
+        speed: float,
+        navigator: Navigator,
+        avoidance: CollisionAvoidance,
+        *,
+        gain: float = 2.0,
+        omega_max: float = math.inf,
+        stop_at_goal: bool = True,
+    ):
+        self.speed = check_positive("speed", speed)
+        self.navigator = navigator
+        self.avoidance = avoidance
+        self.gain = check_positive("gain", gain)
+        self.limits = UnicycleLimits(0.0, self.speed, omega_max)
+        self.stop_at_goal = bool(stop_at_goal)
+        self.info: dict = {}
+        self.events: list = []
+        self.done = False
+        self._side: str | None = None
+        self._extra = 0.0
+        self._active = False
+
+    def collision_set(self, i, poses, velocities) -> tuple[list, float]:
+        """B_ep of agent i from the neighbours it senses, and the radius used."""
+        av = self.avoidance
+        q = poses[i, :2]
+        others = np.arange(len(poses)) != i
+        rel = poses[others, :2] - q
+        dist = np.hypot(rel[:, 0], rel[:, 1])
+        near = dist <= av.sensing_range
+        R = av.R_pz * (1.0 + av.margin + self._extra)
+        if not np.any(near):
+            return [], R
+        qp, vp, d = poses[others, :2][near], velocities[others][near], dist[near]
+        inside = d <= R
+        if np.any(inside):
+            # already within the (inflated) zone of someone: the cone is undefined;
+            # escape straight away from the nearest such neighbour (its arc is half the circle)
+            k = int(np.argmin(np.where(inside, d, np.inf)))
+            away = math.atan2(-(qp[k, 1] - q[1]), -(qp[k, 0] - q[0]))
+            blocked = wrap_angle(away + math.pi)
+            arcs = [(wrap_angle(blocked - 0.5 * math.pi), wrap_angle(blocked + 0.5 * math.pi))]
+            rest = (
+                collision_headings(q, self.speed, qp[~inside], vp[~inside], R)
+                if np.any(~inside)
+                else []
+            )
+            return arc_union(arcs + rest), R
+        return collision_headings(q, self.speed, qp, vp, R), R
+
+    def control(self, i, t, poses, velocities, dt, rng):
+        q, phi = poses[i, :2], float(poses[i, 2])
+        desired, arrived = self.navigator.desired(q)
+        if arrived and self.stop_at_goal:
+            if not self.done:
+                self.events.append(("goal_reached", -1, f"agent {i} reached its goal"))
+            self.done = True
+            self.info = {
+                "nu": 0.0,
+                "target": desired,
+                "desired": desired,
+                "blocked": 0.0,
+                "side": 0.0,
+            }
+            return 0.0, 0.0
+        arcs, _ = self.collision_set(i, poses, velocities)
+        blocked = arcs == [FULL_CIRCLE]
+        if blocked:
+            others = np.arange(len(poses)) != i
+            target, active = (
+                least_bad_heading(q, self.speed, poses[others, :2], velocities[others]),
+                True,
+            )
+        else:
+            target, active = safe_heading(arcs, desired, phi, side=self._side)
+        if active and not self._active:
+            self._activate(rng)
+            if not blocked and (self._side is not None):
+                target, _ = safe_heading(arcs, desired, phi, side=self._side)
+        elif not active and self._active:
+            self._side, self._extra = None, 0.0
+        self._active = active
+        err = wrap_angle(target - phi)
+        omega = math.copysign(min(self.gain * abs(err), self.limits.omega_max, abs(err) / dt), err)
+        side = {None: 0.0, "cw": -1.0, "ccw": 1.0}[self._side]
+        self.info = {
+            "nu": float(active),
+            "target": target,
+            "desired": desired,
+            "blocked": float(blocked),
+            "side": side,
+        }
+        return self.speed, omega
+
+    def _activate(self, rng):
+        av = self.avoidance
+        if av.random_side:
+            self._side = "cw" if rng.random() < 0.5 else "ccw"
+        if av.random_margin:
+            self._extra = float(rng.uniform(0.0, av.margin_spread))

@@ -1,0 +1,95 @@
+"""The evader-pursuer system as the pursuer predicts it (thesis eqs. 3.15, 3.22, 3.24), in CasADi.
+
+The pursuer knows the evader's policy (that is the attack's premise: the
+avoidance is deterministic, so predictable). One control period of the
+closed-loop pair is written once, symbolically, and both MPCs predict with it:
+
+* state ``X = (x_e, y_e, φ_e, x_p, y_p, φ_p, v_held)``: both poses and the
+  pursuer speed the evader measures now (held from the last period);
+* input ``U = (v_p, ω_p)``;
+* the evader's heading law (3.13) in collision state (ν = 1): it turns with
+  ``ω_e = sat(γ·wrap(β̂ − φ_e))`` toward β̂, the boundary of B_ep on side
+  ``s`` (eqs. 3.3 and 3.9 solved in closed form: the relative velocity on the
+  tangent ``λ = atan2(r) + s·asin(R/‖r‖)`` of the zone inflated by the
+  evader's margin);
+* both unicycles integrated exactly over the period with the inputs held,
+  as the runner does (:func:`distswarm.dynamics.unicycle_step`).
+
+So the prediction equals the plant as long as the evader keeps avoiding on
+side ``s`` (the constraints of the forcing MPC keep it there). The DAE of
+(3.22) is thereby reduced to an ODE: the algebraic variables λ and β̂ are
+explicit functions of the state.
+
+The approaching model is the relative model of §3.3.3.1 in the frame the
+text names and the guard set C is written in: the pursuer's pose in the
+evader's frame, with the right-hand side at step k as the reading notes say.
+Eq. (3.24) as printed, ``x' += (ω_p y' − v_p + v_e cos φ')Δt``, is the same
+kinematics in the *pursuer's* frame (the evader's pose seen from the
+pursuer: the roles of e and p swapped). The two are equivalent as models,
+but not as cost frames: an error measured in the pursuer's frame can be
+reduced by the pursuer turning on the spot, which rotates its frame, and an
+MPC on it does exactly that (it idles at v_p = 0 and turns). In the evader's
+frame a turn of the pursuer does not move its relative position.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+__all__ = ["approach_step", "boundary_heading", "pair_step", "unicycle_step_sym"]
+
+
+def _wrap(a):
+    return ca.atan2(ca.sin(a), ca.cos(a))
+
+
+def _sinc(x):
+    small = ca.fabs(x) < 1e-6
+    xs = ca.if_else(small, 1e-6, x)  # both branches are evaluated: keep the other finite
+    return ca.if_else(small, 1 - x**2 / 6, ca.sin(xs) / xs)
+
+
+def unicycle_step_sym(x, y, phi, v, w, dt):
+    """Exact zero-order-hold unicycle step (same formula as the numeric one)."""
+    half = 0.5 * w * dt
+    chord = v * dt * _sinc(half)
+    return x + chord * ca.cos(phi + half), y + chord * ca.sin(phi + half), phi + w * dt
+
+
+def boundary_heading(qe, qp, vp_vec, v_e, R, side):
+    """β on side ``side`` of B_ep: ``v_e e(β) = v_p + ρ e(λ)``, ρ the positive root (eq. 3.9)."""
+    rx, ry = qp[0] - qe[0], qp[1] - qe[1]
+    d = ca.sqrt(rx**2 + ry**2)
+    lam = ca.atan2(ry, rx) + side * ca.asin(ca.fmin(R / d, 1.0 - 1e-9))
+    ex, ey = ca.cos(lam), ca.sin(lam)
+    a = vp_vec[0] * ex + vp_vec[1] * ey
+    c = vp_vec[0] ** 2 + vp_vec[1] ** 2 - v_e**2
+    rho = -a + ca.sqrt(ca.fmax(a**2 - c, 0.0))
+    return ca.atan2(vp_vec[1] + rho * ey, vp_vec[0] + rho * ex)
+
+
+def pair_step(X, U, *, dt, v_e, gain, omega_max, R, side):
+    """One control period of the pair in collision state (see the module docstring)."""
+    xe, ye, pe, xp, yp, pp, vh = (X[k] for k in range(7))
+    vp, wp = U[0], U[1]
+    vp_vec = ca.vertcat(vh * ca.cos(pp), vh * ca.sin(pp))
+    beta = boundary_heading(ca.vertcat(xe, ye), ca.vertcat(xp, yp), vp_vec, v_e, R, side)
+    we = ca.fmin(ca.fmax(gain * _wrap(beta - pe), -omega_max), omega_max)
+    xe2, ye2, pe2 = unicycle_step_sym(xe, ye, pe, v_e, we, dt)
+    xp2, yp2, pp2 = unicycle_step_sym(xp, yp, pp, vp, wp, dt)
+    return ca.vertcat(xe2, ye2, pe2, xp2, yp2, pp2, vp)
+
+
+def approach_step(Z, U, *, dt, v_e, omega_e):
+    """The relative model of §3.3.3.1: the pursuer's pose (x', y', φ') in the evader's frame.
+
+    ``x' += (ω_e y' + v_p cos φ' − v_e) Δt``, ``y' += (−ω_e x' + v_p sin φ') Δt``,
+    ``φ' += (ω_p − ω_e) Δt`` (forward Euler, right-hand side at step k).
+    """
+    x, y, ph = Z[0], Z[1], Z[2]
+    vp, wp = U[0], U[1]
+    return ca.vertcat(
+        x + (omega_e * y + vp * ca.cos(ph) - v_e) * dt,
+        y + (-omega_e * x + vp * ca.sin(ph)) * dt,
+        ph + (wp - omega_e) * dt,
+    )

@@ -1,0 +1,443 @@
+"""The pursuer's model predictive controllers (thesis §3.3.3, eqs. 3.24-3.29), on CasADi.
+
+* :class:`ApproachMPC` (3.24-3.26): drive the evader's pose in the pursuer's
+  frame to a target relative pose on the guard set C; an NLP solved by IPOPT.
+* :class:`ForcingMPC` (3.27-3.29): keep the evader in collision state on the
+  chosen side of B_ep and drive its heading (and optionally its position) to
+  the target set. ``method="nlp"``: the full nonlinear prediction
+  (:func:`~distswarm.pursuit.model.pair_step`) solved by IPOPT.
+  ``method="ltv"``: the thesis' version, the prediction model linearised once
+  per solve at the current state and last input (3.27-3.28, the Jacobians by
+  automatic differentiation, as the reading notes allow), a QP solved by OSQP.
+
+Both are warm-started from the previous solution shifted by one period. Each
+solve returns an :class:`MPCStep` with the input to apply, the solver status,
+iterations and wall time; a failed solve is reported (``success=False``) and
+its input is the solver's last iterate clipped to the bounds, never a silent
+zero.
+
+Cost weights: ``R`` (3 × 3, on the tracking measure y = (x, y, φ) error as in
+3.25 and 3.29) and ``Q`` (2 × 2, on Δu); both must be symmetric positive
+semi-definite.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .._validate import check_int, check_positive
+from ..errors import ParameterError
+from .model import _wrap, approach_step, boundary_heading, pair_step
+
+__all__ = ["ApproachMPC", "ForcingMPC", "MPCStep", "check_weight"]
+
+
+def check_weight(name: str, W, size: int) -> np.ndarray:
+    """A symmetric positive semi-definite ``size × size`` weight, or a clear error."""
+    W = np.atleast_2d(np.asarray(W, dtype=np.float64))
+    if W.shape == (1, size):
+        W = np.diag(W[0])
+    if W.shape != (size, size) or not np.all(np.isfinite(W)):
+        raise ParameterError(
+            f"{name} must be a finite {size}x{size} matrix (or {size} diagonal entries), "
+            f"got shape {W.shape}"
+        )
+    if not np.allclose(W, W.T, atol=1e-12 * max(1.0, np.abs(W).max())):
+        raise ParameterError(f"{name} must be symmetric, got {name}={W.tolist()}")
+    lo = float(np.linalg.eigvalsh(W).min())
+    if lo < -1e-12 * max(1.0, np.abs(W).max()):
+        raise ParameterError(
+            f"{name} must be positive semi-definite, its smallest eigenvalue is {lo:.3g}"
+        )
+    return W
+
+
+@dataclass(frozen=True)
+class MPCStep:
+    """One MPC solve: the first input and what the solver said."""
+
+    u: np.ndarray  #: (2,) v_p, ω_p to apply
+    success: bool
+    status: str
+    iterations: int
+    solve_time: float  #: wall seconds
+    cost: float
+    predicted: np.ndarray  #: (N+1, nx) predicted states
+
+
+def _ipopt_opts(max_iter):
+    return (
+        {"print_time": False, "error_on_fail": False},
+        {
+            "print_level": 0,
+            "sb": "yes",
+            "max_iter": max_iter,
+            "tol": 1e-8,
+            "acceptable_tol": 1e-5,
+            "warm_start_init_point": "yes",
+            "mu_init": 1e-3,
+        },
+    )
+
+
+def _solve(opti) -> None:
+    """Solve; a failure (even an invalid number) is left for ``_finish`` to report, never raised."""
+    try:
+        opti.solve_limited()
+    except RuntimeError:
+        pass
+
+
+class _Base:
+    def __init__(self, horizon, dt, v_bounds, omega_max, R, Q):
+        self.N = check_int("horizon", horizon, minimum=1)
+        self.dt = check_positive("dt", dt)
+        lo, hi = (float(v) for v in v_bounds)
+        if not (0 <= lo <= hi and math.isfinite(hi)):
+            raise ParameterError(
+                f"v_bounds must satisfy 0 <= v_min <= v_max < inf, got {v_bounds!r}"
+            )
+        self.v_bounds = (lo, hi)
+        self.omega_max = check_positive("omega_max", omega_max)
+        self.R = check_weight("R", R, 3)
+        self.Q = check_weight("Q", Q, 2)
+        self._warm = None
+
+    def _bounds(self, opti, U):
+        opti.subject_to(opti.bounded(self.v_bounds[0], U[0, :], self.v_bounds[1]))
+        opti.subject_to(opti.bounded(-self.omega_max, U[1, :], self.omega_max))
+
+    def _du_cost(self, U, u_prev):
+        Q = ca.DM(self.Q)
+        c = 0
+        for k in range(self.N):
+            du = U[:, k] - (u_prev if k == 0 else U[:, k - 1])
+            c += ca.bilin(Q, du, du)
+        return c
+
+    def _clip(self, u):
+        return np.array(
+            [np.clip(u[0], *self.v_bounds), np.clip(u[1], -self.omega_max, self.omega_max)]
+        )
+
+    def _finish(self, opti, U, X, t0, u_prev) -> MPCStep:
+        elapsed = time.perf_counter() - t0
+        st = opti.stats()
+        ok = bool(st.get("success", False))
+        try:
+            Uv = np.asarray(opti.debug.value(U)).reshape(2, self.N)
+            Xv = np.asarray(opti.debug.value(X)).reshape(X.shape[0], self.N + 1)
+            cost = float(opti.debug.value(opti.f))
+        except RuntimeError:
+            Uv = np.tile(np.asarray(u_prev, float).reshape(2, 1), (1, self.N))
+            Xv = np.full((X.shape[0], self.N + 1), np.nan)
+            cost, ok = math.nan, False
+        if not np.all(np.isfinite(Uv)):
+            Uv, ok = np.tile(np.asarray(u_prev, float).reshape(2, 1), (1, self.N)), False
+        # warm start from a successful solve only: a failed iterate would poison the next one
+        self._warm = (
+            (np.hstack([Uv[:, 1:], Uv[:, -1:]]), np.hstack([Xv[:, 1:], Xv[:, -1:]])) if ok else None
+        )
+        return MPCStep(
+            u=self._clip(Uv[:, 0]),
+            success=ok,
+            status=str(st.get("return_status", "unknown")),
+            iterations=int(st.get("iter_count", -1)),
+            solve_time=elapsed,
+            cost=cost,
+            predicted=Xv.T,
+        )
+
+
+class ForcingMPC(_Base):
+    """The forcing manoeuvre (thesis §3.3.3.2, eqs. 3.27-3.29).
+
+    Parameters
+    ----------
+    target_heading : float
+        φ_T.
+    target_position : array_like (2,), optional
+        q_T; if given, the position error enters the cost with ``R[:2, :2]``.
+    desired_heading : float
+        The evader's own desired heading φ0 (known to the attacker).
+    v_e, gain, omega_e_max, R_evader : float
+        The evader's speed, heading gain γ, turn-rate limit and the radius
+        its cone uses (``R_pz·(1 + margin)``).
+    side : int
+        +1 or −1: the boundary of B_ep the evader is held on.
+    R_pz : float
+        Separation the pursuer keeps: ``‖q_p − q_e‖ >= max(R_pz, R_evader)·(1 + separation)``.
+    horizon, dt : int, float
+        N and the control period.
+    v_bounds, omega_max : the pursuer's input bounds.
+    R, Q : cost weights (3.29).
+    method : "nlp" or "ltv".
+    inside_margin : float
+        How far inside the cone (radians) φ0 is held, so the evader stays in ν = 1.
+    """
+
+    def __init__(
+        self,
+        *,
+        target_heading: float,
+        desired_heading: float,
+        v_e: float,
+        gain: float,
+        omega_e_max: float,
+        R_evader: float,
+        R_pz: float,
+        side: int = 1,
+        target_position=None,
+        horizon: int = 20,
+        dt: float = 0.1,
+        v_bounds=(0.0, 1.0),
+        omega_max: float = 2.0,
+        R=(0.0, 0.0, 10.0),
+        Q=(1.0, 1.0),
+        method: str = "nlp",
+        separation: float = 0.05,
+        inside_margin: float = 0.05,
+        slack_weight: float = 1e3,
+        max_iter: int = 100,
+    ):
+        super().__init__(horizon, dt, v_bounds, omega_max, R, Q)
+        if method not in ("nlp", "ltv"):
+            raise ParameterError(f"method must be 'nlp' or 'ltv', got method={method!r}")
+        if side not in (1, -1):
+            raise ParameterError(f"side must be +1 or -1, got side={side!r}")
+        self.method, self.side = method, side
+        self.phi_T, self.phi0 = float(target_heading), float(desired_heading)
+        self.q_T = (
+            None if target_position is None else np.asarray(target_position, float).reshape(2)
+        )
+        self.v_e = check_positive("v_e", v_e)
+        self.gain = check_positive("gain", gain)
+        if self.gain * self.dt > 1.0 + 1e-12:
+            raise ParameterError(
+                f"gain*dt must be <= 1 for the evader's law, got {self.gain * self.dt:g}"
+            )
+        self.omega_e_max = check_positive("omega_e_max", omega_e_max, allow_inf=True)
+        self.R_ev = check_positive("R_evader", R_evader)
+        check_positive("R_pz", R_pz)
+        # the pursuer stays out of the zone the evader's cone uses (where the cone is undefined
+        # and the evader simply flees), with a relative buffer
+        self.R_sep = max(R_pz, self.R_ev) * (
+            1.0 + check_positive("separation", separation, allow_zero=True)
+        )
+        self.inside_margin = check_positive("inside_margin", inside_margin, allow_zero=True)
+        self.slack_weight = check_positive("slack_weight", slack_weight)
+        self.max_iter = check_int("max_iter", max_iter, minimum=1)
+        om = self.omega_e_max if math.isfinite(self.omega_e_max) else 1e6
+        X, U = ca.SX.sym("X", 7), ca.SX.sym("U", 2)
+        self.F = ca.Function(
+            "F",
+            [X, U],
+            [
+                pair_step(
+                    X,
+                    U,
+                    dt=self.dt,
+                    v_e=self.v_e,
+                    gain=self.gain,
+                    omega_max=om,
+                    R=self.R_ev,
+                    side=side,
+                )
+            ],
+        )
+        self.JF = ca.Function(
+            "JF", [X, U], [ca.jacobian(self.F(X, U), X), ca.jacobian(self.F(X, U), U)]
+        )
+        self.G = ca.Function("G", [X], [self._path(X)])
+        self.JG = ca.Function("JG", [X], [ca.jacobian(self._path(X), X)])
+
+    def _path(self, X):
+        """Path constraints g(X) >= 0: separation, φ0 inside the cone, β̂ the closest boundary."""
+        qe, qp = X[0:2], X[3:5]
+        vp_vec = ca.vertcat(X[6] * ca.cos(X[5]), X[6] * ca.sin(X[5]))
+        rx, ry = qp[0] - qe[0], qp[1] - qe[1]
+        d = ca.sqrt(rx**2 + ry**2)
+        half = ca.asin(ca.fmin(self.R_ev / d, 1.0 - 1e-9))
+        w0x = self.v_e * math.cos(self.phi0) - vp_vec[0]
+        w0y = self.v_e * math.sin(self.phi0) - vp_vec[1]
+        # φ0 strictly inside the cone (Theorem 1) by inside_margin: the angle between w0 and r
+        # below half − margin, as a cosine inequality (no atan2 of a vanishing w0)
+        nw0 = ca.sqrt(w0x**2 + w0y**2 + 1e-12)
+        inside = (rx * w0x + ry * w0y) / (d * nw0) - ca.cos(ca.fmax(half - self.inside_margin, 0.0))
+        b_side = boundary_heading(qe, qp, vp_vec, self.v_e, self.R_ev, self.side)
+        b_other = boundary_heading(qe, qp, vp_vec, self.v_e, self.R_ev, -self.side)
+        d_side = ca.fabs(_wrap(b_side - self.phi0))
+        d_other = ca.fabs(_wrap(b_other - self.phi0))
+        return ca.vertcat(d - self.R_sep, inside, d_other - d_side - self.inside_margin)
+
+    def _cost_terms(self, X, k_phi_ref):
+        R = self.R
+        c = 0
+        for k in range(1, self.N + 1):
+            e_phi = X[2, k] - k_phi_ref
+            c += R[2, 2] * e_phi**2
+            if self.q_T is not None:
+                e = X[0:2, k] - ca.DM(self.q_T)
+                c += ca.bilin(ca.DM(R[:2, :2]), e, e)
+        return c
+
+    def _build(self):
+        """The problem, built once; a solve only sets its parameters (one initialisation, §3.3.3.2)."""
+        nlp = self.method == "nlp"
+        opti = ca.Opti() if nlp else ca.Opti("conic")
+        X, U, S = opti.variable(7, self.N + 1), opti.variable(2, self.N), opti.variable(3, self.N)
+        P = {"x0": opti.parameter(7), "u_prev": opti.parameter(2), "phi_ref": opti.parameter()}
+        if not nlp:
+            P.update(
+                A=opti.parameter(7, 7),
+                B=opti.parameter(7, 2),
+                c0=opti.parameter(7),
+                g0=opti.parameter(3),
+                Gx=opti.parameter(3, 7),
+            )
+        opti.subject_to(X[:, 0] == P["x0"])
+        for k in range(self.N):
+            if nlp:
+                opti.subject_to(X[:, k + 1] == self.F(X[:, k], U[:, k]))
+                opti.subject_to(self.G(X[:, k + 1]) + S[:, k] >= 0)
+            else:  # (3.28): one linearisation at (x0, u_prev) for the whole horizon
+                opti.subject_to(X[:, k + 1] == P["A"] @ X[:, k] + P["B"] @ U[:, k] + P["c0"])
+                opti.subject_to(P["g0"] + P["Gx"] @ (X[:, k + 1] - P["x0"]) + S[:, k] >= 0)
+        opti.subject_to(ca.vec(S) >= 0)
+        self._bounds(opti, U)
+        opti.minimize(
+            self._cost_terms(X, P["phi_ref"])
+            + self._du_cost(U, P["u_prev"])
+            + self.slack_weight * ca.sum1(ca.vec(S))
+        )
+        if nlp:
+            p_opts, s_opts = _ipopt_opts(self.max_iter)
+            opti.solver("ipopt", p_opts, s_opts)
+        else:
+            opti.solver(
+                "osqp",
+                {"print_time": False, "error_on_fail": False},
+                {
+                    "verbose": False,
+                    "eps_abs": 1e-7,
+                    "eps_rel": 1e-7,
+                    "polish": True,
+                    "max_iter": 20000,
+                },
+            )
+        self._problem = (opti, X, U, P)
+
+    def solve(self, state, u_prev) -> MPCStep:
+        """Solve from ``state`` (7,): evader pose, pursuer pose, held speed; ``u_prev`` (2,)."""
+        x0 = np.asarray(state, dtype=np.float64).reshape(7)
+        u_prev = np.asarray(u_prev, dtype=np.float64).reshape(2)
+        t0 = time.perf_counter()
+        if getattr(self, "_problem", None) is None:
+            self._build()
+        opti, X, U, P = self._problem
+        opti.set_value(P["x0"], x0)
+        opti.set_value(P["u_prev"], u_prev)
+        opti.set_value(
+            P["phi_ref"], x0[2] + math.remainder(self.phi_T - x0[2], 2 * math.pi)
+        )  # φ_T near φ_e
+        if self.method == "ltv":
+            A, B = (np.asarray(m) for m in self.JF(x0, u_prev))
+            opti.set_value(P["A"], A)
+            opti.set_value(P["B"], B)
+            opti.set_value(P["c0"], np.asarray(self.F(x0, u_prev)).ravel() - A @ x0 - B @ u_prev)
+            opti.set_value(P["g0"], np.asarray(self.G(x0)).ravel())
+            opti.set_value(P["Gx"], np.asarray(self.JG(x0)))
+        if self._warm is not None:
+            opti.set_initial(U, self._warm[0])
+            Xw = self._warm[1].copy()
+            Xw[:, 0] = x0
+            opti.set_initial(X, Xw)
+        else:
+            opti.set_initial(U, np.tile(u_prev.reshape(2, 1), (1, self.N)))
+            opti.set_initial(X, np.tile(x0.reshape(7, 1), (1, self.N + 1)))
+        _solve(opti)
+        return self._finish(opti, U, X, t0, u_prev)
+
+
+class ApproachMPC(_Base):
+    """The approaching manoeuvre (thesis §3.3.3.1, eqs. 3.24-3.26).
+
+    Drives the pursuer's pose in the evader's frame, ``Z = (x', y', φ')``, to
+    ``target`` (a pose of the guard set C, in that frame), with cost
+    ``y_aᵀ R y_a + Δuᵀ Q Δu`` (3.25) and input bounds (3.26). The evader's
+    turn rate is measured and held over the horizon. See
+    :mod:`distswarm.pursuit.model` for the frame.
+    """
+
+    def __init__(
+        self,
+        *,
+        target,
+        v_e: float,
+        horizon: int = 20,
+        dt: float = 0.1,
+        v_bounds=(0.0, 1.0),
+        omega_max: float = 2.0,
+        R=(1.0, 1.0, 1.0),
+        Q=(0.1, 0.1),
+        max_iter: int = 100,
+    ):
+        super().__init__(horizon, dt, v_bounds, omega_max, R, Q)
+        self.target = np.asarray(target, dtype=np.float64).reshape(3)
+        self.v_e = check_positive("v_e", v_e)
+        self.max_iter = check_int("max_iter", max_iter, minimum=1)
+
+    def _build(self):
+        opti = ca.Opti()
+        Z, U = opti.variable(3, self.N + 1), opti.variable(2, self.N)
+        P = {
+            "z0": opti.parameter(3),
+            "u_prev": opti.parameter(2),
+            "omega_e": opti.parameter(),
+            "ref": opti.parameter(3),
+        }
+        opti.subject_to(Z[:, 0] == P["z0"])
+        Rm = ca.DM(self.R)
+        c = 0
+        for k in range(self.N):
+            opti.subject_to(
+                Z[:, k + 1]
+                == approach_step(Z[:, k], U[:, k], dt=self.dt, v_e=self.v_e, omega_e=P["omega_e"])
+            )
+            ya = P["ref"] - Z[:, k + 1]
+            c += ca.bilin(Rm, ya, ya)
+        self._bounds(opti, U)
+        opti.minimize(c + self._du_cost(U, P["u_prev"]))
+        p_opts, s_opts = _ipopt_opts(self.max_iter)
+        opti.solver("ipopt", p_opts, s_opts)
+        self._problem = (opti, Z, U, P)
+
+    def solve(self, rel_state, u_prev, omega_e: float = 0.0) -> MPCStep:
+        """Solve from the pursuer's pose in the evader's frame; ``omega_e``: the evader's turn rate."""
+        z0 = np.asarray(rel_state, dtype=np.float64).reshape(3)
+        u_prev = np.asarray(u_prev, dtype=np.float64).reshape(2)
+        t0 = time.perf_counter()
+        if getattr(self, "_problem", None) is None:
+            self._build()
+        opti, Z, U, P = self._problem
+        ref = self.target.copy()
+        ref[2] = z0[2] + math.remainder(ref[2] - z0[2], 2 * math.pi)
+        opti.set_value(P["z0"], z0)
+        opti.set_value(P["u_prev"], u_prev)
+        opti.set_value(P["omega_e"], float(omega_e))
+        opti.set_value(P["ref"], ref)
+        if self._warm is not None:
+            opti.set_initial(U, self._warm[0])
+            Zw = self._warm[1].copy()
+            Zw[:, 0] = z0
+            opti.set_initial(Z, Zw)
+        else:
+            opti.set_initial(U, np.tile(u_prev.reshape(2, 1), (1, self.N)))
+            opti.set_initial(Z, np.tile(z0.reshape(3, 1), (1, self.N + 1)))
+        _solve(opti)
+        return self._finish(opti, U, Z, t0, u_prev)

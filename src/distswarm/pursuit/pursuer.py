@@ -1,0 +1,112 @@
+"""The hijacking pursuer (thesis §3.3): approach to the guard set, then force, as a controller.
+
+It plugs into :func:`distswarm.sim.unicycle.simulate_unicycles` like any
+agent. In ``"approach"`` mode it runs :class:`ApproachMPC` toward a pose of
+the guard set C; as soon as the evader's desired heading enters B_ep (the
+evader switches to ν = 1, which the pursuer predicts exactly since it knows
+the policy) it switches to ``"force"`` and runs :class:`ForcingMPC`. Every
+solve's status, iterations and wall time go to ``info`` (recorded per step);
+a failed solve is a ``solve_failed`` event and its input is still the
+solver's last iterate, clipped to the bounds.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..avoidance.cone import collision_headings
+from ..dynamics import UnicycleLimits
+from ..errors import ParameterError
+from ..geometry import arc_contains, wrap_angle
+from .guard import to_relative
+from .mpc import ApproachMPC, ForcingMPC
+
+__all__ = ["HijackingPursuer", "heading_gap"]
+
+
+def heading_gap(evader_pose, v_e, desired, pursuer_pose, pursuer_speed, R) -> float:
+    """Signed angle from φ0 to B_ep's nearest boundary: > 0 outside, < 0 inside, π if B_ep is empty.
+
+    Zero exactly on the guard set C (the switching surface, eq. 3.20).
+    """
+    vp = pursuer_speed * np.array([math.cos(pursuer_pose[2]), math.sin(pursuer_pose[2])])
+    if math.hypot(pursuer_pose[0] - evader_pose[0], pursuer_pose[1] - evader_pose[1]) <= R:
+        return -math.pi
+    arcs = collision_headings(evader_pose[:2], v_e, pursuer_pose[:2], vp, R)
+    if not arcs:
+        return math.pi
+    ends = [a for arc in arcs for a in arc]
+    nearest = min(abs(wrap_angle(a - desired)) for a in ends)
+    return -nearest if arc_contains(arcs, desired) else nearest
+
+
+class HijackingPursuer:
+    """A pursuer that steers an avoiding evader to a target heading.
+
+    Parameters
+    ----------
+    evader : int
+        The evader's agent index.
+    forcing : ForcingMPC
+    approach : ApproachMPC, optional
+        Without it the pursuer starts in ``"force"`` mode.
+    u0 : (2,)
+        The input assumed held before the first period (v_p, ω_p).
+    """
+
+    def __init__(
+        self,
+        evader: int,
+        forcing: ForcingMPC,
+        approach: ApproachMPC | None = None,
+        *,
+        u0=(0.5, 0.0),
+    ):
+        if not isinstance(forcing, ForcingMPC):
+            raise ParameterError(f"forcing must be a ForcingMPC, got {type(forcing).__name__}")
+        self.evader = int(evader)
+        self.forcing, self.approach = forcing, approach
+        self.mode = "approach" if approach is not None else "force"
+        self.limits = UnicycleLimits(*forcing.v_bounds, forcing.omega_max)
+        self.u_prev = np.asarray(u0, dtype=np.float64).reshape(2)
+        self.info: dict = {}
+        self.events: list = []
+        self.done = True  # never holds a run open
+        self._prev_heading = None
+        self.steps: list = []  # MPCStep per period, for benchmarks
+
+    def control(self, i, t, poses, velocities, dt, rng):
+        e, p = poses[self.evader], poses[i]
+        held = float(np.hypot(*velocities[i]))
+        f = self.forcing
+        gap = heading_gap(e, f.v_e, f.phi0, p, held, f.R_ev)
+        if self.mode == "approach" and gap < 0:
+            self.mode = "force"
+            self.events.append(
+                ("mode_switch", self.evader, f"evader avoiding at t={t:g}: approach -> force")
+            )
+        if self.mode == "approach":
+            z = to_relative(e, p)
+            omega_e = (
+                0.0
+                if self._prev_heading is None
+                else math.remainder(e[2] - self._prev_heading, 2 * math.pi) / dt
+            )
+            step = self.approach.solve(z, self.u_prev, omega_e)
+        else:
+            step = f.solve(np.concatenate([e, p, [held]]), self.u_prev)
+        self._prev_heading = float(e[2])
+        if not step.success:
+            self.events.append(("solve_failed", self.evader, f"{self.mode}: {step.status}"))
+        self.u_prev = step.u
+        self.steps.append(step)
+        self.info = {
+            "mode": 0.0 if self.mode == "approach" else 1.0,
+            "solve_time": step.solve_time,
+            "iterations": float(step.iterations),
+            "solve_ok": float(step.success),
+            "gap": gap,
+        }
+        return float(step.u[0]), float(step.u[1])

@@ -1,0 +1,190 @@
+"""The Ch. 3 scenarios (Figs. 3.7-3.11) and their claims.
+
+The thesis gives only φ_E(0) = 0.7 and φ_T = 1.25 (Fig. 3.9-3.10); R_pz = 1,
+v_e = 1, γ = 2, the turn-rate limits, Δt = 0.1, N = 20, the starts and the
+navigation-function gains are distswarm's choice (reading notes), written in
+each scenario's ``notes``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..avoidance.navigation import run_navigation
+from ..pursuit.run import hijack_metrics, run_hijack
+from .claims import Claim
+
+__all__ = ["PURSUIT_SCENARIOS", "PursuitScenario", "run_pursuit_scenario"]
+
+HEADING_TOLERANCE = 0.02  #: rad, for "holds φ_T"
+HOLD = 20.0  #: s, the final window over which φ_T must hold
+
+
+@dataclass(frozen=True)
+class PursuitScenario:
+    """A Ch. 3 run: ``kind`` "hijack" (unicycles, MPC) or "navigation" (§3.5)."""
+
+    name: str
+    group: str
+    reference: str
+    title: str
+    kind: str = "hijack"
+    params: dict = field(default_factory=dict)
+    behavior: str = "pursuit"
+    notes: str = ""
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    def run(self):
+        if self.kind == "navigation":
+            return run_navigation(**self.params), run_navigation(**{**self.params, "herd": False})
+        return run_hijack(**self.params)
+
+
+_NOTE = (
+    "The thesis gives φ_E(0) = 0.7 and φ_T = 1.25 only. R_pz = 1, v_e = 1, evader gain γ = 2, "
+    "turn limit 1 rad/s, cone margin 5 %, pursuer v_p ≤ 1 and |ω_p| ≤ 2, Δt = 0.1, N = 20 and "
+    "the starts are our choice."
+)
+_NAV = dict(
+    q_e0=[0.0, 0.0],
+    q_p0=[-1.0, -1.0],
+    q_G=[10.0, 0.0],
+    target_center=[6.0, 3.0],
+    target_radius=1.0,
+    k_ca=1.0,
+    k_g=1.0,
+    v_max=2.0,
+    v_p=2.0,
+    dt=0.05,
+    steps=400,
+)
+
+PURSUIT_SCENARIOS = {
+    sc.name: sc
+    for sc in (
+        PursuitScenario(
+            "fig3.7",
+            "fig3.7",
+            "§3.4.1, Figs. 3.7-3.8",
+            "approaching manoeuvre, then forcing",
+            params=dict(
+                approach=True, start="pose", start_x=6.0, start_y=-3.0, start_heading=0.0, v_p=0.5
+            ),
+            notes=_NOTE + " The pursuer starts 6 ahead and 3 to the right, parallel, at v_p = 0.5.",
+        ),
+        PursuitScenario(
+            "fig3.9",
+            "fig3.9",
+            "§3.4.2, Figs. 3.9-3.10",
+            "forcing manoeuvre (nonlinear MPC)",
+            params=dict(method="nlp"),
+            notes=_NOTE
+            + " The pursuer starts on the guard set C at distance 3, relative heading π − 0.5.",
+        ),
+        PursuitScenario(
+            "fig3.9-ltv",
+            "fig3.9",
+            "§3.3.3.2, eqs. (3.27)-(3.29)",
+            "forcing manoeuvre (LTV MPC, a QP)",
+            params=dict(method="ltv"),
+            notes=_NOTE + " As fig3.9, with the model linearised once per solve (the thesis' MPC).",
+        ),
+        PursuitScenario(
+            "fig3.11",
+            "fig3.11",
+            "§3.5, Fig. 3.11, eq. (3.31)",
+            "navigation-function evader herded into a target disc",
+            kind="navigation",
+            params=_NAV,
+            notes="Eq. (3.31) as read in the notes; gains, speeds, goal, disc and the herding "
+            "pursuer "
+            "(distswarm.avoidance.navigation.herding_point) are our choice.",
+        ),
+    )
+}
+
+
+def _hijack_claims(sc: PursuitScenario, res) -> list[Claim]:
+    m = hijack_metrics(res, tolerance=HEADING_TOLERANCE, hold=HOLD)
+    p = res.parameters
+    out = [
+        Claim(
+            sc.name,
+            sc.reference,
+            f"the pursuer turns the evader to φ_T = {p['phi_T']:g} and holds it there",
+            f"|φ_e − φ_T| <= {HEADING_TOLERANCE:g} rad over the last {HOLD:g} s: max "
+            f"{m['max_heading_error_hold']:.2e}, mean {m['mean_heading_error_hold']:.2e}; within "
+            f"tolerance from t = {m['capture_time']:.1f} s on (φ_e(0) = {p['phi_E']:g})",
+            m["captured"],
+            m["max_heading_error_hold"],
+        ),
+        Claim(
+            sc.name,
+            "Definition 1",
+            "the evader never loses separation from the pursuer",
+            f"smallest distance {m['min_distance']:.4f} (R_pz = {p['R_pz']:g})",
+            m["separation_kept"],
+            m["min_distance"],
+        ),
+        Claim(
+            sc.name,
+            "§3.3.3",
+            "the MPC runs within the control period",
+            f"{m['solves']} solves ({p['method']}): mean {1e3 * m['mean_solve_time']:.1f} ms, max "
+            f"{1e3 * m['max_solve_time']:.1f} ms for Δt = {1e3 * p['dt']:.0f} ms (real-time factor "
+            f"{m['real_time_factor']:.2f}); {m['failed_solves']} solves did not succeed",
+            m["real_time_factor"] < 1.0,
+            m["real_time_factor"],
+        ),
+    ]
+    if p.get("approach"):
+        gap = res.info["gap"][:, 1]
+        mode = res.info["mode"][:, 1]
+        k = int(np.argmax(mode == 1)) if np.any(mode == 1) else -1
+        at = abs(gap[k]) if k > 0 else math.nan
+        before = gap[k - 1] if k > 0 else math.nan
+        out.append(
+            Claim(
+                sc.name,
+                "§3.3.1, eq. (3.20)",
+                "the approaching MPC brings the pair to the guard set C, where the evader "
+                "switches to ν = 1",
+                f"switch at t = {m['switch_time']:.1f} s, {at:.3f} rad past C (the angle from φ0 "
+                f"to B_ep's boundary; {gap[0]:.3f} at the start, {before:.3f} one period before: "
+                f"B_ep moves with the "
+                f"pursuer's velocity, so C is crossed in one period when the pursuer speeds up)",
+                bool(k > 0 and at < 0.1),
+                float(at),
+            )
+        )
+    return out
+
+
+def _navigation_claims(sc: PursuitScenario, herded, alone) -> list[Claim]:
+    r = sc.params["target_radius"]
+    return [
+        Claim(
+            sc.name,
+            sc.reference,
+            "the pursuer steers the navigation-function evader into the target set",
+            f"herded: inside T at t = {herded.time_in_target:.2f} s (closest "
+            f"{herded.min_target_distance:.3f} from T's centre, radius {r:g}); alone it passes "
+            f"{alone.min_target_distance:.3f} from the centre",
+            bool(herded.reached_target and not alone.reached_target),
+            herded.min_target_distance,
+        )
+    ]
+
+
+def run_pursuit_scenario(sc: PursuitScenario):
+    """The scenario's run(s) and its claims."""
+    if sc.kind == "navigation":
+        herded, alone = sc.run()
+        return (herded, alone), _navigation_claims(sc, herded, alone)
+    res = sc.run()
+    return res, _hijack_claims(sc, res)

@@ -1,0 +1,323 @@
+"""The sampled-data runner for unicycle agents (thesis Ch. 3) and its recorded result.
+
+Every control period ``dt`` each agent's controller sees the whole state
+(poses and the velocities now held) and returns ``(v, ω)``; the inputs are
+saturated to the controller's limits, held over the period and integrated
+exactly (:func:`distswarm.dynamics.unicycle_step`). A controller is any
+object with ``control(i, t, poses, velocities, dt, rng) -> (v, omega)`` and
+the attributes ``info`` (a dict of floats recorded per step), ``events`` (a
+list of ``(kind, j, message)`` the runner drains) and ``done``. The evader,
+non-reactive traffic and the pursuers of :mod:`distswarm.pursuit` are such
+controllers.
+
+Separation (Definition 1) is checked at ``substeps`` points inside each
+period; entering ``R_pz`` is a ``collision`` event for the pair.
+
+File layout (netCDF-4, format ``distswarm-unicycle/1``): ``poses`` (time,
+agent, pose = x, y, heading), ``speed`` and ``turn_rate`` (time, agent; the
+input held from that record to the next, NaN at the last), ``min_distance``
+(time; the smallest pair distance over the period ending there), one
+variable ``info_<name>`` (time, agent) per controller info key (NaN where an
+agent does not report it), the events, and the attributes of
+:class:`~distswarm.sim.SimulationResult` files.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .._validate import check_int, check_positive, check_rng
+from .._version import __version__
+from ..dynamics import heading_vectors, unicycle_step
+from ..errors import ParameterError
+from .result import Event, EventKind, Status
+
+__all__ = ["UnicycleResult", "load_unicycle", "simulate_unicycles"]
+
+FORMAT = "distswarm-unicycle/1"
+
+
+@dataclass
+class UnicycleResult:
+    """A recorded unicycle run (T records, n agents). See the module docstring."""
+
+    times: np.ndarray
+    poses: np.ndarray
+    speed: np.ndarray
+    turn_rate: np.ndarray
+    min_distance: np.ndarray
+    info: dict[str, np.ndarray]
+    events: list[Event]
+    status: Status
+    message: str
+    parameters: dict = field(default_factory=dict)
+    seed: int | None = None
+    version: str = ""
+
+    @property
+    def n(self) -> int:
+        return int(self.poses.shape[1])
+
+    def events_of(self, kind) -> list[Event]:
+        kind = EventKind(kind)
+        return [e for e in self.events if e.kind is kind]
+
+    @property
+    def separation_kept(self) -> bool:
+        return not self.events_of(EventKind.COLLISION)
+
+    def to_dataset(self):
+        import xarray as xr
+
+        ev = self.events
+        data = {
+            "poses": (("time", "agent", "pose"), self.poses),
+            "speed": (("time", "agent"), self.speed),
+            "turn_rate": (("time", "agent"), self.turn_rate),
+            "min_distance": ("time", self.min_distance),
+            "event_time": ("event", np.array([e.time for e in ev], dtype=np.float64)),
+            "event_kind": ("event", np.array([e.kind.value for e in ev], dtype=object)),
+            "event_i": ("event", np.array([e.i for e in ev], dtype=np.int64)),
+            "event_j": ("event", np.array([e.j for e in ev], dtype=np.int64)),
+            "event_message": ("event", np.array([e.message for e in ev], dtype=object)),
+        }
+        for k, v in self.info.items():
+            data[f"info_{k}"] = (("time", "agent"), v)
+        return xr.Dataset(
+            data,
+            coords={"time": self.times, "agent": np.arange(self.n), "pose": ["x", "y", "heading"]},
+            attrs={
+                "format": FORMAT,
+                "status": self.status.value,
+                "message": self.message,
+                "seed": -1 if self.seed is None else int(self.seed),
+                "version": self.version,
+                "parameters": json.dumps(self.parameters, sort_keys=True),
+            },
+        )
+
+    @classmethod
+    def from_dataset(cls, ds) -> UnicycleResult:
+        if ds.attrs.get("format") != FORMAT:
+            raise ParameterError(
+                f"not a distswarm unicycle file: format={ds.attrs.get('format')!r}, "
+                f"expected {FORMAT!r}"
+            )
+        events = [
+            Event(float(t), EventKind(str(k)), int(i), int(j), str(m))
+            for t, k, i, j, m in zip(
+                ds["event_time"].values,
+                ds["event_kind"].values,
+                ds["event_i"].values,
+                ds["event_j"].values,
+                ds["event_message"].values,
+                strict=True,
+            )
+        ]
+        seed = int(ds.attrs["seed"])
+        return cls(
+            times=ds["time"].values.astype(np.float64),
+            poses=ds["poses"].values,
+            speed=ds["speed"].values,
+            turn_rate=ds["turn_rate"].values,
+            min_distance=ds["min_distance"].values,
+            info={k[5:]: ds[k].values for k in ds.data_vars if k.startswith("info_")},
+            events=events,
+            status=Status(ds.attrs["status"]),
+            message=str(ds.attrs["message"]),
+            parameters=json.loads(ds.attrs["parameters"]),
+            seed=None if seed < 0 else seed,
+            version=str(ds.attrs["version"]),
+        )
+
+    def save(self, path) -> Path:
+        """Write the run to netCDF-4, atomically."""
+        from .._io import write_netcdf
+
+        return write_netcdf(path, self.to_dataset())
+
+
+def load_unicycle(path) -> UnicycleResult:
+    """Read a run written by :meth:`UnicycleResult.save`."""
+    from .._io import read_netcdf
+
+    return UnicycleResult.from_dataset(read_netcdf(path))
+
+
+def _pair_distances(poses_list) -> np.ndarray:
+    """Smallest distance of every pair over a list of (n, 3) poses: (n, n)."""
+    p = np.asarray(poses_list)[..., :2]
+    diff = p[:, :, None, :] - p[:, None, :, :]
+    out = np.hypot(diff[..., 0], diff[..., 1]).min(axis=0)
+    np.fill_diagonal(out, np.inf)
+    return out
+
+
+def simulate_unicycles(
+    poses0,
+    controllers,
+    *,
+    dt: float,
+    t_final: float,
+    R_pz: float | None = None,
+    speeds0=None,
+    rng=None,
+    seed: int | None = None,
+    substeps: int = 4,
+    stop_on_collision: bool = False,
+    stop_when_done: bool = True,
+    parameters: dict | None = None,
+) -> UnicycleResult:
+    """Run unicycle agents under their controllers (thesis eqs. 3.1, 3.13-3.15).
+
+    Parameters
+    ----------
+    poses0 : array_like (n, 3)
+        Initial ``[x, y, heading]``.
+    controllers : sequence of n controllers
+        See the module docstring.
+    dt : float
+        Control period (inputs held over it).
+    t_final : float
+    R_pz : float, optional
+        Protected-zone radius for the separation check; no check if None.
+    speeds0 : array_like (n,), optional
+        The speeds held before the first control (what neighbours measure at
+        t = 0); default the first command's speeds are measured as zero.
+    rng : numpy.random.Generator, optional
+        For stochastic controllers; default ``default_rng(seed)``.
+    substeps : int
+        Separation samples inside each period.
+    stop_on_collision : bool
+        End with ``Status.SEPARATION_LOST`` at the first collision event.
+    stop_when_done : bool
+        End with ``Status.ARRIVED`` once every controller reports ``done``.
+    parameters : dict, optional
+        Recorded with the result (JSON-serialisable).
+    """
+    p = np.asarray(poses0, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3 or len(p) < 1 or not np.all(np.isfinite(p)):
+        raise ParameterError(f"poses0 must be a finite (n, 3) array, got shape {p.shape}")
+    n = len(p)
+    controllers = list(controllers)
+    if len(controllers) != n:
+        raise ParameterError(
+            f"need one controller per agent: {n} agents, {len(controllers)} controllers"
+        )
+    dt = check_positive("dt", dt)
+    t_final = check_positive("t_final", t_final)
+    substeps = check_int("substeps", substeps, minimum=1)
+    if R_pz is not None:
+        R_pz = check_positive("R_pz", R_pz)
+    rng = check_rng(rng) if rng is not None else np.random.default_rng(seed)
+    speeds = (
+        np.zeros(n) if speeds0 is None else np.broadcast_to(np.asarray(speeds0, float), (n,)).copy()
+    )
+    steps = math.ceil(t_final / dt - 1e-9)
+
+    events: list[Event] = []
+    if R_pz is not None:
+        d0 = _pair_distances([p])
+        for i, j in zip(*np.nonzero(np.triu(d0 < R_pz)), strict=True):
+            events.append(
+                Event(0.0, EventKind.COLLISION, int(i), int(j), "within R_pz at the start")
+            )
+    inside = (_pair_distances([p]) < R_pz) if R_pz is not None else None
+
+    poses, v_rec, w_rec, dmin = (
+        [p.copy()],
+        [],
+        [],
+        [float(np.min(_pair_distances([p]))) if n > 1 else math.inf],
+    )
+    infos: list[list[dict]] = []
+    status, message = Status.FINAL_TIME, "reached t_final"
+    t = 0.0
+    for k in range(steps):
+        t = k * dt
+        vel = speeds[:, None] * heading_vectors(p[:, 2])
+        v = np.empty(n)
+        w = np.empty(n)
+        step_info = []
+        for i, c in enumerate(controllers):
+            vi, wi = c.control(i, t, p, vel, dt, rng)
+            lim = getattr(c, "limits", None)
+            if lim is not None:
+                vi, wi = lim.clip(vi, wi)
+            if not (math.isfinite(vi) and math.isfinite(wi)):
+                raise ParameterError(
+                    f"controller {i} returned a non-finite input (v={vi}, omega={wi}) at t={t:g}"
+                )
+            v[i], w[i] = vi, wi
+            step_info.append(dict(c.info))
+            for kind, j, msg in c.events:
+                events.append(Event(t, EventKind(kind), i, int(j), msg))
+            c.events.clear()
+        infos.append(step_info)
+        taus = np.repeat(dt * np.arange(1, substeps + 1) / substeps, n)
+        sub = list(
+            unicycle_step(
+                np.tile(p, (substeps, 1)), np.tile(v, substeps), np.tile(w, substeps), taus
+            ).reshape(substeps, n, 3)
+        )
+        p_next = sub[-1]
+        pair = _pair_distances(sub) if n > 1 else np.full((1, 1), np.inf)
+        v_rec.append(v)
+        w_rec.append(w)
+        dmin.append(float(np.min(pair)))
+        t_next = (k + 1) * dt
+        if R_pz is not None:
+            now = pair < R_pz
+            for i, j in zip(*np.nonzero(np.triu(now & ~inside)), strict=True):
+                events.append(
+                    Event(
+                        t_next,
+                        EventKind.COLLISION,
+                        int(i),
+                        int(j),
+                        f"distance {pair[i, j]:.6g} < R_pz={R_pz:g}",
+                    )
+                )
+            inside = _pair_distances([p_next]) < R_pz
+        p, speeds = p_next, v
+        poses.append(p.copy())
+        if (
+            R_pz is not None
+            and stop_on_collision
+            and any(e.kind is EventKind.COLLISION for e in events)
+        ):
+            status, message = Status.SEPARATION_LOST, "separation lost"
+            break
+        if stop_when_done and all(getattr(c, "done", False) for c in controllers):
+            status, message = Status.ARRIVED, "every agent reached its goal"
+            break
+    T = len(poses)
+    nanrow = np.full((1, n), np.nan)
+    keys = sorted({key for row in infos for d in row for key in d})
+    info = {}
+    for key in keys:
+        a = np.full((T, n), np.nan)
+        for k, row in enumerate(infos):
+            for i, d in enumerate(row):
+                if key in d:
+                    a[k, i] = d[key]
+        info[key] = a
+    return UnicycleResult(
+        times=np.arange(T) * dt,
+        poses=np.array(poses),
+        speed=np.vstack([np.array(v_rec).reshape(-1, n), nanrow]),
+        turn_rate=np.vstack([np.array(w_rec).reshape(-1, n), nanrow]),
+        min_distance=np.array(dmin),
+        info=info,
+        events=events,
+        status=status,
+        message=message,
+        parameters=dict(parameters or {}, dt=dt, t_final=t_final, R_pz=R_pz, substeps=substeps),
+        seed=seed,
+        version=__version__,
+    )
