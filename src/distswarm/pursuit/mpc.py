@@ -287,7 +287,7 @@ class ForcingMPC(_Base):
         return c
 
     def _build(self):
-        """The problem, built once; a solve only sets its parameters (one initialisation, §3.3.3.2)."""
+        """Build the problem once; a solve only sets its parameters (§3.3.3.2)."""
         nlp = self.method == "nlp"
         opti = ca.Opti() if nlp else ca.Opti("conic")
         X, U, S = opti.variable(7, self.N + 1), opti.variable(2, self.N), opti.variable(3, self.N)
@@ -418,7 +418,7 @@ class ApproachMPC(_Base):
         self._problem = (opti, Z, U, P)
 
     def solve(self, rel_state, u_prev, omega_e: float = 0.0) -> MPCStep:
-        """Solve from the pursuer's pose in the evader's frame; ``omega_e``: the evader's turn rate."""
+        """Solve from the pursuer's pose in the evader's frame; omega_e: the evader's turn."""
         z0 = np.asarray(rel_state, dtype=np.float64).reshape(3)
         u_prev = np.asarray(u_prev, dtype=np.float64).reshape(2)
         t0 = time.perf_counter()
