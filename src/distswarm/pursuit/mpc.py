@@ -120,6 +120,19 @@ class _Base:
             c += ca.bilin(Q, du, du)
         return c
 
+    def _solve_from(self, opti, U, X, x0, u_prev, t0) -> MPCStep:
+        """Warm-start from the shifted previous solution (or hold ``u_prev``), solve, report."""
+        if self._warm is not None:
+            opti.set_initial(U, self._warm[0])
+            Xw = self._warm[1].copy()
+            Xw[:, 0] = x0
+            opti.set_initial(X, Xw)
+        else:
+            opti.set_initial(U, np.tile(u_prev.reshape(2, 1), (1, self.N)))
+            opti.set_initial(X, np.tile(x0.reshape(-1, 1), (1, self.N + 1)))
+        _solve(opti)
+        return self._finish(opti, U, X, t0, u_prev)
+
     def _clip(self, u):
         return np.array(
             [np.clip(u[0], *self.v_bounds), np.clip(u[1], -self.omega_max, self.omega_max)]
@@ -352,16 +365,7 @@ class ForcingMPC(_Base):
             opti.set_value(P["c0"], np.asarray(self.F(x0, u_prev)).ravel() - A @ x0 - B @ u_prev)
             opti.set_value(P["g0"], np.asarray(self.G(x0)).ravel())
             opti.set_value(P["Gx"], np.asarray(self.JG(x0)))
-        if self._warm is not None:
-            opti.set_initial(U, self._warm[0])
-            Xw = self._warm[1].copy()
-            Xw[:, 0] = x0
-            opti.set_initial(X, Xw)
-        else:
-            opti.set_initial(U, np.tile(u_prev.reshape(2, 1), (1, self.N)))
-            opti.set_initial(X, np.tile(x0.reshape(7, 1), (1, self.N + 1)))
-        _solve(opti)
-        return self._finish(opti, U, X, t0, u_prev)
+        return self._solve_from(opti, U, X, x0, u_prev, t0)
 
 
 class ApproachMPC(_Base):
@@ -431,13 +435,4 @@ class ApproachMPC(_Base):
         opti.set_value(P["u_prev"], u_prev)
         opti.set_value(P["omega_e"], float(omega_e))
         opti.set_value(P["ref"], ref)
-        if self._warm is not None:
-            opti.set_initial(U, self._warm[0])
-            Zw = self._warm[1].copy()
-            Zw[:, 0] = z0
-            opti.set_initial(Z, Zw)
-        else:
-            opti.set_initial(U, np.tile(u_prev.reshape(2, 1), (1, self.N)))
-            opti.set_initial(Z, np.tile(z0.reshape(3, 1), (1, self.N + 1)))
-        _solve(opti)
-        return self._finish(opti, U, Z, t0, u_prev)
+        return self._solve_from(opti, U, Z, z0, u_prev, t0)

@@ -117,7 +117,7 @@ def _hijack_claims(sc: PursuitScenario, res) -> list[Claim]:
             sc.name,
             sc.reference,
             f"the pursuer turns the evader to φ_T = {p['phi_T']:g} and holds it there",
-            f"|φ_e − φ_T| <= {HEADING_TOLERANCE:g} rad over the last {HOLD:g} s: max "
+            f"abs(φ_e − φ_T) <= {HEADING_TOLERANCE:g} rad over the last {HOLD:g} s: max "
             f"{m['max_heading_error_hold']:.2e}, mean {m['mean_heading_error_hold']:.2e}; within "
             f"tolerance from t = {m['capture_time']:.1f} s on (φ_e(0) = {p['phi_E']:g})",
             m["captured"],

@@ -70,6 +70,32 @@ class Event:
     message: str = ""
 
 
+def events_to_variables(ev: list[Event]) -> dict:
+    """The events as netCDF variables along dimension ``event``."""
+    return {
+        "event_time": ("event", np.array([e.time for e in ev], dtype=np.float64)),
+        "event_kind": ("event", np.array([e.kind.value for e in ev], dtype=object)),
+        "event_i": ("event", np.array([e.i for e in ev], dtype=np.int64)),
+        "event_j": ("event", np.array([e.j for e in ev], dtype=np.int64)),
+        "event_message": ("event", np.array([e.message for e in ev], dtype=object)),
+    }
+
+
+def events_from_dataset(ds) -> list[Event]:
+    """The inverse of :func:`events_to_variables`."""
+    return [
+        Event(float(t), EventKind(str(k)), int(i), int(j), str(msg))
+        for t, k, i, j, msg in zip(
+            ds["event_time"].values,
+            ds["event_kind"].values,
+            ds["event_i"].values,
+            ds["event_j"].values,
+            ds["event_message"].values,
+            strict=True,
+        )
+    ]
+
+
 @dataclass
 class SimulationResult:
     """Everything a run recorded (shapes: T records, n agents).
@@ -155,11 +181,7 @@ class SimulationResult:
                 "min_distance": ("time", self.min_distance),
                 "max_speed": ("time", self.max_speed),
                 "centroid": (("time", "coord"), self.centroid),
-                "event_time": ("event", np.array([e.time for e in ev], dtype=np.float64)),
-                "event_kind": ("event", np.array([e.kind.value for e in ev], dtype=object)),
-                "event_i": ("event", np.array([e.i for e in ev], dtype=np.int64)),
-                "event_j": ("event", np.array([e.j for e in ev], dtype=np.int64)),
-                "event_message": ("event", np.array([e.message for e in ev], dtype=object)),
+                **events_to_variables(ev),
                 "final_edges": (("edge", "end"), self.final_edges.astype(np.int64).reshape(-1, 2)),
             },
             coords={"time": self.times, "coord": ["x", "y"], "agent": np.arange(self.n)},
@@ -187,17 +209,7 @@ class SimulationResult:
             raise ParameterError(
                 f"not a distswarm run file: format={ds.attrs.get('format')!r}, expected {FORMAT!r}"
             )
-        events = [
-            Event(float(t), EventKind(str(k)), int(i), int(j), str(msg))
-            for t, k, i, j, msg in zip(
-                ds["event_time"].values,
-                ds["event_kind"].values,
-                ds["event_i"].values,
-                ds["event_j"].values,
-                ds["event_message"].values,
-                strict=True,
-            )
-        ]
+        events = events_from_dataset(ds)
         seed = int(ds.attrs["seed"])
         return cls(
             times=ds["time"].values.astype(np.float64),

@@ -35,7 +35,7 @@ from .._validate import check_int, check_positive, check_rng
 from .._version import __version__
 from ..dynamics import heading_vectors, unicycle_step
 from ..errors import ParameterError
-from .result import Event, EventKind, Status
+from .result import Event, EventKind, Status, events_from_dataset, events_to_variables
 
 __all__ = ["UnicycleResult", "load_unicycle", "simulate_unicycles"]
 
@@ -80,11 +80,7 @@ class UnicycleResult:
             "speed": (("time", "agent"), self.speed),
             "turn_rate": (("time", "agent"), self.turn_rate),
             "min_distance": ("time", self.min_distance),
-            "event_time": ("event", np.array([e.time for e in ev], dtype=np.float64)),
-            "event_kind": ("event", np.array([e.kind.value for e in ev], dtype=object)),
-            "event_i": ("event", np.array([e.i for e in ev], dtype=np.int64)),
-            "event_j": ("event", np.array([e.j for e in ev], dtype=np.int64)),
-            "event_message": ("event", np.array([e.message for e in ev], dtype=object)),
+            **events_to_variables(ev),
         }
         for k, v in self.info.items():
             data[f"info_{k}"] = (("time", "agent"), v)
@@ -108,17 +104,7 @@ class UnicycleResult:
                 f"not a distswarm unicycle file: format={ds.attrs.get('format')!r}, "
                 f"expected {FORMAT!r}"
             )
-        events = [
-            Event(float(t), EventKind(str(k)), int(i), int(j), str(m))
-            for t, k, i, j, m in zip(
-                ds["event_time"].values,
-                ds["event_kind"].values,
-                ds["event_i"].values,
-                ds["event_j"].values,
-                ds["event_message"].values,
-                strict=True,
-            )
-        ]
+        events = events_from_dataset(ds)
         seed = int(ds.attrs["seed"])
         return cls(
             times=ds["time"].values.astype(np.float64),
