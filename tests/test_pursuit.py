@@ -415,3 +415,39 @@ def test_encounter_metrics_and_geometry():
     t = np.linspace(0, 24, 24001)
     gap = np.hypot(t - (p0[1, 0] + v[0] * t), 0 - (p0[1, 1] + v[1] * t))
     assert gap.min() < 1.0
+
+
+def test_cli_pursuit_avoidance_and_reproduce(tmp_path, capsys):
+    import json
+
+    from distswarm.cli import main
+
+    assert (
+        main(
+            [
+                "run",
+                "pursuit",
+                "--method",
+                "ltv",
+                "--t-final",
+                "2",
+                "--out",
+                str(tmp_path / "p"),
+                "--json",
+                "--no-figures",
+            ]
+        )
+        == 0
+    )
+    out = json.loads(capsys.readouterr().out)
+    assert out["parameters"]["method"] == "ltv" and out["metrics"]["solves"] == 20
+    assert load_unicycle(tmp_path / "p" / "run.nc").n == 2
+    assert main(["run", "avoidance", "--encounters", "3", "--intruders", "2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["separation_kept"] == 3 and len(out["encounters"]) == 3
+    assert (
+        main(["reproduce", "--only", "fig3.11", "--out", str(tmp_path / "r"), "--no-figures"]) == 0
+    )
+    claims = json.loads((tmp_path / "r" / "claims.json").read_text())
+    assert [c["scenario"] for c in claims] == ["fig3.11"] and claims[0]["holds"]
+    assert main(["run", "pursuit", "--horizon", "0"]) == 2

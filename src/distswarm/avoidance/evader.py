@@ -209,8 +209,8 @@ class AvoidingUnicycle:
             # escape straight away from the nearest such neighbour (its arc is half the circle)
             k = int(np.argmin(np.where(inside, d, np.inf)))
             away = math.atan2(-(qp[k, 1] - q[1]), -(qp[k, 0] - q[0]))
-            blocked = wrap_angle(away + math.pi)
-            arcs = [(wrap_angle(blocked - 0.5 * math.pi), wrap_angle(blocked + 0.5 * math.pi))]
+            toward = wrap_angle(away + math.pi)
+            arcs = [(wrap_angle(toward - 0.5 * math.pi), wrap_angle(toward + 0.5 * math.pi))]
             rest = (
                 collision_headings(q, self.speed, qp[~inside], vp[~inside], R)
                 if np.any(~inside)
