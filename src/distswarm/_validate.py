@@ -37,6 +37,14 @@ def check_positive(name: str, value, *, allow_zero: bool = False, allow_inf: boo
     return v
 
 
+def check_vector(name: str, v) -> np.ndarray:
+    """``v`` as a finite float64 2-vector, or a clear error naming it."""
+    a = np.asarray(v, dtype=np.float64)
+    if a.shape != (2,) or not np.all(np.isfinite(a)):
+        raise ParameterError(f"{name} must be a finite 2-vector, got {name}={v!r}")
+    return a
+
+
 def check_int(name: str, value, *, minimum: int | None = None) -> int:
     """Return ``value`` as an int after checking its type and lower bound."""
     if isinstance(value, bool) or not isinstance(value, Integral):

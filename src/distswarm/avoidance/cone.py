@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import check_positive
+from .._validate import check_positive, check_vector
 from ..errors import ParameterError
 from ..geometry import FULL_CIRCLE, arc_contains, arc_union, wrap_angle
 
@@ -26,13 +26,6 @@ __all__ = [
     "heading_collides",
     "in_collision_cone",
 ]
-
-
-def _vec(name, v) -> np.ndarray:
-    a = np.asarray(v, dtype=np.float64)
-    if a.shape != (2,) or not np.all(np.isfinite(a)):
-        raise ParameterError(f"{name} must be a finite 2-vector, got {name}={v!r}")
-    return a
 
 
 @dataclass(frozen=True)
@@ -49,8 +42,8 @@ def closest_approach(r, w) -> ClosestApproach:
     ``t* = max(0, r·w / ‖w‖²)`` (eq. 3.6) and ``d* = ‖−r + w t*‖`` (eq. 3.7);
     ``w = 0`` keeps the distance ‖r‖ forever (t* = 0).
     """
-    r = _vec("r", r)
-    w = _vec("w", w)
+    r = check_vector("r", r)
+    w = check_vector("w", w)
     ww = float(w @ w)
     t = max(0.0, float(r @ w) / ww) if ww > 0 else 0.0
     return ClosestApproach(t, float(np.linalg.norm(-r + w * t)))
@@ -70,7 +63,7 @@ def collision_cone(q_e, q_p, R_pz: float) -> tuple[float, float, float]:
         If ``‖r‖ <= R_pz``: the two are already inside each other's protected zone.
     """
     R = check_positive("R_pz", R_pz)
-    r = _vec("q_p", q_p) - _vec("q_e", q_e)
+    r = check_vector("q_p", q_p) - check_vector("q_e", q_e)
     d = float(np.linalg.norm(r))
     if not d > R:
         raise ParameterError(
@@ -84,8 +77,8 @@ def collision_cone(q_e, q_p, R_pz: float) -> tuple[float, float, float]:
 
 def in_collision_cone(r, w, R_pz: float) -> bool:
     """Theorem 1: ``w`` points strictly inside the cone of ``r`` (``‖r‖ > R_pz``)."""
-    r = _vec("r", r)
-    w = _vec("w", w)
+    r = check_vector("r", r)
+    w = check_vector("w", w)
     R = check_positive("R_pz", R_pz)
     d = float(np.linalg.norm(r))
     if not d > R:
@@ -184,7 +177,7 @@ def collision_headings(q_e, v_e, q_p, v_p, R_pz) -> list[tuple[float, float]]:
         For non-positive ``v_e`` or ``R_pz``, or a neighbour already within
         ``R_pz``.
     """
-    q_e = _vec("q_e", q_e)
+    q_e = check_vector("q_e", q_e)
     v_e = check_positive("v_e", v_e)
     R = check_positive("R_pz", R_pz)
     qp = np.asarray(q_p, dtype=np.float64).reshape(-1, 2)

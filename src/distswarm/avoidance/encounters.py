@@ -90,7 +90,7 @@ def run_encounter(*, seed: int, dt: float = 0.1, t_final: float = 24.0, **kwargs
         stop_when_done=False,
         parameters={
             "kind": "encounter",
-            **{k: v for k, v in kwargs.items() if not isinstance(v, tuple)},
+            **{k: list(v) if isinstance(v, tuple) else v for k, v in kwargs.items()},
         },
     )
 

@@ -191,8 +191,8 @@ class AvoidingUnicycle:
         self._extra = 0.0
         self._active = False
 
-    def collision_set(self, i, poses, velocities) -> tuple[list, float]:
-        """B_ep of agent i from the neighbours it senses, and the radius used."""
+    def collision_set(self, i, poses, velocities) -> list:
+        """B_ep of agent i from the neighbours it senses (cone radius R_pz·(1 + margin))."""
         av = self.avoidance
         q = poses[i, :2]
         others = np.arange(len(poses)) != i
@@ -201,7 +201,7 @@ class AvoidingUnicycle:
         near = dist <= av.sensing_range
         R = av.R_pz * (1.0 + av.margin + self._extra)
         if not np.any(near):
-            return [], R
+            return []
         qp, vp, d = poses[others, :2][near], velocities[others][near], dist[near]
         inside = d <= R
         if np.any(inside):
@@ -216,8 +216,8 @@ class AvoidingUnicycle:
                 if np.any(~inside)
                 else []
             )
-            return arc_union(arcs + rest), R
-        return collision_headings(q, self.speed, qp, vp, R), R
+            return arc_union(arcs + rest)
+        return collision_headings(q, self.speed, qp, vp, R)
 
     def control(self, i, t, poses, velocities, dt, rng):
         q, phi = poses[i, :2], float(poses[i, 2])
@@ -234,7 +234,7 @@ class AvoidingUnicycle:
                 "side": 0.0,
             }
             return 0.0, 0.0
-        arcs, _ = self.collision_set(i, poses, velocities)
+        arcs = self.collision_set(i, poses, velocities)
         blocked = arcs == [FULL_CIRCLE]
         if blocked:
             others = np.arange(len(poses)) != i

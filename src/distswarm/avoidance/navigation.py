@@ -20,17 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import check_int, check_positive
-from ..errors import ParameterError
+from .._validate import check_int, check_positive, check_vector
 
 __all__ = ["NavigationRun", "herding_point", "navigation_velocity", "run_navigation"]
-
-
-def _point(name, v) -> np.ndarray:
-    a = np.asarray(v, dtype=np.float64)
-    if a.shape != (2,) or not np.all(np.isfinite(a)):
-        raise ParameterError(f"{name} must be a finite 2-vector, got {name}={v!r}")
-    return a
 
 
 def navigation_velocity(
@@ -122,8 +114,8 @@ def run_navigation(
     stop_distance: float = 0.1,
 ) -> NavigationRun:
     """Run the §3.5 scenario; ``herd=False`` leaves the pursuer still (the baseline)."""
-    qe, qp = _point("q_e0", q_e0).copy(), _point("q_p0", q_p0).copy()
-    qG, cT = _point("q_G", q_G), _point("target_center", target_center)
+    qe, qp = check_vector("q_e0", q_e0).copy(), check_vector("q_p0", q_p0).copy()
+    qG, cT = check_vector("q_G", q_G), check_vector("target_center", target_center)
     rT = check_positive("target_radius", target_radius)
     k_ca, k_g = check_positive("k_ca", k_ca, allow_zero=True), check_positive("k_g", k_g)
     v_max, v_p = check_positive("v_max", v_max), check_positive("v_p", v_p)

@@ -75,7 +75,6 @@ class HijackingPursuer:
         self.events: list = []
         self.done = True  # never holds a run open
         self._prev_heading = None
-        self.steps: list = []  # MPCStep per period, for benchmarks
 
     def control(self, i, t, poses, velocities, dt, rng):
         e, p = poses[self.evader], poses[i]
@@ -101,7 +100,6 @@ class HijackingPursuer:
         if not step.success:
             self.events.append(("solve_failed", self.evader, f"{self.mode}: {step.status}"))
         self.u_prev = step.u
-        self.steps.append(step)
         self.info = {
             "mode": 0.0 if self.mode == "approach" else 1.0,
             "solve_time": step.solve_time,

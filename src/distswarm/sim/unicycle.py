@@ -207,20 +207,14 @@ def simulate_unicycles(
     steps = math.ceil(t_final / dt - 1e-9)
 
     events: list[Event] = []
+    d0 = _pair_distances([p])  # inf on the diagonal (and for a single agent)
+    inside = (d0 < R_pz) if R_pz is not None else None
     if R_pz is not None:
-        d0 = _pair_distances([p])
-        for i, j in zip(*np.nonzero(np.triu(d0 < R_pz)), strict=True):
+        for i, j in zip(*np.nonzero(np.triu(inside)), strict=True):
             events.append(
                 Event(0.0, EventKind.COLLISION, int(i), int(j), "within R_pz at the start")
             )
-    inside = (_pair_distances([p]) < R_pz) if R_pz is not None else None
-
-    poses, v_rec, w_rec, dmin = (
-        [p.copy()],
-        [],
-        [],
-        [float(np.min(_pair_distances([p]))) if n > 1 else math.inf],
-    )
+    poses, v_rec, w_rec, dmin = [p.copy()], [], [], [float(np.min(d0))]
     infos: list[list[dict]] = []
     status, message = Status.FINAL_TIME, "reached t_final"
     t = 0.0
@@ -252,7 +246,7 @@ def simulate_unicycles(
             ).reshape(substeps, n, 3)
         )
         p_next = sub[-1]
-        pair = _pair_distances(sub) if n > 1 else np.full((1, 1), np.inf)
+        pair = _pair_distances(sub)
         v_rec.append(v)
         w_rec.append(w)
         dmin.append(float(np.min(pair)))
