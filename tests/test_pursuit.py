@@ -451,3 +451,71 @@ def test_cli_pursuit_avoidance_and_reproduce(tmp_path, capsys):
     claims = json.loads((tmp_path / "r" / "claims.json").read_text())
     assert [c["scenario"] for c in claims] == ["fig3.11"] and claims[0]["holds"]
     assert main(["run", "pursuit", "--horizon", "0"]) == 2
+
+
+# -- ORCA, for comparison -------------------------------------------------------------------
+def test_orca_half_planes_are_reciprocally_safe():
+    """ORCA's theorem: if A and B both pick velocities in their half-planes, no collision
+    within τ (checked by the closest approach over [0, τ], eqs. 3.5-3.7)."""
+    from distswarm.avoidance.orca import orca_halfplane
+
+    rng = np.random.default_rng(8)
+    R, tau, checked = 1.0, 4.0, 0
+    for _ in range(400):
+        qa, qb = rng.uniform(-4, 4, (2, 2))
+        if np.hypot(*(qb - qa)) <= R * 1.01:
+            continue
+        va, vb = rng.uniform(-1, 1, (2, 2))
+        pa, da = orca_halfplane(qa, va, qb, vb, R, tau)
+        pb, db = orca_halfplane(qb, vb, qa, va, R, tau)
+        na, nb = np.array([-da[1], da[0]]), np.array([-db[1], db[0]])
+        for _ in range(20):
+            a, b = rng.uniform(-2, 2, (2, 2))
+            if (a - pa) @ na < 0 or (b - pb) @ nb < 0:
+                continue
+            r, w = qb - qa, a - b
+            t = float(np.clip(r @ w / max(w @ w, 1e-300), 0.0, tau))
+            assert np.hypot(*(-r + w * t)) >= R - 1e-9
+            checked += 1
+    assert checked > 500
+
+
+def test_orca_policy_avoids_a_cooperating_partner_and_is_recorded():
+    """Two ORCA evaders head-on: each takes its share, both keep separation."""
+    av = CollisionAvoidance(R_pz=1.0, policy="orca", orca_horizon=5.0)
+    a = AvoidingUnicycle(1.0, Navigator.to_goal([20.0, 0.1]), av, gain=5.0, omega_max=2.0)
+    b = AvoidingUnicycle(1.0, Navigator.to_goal([-20.0, -0.1]), av, gain=5.0, omega_max=2.0)
+    res = simulate_unicycles(
+        [[-8, 0, 0], [8, 0, math.pi]],
+        [a, b],
+        dt=0.05,
+        t_final=30.0,
+        R_pz=1.0,
+        speeds0=[1.0, 1.0],
+        stop_when_done=False,
+    )
+    assert res.separation_kept and np.min(res.min_distance) >= 1.0
+    assert np.nanmax(res.info["nu"][:, 0]) == 1.0 and np.nanmax(res.info["nu"][:, 1]) == 1.0
+
+
+# -- the Ch. 3 sweep tasks ------------------------------------------------------------------
+def test_hijack_and_encounter_tasks_and_their_studies():
+    from distswarm.experiments import study_spec
+    from distswarm.experiments.tasks import TASKS
+
+    hj = TASKS["hijack"]
+    row = hj.func(dict(hj.defaults, t_final=2.0, hold=1.0), 11)
+    assert set(row) == set(hj.columns)
+    assert 2.0 <= row["guard_distance"] <= 5.0 and row["separation_kept"]
+    again = hj.func(dict(hj.defaults, t_final=2.0, hold=1.0), 11)  # pure in (params, seed)
+    assert all(row[k] == again[k] or (row[k] != row[k] and again[k] != again[k]) for k in row)
+    enc = TASKS["encounter"]
+    row = enc.func(dict(enc.defaults, intruders=1), 4)
+    assert set(row) == set(enc.columns)
+    assert (
+        row["time_to_goal"] >= 39.9 and row["path_added"] >= 0.0
+    )  # the goal is 40 ahead at v_e = 1
+    for name, task in (("countermeasures", "hijack"), ("defence-cost", "encounter")):
+        spec = study_spec(name)
+        assert spec.task == task and spec.replicas >= 200
+        assert "orca" in spec.grid["policy"] and "deterministic" in spec.grid["policy"]

@@ -342,7 +342,28 @@ STEP_PANELS = (
     ("feedback_speed_ratio", "feedback leader's final speed / ‖u_ref‖", "median"),
     ("velocity_error_feedback", "feedback: final ‖ẋ̂ − u_ref‖ (median, IQR)", "median"),
 )
-STUDY_PANELS = {"critical-speed": CRITICAL_PANELS, "leader-step": STEP_PANELS}
+HIJACK_PANELS = (
+    ("captured", "hijack held: heading within 0.05 of φ_T, last 5 s", "frac"),
+    ("mean_heading_error_hold", "mean |φ_e − φ_T| over the last 5 s (median, IQR)", "median"),
+    ("separation_kept", "evader kept separation", "frac"),
+    ("min_distance", "closest approach to the pursuer", "spread"),
+    ("failed_solves", "failed MPC solves per run", "spread"),
+    ("forcing_fraction", "fraction of the run in forcing mode", "spread"),
+)
+COST_PANELS = (
+    ("separation_kept", "separation kept against straight-line traffic", "frac"),
+    ("min_distance", "closest approach to an intruder", "spread"),
+    ("path_added", "path added by avoiding (median, IQR)", "median"),
+    ("time_to_goal", "time to the goal 40 ahead (median, IQR)", "median"),
+    ("time_avoiding", "time spent avoiding (median, IQR)", "median"),
+    ("max_heading_excursion", "largest heading excursion (rad)", "spread"),
+)
+STUDY_PANELS = {
+    "critical-speed": CRITICAL_PANELS,
+    "leader-step": STEP_PANELS,
+    "countermeasures": HIJACK_PANELS,
+    "defence-cost": COST_PANELS,
+}
 
 
 def plot_sweep_summary(

@@ -96,7 +96,11 @@ def run_encounter(*, seed: int, dt: float = 0.1, t_final: float = 24.0, **kwargs
 
 
 def encounter_metrics(res: UnicycleResult) -> dict:
-    """Separation of the evader (agent 0), time avoiding, heading excursion and path added."""
+    """The evader's (agent 0) separation, time avoiding, heading excursion and its cost.
+
+    ``path_added``: path length minus the straight distance from start to end
+    (the detour); ``time_to_goal``: when it reached its goal (NaN if not).
+    """
     P = res.poses
     d = np.hypot(P[:, 1:, 0] - P[:, :1, 0], P[:, 1:, 1] - P[:, :1, 1])
     path = float(np.sum(np.hypot(*np.diff(P[:, 0, :2], axis=0).T)))
@@ -111,5 +115,9 @@ def encounter_metrics(res: UnicycleResult) -> dict:
         "max_heading_excursion": float(np.max(np.abs(P[:, 0, 2]))),
         "cross_track_end": float(P[-1, 0, 1]),
         "path_length": path,
+        "path_added": path - float(np.hypot(*(P[-1, 0, :2] - P[0, 0, :2]))),
+        "time_to_goal": next(
+            (e.time for e in res.events if e.kind.value == "goal_reached" and e.i == 0), math.nan
+        ),
         "blocked_steps": int(np.nansum(res.info.get("blocked", np.zeros((1, 1)))[:, 0])),
     }

@@ -15,6 +15,9 @@ Policies (:class:`CollisionAvoidance`): ``"deterministic"`` (the thesis),
 probability ½ each), ``"random-margin"`` (at each activation, the protected
 radius is inflated by a margin drawn uniformly in ``[0, margin_spread]``),
 and ``"random"`` (both): the stochastic countermeasures of thesis §7.1.
+``"orca"`` replaces the cone rule by ORCA-style reciprocal avoidance
+(:mod:`distswarm.avoidance.orca`) for comparison: the closest heading inside
+every neighbour's ORCA half-plane, horizon ``orca_horizon``.
 """
 
 from __future__ import annotations
@@ -27,13 +30,14 @@ import numpy as np
 from .._validate import check_positive
 from ..dynamics import UnicycleLimits
 from ..errors import ParameterError
-from ..geometry import FULL_CIRCLE, arc_union, wrap_angle
+from ..geometry import FULL_CIRCLE, arc_contains, arc_union, wrap_angle
 from .cone import collision_headings
 from .deconfliction import least_bad_heading, safe_heading
+from .orca import orca_blocked_headings
 
 __all__ = ["POLICIES", "AvoidingUnicycle", "CollisionAvoidance", "ConstantVelocity", "Navigator"]
 
-POLICIES = ("deterministic", "random-side", "random-margin", "random")
+POLICIES = ("deterministic", "random-side", "random-margin", "random", "orca")
 
 
 @dataclass(frozen=True)
@@ -53,6 +57,8 @@ class CollisionAvoidance:
         One of :data:`POLICIES`.
     margin_spread : float
         Upper bound of the random extra margin (``"random-margin"``, ``"random"``).
+    orca_horizon : float
+        τ of the ``"orca"`` policy.
     """
 
     R_pz: float
@@ -60,12 +66,14 @@ class CollisionAvoidance:
     sensing_range: float = math.inf
     policy: str = "deterministic"
     margin_spread: float = 0.5
+    orca_horizon: float = 5.0
 
     def __post_init__(self):
         check_positive("R_pz", self.R_pz)
         check_positive("margin", self.margin, allow_zero=True)
         check_positive("sensing_range", self.sensing_range, allow_inf=True)
         check_positive("margin_spread", self.margin_spread, allow_zero=True)
+        check_positive("orca_horizon", self.orca_horizon)
         if self.policy not in POLICIES:
             raise ParameterError(f"policy must be one of {POLICIES}, got policy={self.policy!r}")
 
@@ -191,6 +199,37 @@ class AvoidingUnicycle:
         self._extra = 0.0
         self._active = False
 
+    def _orca_target(self, i, poses, velocities, desired, dt):
+        """ORCA: ``(target, active, blocked)``, the permitted heading closest to ``desired``."""
+        av = self.avoidance
+        q, phi = poses[i, :2], float(poses[i, 2])
+        others = np.arange(len(poses)) != i
+        near = np.hypot(*(poses[others, :2] - q).T) <= av.sensing_range
+        if not np.any(near):
+            return desired, False, False
+        R = av.R_pz * (1.0 + av.margin)
+        arcs = orca_blocked_headings(
+            q,
+            self.speed,
+            phi,
+            poses[others, :2][near],
+            velocities[others][near],
+            R,
+            av.orca_horizon,
+            dt=dt,
+        )
+        if arcs == [FULL_CIRCLE]:
+            return (
+                least_bad_heading(q, self.speed, poses[others, :2], velocities[others]),
+                True,
+                True,
+            )
+        for s, e in arcs:
+            if arc_contains([(s, e)], desired):
+                near_s = (desired - s) % (2 * math.pi) <= (e - desired) % (2 * math.pi)
+                return (s if near_s else e), True, False
+        return desired, False, False
+
     def collision_set(self, i, poses, velocities) -> list:
         """B_ep of agent i from the neighbours it senses (cone radius R_pz·(1 + margin))."""
         av = self.avoidance
@@ -234,22 +273,10 @@ class AvoidingUnicycle:
                 "side": 0.0,
             }
             return 0.0, 0.0
-        arcs = self.collision_set(i, poses, velocities)
-        blocked = arcs == [FULL_CIRCLE]
-        if blocked:
-            others = np.arange(len(poses)) != i
-            target, active = (
-                least_bad_heading(q, self.speed, poses[others, :2], velocities[others]),
-                True,
-            )
+        if self.avoidance.policy == "orca":
+            target, active, blocked = self._orca_target(i, poses, velocities, desired, dt)
         else:
-            target, active = safe_heading(arcs, desired, phi, side=self._side)
-        if active and not self._active:
-            self._activate(rng)
-            if not blocked and (self._side is not None):
-                target, _ = safe_heading(arcs, desired, phi, side=self._side)
-        elif not active and self._active:
-            self._side, self._extra = None, 0.0
+            target, active, blocked = self._cone_target(i, poses, velocities, desired, rng)
         self._active = active
         err = wrap_angle(target - phi)
         omega = math.copysign(min(self.gain * abs(err), self.limits.omega_max, abs(err) / dt), err)
@@ -262,6 +289,27 @@ class AvoidingUnicycle:
             "side": side,
         }
         return self.speed, omega
+
+    def _cone_target(self, i, poses, velocities, desired, rng):
+        """Eq. (3.12) as read: ``(target, active, blocked)``; draws a stochastic policy's
+        side and margin when avoidance switches on, and forgets them when it switches off."""
+        q, phi = poses[i, :2], float(poses[i, 2])
+        arcs = self.collision_set(i, poses, velocities)
+        if arcs == [FULL_CIRCLE]:
+            others = np.arange(len(poses)) != i
+            return (
+                least_bad_heading(q, self.speed, poses[others, :2], velocities[others]),
+                True,
+                True,
+            )
+        target, active = safe_heading(arcs, desired, phi, side=self._side)
+        if active and not self._active:
+            self._activate(rng)
+            if self._side is not None:
+                target, _ = safe_heading(arcs, desired, phi, side=self._side)
+        elif not active and self._active:
+            self._side, self._extra = None, 0.0
+        return target, active, False
 
     def _activate(self, rng):
         av = self.avoidance

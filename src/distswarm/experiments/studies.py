@@ -15,6 +15,8 @@ STUDIES = {
     "critical-speed": ("critical_speed.toml", "s_over_r", "n"),
     "leader-step": ("leader_step.toml", "speed", None),
     "localization": ("localization.toml", None, "measurements"),
+    "countermeasures": ("countermeasures.toml", "v_p_max", "policy"),
+    "defence-cost": ("defence_cost.toml", "intruders", "policy"),
 }
 
 

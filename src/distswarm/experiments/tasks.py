@@ -20,6 +20,8 @@ __all__ = [
     "TaskKind",
     "aggregation_task",
     "critical_speed_task",
+    "encounter_task",
+    "hijack_task",
     "leader_step_task",
     "localization_task",
 ]
@@ -292,6 +294,104 @@ def localization_task(params: dict, seed: int) -> dict:
     return {"status": "ok", **m, "gain_over_prior": m["accuracy"] - m["prior_accuracy"]}
 
 
+HIJACK_SCHEMA = {
+    "status": "string",
+    "guard_distance": "Float64",
+    "guard_heading": "Float64",
+    "captured": "boolean",
+    "final_heading_error": "Float64",
+    "mean_heading_error_hold": "Float64",
+    "max_heading_error_hold": "Float64",
+    "min_distance": "Float64",
+    "separation_kept": "boolean",
+    "failed_solves": "Int64",
+    "forcing_fraction": "Float64",
+    "lateral_offset": "Float64",
+}
+
+
+def hijack_task(params: dict, seed: int) -> dict:
+    """The forcing attack (thesis §3.3-3.4) against one evader policy, from a random guard pose.
+
+    Parameters: ``policy`` (the evader's, :data:`distswarm.avoidance.evader.POLICIES`),
+    ``v_p_max`` (the pursuer's top speed over v_e = 1), ``method`` and ``horizon`` of
+    the forcing MPC, ``t_final``, ``tolerance`` and ``hold`` (captured: the evader's
+    heading within ``tolerance`` of φ_T = 1.25 over the last ``hold`` seconds), and
+    the range of the start: a pose of the guard set C at a distance uniform in
+    ``[d_min, d_max]`` and a relative heading uniform on the circle, kept only if
+    the pair is closing (so the boundary is ahead). The pursuer's model assumes the
+    deterministic policy with the 5 % margin: it attacks the policy it expects.
+    Solve times are not in the row (a row depends only on parameters and seed);
+    they are measured by ``benchmarks/mpc_bench.py``.
+    """
+    from ..pursuit import hijack_metrics, run_hijack
+    from ..pursuit.guard import guard_pose
+
+    geo_ss, run_ss = np.random.SeedSequence(seed).spawn(2)
+    geo = np.random.default_rng(geo_ss)
+    v_p = 0.8 * min(1.0, params["v_p_max"])
+    for _ in range(1000):
+        d = float(geo.uniform(params["d_min"], params["d_max"]))
+        psi = float(geo.uniform(-math.pi, math.pi))
+        rel = guard_pose(d, psi, 1.0, v_p, 1.05)
+        w = np.array([1.0 - v_p * math.cos(psi), -v_p * math.sin(psi)])
+        if w @ rel[:2] > 0:
+            break
+    res = run_hijack(
+        policy=params["policy"],
+        v_p_max=params["v_p_max"],
+        v_p=v_p,
+        guard_distance=d,
+        guard_heading=psi,
+        method=params["method"],
+        horizon=params["horizon"],
+        t_final=params["t_final"],
+        rng=np.random.default_rng(run_ss),
+        seed=seed,
+    )
+    m = hijack_metrics(res, tolerance=params["tolerance"], hold=params["hold"])
+    return {
+        "status": "ok",
+        "guard_distance": d,
+        "guard_heading": psi,
+        **{k: m[k] for k in HIJACK_SCHEMA if k in m},
+    }
+
+
+ENCOUNTER_SCHEMA = {
+    "status": "string",
+    "min_distance": "Float64",
+    "separation_kept": "boolean",
+    "time_avoiding": "Float64",
+    "max_heading_excursion": "Float64",
+    "path_length": "Float64",
+    "path_added": "Float64",
+    "time_to_goal": "Float64",
+    "blocked_steps": "Int64",
+}
+
+
+def encounter_task(params: dict, seed: int) -> dict:
+    """The evader's cost of a defence: one random encounter with non-adversarial traffic.
+
+    Parameters: ``policy``, ``intruders`` (straight-line, each on a collision
+    course), ``t_final`` (long enough to reach the goal 40 ahead), ``dt``. Row:
+    :func:`distswarm.avoidance.encounters.encounter_metrics` (separation, time
+    avoiding, path added, time to goal).
+    """
+    from ..avoidance.encounters import encounter_metrics, run_encounter
+
+    res = run_encounter(
+        seed=seed,
+        intruders=params["intruders"],
+        policy=params["policy"],
+        t_final=params["t_final"],
+        dt=params["dt"],
+    )
+    m = encounter_metrics(res)
+    return {"status": "ok", **{k: m[k] for k in ENCOUNTER_SCHEMA if k in m}}
+
+
 TASKS: dict[str, TaskKind] = {
     "aggregation": TaskKind(
         "aggregation",
@@ -386,5 +486,39 @@ TASKS: dict[str, TaskKind] = {
             "filter_epsilon": float,
         },
         schema=LOCALIZATION_SCHEMA,
+    ),
+    "hijack": TaskKind(
+        "hijack",
+        hijack_task,
+        defaults={
+            "policy": "deterministic",
+            "v_p_max": 1.0,
+            "method": "ltv",
+            "horizon": 10,
+            "t_final": 15.0,
+            "tolerance": 0.05,
+            "hold": 5.0,
+            "d_min": 2.0,
+            "d_max": 5.0,
+        },
+        types={
+            "policy": str,
+            "v_p_max": float,
+            "method": str,
+            "horizon": int,
+            "t_final": float,
+            "tolerance": float,
+            "hold": float,
+            "d_min": float,
+            "d_max": float,
+        },
+        schema=HIJACK_SCHEMA,
+    ),
+    "encounter": TaskKind(
+        "encounter",
+        encounter_task,
+        defaults={"policy": "deterministic", "intruders": 2, "t_final": 60.0, "dt": 0.1},
+        types={"policy": str, "intruders": int, "t_final": float, "dt": float},
+        schema=ENCOUNTER_SCHEMA,
     ),
 }

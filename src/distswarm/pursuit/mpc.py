@@ -360,11 +360,27 @@ class ForcingMPC(_Base):
         )  # φ_T near φ_e
         if self.method == "ltv":
             A, B = (np.asarray(m) for m in self.JF(x0, u_prev))
-            opti.set_value(P["A"], A)
-            opti.set_value(P["B"], B)
-            opti.set_value(P["c0"], np.asarray(self.F(x0, u_prev)).ravel() - A @ x0 - B @ u_prev)
-            opti.set_value(P["g0"], np.asarray(self.G(x0)).ravel())
-            opti.set_value(P["Gx"], np.asarray(self.JG(x0)))
+            lin = {
+                "A": A,
+                "B": B,
+                "c0": np.asarray(self.F(x0, u_prev)).ravel() - A @ x0 - B @ u_prev,
+                "g0": np.asarray(self.G(x0)).ravel(),
+                "Gx": np.asarray(self.JG(x0)),
+            }
+            if not all(np.all(np.isfinite(v)) for v in lin.values()):
+                # e.g. the pair exactly aligned: no QP to solve; a failed step, u_prev held
+                self._warm = None
+                return MPCStep(
+                    self._clip(u_prev),
+                    False,
+                    "non-finite linearisation",
+                    0,
+                    time.perf_counter() - t0,
+                    math.nan,
+                    np.full((self.N + 1, 7), np.nan),
+                )
+            for k, v in lin.items():
+                opti.set_value(P[k], v)
         return self._solve_from(opti, U, X, x0, u_prev, t0)
 
 
