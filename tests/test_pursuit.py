@@ -512,9 +512,8 @@ def test_hijack_and_encounter_tasks_and_their_studies():
     enc = TASKS["encounter"]
     row = enc.func(dict(enc.defaults, intruders=1), 4)
     assert set(row) == set(enc.columns)
-    assert (
-        row["time_to_goal"] >= 39.9 and row["path_added"] >= 0.0
-    )  # the goal is 40 ahead at v_e = 1
+    # the goal is 40 ahead at v_e = 1 and counts as reached within 1
+    assert 38.9 <= row["time_to_goal"] < 45.0 and row["path_added"] >= 0.0
     for name, task in (("countermeasures", "hijack"), ("defence-cost", "encounter")):
         spec = study_spec(name)
         assert spec.task == task and spec.replicas >= 200

@@ -3,7 +3,10 @@
 Each intruder is put on a collision course with the evader's nominal path: it
 would pass within ``offset·R_pz`` of the evader at a time drawn in
 ``meet_time``, flying straight at a speed drawn in ``speed_range·v_e`` and a
-uniform heading, and starts at least ``min_start·R_pz`` from the evader.
+uniform heading, and starts at least ``min_start·R_pz`` from the evader. The
+goal is ``goal_distance·R_pz`` ahead and counts as reached within
+``goal_tolerance·R_pz``: with a tolerance below the turning radius v_e/ω_max
+the unicycle can orbit its goal.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ def random_encounter(
     offset: float = 0.5,
     min_start: float = 4.0,
     goal_distance: float = 40.0,
+    goal_tolerance: float = 1.0,
 ):
     """``(poses0 (k+1, 3), controllers, speeds0)``: the evader (index 0), then the intruders."""
     rng = check_rng(rng)
@@ -46,7 +50,7 @@ def random_encounter(
     poses, speeds = [[0.0, 0.0, 0.0]], [ve]
     ev = AvoidingUnicycle(
         ve,
-        Navigator.to_goal([goal_distance * R, 0.0]),
+        Navigator.to_goal([goal_distance * R, 0.0], tolerance=goal_tolerance * R),
         CollisionAvoidance(R_pz=R, margin=margin, policy=policy),
         gain=gain,
         omega_max=omega_max,
@@ -98,26 +102,32 @@ def run_encounter(*, seed: int, dt: float = 0.1, t_final: float = 24.0, **kwargs
 def encounter_metrics(res: UnicycleResult) -> dict:
     """The evader's (agent 0) separation, time avoiding, heading excursion and its cost.
 
-    ``path_added``: path length minus the straight distance from start to end
-    (the detour); ``time_to_goal``: when it reached its goal (NaN if not).
+    Everything is measured while the evader is under way: once at its goal it
+    stops (``stop_at_goal``) and is no longer avoiding anything, so traffic that
+    runs into it afterwards is not counted. ``path_added``: path length minus
+    the straight distance from start to end (the detour); ``time_to_goal``: when
+    it reached its goal (NaN if not).
     """
-    P = res.poses
+    t_goal = next(
+        (e.time for e in res.events if e.kind.value == "goal_reached" and e.i == 0), math.nan
+    )
+    end = len(res.times) if math.isnan(t_goal) else int(np.searchsorted(res.times, t_goal)) + 1
+    P = res.poses[:end]
     d = np.hypot(P[:, 1:, 0] - P[:, :1, 0], P[:, 1:, 1] - P[:, :1, 1])
     path = float(np.sum(np.hypot(*np.diff(P[:, 0, :2], axis=0).T)))
-    nu = res.info.get("nu", np.zeros((len(res.times), 1)))[:-1, 0]
+    nu = res.info.get("nu", np.zeros((len(res.times), 1)))[: end - 1, 0]
     dt = float(res.parameters["dt"])
+    t_end = res.times[end - 1]
     return {
         "min_distance": float(d.min()),
         "separation_kept": not any(
-            e.kind.value == "collision" and 0 in (e.i, e.j) for e in res.events
+            e.kind.value == "collision" and 0 in (e.i, e.j) and e.time <= t_end for e in res.events
         ),
         "time_avoiding": float(np.nansum(nu) * dt),
         "max_heading_excursion": float(np.max(np.abs(P[:, 0, 2]))),
         "cross_track_end": float(P[-1, 0, 1]),
         "path_length": path,
         "path_added": path - float(np.hypot(*(P[-1, 0, :2] - P[0, 0, :2]))),
-        "time_to_goal": next(
-            (e.time for e in res.events if e.kind.value == "goal_reached" and e.i == 0), math.nan
-        ),
-        "blocked_steps": int(np.nansum(res.info.get("blocked", np.zeros((1, 1)))[:, 0])),
+        "time_to_goal": t_goal,
+        "blocked_steps": int(np.nansum(res.info.get("blocked", np.zeros((1, 1)))[: end - 1, 0])),
     }
