@@ -324,19 +324,25 @@ def hijack_task(params: dict, seed: int) -> dict:
     Solve times are not in the row (a row depends only on parameters and seed);
     they are measured by ``benchmarks/mpc_bench.py``.
     """
-    from ..pursuit import hijack_metrics, run_hijack
+    from ..errors import ParameterError
+    from ..pursuit import HIJACK_DEFAULTS, hijack_metrics, run_hijack
     from ..pursuit.guard import guard_pose
 
     geo_ss, run_ss = np.random.SeedSequence(seed).spawn(2)
     geo = np.random.default_rng(geo_ss)
     v_p = 0.8 * min(1.0, params["v_p_max"])
+    R_ev = HIJACK_DEFAULTS["R_pz"] * (1.0 + HIJACK_DEFAULTS["margin"])
     for _ in range(1000):
         d = float(geo.uniform(params["d_min"], params["d_max"]))
         psi = float(geo.uniform(-math.pi, math.pi))
-        rel = guard_pose(d, psi, 1.0, v_p, 1.05)
+        rel = guard_pose(d, psi, 1.0, v_p, R_ev)
         w = np.array([1.0 - v_p * math.cos(psi), -v_p * math.sin(psi)])
         if w @ rel[:2] > 0:
             break
+    else:
+        raise ParameterError(
+            f"no closing guard pose drawn for d in [{params['d_min']}, {params['d_max']}]"
+        )
     res = run_hijack(
         policy=params["policy"],
         v_p_max=params["v_p_max"],
