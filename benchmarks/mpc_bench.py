@@ -1,7 +1,8 @@
 """MPC solve time per control period for the forcing manoeuvre (thesis Fig. 3.9-3.10).
 
 Runs the forcing scenario with the nonlinear MPC (IPOPT) and the LTV MPC (one
-linearisation per solve, OSQP), for a few horizons, and prints a Markdown
+linearisation per solve; its QP by qpOASES, the default, and by OSQP), for a
+few horizons, and prints a Markdown
 table: mean, median, 95th percentile and worst solve time, the real-time
 factor (mean solve time / control period), failed solves, and how well φ_T
 was held over the last 10 s.
@@ -27,19 +28,31 @@ def main() -> None:
     ap.add_argument("--t-final", type=float, default=30.0)
     ap.add_argument("--dt", type=float, default=0.1)
     a = ap.parse_args()
-    print(f"distswarm {__version__}, casadi {casadi.__version__}, Python {platform.python_version()}, "
-          f"{platform.machine()}; control period {1e3 * a.dt:.0f} ms, {a.t_final:g} s per run\n")
-    print("| MPC | N | solves | mean (ms) | median (ms) | p95 (ms) | worst (ms) | real-time factor "
-          "| failed | max abs(φ_e − φ_T), last 10 s |")
+    print(
+        f"distswarm {__version__}, casadi {casadi.__version__}, "
+        f"Python {platform.python_version()}, {platform.machine()}; "
+        f"control period {1e3 * a.dt:.0f} ms, {a.t_final:g} s per run\n"
+    )
+    print(
+        "| MPC | N | solves | mean (ms) | median (ms) | p95 (ms) | worst (ms) | real-time factor "
+        "| failed | max abs(φ_e − φ_T), last 10 s |"
+    )
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for method in ("nlp", "ltv"):
+    for method, qp, label in (
+        ("nlp", "qpoases", "nonlinear (IPOPT)"),
+        ("ltv", "qpoases", "LTV (qpOASES)"),
+        ("ltv", "osqp", "LTV (OSQP)"),
+    ):
         for N in a.horizons:
-            res = run_hijack(method=method, horizon=N, t_final=a.t_final, dt=a.dt)
+            res = run_hijack(method=method, qp_solver=qp, horizon=N, t_final=a.t_final, dt=a.dt)
             m = hijack_metrics(res, tolerance=0.02, hold=10.0)
             st = res.info["solve_time"][:-1, 1] * 1e3
-            print(f"| {method} | {N} | {st.size} | {st.mean():.1f} | {np.median(st):.1f} | "
-                  f"{np.percentile(st, 95):.1f} | {st.max():.1f} | {m['real_time_factor']:.2f} | "
-                  f"{m['failed_solves']} | {m['max_heading_error_hold']:.1e} |")
+            print(
+                f"| {label} | {N} | {st.size} | {st.mean():.1f} | {np.median(st):.1f} | "
+                f"{np.percentile(st, 95):.1f} | {st.max():.1f} | {m['real_time_factor']:.2f} | "
+                f"{m['failed_solves']} | {m['max_heading_error_hold']:.1e} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

@@ -27,8 +27,13 @@ def main() -> None:
     ap.add_argument("--replicas", type=int, default=20)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
-    spec = SweepSpec(task="aggregation", grid={"s_over_r": [1.2, 1.5], "n": [25, 50]},
-                     replicas=args.replicas, seed=1, fixed={"tol": 1e-5})
+    spec = SweepSpec(
+        task="aggregation",
+        grid={"s_over_r": [1.2, 1.5], "n": [25, 50]},
+        replicas=args.replicas,
+        seed=1,
+        fixed={"tol": 1e-5},
+    )
     n = len(spec.tasks())
     rows, tables = [], {}
     for mode in ("serial", "local"):
@@ -39,9 +44,11 @@ def main() -> None:
             tables[mode] = out.table
         rows.append((mode, wall))
     pd.testing.assert_frame_equal(tables["serial"], tables["local"])
-    print(f"distswarm {distswarm.__version__}, Python {platform.python_version()}, "
-          f"{os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}; {n} aggregation tasks "
-          f"(n in {{25, 50}}, s/r in {{1.2, 1.5}}, continuous time, tol 1e-5)\n")
+    print(
+        f"distswarm {distswarm.__version__}, Python {platform.python_version()}, "
+        f"{os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}; {n} aggregation tasks "
+        f"(n in {{25, 50}}, s/r in {{1.2, 1.5}}, continuous time, tol 1e-5)\n"
+    )
     print("| mode | workers | wall time (s) | tasks/s | speed-up |")
     print("| --- | --- | --- | --- | --- |")
     base = rows[0][1]

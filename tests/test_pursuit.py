@@ -214,6 +214,32 @@ def test_forcing_holds_the_target_heading(method):
     assert m["max_heading_error_hold"] < 1e-3
 
 
+def test_ltv_qp_solvers_agree():
+    """qpOASES (active set) and OSQP (ADMM) on the same linearised QP: the same optimum."""
+    kw = dict(
+        target_heading=1.25,
+        desired_heading=0.7,
+        v_e=1.0,
+        gain=2.0,
+        omega_e_max=1.0,
+        R_evader=1.05,
+        R_pz=1.0,
+        method="ltv",
+        horizon=10,
+    )
+    x0 = np.concatenate(
+        [[0, 0, 0.7], to_global([0, 0, 0.7], guard_pose(3.0, 2.6, 1.0, 0.8, 1.05)), [0.8]]
+    )
+    a = ForcingMPC(qp_solver="qpoases", **kw).solve(x0, [0.8, 0.0])
+    b = ForcingMPC(qp_solver="osqp", **kw).solve(x0, [0.8, 0.0])
+    assert a.success and b.success, (a.status, b.status)
+    assert a.iterations > 0
+    assert abs(a.cost - b.cost) <= 1e-4 * max(1.0, abs(a.cost))
+    np.testing.assert_allclose(a.u, b.u, atol=1e-3)
+    with pytest.raises(ParameterError, match="qp_solver"):
+        ForcingMPC(qp_solver="gurobi", **kw)
+
+
 def test_approach_reaches_the_guard_and_switches():
     res = run_hijack(
         approach=True,

@@ -335,6 +335,70 @@ def _localization_keys() -> dict:
 LOCALIZATION_KEYS = _localization_keys()
 
 
+def cmd_run_large(args) -> int:
+    import resource
+    import time
+
+    from ._io import write_json
+    from .behaviors import Aggregation
+    from .sim.large import simulate_large, uniform_start
+
+    s = args.r * args.s_over_r
+    behavior = Aggregation(r=args.r, s=s)  # validates r and s first
+    x0 = uniform_start(args.n, s=s, mean_degree=args.mean_degree, rng=args.seed)
+    out = Path(args.out) if args.out else None
+    ck = None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        ck = out / "checkpoint.npz"
+    t0 = time.perf_counter()
+    res = simulate_large(
+        behavior,
+        x0,
+        dt=args.dt,
+        steps=args.steps,
+        record_every=args.record_every,
+        positions_every=args.positions_every,
+        components_every=args.components_every,
+        tol=args.tol,
+        checkpoint=ck,
+        checkpoint_every=args.checkpoint_every if ck is not None else 0,
+        progress=not args.no_progress,
+    )
+    wall = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
+    m = res.metrics
+    summary = {
+        "version": __version__,
+        "parameters": {**res.parameters, "mean_degree_start": args.mean_degree, "seed": args.seed},
+        "status": str(res.status),
+        "message": res.message,
+        "wall_seconds": wall,
+        "agent_steps_per_second": args.n * (res.steps[-1] - res.steps[0]) / wall,
+        "peak_rss_mib": peak,
+        "first": {k: float(v[0]) for k, v in m.items()},
+        "last": {k: float(v[-1]) for k, v in m.items()},
+        "components": {"first": int(res.components[0]), "last": int(res.components[-1])},
+    }
+    if out is not None:
+        res.save(out / "run.nc")
+        write_json(out / "summary.json", summary)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        f, last = summary["first"], summary["last"]
+        print(
+            f"n={args.n}, {res.steps[-1]} steps of dt={args.dt:g} in {wall:.1f} s "
+            f"({summary['agent_steps_per_second']:.3g} agent-steps/s, peak RSS {peak:.0f} MiB), "
+            f"{res.status}: edges {f['edge_count']:.0f} -> {last['edge_count']:.0f}, potential "
+            f"{f['potential']:.6g} -> {last['potential']:.6g}, max speed {last['max_speed']:.3g}, "
+            f"components {res.components[0]} -> {res.components[-1]}"
+        )
+        if out is not None:
+            print(f"wrote {out}/run.nc, summary.json, checkpoint.npz")
+    return 0
+
+
 def cmd_run_localization(args) -> int:
     from ._io import write_json
     from .localization import localization_metrics, run_localization
@@ -792,6 +856,51 @@ def build_parser() -> argparse.ArgumentParser:
     agg.add_argument("--json", action="store_true", help="print the summary as JSON")
     agg.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     agg.set_defaults(func=cmd_run)
+
+    lg = rsub.add_parser(
+        "large",
+        help="the aggregation protocol on a large swarm (10^6 agents), summary records only",
+    )
+    lg.add_argument("--n", type=int, default=100_000, help="number of agents (default 100000)")
+    lg.add_argument("--r", type=float, default=1.0, help="desired distance r (default 1)")
+    lg.add_argument("--s-over-r", dest="s_over_r", type=float, default=1.2, help="(default 1.2)")
+    lg.add_argument(
+        "--mean-degree",
+        dest="mean_degree",
+        type=float,
+        default=6.0,
+        help="the uniform random start's expected neighbours within s (default 6)",
+    )
+    lg.add_argument("--seed", type=int, default=0, help="seed of the start (default 0)")
+    lg.add_argument("--dt", type=float, default=0.05, help="Euler step (default 0.05)")
+    lg.add_argument("--steps", type=int, default=1000, help="steps (default 1000)")
+    lg.add_argument("--record-every", dest="record_every", type=int, default=10)
+    lg.add_argument(
+        "--positions-every",
+        dest="positions_every",
+        type=int,
+        default=0,
+        help="positions every k-th record (default 0: first and last only)",
+    )
+    lg.add_argument(
+        "--components-every",
+        dest="components_every",
+        type=int,
+        default=0,
+        help="connected components every k-th record (default 0: first and last only)",
+    )
+    lg.add_argument("--tol", type=float, default=0.0, help="stop below this max speed (0: never)")
+    lg.add_argument(
+        "--checkpoint-every",
+        dest="checkpoint_every",
+        type=int,
+        default=100,
+        help="with --out: checkpoint every k steps; rerunning resumes from it (default 100)",
+    )
+    lg.add_argument("--out", help="folder for run.nc, summary.json and checkpoint.npz")
+    lg.add_argument("--json", action="store_true", help="print the summary as JSON")
+    lg.add_argument("--no-progress", action="store_true", help="no progress bar")
+    lg.set_defaults(func=cmd_run_large)
 
     lf = rsub.add_parser("leader-follower", help="a leader driving the swarm (thesis Ch. 5)")
     lf.add_argument(

@@ -107,7 +107,14 @@ def swarm_control(potential: PairPotential, x: np.ndarray, edges: np.ndarray) ->
     ndarray, shape (n, 2)
         ``u_i = −Σ_{j∈N_i} k(‖x_i − x_j‖)(x_i − x_j)``; equals ``−A(x)ᵀ φ'(F(x))``,
         which for the aggregation potential is ``−A(x)ᵀδ`` (eq. 4.15). Cost O(n + m).
+        The aggregation potential runs compiled (:func:`distswarm.kernels.cell_field`)
+        unless the reference backend is selected.
     """
+    if type(potential) is DistancePotential:
+        from . import kernels
+
+        if kernels._compiled():
+            return kernels.cell_field(x, edges, potential.r)
     n = x.shape[0]
     u = np.zeros_like(x)
     if edges.shape[0] == 0:

@@ -314,8 +314,8 @@ def hijack_task(params: dict, seed: int) -> dict:
     """The forcing attack (thesis §3.3-3.4) against one evader policy, from a random guard pose.
 
     Parameters: ``policy`` (the evader's, :data:`distswarm.avoidance.evader.POLICIES`),
-    ``v_p_max`` (the pursuer's top speed over v_e = 1), ``method`` and ``horizon`` of
-    the forcing MPC, ``t_final``, ``tolerance`` and ``hold`` (captured: the evader's
+    ``v_p_max`` (the pursuer's top speed over v_e = 1), ``method``, ``qp_solver`` and
+    ``horizon`` of the forcing MPC, ``t_final``, ``tolerance`` and ``hold`` (captured: the evader's
     heading within ``tolerance`` of φ_T = 1.25 over the last ``hold`` seconds), and
     the range of the start: a pose of the guard set C at a distance uniform in
     ``[d_min, d_max]`` and a relative heading uniform on the circle, kept only if
@@ -350,6 +350,7 @@ def hijack_task(params: dict, seed: int) -> dict:
         guard_distance=d,
         guard_heading=psi,
         method=params["method"],
+        qp_solver=params["qp_solver"],
         horizon=params["horizon"],
         t_final=params["t_final"],
         rng=np.random.default_rng(run_ss),
@@ -500,6 +501,7 @@ TASKS: dict[str, TaskKind] = {
             "policy": "deterministic",
             "v_p_max": 1.0,
             "method": "ltv",
+            "qp_solver": "qpoases",
             "horizon": 10,
             "t_final": 15.0,
             "tolerance": 0.05,
@@ -511,6 +513,7 @@ TASKS: dict[str, TaskKind] = {
             "policy": str,
             "v_p_max": float,
             "method": str,
+            "qp_solver": str,
             "horizon": int,
             "t_final": float,
             "tolerance": float,

@@ -21,7 +21,11 @@ __all__ = ["ProximityGraph", "proximity_edges", "proximity_graph"]
 
 
 def proximity_edges(x: np.ndarray, s: float) -> np.ndarray:
-    """Edges of the s-disk graph of trusted positions, by a k-d tree search.
+    """Edges of the s-disk graph of trusted positions.
+
+    By the compiled cell list (:func:`distswarm.kernels.cell_edges`) unless the
+    ``reference`` backend is selected (:func:`distswarm.kernels.use_backend`), then
+    by the k-d tree (:func:`_kdtree_edges`); both give the same edges.
 
     Parameters
     ----------
@@ -34,8 +38,17 @@ def proximity_edges(x: np.ndarray, s: float) -> np.ndarray:
     -------
     ndarray, shape (m, 2), int64
         Pairs ``i < j`` with ``‖x_i − x_j‖ <= s``, sorted lexicographically.
-        Cost O(n log n + m), memory O(n + m).
+        Cost O(n + m) (cell list) or O(n log n + m) (k-d tree), memory O(n + m).
     """
+    from .. import kernels
+
+    if kernels._compiled():
+        return kernels.cell_edges(x, s)
+    return _kdtree_edges(x, s)
+
+
+def _kdtree_edges(x: np.ndarray, s: float) -> np.ndarray:
+    """The reference: :meth:`scipy.spatial.cKDTree.query_pairs`, sorted."""
     if x.shape[0] < 2:
         return np.zeros((0, 2), dtype=np.int64)
     pairs = cKDTree(x).query_pairs(s, output_type="ndarray").astype(np.int64, copy=False)
@@ -96,8 +109,8 @@ def proximity_graph(x, s) -> ProximityGraph:
 
     Notes
     -----
-    Uses :class:`scipy.spatial.cKDTree` (never all pairs), so the cost is
-    O(n log n + m).
+    Uses a cell list (or, with the reference backend, :class:`scipy.spatial.cKDTree`),
+    never all pairs, so the cost is O(n + m) (O(n log n + m)).
     """
     x = check_positions(x)
     s = check_positive("s", s)

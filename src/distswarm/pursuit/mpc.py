@@ -8,7 +8,9 @@
   (:func:`~distswarm.pursuit.model.pair_step`) solved by IPOPT.
   ``method="ltv"``: the thesis' version, the prediction model linearised once
   per solve at the current state and last input (3.27-3.28, the Jacobians by
-  automatic differentiation, as the reading notes allow), a QP solved by OSQP.
+  automatic differentiation, as the reading notes allow), a QP solved by
+  qpOASES (an active-set solver made for MPC, warm-started by CasADi between
+  solves) or, with ``qp_solver="osqp"``, by OSQP.
 
 Both are warm-started from the previous solution shifted by one period. Each
 solve returns an :class:`MPCStep` with the input to apply, the solver status,
@@ -23,7 +25,11 @@ semi-definite.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
+import os
+import sys
 import time
 from dataclasses import dataclass
 
@@ -34,7 +40,7 @@ from .._validate import check_int, check_positive
 from ..errors import ParameterError
 from .model import _wrap, approach_step, boundary_heading, pair_step
 
-__all__ = ["ApproachMPC", "ForcingMPC", "MPCStep", "check_weight"]
+__all__ = ["QP_SOLVERS", "ApproachMPC", "ForcingMPC", "MPCStep", "check_weight"]
 
 
 def check_weight(name: str, W, size: int) -> np.ndarray:
@@ -85,10 +91,36 @@ def _ipopt_opts(max_iter):
     )
 
 
-def _solve(opti) -> None:
+QP_SOLVERS = ("qpoases", "osqp")
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence stdout (qpOASES prints its licence banner when first instantiated).
+
+    Both Python's ``sys.stdout`` (CasADi routes C++ output through it) and file
+    descriptor 1 (output written by C directly).
+    """
+    with contextlib.suppress(AttributeError, OSError, ValueError):
+        sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null, contextlib.redirect_stdout(io.StringIO()):
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def _solve(opti, quiet: bool = False) -> None:
     """Solve; a failure (even an invalid number) is left for ``_finish`` to report, never raised."""
     try:
-        opti.solve_limited()
+        if quiet:
+            with _quiet_stdout():
+                opti.solve_limited()
+        else:
+            opti.solve_limited()
     except RuntimeError:
         pass
 
@@ -107,6 +139,7 @@ class _Base:
         self.R = check_weight("R", R, 3)
         self.Q = check_weight("Q", Q, 2)
         self._warm = None
+        self._first_solve = True
 
     def _bounds(self, opti, U):
         opti.subject_to(opti.bounded(self.v_bounds[0], U[0, :], self.v_bounds[1]))
@@ -130,7 +163,8 @@ class _Base:
         else:
             opti.set_initial(U, np.tile(u_prev.reshape(2, 1), (1, self.N)))
             opti.set_initial(X, np.tile(x0.reshape(-1, 1), (1, self.N + 1)))
-        _solve(opti)
+        _solve(opti, quiet=self._first_solve)
+        self._first_solve = False
         return self._finish(opti, U, X, t0, u_prev)
 
     def _clip(self, u):
@@ -190,6 +224,10 @@ class ForcingMPC(_Base):
     v_bounds, omega_max : the pursuer's input bounds.
     R, Q : cost weights (3.29).
     method : "nlp" or "ltv".
+    qp_solver : "qpoases" (default) or "osqp"
+        The QP solver of the LTV method. OSQP (ADMM) needs thousands of iterations
+        on these small, slack-penalised QPs and often stops at its limit; qpOASES
+        solves them exactly in a few active-set steps (benchmarks/README.md).
     inside_margin : float
         How far inside the cone (radians) φ0 is held, so the evader stays in ν = 1.
     """
@@ -213,6 +251,7 @@ class ForcingMPC(_Base):
         R=(0.0, 0.0, 10.0),
         Q=(1.0, 1.0),
         method: str = "nlp",
+        qp_solver: str = "qpoases",
         separation: float = 0.05,
         inside_margin: float = 0.05,
         slack_weight: float = 1e3,
@@ -221,6 +260,11 @@ class ForcingMPC(_Base):
         super().__init__(horizon, dt, v_bounds, omega_max, R, Q)
         if method not in ("nlp", "ltv"):
             raise ParameterError(f"method must be 'nlp' or 'ltv', got method={method!r}")
+        if qp_solver not in QP_SOLVERS:
+            raise ParameterError(
+                f"qp_solver must be one of {', '.join(QP_SOLVERS)}, got qp_solver={qp_solver!r}"
+            )
+        self.qp_solver = qp_solver
         if side not in (1, -1):
             raise ParameterError(f"side must be +1 or -1, got side={side!r}")
         self.method, self.side = method, side
@@ -331,6 +375,11 @@ class ForcingMPC(_Base):
         if nlp:
             p_opts, s_opts = _ipopt_opts(self.max_iter)
             opti.solver("ipopt", p_opts, s_opts)
+        elif self.qp_solver == "qpoases":
+            opti.solver(
+                "qpoases",
+                {"print_time": False, "error_on_fail": False, "printLevel": "none"},
+            )
         else:
             opti.solver(
                 "osqp",

@@ -50,6 +50,7 @@ HIJACK_DEFAULTS = dict(
     approach_inside=0.05,
     approach_speed=0.95,  # the approach's top speed, as a fraction of v_e (see approach_target)
     method="nlp",
+    qp_solver="qpoases",  # the LTV method's QP solver: "qpoases" or "osqp"
     horizon=20,
     dt=0.1,
     t_final=30.0,
@@ -111,6 +112,7 @@ def run_hijack(*, seed: int | None = None, rng=None, **overrides) -> UnicycleRes
         R=(0.0, 0.0, p["weight_heading"]),
         Q=(p["weight_du"], p["weight_du"]),
         method=p["method"],
+        qp_solver=p["qp_solver"],
     )
     approach = None
     if p["approach"]:

@@ -1,0 +1,361 @@
+"""The aggregation protocol at scale: 10⁶ agents, summary recording (thesis Ch. 4, eq. 1.2).
+
+:func:`simulate_large` is the discrete-time runner (the Euler step of eq. 1.2,
+``x(k+1) = x(k) + dt·u(x(k))`` with ``u`` of eq. 4.6) stripped of everything that
+grows with n in Python: each step is one grid build and one fused kernel call
+(:func:`distswarm.kernels.fused_field`), the positions kept in cell order for
+memory locality. It records summary metrics every ``record_every`` steps
+(edge count, potential, speeds, degrees, closest pair, centroid), the number of
+connected components every ``components_every`` records (an edge list and a
+graph search, O(n + m)) and the positions only every ``positions_every``
+records, so a 10⁶-agent run of 1,000 steps stays well under a GiB of records.
+
+Per-edge events and per-step connectivity are what :func:`distswarm.simulate`
+is for; this runner trades them for speed. A run can be checkpointed to a file
+and resumed from it: the state (positions, step) is saved atomically every
+``checkpoint_every`` steps, and a run given the same checkpoint path starts
+from it (the records saved with it are kept).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .. import kernels
+from .._io import atomic_write, read_netcdf, write_netcdf
+from .._validate import check_int, check_positions, check_positive
+from .._version import __version__
+from ..errors import CoincidentAgentsError, ParameterError
+from .result import Status
+
+__all__ = ["LargeRunResult", "load_large", "simulate_large", "uniform_start"]
+
+FORMAT = "distswarm-large/1"
+
+METRICS = (
+    "edge_count",  # m, edges of the s-disk graph
+    "potential",  # Σ over edges of ½(d − r)² (eq. 4.8)
+    "max_speed",  # max_i ‖u_i‖ (eq. 4.16)
+    "mean_speed",
+    "max_degree",
+    "min_distance",  # the closest pair (inf if every pair is farther than about s)
+    "isolated",  # agents with no neighbour
+)
+
+
+_INT = {"edge_count": np.int64, "max_degree": np.int64, "isolated": np.int64}
+
+
+def uniform_start(n: int, *, s: float, mean_degree: float = 6.0, rng=None) -> np.ndarray:
+    """``n`` agents uniform in a square sized for about ``mean_degree`` neighbours within ``s``.
+
+    Density ``ρ = mean_degree / (π s²)``, side ``√(n / ρ)``.
+    """
+    n = check_int("n", n, minimum=0)
+    s = check_positive("s", s)
+    mean_degree = check_positive("mean_degree", mean_degree)
+    rng = np.random.default_rng(rng)
+    side = math.sqrt(n * math.pi * s * s / mean_degree)
+    return rng.uniform(0.0, side, size=(n, 2))
+
+
+@dataclass
+class LargeRunResult:
+    """Summary records of a :func:`simulate_large` run.
+
+    ``steps`` (records,), ``times``, one array per metric in ``metrics``,
+    ``centroid`` (records, 2), ``components`` (records,; −1 where not computed),
+    ``positions`` (snapshots, n, 2) at ``position_steps``, and ``final_positions``.
+    """
+
+    steps: np.ndarray
+    times: np.ndarray
+    metrics: dict[str, np.ndarray]
+    centroid: np.ndarray
+    components: np.ndarray
+    position_steps: np.ndarray
+    positions: np.ndarray
+    final_positions: np.ndarray
+    status: Status
+    message: str
+    parameters: dict = field(default_factory=dict)
+    version: str = __version__
+
+    def to_dataset(self):
+        """An :class:`xarray.Dataset`: dimensions ``record``, ``snapshot``, ``agent``, ``coord``."""
+        import xarray as xr
+
+        data = {
+            "step": ("record", self.steps),
+            "time": ("record", self.times),
+            "centroid": (("record", "coord"), self.centroid),
+            "components": ("record", self.components),
+            "snapshot_step": ("snapshot", self.position_steps),
+            "positions": (("snapshot", "agent", "coord"), self.positions),
+            "final_positions": (("agent", "coord"), self.final_positions),
+            **{k: ("record", v) for k, v in self.metrics.items()},
+        }
+        return xr.Dataset(
+            data,
+            coords={"coord": ["x", "y"]},
+            attrs={
+                "format": FORMAT,
+                "status": str(self.status),
+                "message": self.message,
+                "parameters": json.dumps(self.parameters),
+                "version": self.version,
+            },
+        )
+
+    def save(self, path) -> Path:
+        """Write netCDF-4 atomically."""
+        return write_netcdf(path, self.to_dataset())
+
+
+def load_large(path) -> LargeRunResult:
+    """Read a file written by :meth:`LargeRunResult.save`."""
+    ds = read_netcdf(path)
+    if ds.attrs.get("format") != FORMAT:
+        raise ParameterError(f"{path} is not a {FORMAT} file (format={ds.attrs.get('format')!r})")
+    return LargeRunResult(
+        steps=ds["step"].values,
+        times=ds["time"].values,
+        metrics={k: ds[k].values for k in METRICS},
+        centroid=ds["centroid"].values,
+        components=ds["components"].values,
+        position_steps=ds["snapshot_step"].values,
+        positions=ds["positions"].values,
+        final_positions=ds["final_positions"].values,
+        status=Status(ds.attrs["status"]),
+        message=ds.attrs["message"],
+        parameters=json.loads(ds.attrs["parameters"]),
+        version=ds.attrs["version"],
+    )
+
+
+def _components(x: np.ndarray, s: float) -> int:
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    n = x.shape[0]
+    e = kernels.cell_edges(x, s) if kernels._compiled() else None
+    if e is None:
+        from ..graphs.proximity import _kdtree_edges
+
+        e = _kdtree_edges(x, s)
+    a = sp.csr_array((np.ones(e.shape[0], np.int8), (e[:, 0], e[:, 1])), shape=(n, n))
+    return int(connected_components(a, directed=False)[0])
+
+
+def _save_checkpoint(path: Path, x, ids, k, rec, snaps, snap_steps, params) -> None:
+    def write(tmp):
+        with open(tmp, "wb") as fh:
+            np.savez(
+                fh,
+                x=x,
+                ids=ids,
+                step=k,
+                params=json.dumps(params),
+                snaps=np.asarray(snaps).reshape(-1, x.shape[0], 2),
+                snap_steps=np.asarray(snap_steps, np.int64),
+                **{f"rec_{key}": np.asarray(v) for key, v in rec.items()},
+            )
+
+    atomic_write(path, write)
+
+
+def simulate_large(
+    behavior,
+    x0,
+    *,
+    dt: float,
+    steps: int,
+    record_every: int = 10,
+    positions_every: int = 0,
+    components_every: int = 0,
+    tol: float = 0.0,
+    max_pairs: int = kernels.DEFAULT_MAX_EDGES,
+    checkpoint=None,
+    checkpoint_every: int = 0,
+    progress: bool = False,
+) -> LargeRunResult:
+    """Run ``steps`` Euler steps of the aggregation protocol on a large swarm.
+
+    Parameters
+    ----------
+    behavior : Aggregation
+        The protocol (its ``r`` and ``s``); behaviours with another field use
+        :func:`distswarm.simulate`.
+    x0 : array_like (n, 2)
+        Initial positions (finite; n >= 2).
+    dt : float
+        Step (eq. 1.2). Stable for ``dt < 1/max degree`` (see :func:`distswarm.simulate`).
+    steps : int
+        Number of steps (>= 1).
+    record_every : int
+        Summary metrics every k-th step (the first and last always).
+    positions_every : int
+        Positions every k-th record (0: the first and last only).
+    components_every : int
+        Connected components every k-th record (0: first and last only).
+    tol : float
+        Stop when the maximum speed falls below it (0: never).
+    max_pairs : int
+        Refuse a graph certain to have more edges (its cost per step is O(m)).
+    checkpoint : path, optional
+        Checkpoint file (``.npz``): resumed from if it exists, written every
+        ``checkpoint_every`` steps and at the end.
+    progress : bool
+        Show a progress bar (tqdm) over the steps.
+
+    Returns
+    -------
+    LargeRunResult
+    """
+    from ..behaviors.aggregation import Aggregation
+
+    if not isinstance(behavior, Aggregation) or type(behavior).field is not Aggregation.field:
+        raise ParameterError(
+            f"simulate_large runs the aggregation protocol only, got {type(behavior).__name__}; "
+            "use distswarm.simulate for other behaviours"
+        )
+    if not kernels._compiled():
+        raise ParameterError("simulate_large needs the numba backend (use_backend('numba'))")
+    x = check_positions(x0, name="x0", min_agents=2).copy()
+    n = x.shape[0]
+    dt = check_positive("dt", dt)
+    steps = check_int("steps", steps, minimum=1)
+    record_every = check_int("record_every", record_every, minimum=1)
+    positions_every = check_int("positions_every", positions_every, minimum=0)
+    components_every = check_int("components_every", components_every, minimum=0)
+    checkpoint_every = check_int("checkpoint_every", checkpoint_every, minimum=0)
+    tol = check_positive("tol", tol, allow_zero=True)
+    r, s = behavior.pair_potential.r, behavior.s
+    params = {
+        "n": n,
+        "r": r,
+        "s": s,
+        "dt": dt,
+        "steps": steps,
+        "record_every": record_every,
+        "positions_every": positions_every,
+        "components_every": components_every,
+        "tol": tol,
+    }
+    rec: dict[str, list] = {k: [] for k in ("step", *METRICS, "cx", "cy", "components")}
+    snaps: list[np.ndarray] = []
+    snap_steps: list[int] = []
+    ids = np.arange(n)
+    k0 = 0
+    ck = Path(checkpoint) if checkpoint is not None else None
+    if ck is not None and ck.exists():
+        with np.load(ck) as z:
+            saved = json.loads(str(z["params"]))
+            if saved != params:
+                raise ParameterError(
+                    f"checkpoint {ck} was written with other parameters: {saved} != {params}"
+                )
+            x, ids, k0 = z["x"].copy(), z["ids"].copy(), int(z["step"])
+            rec = {key: z[f"rec_{key}"].tolist() for key in rec}
+            snaps, snap_steps = list(z["snaps"]), z["snap_steps"].tolist()
+
+    def unsorted(xs):
+        out = np.empty_like(xs)
+        out[ids] = xs
+        return out
+
+    n_records = len(rec["step"])
+
+    def record(k, u, deg, energy, dmin):
+        nonlocal n_records
+        if rec["step"] and rec["step"][-1] == k:  # resumed from the final checkpoint
+            return
+        speed = np.sqrt(np.einsum("ij,ij->i", u, u))
+        rec["step"].append(k)
+        rec["edge_count"].append(int(deg.sum()) // 2)
+        rec["potential"].append(float(energy.sum()))
+        rec["max_speed"].append(float(speed.max()))
+        rec["mean_speed"].append(float(speed.mean()))
+        rec["max_degree"].append(int(deg.max()))
+        rec["min_distance"].append(float(dmin.min()))
+        rec["isolated"].append(int((deg == 0).sum()))
+        c = x.mean(axis=0)
+        rec["cx"].append(float(c[0]))
+        rec["cy"].append(float(c[1]))
+        last = k == steps
+        want_c = last or (components_every and n_records % components_every == 0)
+        rec["components"].append(_components(x, s) if want_c or k == 0 else -1)
+        if k == 0 or last or (positions_every and n_records % positions_every == 0):
+            snaps.append(unsorted(x))
+            snap_steps.append(k)
+        n_records += 1
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=steps, initial=k0, desc=f"n={n}", unit="step", dynamic_ncols=True)
+    status, message = Status.FINAL_TIME, f"ran {steps} steps"
+    k = k0
+    try:
+        while True:
+            grid = kernels.build_grid(x, s)
+            if grid is None:
+                raise ParameterError(
+                    f"at step {k} the agents span more than {kernels.MAX_CELL_SPAN:g} cells "
+                    f"of s={s!r}"
+                )
+            if k == k0:
+                kernels.check_density(x, s, grid, max_pairs)
+            # keep the state in cell order: neighbours are near in memory
+            x, ids = kernels.gather(x, ids, grid.order)
+            grid.order = np.arange(n)
+            try:
+                u, deg, energy, dmin = kernels.fused_field(x, s, r, grid, in_cell_order=True)
+            except CoincidentAgentsError as err:
+                status, message = Status.FAILED, f"step {k}: {err}"
+                break
+            speed_max = None
+            if tol > 0:
+                speed_max = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
+            done = speed_max is not None and speed_max < tol
+            if k % record_every == 0 or k == steps or done:
+                record(k, u, deg, energy, dmin)
+            if done:
+                status, message = Status.CONVERGED, f"max speed {speed_max:.3g} < tol at step {k}"
+                break
+            if k == steps:
+                break
+            x += dt * u
+            if not np.isfinite(x).all():
+                status, message = Status.FAILED, f"non-finite state at step {k + 1}"
+                break
+            k += 1
+            if bar is not None:
+                bar.update(1)
+            if ck is not None and checkpoint_every and k % checkpoint_every == 0:
+                _save_checkpoint(ck, x, ids, k, rec, snaps, snap_steps, params)
+    finally:
+        if bar is not None:
+            bar.close()
+    if ck is not None:
+        _save_checkpoint(ck, x, ids, k, rec, snaps, snap_steps, params)
+    times = np.asarray(rec["step"], float) * dt
+    return LargeRunResult(
+        steps=np.asarray(rec["step"], np.int64),
+        times=times,
+        metrics={key: np.asarray(rec[key], _INT.get(key, float)) for key in METRICS},
+        centroid=np.column_stack([rec["cx"], rec["cy"]]),
+        components=np.asarray(rec["components"], np.int64),
+        position_steps=np.asarray(snap_steps, np.int64),
+        positions=np.asarray(snaps).reshape(-1, n, 2),
+        final_positions=unsorted(x),
+        status=status,
+        message=message,
+        parameters=params,
+    )

@@ -1,0 +1,278 @@
+"""The compiled cell-list kernels against the NumPy/SciPy reference (issue 7)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.sparse import csr_array
+from scipy.sparse.csgraph import connected_components
+
+from distswarm import Aggregation, kernels, simulate
+from distswarm.errors import CoincidentAgentsError, ParameterError
+from distswarm.graphs.proximity import _kdtree_edges, proximity_edges
+from distswarm.initial import lattice
+from distswarm.potentials import DistancePotential, edge_energy, swarm_control
+from distswarm.sim.large import load_large, simulate_large, uniform_start
+from distswarm.sim.runner import DisconnectedStartWarning
+
+
+def _swarms():
+    rng = np.random.default_rng(7)
+    out = {
+        "uniform-1e3": (rng.uniform(0, 20, (1000, 2)), 1.0),
+        "uniform-1e5": (uniform_start(100_000, s=1.0, rng=1), 1.0),
+        "clusters-far-apart": (
+            np.concatenate(
+                [rng.normal(c, 0.5, (400, 2)) for c in ([0, 0], [1e5, -3e4], [-7e6, 2e6])]
+            ),
+            0.3,
+        ),
+        "one-tight-cluster": (rng.normal(0, 1e-3, (300, 2)), 1.0),
+        "triangular-lattice": (lattice(5000, spacing=0.7, kind="triangular"), 0.7 * 1.5),
+        "square-lattice-ties": (lattice(5000, spacing=1.0, kind="square"), 1.0),
+        "line": (np.column_stack([np.arange(3000) * 0.9, np.zeros(3000)]), 1.0),
+        "negative-large-coordinates": (rng.uniform(-1e9, -1e9 + 50, (2000, 2)), 1.0),
+    }
+    return out
+
+
+SWARMS = _swarms()
+
+
+@pytest.mark.parametrize("name", list(SWARMS))
+def test_cell_edges_equal_the_kdtree(name):
+    x, s = SWARMS[name]
+    a = kernels.cell_edges(x, s)
+    b = _kdtree_edges(x, s)
+    assert a.dtype == np.int64 and a.shape == b.shape
+    np.testing.assert_array_equal(a, b)
+
+
+def test_sparse_spread_uses_the_hash_table_and_little_memory():
+    x, s = SWARMS["clusters-far-apart"]
+    g = kernels.build_grid(x, s)
+    assert not g.dense  # the box is ~10^15 cells: hashed, 2^k >= 2n buckets
+    assert g.buckets < 4 * x.shape[0] + 64
+
+
+def test_too_spread_falls_back_to_the_kdtree():
+    x = np.array([[0.0, 0.0], [0.5, 0.0], [1e12, 0.0], [1e12 + 0.5, 0.0]])
+    assert kernels.build_grid(x, 1.0) is None
+    np.testing.assert_array_equal(kernels.cell_edges(x, 1.0), [[0, 1], [2, 3]])
+
+
+@pytest.mark.parametrize("name", list(SWARMS))
+def test_compiled_field_equals_the_reference(name):
+    x, s = SWARMS[name]
+    if name == "one-tight-cluster":
+        x = x[:60]
+    r = 0.7 * s
+    pot = DistancePotential(r, s)
+    with kernels.use_backend("reference"):
+        e = proximity_edges(x, s)
+        u_ref = swarm_control(pot, x, e)
+    u = swarm_control(pot, x, e)
+    scale = max(1.0, float(np.abs(u_ref).max()))
+    assert np.abs(u - u_ref).max() <= 1e-12 * scale
+    uf, deg, energy, dmin = kernels.fused_field(x, s, r)
+    assert np.abs(uf - u_ref).max() <= 1e-12 * scale
+    np.testing.assert_array_equal(deg, np.bincount(e.ravel(), minlength=x.shape[0]))
+    assert energy.sum() == pytest.approx(edge_energy(pot, x, e), rel=1e-12, abs=1e-12)
+    if e.shape[0]:
+        d = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1)
+        assert dmin.min() == pytest.approx(d.min(), rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["uniform-1e3", "uniform-1e5", "triangular-lattice", "line"])
+def test_cell_ordered_fast_path_equals_the_reference(name):
+    x, s = SWARMS[name]
+    r = 0.7 * s
+    g = kernels.build_grid(x, s)
+    assert g.dense
+    xs, ids = kernels.gather(x, np.arange(x.shape[0]), g.order)
+    np.testing.assert_array_equal(xs, x[g.order])
+    np.testing.assert_array_equal(ids, g.order)
+    g = kernels.build_grid(xs, s)
+    np.testing.assert_array_equal(g.order, np.arange(x.shape[0]))  # stable: already sorted
+    pot = DistancePotential(r, s)
+    with kernels.use_backend("reference"):
+        e = proximity_edges(xs, s)
+        u_ref = swarm_control(pot, xs, e)
+    u, deg, energy, dmin = kernels.fused_field(xs, s, r, g, in_cell_order=True)
+    assert np.abs(u - u_ref).max() <= 1e-12 * max(1.0, float(np.abs(u_ref).max()))
+    np.testing.assert_array_equal(deg, np.bincount(e.ravel(), minlength=x.shape[0]))
+    assert energy.sum() == pytest.approx(edge_energy(pot, xs, e), rel=1e-12)
+    d = np.linalg.norm(xs[e[:, 0]] - xs[e[:, 1]], axis=1)
+    assert dmin.min() == pytest.approx(d.min(), rel=1e-12)
+    bad = np.array([[0.0, 0.0], [0.0, 0.0], [0.5, 0.0]])
+    gb = kernels.build_grid(bad, 1.0)
+    with pytest.raises(CoincidentAgentsError):
+        kernels.fused_field(
+            bad[gb.order], 1.0, 0.5, kernels.build_grid(bad[gb.order], 1.0), in_cell_order=True
+        )
+
+
+def test_small_and_degenerate_swarms():
+    for n in (0, 1):
+        x = np.zeros((n, 2))
+        assert kernels.cell_edges(x, 1.0).shape == (0, 2)
+    np.testing.assert_array_equal(kernels.cell_edges(np.array([[0.0, 0], [1, 0]]), 1.0), [[0, 1]])
+    assert kernels.cell_edges(np.array([[0.0, 0], [1, 0]]), 0.999).shape == (0, 2)
+    # coincident agents: an edge (distance 0 <= s), and the field refuses like the reference
+    x = np.array([[0.0, 0.0], [0.0, 0.0], [0.5, 0.0]])
+    e = kernels.cell_edges(x, 1.0)
+    np.testing.assert_array_equal(e, [[0, 1], [0, 2], [1, 2]])
+    with pytest.raises(CoincidentAgentsError, match="agents 0 and 1"):
+        swarm_control(DistancePotential(0.5, 1.0), x, e)
+    with pytest.raises(CoincidentAgentsError):
+        kernels.fused_field(x, 1.0, 0.5)
+
+
+def test_dense_graph_is_refused_with_its_memory():
+    x = np.random.default_rng(0).normal(0, 0.01, (3000, 2))  # ~4.5e6 edges, all within s
+    with pytest.raises(kernels.DenseGraphError, match=r"at least m=\d+ edges.*GiB.*max_edges"):
+        kernels.cell_edges(x, 1.0, max_edges=10_000)
+    # near the limit: counted exactly, then refused with the exact count
+    y = uniform_start(5000, s=1.0, mean_degree=6.0, rng=2)
+    m = _kdtree_edges(y, 1.0).shape[0]
+    with pytest.raises(kernels.DenseGraphError, match=f"has m={m} edges"):
+        kernels.cell_edges(y, 1.0, max_edges=m - 1)
+    assert kernels.cell_edges(y, 1.0, max_edges=m).shape == (m, 2)
+
+
+def test_backend_switch_and_bad_name():
+    x, s = SWARMS["uniform-1e3"]
+    assert kernels.backend() == "numba"
+    with kernels.use_backend("reference"):
+        assert kernels.backend() == "reference"
+        b = proximity_edges(x, s)
+    np.testing.assert_array_equal(proximity_edges(x, s), b)
+    with pytest.raises(ParameterError, match="backend"):
+        with kernels.use_backend("cuda"):
+            pass
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    n=st.integers(0, 60),
+    spread=st.sampled_from([0.5, 3.0, 50.0, 1e7]),
+    s=st.floats(0.05, 5.0),
+    seed=st.integers(0, 2**31),
+)
+def test_property_edges_equal(n, spread, s, seed):
+    x = np.random.default_rng(seed).uniform(-spread, spread, (n, 2))
+    np.testing.assert_array_equal(kernels.cell_edges(x, s), _kdtree_edges(x, s))
+
+
+# -- the large-swarm runner -------------------------------------------------------------------
+def test_simulate_large_equals_the_reference_runner():
+    b = Aggregation(r=1.0, s=1.3)
+    x0 = uniform_start(400, s=1.3, mean_degree=7.0, rng=3)
+    steps, dt = 60, 0.02
+    with kernels.use_backend("reference"), pytest.warns(DisconnectedStartWarning):
+        ref = simulate(b, x0, method="discrete", dt=dt, t_final=steps * dt, tol=1e-300)
+    res = simulate_large(b, x0, dt=dt, steps=steps, record_every=10, components_every=1)
+    assert ref.times.size == steps + 1
+    assert np.abs(res.final_positions - ref.positions[-1]).max() <= 1e-10
+    k = res.steps
+    np.testing.assert_array_equal(res.metrics["edge_count"], ref.edge_count[k])
+    np.testing.assert_allclose(res.metrics["potential"], ref.potential[k], rtol=1e-10)
+    np.testing.assert_allclose(res.metrics["max_speed"], ref.max_speed[k], rtol=1e-10)
+    np.testing.assert_allclose(res.metrics["min_distance"], ref.min_distance[k], rtol=1e-10)
+    np.testing.assert_allclose(res.centroid, ref.centroid[k], atol=1e-12)
+    for rec, kk in enumerate(k):
+        x = ref.positions[kk]
+        e = _kdtree_edges(x, 1.3)
+        a = csr_array((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(400, 400))
+        assert res.components[rec] == connected_components(a, directed=False)[0]
+
+
+def test_simulate_large_records_resume_and_round_trip(tmp_path):
+    b = Aggregation(r=1.0, s=1.2)
+    x0 = uniform_start(2000, s=1.2, rng=4)
+    kw = dict(dt=0.05, steps=40, record_every=5, positions_every=2)
+    full = simulate_large(b, x0, **kw)
+    assert list(full.steps) == list(range(0, 41, 5))
+    assert list(full.position_steps) == [0, 10, 20, 30, 40]
+    assert full.positions.shape == (5, 2000, 2)
+    np.testing.assert_array_equal(full.positions[-1], full.final_positions)
+    assert full.components[0] >= 1 and full.components[-1] >= 1
+    assert np.all(full.components[1:-1] == -1)
+    # a checkpoint written by a run with other parameters is refused
+    ck = tmp_path / "run.ckpt.npz"
+    part = simulate_large(b, x0, **{**kw, "steps": 25}, checkpoint=ck, checkpoint_every=5)
+    assert part.steps[-1] == 25
+    with pytest.raises(ParameterError, match="other parameters"):
+        simulate_large(b, x0, **kw, checkpoint=ck)
+    ck2 = tmp_path / "b.npz"
+    simulate_large(b, x0, **kw, checkpoint=ck2, checkpoint_every=5)  # complete run
+    with np.load(ck2) as z:
+        assert int(z["step"]) == 40
+    again = simulate_large(b, x0, **kw, checkpoint=ck2)  # resumed from the final checkpoint
+    np.testing.assert_array_equal(again.steps, full.steps)
+    np.testing.assert_array_equal(again.final_positions, full.final_positions)
+    back = load_large(full.save(tmp_path / "run.nc"))
+    np.testing.assert_array_equal(back.final_positions, full.final_positions)
+    np.testing.assert_array_equal(back.metrics["edge_count"], full.metrics["edge_count"])
+    assert back.parameters == full.parameters and back.status == full.status
+
+
+def test_simulate_large_resumes_mid_run(tmp_path):
+    b = Aggregation(r=1.0, s=1.2)
+    x0 = uniform_start(1500, s=1.2, rng=5)
+    kw = dict(dt=0.05, steps=30, record_every=4)
+    full = simulate_large(b, x0, **kw)
+    ck = tmp_path / "ck.npz"
+
+    class Stop(Exception):
+        pass
+
+    import distswarm.sim.large as large
+
+    real = large._save_checkpoint
+    calls = []
+
+    def save_then_stop(*a, **k):
+        real(*a, **k)
+        calls.append(a[3])
+        if a[3] == 16:
+            raise Stop
+
+    large._save_checkpoint = save_then_stop
+    try:
+        with pytest.raises(Stop):
+            simulate_large(b, x0, **kw, checkpoint=ck, checkpoint_every=8)
+    finally:
+        large._save_checkpoint = real
+    assert calls == [8, 16]
+    res = simulate_large(b, x0, **kw, checkpoint=ck, checkpoint_every=8)
+    np.testing.assert_array_equal(res.steps, full.steps)
+    np.testing.assert_allclose(res.final_positions, full.final_positions, rtol=0, atol=1e-13)
+    np.testing.assert_array_equal(res.metrics["edge_count"], full.metrics["edge_count"])
+
+
+def test_simulate_large_bad_input():
+    b = Aggregation(r=1.0, s=1.2)
+    x0 = uniform_start(50, s=1.2, rng=0)
+    with pytest.raises(ParameterError, match="at least 2 agents"):
+        simulate_large(b, x0[:1], dt=0.1, steps=5)
+    bad = x0.copy()
+    bad[3, 1] = np.nan
+    with pytest.raises(ParameterError, match=r"x0\[3, 1\]"):
+        simulate_large(b, bad, dt=0.1, steps=5)
+    with pytest.raises(ParameterError, match="steps"):
+        simulate_large(b, x0, dt=0.1, steps=0)
+    with pytest.raises(ParameterError, match="dt"):
+        simulate_large(b, x0, dt=0.0, steps=5)
+    from distswarm.behaviors import LeaderFollower, Step
+
+    lf = LeaderFollower(r=1.0, s=1.2, leader=0, mode="mixed", reference=Step([0.1, 0.0]))
+    with pytest.raises(ParameterError, match="aggregation protocol only"):
+        simulate_large(lf, x0, dt=0.1, steps=5)
+    dense = np.random.default_rng(0).normal(0, 0.01, (3000, 2))
+    with pytest.raises(kernels.DenseGraphError, match="GiB"):
+        simulate_large(b, dense, dt=0.01, steps=5, max_pairs=1000)
+    res = simulate_large(b, np.array([[0.0, 0.0], [0.0, 0.0], [3.0, 0.0]]), dt=0.1, steps=5)
+    assert res.status.value == "failed" and "coincident" in res.message
