@@ -276,3 +276,26 @@ def test_simulate_large_bad_input():
         simulate_large(b, dense, dt=0.01, steps=5, max_pairs=1000)
     res = simulate_large(b, np.array([[0.0, 0.0], [0.0, 0.0], [3.0, 0.0]]), dt=0.1, steps=5)
     assert res.status.value == "failed" and "coincident" in res.message
+
+
+def test_cli_run_large(tmp_path, capsys):
+    import json
+
+    from distswarm.cli import main
+
+    argv = ["run", "large", "--n", "3000", "--steps", "30", "--record-every", "10"]
+    argv += ["--checkpoint-every", "10", "--out", str(tmp_path), "--json", "--no-progress"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["parameters"]["n"] == 3000 and out["status"] == "final_time"
+    assert out["peak_rss_mib"] > 0 and out["agent_steps_per_second"] > 0
+    res = load_large(tmp_path / "run.nc")
+    assert list(res.steps) == [0, 10, 20, 30]
+    assert out["last"]["edge_count"] == res.metrics["edge_count"][-1]
+    assert out["last"]["potential"] < out["first"]["potential"]  # the potential falls (eq. 4.8)
+    # run again: resumed from the final checkpoint, the same records
+    assert main(argv) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["last"] == out["last"] and again["resumed_from_step"] == 30
+    assert main(["run", "large", "--n", "1", "--steps", "5", "--no-progress"]) == 2
+    assert "at least 2 agents" in capsys.readouterr().err

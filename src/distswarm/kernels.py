@@ -65,6 +65,7 @@ MAX_CELL_SPAN = 1e8
 #: default refusal threshold of :func:`cell_edges`: 2^28 edges, 4 GiB of int64 pairs
 DEFAULT_MAX_EDGES = 1 << 28
 _CHUNK = 256  # agents a parallel work item (each allocates its scratch once)
+_BUF = 64  # neighbours buffered before their field terms are summed
 
 _backend = os.environ.get("DISTSWARM_BACKEND", "numba" if nb is not None else "reference")
 
@@ -364,53 +365,68 @@ if nb is not None:
                 dmin[i] = math.sqrt(best)
         return bad[0]
 
+    @njit(cache=True, inline="always")
+    def _flush(x, i, buf, k, r, acc):
+        """Field terms of the buffered neighbours j of i (all within s, i itself included)."""
+        xi = x[i, 0]
+        yi = x[i, 1]
+        for q in range(k):
+            j = buf[q]
+            dx = xi - x[j, 0]
+            dy = yi - x[j, 1]
+            d2 = dx * dx + dy * dy
+            d = math.sqrt(d2)
+            g = (d - r) / (d if d > 0.0 else 1.0)
+            acc[0] -= g * dx
+            acc[1] -= g * dy
+            acc[2] += 0.25 * (d - r) * (d - r)
+            acc[3] += 1.0 if d == 0.0 else 0.0
+            acc[4] = min(acc[4], d2 if j != i else np.inf)
+            acc[5] += 1.0
+
     @njit(cache=True, parallel=True)
     def _fused_sorted(x, start, lox, loy, inv, nx, ny, s2, r, u, deg, energy, dmin):
         """:func:`_fused` for a dense grid with ``x`` already in cell order (``order`` = identity).
 
         The three cells (ax, cy−1 … cy+1) of a column are consecutive buckets, so
-        their agents are one contiguous run of ``x``: three runs per agent.
+        their agents are one contiguous run of ``x``: three runs per agent. The
+        neighbour test is branch-free (it would mispredict a third of the time):
+        candidates within ``s`` are appended to a small buffer, and the square
+        root and division are taken only for those.
         """
         n = x.shape[0]
         bad = np.full(1, -1, np.int64)
-        for i in prange(n):
-            xi = x[i, 0]
-            yi = x[i, 1]
-            cx = np.int64((xi - lox) * inv)
-            cy = np.int64((yi - loy) * inv)
-            y0 = max(cy - 1, 0)
-            y1 = min(cy + 1, ny - 1)
-            ux = 0.0
-            uy = 0.0
-            e = 0.0
-            c = 0
-            best = np.inf
-            zeros = 0
-            for ax in range(max(cx - 1, 0), min(cx + 2, nx)):
-                # branch-free over the run: a neighbour test mispredicts a third of the time
-                for j in range(start[ax * ny + y0], start[ax * ny + y1 + 1]):
-                    dx = xi - x[j, 0]
-                    dy = yi - x[j, 1]
-                    d2 = dx * dx + dy * dy
-                    inside = d2 <= s2
-                    d = math.sqrt(d2)
-                    g = (d - r) / (d if d > 0.0 else 1.0)
-                    g = g if inside else 0.0
-                    ux -= g * dx
-                    uy -= g * dy
-                    c += 1 if inside else 0
-                    e += 0.25 * (d - r) * (d - r) if inside else 0.0
-                    zeros += 1 if d2 == 0.0 else 0
-                    best = min(best, d2 if j != i else np.inf)
-            if zeros > 1:  # itself, and another agent at distance 0
-                bad[0] = i
-            c -= 1  # itself (distance 0 <= s)
-            e -= 0.25 * r * r
-            u[i, 0] = ux
-            u[i, 1] = uy
-            deg[i] = c
-            energy[i] = e
-            dmin[i] = math.sqrt(best)
+        chunks = (n + _CHUNK - 1) // _CHUNK
+        for ch in prange(chunks):
+            buf = np.empty(_BUF, np.int64)
+            acc = np.empty(6)  # u_x, u_y, energy, zero distances, closest d², neighbours
+            for i in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
+                xi = x[i, 0]
+                yi = x[i, 1]
+                cx = np.int64((xi - lox) * inv)
+                cy = np.int64((yi - loy) * inv)
+                y0 = max(cy - 1, 0)
+                y1 = min(cy + 1, ny - 1)
+                acc[:] = 0.0
+                acc[4] = np.inf
+                k = 0
+                for ax in range(max(cx - 1, 0), min(cx + 2, nx)):
+                    for j in range(start[ax * ny + y0], start[ax * ny + y1 + 1]):
+                        dx = xi - x[j, 0]
+                        dy = yi - x[j, 1]
+                        buf[k] = j
+                        k += 1 if dx * dx + dy * dy <= s2 else 0
+                        if k == _BUF:
+                            _flush(x, i, buf, k, r, acc)
+                            k = 0
+                _flush(x, i, buf, k, r, acc)
+                if acc[3] > 1.0:  # itself, and another agent at distance 0
+                    bad[0] = i
+                u[i, 0] = acc[0]
+                u[i, 1] = acc[1]
+                deg[i] = np.int64(acc[5]) - 1  # not itself (distance 0 <= s)
+                energy[i] = acc[2] - 0.25 * r * r
+                dmin[i] = math.sqrt(acc[4])
         return bad[0]
 
 else:  # pragma: no cover
@@ -520,8 +536,9 @@ def fused_field(
 
     Returns ``(u, degree, energy, nearest)``: the field (n, 2), each agent's number of
     neighbours within ``s``, its share of the current-edge potential (eq. 4.8; the
-    shares sum to it) and the distance to its nearest agent among its 3 × 3 cells
-    (``inf`` if none: then it is farther than ``s``). ``in_cell_order``: ``x`` is
+    shares sum to it) and the distance to its nearest agent: exact when that is
+    within ``s``; otherwise ``inf`` (``in_cell_order``) or the nearest among its
+    3 × 3 cells, both farther than ``s``. ``in_cell_order``: ``x`` is
     already sorted by ``grid`` (``grid.order`` is the identity), the runner's fast path.
     """
     n = x.shape[0]

@@ -31,6 +31,7 @@ from .._io import atomic_write, read_netcdf, write_netcdf
 from .._validate import check_int, check_positions, check_positive
 from .._version import __version__
 from ..errors import CoincidentAgentsError, ParameterError
+from ..graphs.proximity import proximity_edges
 from .result import Status
 
 __all__ = ["LargeRunResult", "load_large", "simulate_large", "uniform_start"]
@@ -85,6 +86,7 @@ class LargeRunResult:
     message: str
     parameters: dict = field(default_factory=dict)
     version: str = __version__
+    resumed_from: int = 0  #: the step this run resumed from (0: a fresh start)
 
     def to_dataset(self):
         """An :class:`xarray.Dataset`: dimensions ``record``, ``snapshot``, ``agent``, ``coord``."""
@@ -143,11 +145,7 @@ def _components(x: np.ndarray, s: float) -> int:
     from scipy.sparse.csgraph import connected_components
 
     n = x.shape[0]
-    e = kernels.cell_edges(x, s) if kernels._compiled() else None
-    if e is None:
-        from ..graphs.proximity import _kdtree_edges
-
-        e = _kdtree_edges(x, s)
+    e = proximity_edges(x, s)
     a = sp.csr_array((np.ones(e.shape[0], np.int8), (e[:, 0], e[:, 1])), shape=(n, n))
     return int(connected_components(a, directed=False)[0])
 
@@ -358,4 +356,5 @@ def simulate_large(
         status=status,
         message=message,
         parameters=params,
+        resumed_from=k0,
     )
