@@ -9,8 +9,9 @@ its peak resident memory (RSS) is its own; compile / JIT time is measured apart
 
 Implementations:
 
-* ``distswarm-fused``: :func:`distswarm.sim.large.simulate_large`'s step (cell
-  grid, one fused Numba kernel, state kept in cell order);
+* ``distswarm-fused``: :func:`distswarm.sim.large.simulate_large`'s step
+  between records (cell grid, state gathered into cell order, one fused Numba
+  kernel with the Euler update);
 * ``distswarm-edges``: the default path of :func:`distswarm.simulate` (compiled
   cell-list edge list, then the compiled field over it);
 * ``scipy-ckdtree``: the reference path (``cKDTree.query_pairs`` + NumPy
@@ -63,15 +64,11 @@ def make_step(method: str, x):
 
         state = {"x": x.copy(), "ids": np.arange(x.shape[0])}
 
-        def step(_x):
-            xs = state["x"]
-            g = kernels.build_grid(xs, S)
-            xs, state["ids"] = xs[g.order], state["ids"][g.order]
-            g.order = np.arange(xs.shape[0])
-            u, _, _, _ = kernels.fused_field(xs, S, R, g)
-            xs += DT * u
-            state["x"] = xs
-            return xs
+        def step(_x):  # simulate_large's step between records
+            g = kernels.build_grid(state["x"], S)
+            xs, state["ids"] = kernels.gather(state["x"], state["ids"], g.order)
+            state["x"] = kernels.euler_step(xs, S, R, DT, g)
+            return state["x"]
 
         def original_order():
             out = np.empty_like(state["x"])

@@ -102,6 +102,8 @@ def test_cell_ordered_fast_path_equals_the_reference(name):
         u_ref = swarm_control(pot, xs, e)
     u, deg, energy, dmin = kernels.fused_field(xs, s, r, g, in_cell_order=True)
     assert np.abs(u - u_ref).max() <= 1e-12 * max(1.0, float(np.abs(u_ref).max()))
+    step = kernels.euler_step(xs, s, r, 0.05, g)
+    assert np.abs(step - (xs + 0.05 * u_ref)).max() <= 1e-12 * max(1.0, float(np.abs(xs).max()))
     np.testing.assert_array_equal(deg, np.bincount(e.ravel(), minlength=x.shape[0]))
     assert energy.sum() == pytest.approx(edge_energy(pot, xs, e), rel=1e-12)
     d = np.linalg.norm(xs[e[:, 0]] - xs[e[:, 1]], axis=1)

@@ -52,6 +52,7 @@ __all__ = [
     "cell_edges",
     "cell_field",
     "check_density",
+    "euler_step",
     "fused_field",
     "gather",
     "use_backend",
@@ -429,6 +430,67 @@ if nb is not None:
                 dmin[i] = math.sqrt(acc[4])
         return bad[0]
 
+    @njit(cache=True, inline="always")
+    def _flush_u(x, xi, yi, buf, k, r):
+        """Field of the buffered neighbours (within s, i itself included); zero distances."""
+        ux = 0.0
+        uy = 0.0
+        zeros = 0
+        for q in range(k):
+            j = buf[q]
+            dx = xi - x[j, 0]
+            dy = yi - x[j, 1]
+            d = math.sqrt(dx * dx + dy * dy)
+            g = (d - r) / (d if d > 0.0 else 1.0)
+            ux -= g * dx
+            uy -= g * dy
+            zeros += 1 if d == 0.0 else 0
+        return ux, uy, zeros
+
+    @njit(cache=True, parallel=True)
+    def _euler_sorted(x, start, lox, loy, inv, nx, ny, s2, r, dt, out):
+        """``out = x + dt·u(x)`` (eqs. 1.2, 4.6) for ``x`` in cell order, no statistics.
+
+        The loops of :func:`_fused_sorted`, for the steps that record nothing.
+        """
+        n = x.shape[0]
+        bad = np.full(1, -1, np.int64)
+        chunks = (n + _CHUNK - 1) // _CHUNK
+        for ch in prange(chunks):
+            buf = np.empty(_BUF, np.int64)
+            for i in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
+                xi = x[i, 0]
+                yi = x[i, 1]
+                cx = np.int64((xi - lox) * inv)
+                cy = np.int64((yi - loy) * inv)
+                y0 = max(cy - 1, 0)
+                y1 = min(cy + 1, ny - 1)
+                ux = 0.0
+                uy = 0.0
+                zeros = 0
+                k = 0
+                for ax in range(max(cx - 1, 0), min(cx + 2, nx)):
+                    for j in range(start[ax * ny + y0], start[ax * ny + y1 + 1]):
+                        dx = xi - x[j, 0]
+                        dy = yi - x[j, 1]
+                        buf[k] = j
+                        k += 1 if dx * dx + dy * dy <= s2 else 0
+                        if k == _BUF:
+                            a, b, z = _flush_u(x, xi, yi, buf, k, r)
+                            ux += a
+                            uy += b
+                            zeros += z
+                            k = 0
+                a, b, z = _flush_u(x, xi, yi, buf, k, r)
+                ux += a
+                uy += b
+                zeros += z
+                if zeros > 1:  # itself, and another agent at distance 0
+                    bad[0] = i
+                out[i, 0] = xi + dt * ux
+                out[i, 1] = yi + dt * uy
+        return bad[0]
+
 else:  # pragma: no cover
     _bucket_keys = _counting_sort = gather = None
 
@@ -527,6 +589,39 @@ def cell_field(x: np.ndarray, edges: np.ndarray, r: float) -> np.ndarray:
             j,
         )
     return u
+
+
+def euler_step(x: np.ndarray, s: float, r: float, dt: float, grid: CellGrid) -> np.ndarray:
+    """``x + dt·u(x)`` (eqs. 1.2, 4.6) for ``x`` already in the cell order of a dense ``grid``.
+
+    The large-swarm runner's step between records: :func:`fused_field` without
+    the statistics, the Euler update fused in.
+    """
+    if not grid.dense:
+        u = fused_field(x, s, r, grid)[0]
+        return x + dt * u
+    out = np.empty_like(x)
+    bad = _euler_sorted(
+        x,
+        grid.start,
+        grid.lo[0],
+        grid.lo[1],
+        1.0 / grid.cell,
+        grid.nx,
+        grid.ny,
+        s * s,
+        float(r),
+        float(dt),
+        out,
+    )
+    if bad >= 0:
+        raise CoincidentAgentsError(
+            f"agent {bad} is coincident with a neighbour: the direction between them is "
+            "undefined (thesis eq. 4.12)",
+            int(bad),
+            -1,
+        )
+    return out
 
 
 def fused_field(

@@ -314,22 +314,24 @@ def simulate_large(
             x, ids = kernels.gather(x, ids, grid.order)
             grid.order = np.arange(n)
             try:
-                u, deg, energy, dmin = kernels.fused_field(x, s, r, grid, in_cell_order=True)
+                if k % record_every == 0 or k == steps or tol > 0:
+                    u, deg, energy, dmin = kernels.fused_field(x, s, r, grid, in_cell_order=True)
+                    speed_max = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
+                    done = speed_max < tol
+                    if k % record_every == 0 or k == steps or done:
+                        record(k, u, deg, energy, dmin)
+                    if done:
+                        status, message = Status.CONVERGED, f"max speed {speed_max:.3g} < tol"
+                        message += f" at step {k}"
+                        break
+                    if k == steps:
+                        break
+                    x += dt * u
+                else:  # a step that records nothing: the Euler update fused into the kernel
+                    x = kernels.euler_step(x, s, r, dt, grid)
             except CoincidentAgentsError as err:
                 status, message = Status.FAILED, f"step {k}: {err}"
                 break
-            speed_max = None
-            if tol > 0:
-                speed_max = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
-            done = speed_max is not None and speed_max < tol
-            if k % record_every == 0 or k == steps or done:
-                record(k, u, deg, energy, dmin)
-            if done:
-                status, message = Status.CONVERGED, f"max speed {speed_max:.3g} < tol at step {k}"
-                break
-            if k == steps:
-                break
-            x += dt * u
             if not np.isfinite(x).all():
                 status, message = Status.FAILED, f"non-finite state at step {k + 1}"
                 break
