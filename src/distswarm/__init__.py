@@ -32,6 +32,7 @@ from .graphs import (
     weighted_laplacian,
 )
 from .initial import as_positions, lattice, random_connected
+from .kernels import DenseGraphError, use_backend
 from .localization import (
     CollisionModel,
     HMMFilter,
@@ -51,18 +52,21 @@ from .sim import (
     load,
     simulate,
 )
+from .sim.large import LargeRunResult, load_large, simulate_large, uniform_start
 
 __all__ = [
     "Aggregation",
     "Behavior",
     "CoincidentAgentsError",
     "CollisionModel",
+    "DenseGraphError",
     "DisconnectedStartWarning",
     "DistancePotential",
     "DistswarmError",
     "Event",
     "EventKind",
     "HMMFilter",
+    "LargeRunResult",
     "PairPotential",
     "ParameterError",
     "ProximityGraph",
@@ -87,6 +91,7 @@ __all__ = [
     "laplacian",
     "lattice",
     "load",
+    "load_large",
     "normalized_rigidity_matrix",
     "numerical_rank",
     "pebble_game",
@@ -96,7 +101,10 @@ __all__ = [
     "rigidity_rank",
     "run_localization",
     "simulate",
+    "simulate_large",
     "triangle_composition",
+    "uniform_start",
+    "use_backend",
     "viterbi",
     "weighted_laplacian",
 ]

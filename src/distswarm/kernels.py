@@ -224,7 +224,9 @@ if nb is not None:
         return k
 
     @njit(cache=True, parallel=True)
-    def _count_edges(x, order, start, lox, loy, inv, nx, ny, dense, mask, s2):
+    def _edge_pass(x, order, start, lox, loy, inv, nx, ny, dense, mask, s2, off, out, fill):
+        """Count each agent's neighbours j > i (``fill`` False), or write them into ``out``
+        from row ``off[i]`` on, sorted by j (``fill`` True). Returns the counts."""
         n = x.shape[0]
         cnt = np.zeros(n, np.int64)
         chunks = (n + _CHUNK - 1) // _CHUNK
@@ -232,7 +234,7 @@ if nb is not None:
             nbr = np.empty(9, np.int64)  # one scratch array a chunk, not an agent
             for i in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
                 nb_ = _neighbour_buckets(x[i, 0], x[i, 1], lox, loy, inv, nx, ny, dense, mask, nbr)
-                c = 0
+                k = off[i] if fill else 0
                 for q in range(nb_):
                     b = nbr[q]
                     for p in range(start[b], start[b + 1]):
@@ -241,30 +243,13 @@ if nb is not None:
                             dx = x[i, 0] - x[j, 0]
                             dy = x[i, 1] - x[j, 1]
                             if dx * dx + dy * dy <= s2:
-                                c += 1
-                cnt[i] = c
-        return cnt
-
-    @njit(cache=True, parallel=True)
-    def _fill_edges(x, order, start, lox, loy, inv, nx, ny, dense, mask, s2, off, out):
-        n = x.shape[0]
-        chunks = (n + _CHUNK - 1) // _CHUNK
-        for ch in prange(chunks):
-            nbr = np.empty(9, np.int64)  # one scratch array a chunk, not an agent
-            for i in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
-                nb_ = _neighbour_buckets(x[i, 0], x[i, 1], lox, loy, inv, nx, ny, dense, mask, nbr)
-                k = off[i]
-                for q in range(nb_):
-                    b = nbr[q]
-                    for p in range(start[b], start[b + 1]):
-                        j = order[p]
-                        if j > i:
-                            dx = x[i, 0] - x[j, 0]
-                            dy = x[i, 1] - x[j, 1]
-                            if dx * dx + dy * dy <= s2:
-                                out[k, 0] = i
-                                out[k, 1] = j
+                                if fill:
+                                    out[k, 0] = i
+                                    out[k, 1] = j
                                 k += 1
+                if not fill:
+                    cnt[i] = k
+                    continue
                 # insertion sort of i's row by j (a handful of entries)
                 for a in range(off[i] + 1, k):
                     v = out[a, 1]
@@ -273,6 +258,7 @@ if nb is not None:
                         out[b2 + 1, 1] = out[b2, 1]
                         b2 -= 1
                     out[b2 + 1, 1] = v
+        return cnt
 
     @njit(cache=True)
     def _candidate_bound(start, nx, ny, dense):
@@ -367,8 +353,12 @@ if nb is not None:
         return bad[0]
 
     @njit(cache=True, inline="always")
-    def _flush(x, i, buf, k, r, acc):
-        """Field terms of the buffered neighbours j of i (all within s, i itself included)."""
+    def _flush(x, i, buf, k, r, acc, stats):
+        """Field terms of the buffered neighbours j of i (all within s, i itself included).
+
+        ``acc``: u_x, u_y, zero distances and, with ``stats``, energy, closest d²
+        (other than i) and the number of neighbours.
+        """
         xi = x[i, 0]
         yi = x[i, 1]
         for q in range(k):
@@ -380,27 +370,30 @@ if nb is not None:
             g = (d - r) / (d if d > 0.0 else 1.0)
             acc[0] -= g * dx
             acc[1] -= g * dy
-            acc[2] += 0.25 * (d - r) * (d - r)
-            acc[3] += 1.0 if d == 0.0 else 0.0
-            acc[4] = min(acc[4], d2 if j != i else np.inf)
-            acc[5] += 1.0
+            acc[2] += 1.0 if d == 0.0 else 0.0
+            if stats:
+                acc[3] += 0.25 * (d - r) * (d - r)
+                acc[4] = min(acc[4], d2 if j != i else np.inf)
+                acc[5] += 1.0
 
     @njit(cache=True, parallel=True)
-    def _fused_sorted(x, start, lox, loy, inv, nx, ny, s2, r, u, deg, energy, dmin):
+    def _fused_sorted(x, start, lox, loy, inv, nx, ny, s2, r, dt, stats, u, deg, energy, dmin):
         """:func:`_fused` for a dense grid with ``x`` already in cell order (``order`` = identity).
 
         The three cells (ax, cy−1 … cy+1) of a column are consecutive buckets, so
         their agents are one contiguous run of ``x``: three runs per agent. The
         neighbour test is branch-free (it would mispredict a third of the time):
         candidates within ``s`` are appended to a small buffer, and the square
-        root and division are taken only for those.
+        root and division are taken only for those. ``stats``: also degree,
+        energy share and closest neighbour, and ``u`` is the field; otherwise
+        ``u`` receives ``x + dt·u`` (eq. 1.2) and the statistics are not touched.
         """
         n = x.shape[0]
         bad = np.full(1, -1, np.int64)
         chunks = (n + _CHUNK - 1) // _CHUNK
         for ch in prange(chunks):
             buf = np.empty(_BUF, np.int64)
-            acc = np.empty(6)  # u_x, u_y, energy, zero distances, closest d², neighbours
+            acc = np.empty(6)
             for i in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
                 xi = x[i, 0]
                 yi = x[i, 1]
@@ -418,77 +411,20 @@ if nb is not None:
                         buf[k] = j
                         k += 1 if dx * dx + dy * dy <= s2 else 0
                         if k == _BUF:
-                            _flush(x, i, buf, k, r, acc)
+                            _flush(x, i, buf, k, r, acc, stats)
                             k = 0
-                _flush(x, i, buf, k, r, acc)
-                if acc[3] > 1.0:  # itself, and another agent at distance 0
+                _flush(x, i, buf, k, r, acc, stats)
+                if acc[2] > 1.0:  # itself, and another agent at distance 0
                     bad[0] = i
-                u[i, 0] = acc[0]
-                u[i, 1] = acc[1]
-                deg[i] = np.int64(acc[5]) - 1  # not itself (distance 0 <= s)
-                energy[i] = acc[2] - 0.25 * r * r
-                dmin[i] = math.sqrt(acc[4])
-        return bad[0]
-
-    @njit(cache=True, inline="always")
-    def _flush_u(x, xi, yi, buf, k, r):
-        """Field of the buffered neighbours (within s, i itself included); zero distances."""
-        ux = 0.0
-        uy = 0.0
-        zeros = 0
-        for q in range(k):
-            j = buf[q]
-            dx = xi - x[j, 0]
-            dy = yi - x[j, 1]
-            d = math.sqrt(dx * dx + dy * dy)
-            g = (d - r) / (d if d > 0.0 else 1.0)
-            ux -= g * dx
-            uy -= g * dy
-            zeros += 1 if d == 0.0 else 0
-        return ux, uy, zeros
-
-    @njit(cache=True, parallel=True)
-    def _euler_sorted(x, start, lox, loy, inv, nx, ny, s2, r, dt, out):
-        """``out = x + dt·u(x)`` (eqs. 1.2, 4.6) for ``x`` in cell order, no statistics.
-
-        The loops of :func:`_fused_sorted`, for the steps that record nothing.
-        """
-        n = x.shape[0]
-        bad = np.full(1, -1, np.int64)
-        chunks = (n + _CHUNK - 1) // _CHUNK
-        for ch in prange(chunks):
-            buf = np.empty(_BUF, np.int64)
-            for i in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
-                xi = x[i, 0]
-                yi = x[i, 1]
-                cx = np.int64((xi - lox) * inv)
-                cy = np.int64((yi - loy) * inv)
-                y0 = max(cy - 1, 0)
-                y1 = min(cy + 1, ny - 1)
-                ux = 0.0
-                uy = 0.0
-                zeros = 0
-                k = 0
-                for ax in range(max(cx - 1, 0), min(cx + 2, nx)):
-                    for j in range(start[ax * ny + y0], start[ax * ny + y1 + 1]):
-                        dx = xi - x[j, 0]
-                        dy = yi - x[j, 1]
-                        buf[k] = j
-                        k += 1 if dx * dx + dy * dy <= s2 else 0
-                        if k == _BUF:
-                            a, b, z = _flush_u(x, xi, yi, buf, k, r)
-                            ux += a
-                            uy += b
-                            zeros += z
-                            k = 0
-                a, b, z = _flush_u(x, xi, yi, buf, k, r)
-                ux += a
-                uy += b
-                zeros += z
-                if zeros > 1:  # itself, and another agent at distance 0
-                    bad[0] = i
-                out[i, 0] = xi + dt * ux
-                out[i, 1] = yi + dt * uy
+                if stats:
+                    u[i, 0] = acc[0]
+                    u[i, 1] = acc[1]
+                    deg[i] = np.int64(acc[5]) - 1  # not itself (distance 0 <= s)
+                    energy[i] = acc[3] - 0.25 * r * r
+                    dmin[i] = math.sqrt(acc[4])
+                else:
+                    u[i, 0] = xi + dt * acc[0]
+                    u[i, 1] = yi + dt * acc[1]
         return bad[0]
 
 else:  # pragma: no cover
@@ -497,6 +433,10 @@ else:  # pragma: no cover
 
 def _grid_args(g: CellGrid):
     return (g.order, g.start, g.lo[0], g.lo[1], 1.0 / g.cell, g.nx, g.ny, g.dense, g.mask)
+
+
+def _dense_args(g: CellGrid, s: float, r: float):
+    return (g.start, g.lo[0], g.lo[1], 1.0 / g.cell, g.nx, g.ny, s * s, float(r))
 
 
 def _mem(m: float) -> str:
@@ -557,14 +497,14 @@ def cell_edges(x: np.ndarray, s: float, *, max_edges: int = DEFAULT_MAX_EDGES) -
     check_density(x, s, g, max_edges)
     s2 = s * s
     args = _grid_args(g)
-    cnt = _count_edges(x, *args, s2)
+    cnt = _edge_pass(x, *args, s2, np.zeros(1, np.int64), np.zeros((0, 2), np.int64), False)
     m = int(cnt.sum())
     if m > max_edges:
         raise _dense_error(s, n, m, max_edges, "has")
     off = np.zeros(n + 1, np.int64)
     np.cumsum(cnt, out=off[1:])
     out = np.empty((m, 2), np.int64)
-    _fill_edges(x, *args, s2, off, out)
+    _edge_pass(x, *args, s2, off, out, True)
     return out
 
 
@@ -601,19 +541,8 @@ def euler_step(x: np.ndarray, s: float, r: float, dt: float, grid: CellGrid) -> 
         u = fused_field(x, s, r, grid)[0]
         return x + dt * u
     out = np.empty_like(x)
-    bad = _euler_sorted(
-        x,
-        grid.start,
-        grid.lo[0],
-        grid.lo[1],
-        1.0 / grid.cell,
-        grid.nx,
-        grid.ny,
-        s * s,
-        float(r),
-        float(dt),
-        out,
-    )
+    none = np.empty(0, np.int64), np.empty(0), np.empty(0)
+    bad = _fused_sorted(x, *_dense_args(grid, s, r), float(dt), False, out, *none)
     if bad >= 0:
         raise CoincidentAgentsError(
             f"agent {bad} is coincident with a neighbour: the direction between them is "
@@ -648,21 +577,7 @@ def fused_field(
     energy = np.empty(n)
     dmin = np.empty(n)
     if in_cell_order and g.dense:
-        bad = _fused_sorted(
-            x,
-            g.start,
-            g.lo[0],
-            g.lo[1],
-            1.0 / g.cell,
-            g.nx,
-            g.ny,
-            s * s,
-            float(r),
-            u,
-            deg,
-            energy,
-            dmin,
-        )
+        bad = _fused_sorted(x, *_dense_args(g, s, r), 0.0, True, u, deg, energy, dmin)
     else:
         bad = _fused(x, *_grid_args(g), s * s, float(r), u, deg, energy, dmin)
     if bad >= 0:
