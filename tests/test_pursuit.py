@@ -214,19 +214,20 @@ def test_forcing_holds_the_target_heading(method):
     assert m["max_heading_error_hold"] < 1e-3
 
 
+FORCING_KW = dict(
+    target_heading=1.25,
+    desired_heading=0.7,
+    v_e=1.0,
+    gain=2.0,
+    omega_e_max=1.0,
+    R_evader=1.05,
+    R_pz=1.0,
+)
+
+
 def test_ltv_qp_solvers_agree():
     """qpOASES (active set) and OSQP (ADMM) on the same linearised QP: the same optimum."""
-    kw = dict(
-        target_heading=1.25,
-        desired_heading=0.7,
-        v_e=1.0,
-        gain=2.0,
-        omega_e_max=1.0,
-        R_evader=1.05,
-        R_pz=1.0,
-        method="ltv",
-        horizon=10,
-    )
+    kw = dict(FORCING_KW, method="ltv", horizon=10)
     x0 = np.concatenate(
         [[0, 0, 0.7], to_global([0, 0, 0.7], guard_pose(3.0, 2.6, 1.0, 0.8, 1.05)), [0.8]]
     )
@@ -260,18 +261,7 @@ def test_approach_reaches_the_guard_and_switches():
 
 
 def test_a_failed_solve_is_an_event_not_a_zero_input():
-    forcing = ForcingMPC(
-        target_heading=1.25,
-        desired_heading=0.7,
-        v_e=1.0,
-        gain=2.0,
-        omega_e_max=1.0,
-        R_evader=1.05,
-        R_pz=1.0,
-        method="nlp",
-        max_iter=1,
-        v_bounds=(0.1, 1.0),
-    )
+    forcing = ForcingMPC(**FORCING_KW, method="nlp", max_iter=1, v_bounds=(0.1, 1.0))
     x0 = np.concatenate(
         [[0, 0, 0.7], to_global([0, 0, 0.7], guard_pose(3.0, 2.6, 1.0, 0.8, 1.05)), [0.8]]
     )

@@ -435,6 +435,15 @@ def _grid_args(g: CellGrid):
     return (g.order, g.start, g.lo[0], g.lo[1], 1.0 / g.cell, g.nx, g.ny, g.dense, g.mask)
 
 
+def _coincident(i) -> CoincidentAgentsError:
+    return CoincidentAgentsError(
+        f"agent {i} is coincident with a neighbour: the direction between them is "
+        "undefined (thesis eq. 4.12)",
+        int(i),
+        -1,
+    )
+
+
 def _dense_args(g: CellGrid, s: float, r: float):
     return (g.start, g.lo[0], g.lo[1], 1.0 / g.cell, g.nx, g.ny, s * s, float(r))
 
@@ -544,12 +553,7 @@ def euler_step(x: np.ndarray, s: float, r: float, dt: float, grid: CellGrid) -> 
     none = np.empty(0, np.int64), np.empty(0), np.empty(0)
     bad = _fused_sorted(x, *_dense_args(grid, s, r), float(dt), False, out, *none)
     if bad >= 0:
-        raise CoincidentAgentsError(
-            f"agent {bad} is coincident with a neighbour: the direction between them is "
-            "undefined (thesis eq. 4.12)",
-            int(bad),
-            -1,
-        )
+        raise _coincident(bad)
     return out
 
 
@@ -581,10 +585,5 @@ def fused_field(
     else:
         bad = _fused(x, *_grid_args(g), s * s, float(r), u, deg, energy, dmin)
     if bad >= 0:
-        raise CoincidentAgentsError(
-            f"agent {bad} is coincident with a neighbour: the direction between them is "
-            "undefined (thesis eq. 4.12)",
-            int(bad),
-            -1,
-        )
+        raise _coincident(bad)
     return u, deg, energy, dmin
