@@ -301,3 +301,13 @@ def test_cli_run_large(tmp_path, capsys):
     assert again["last"] == out["last"] and again["resumed_from_step"] == 30
     assert main(["run", "large", "--n", "1", "--steps", "5", "--no-progress"]) == 2
     assert "at least 2 agents" in capsys.readouterr().err
+
+
+def test_parallel_bounds_equal_numpy():
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        n = int(rng.integers(1, 200_000))
+        x = rng.normal(rng.normal(0, 100), rng.uniform(0.1, 1e3), (n, 2))
+        lo, hi = kernels._bounds(x)
+        np.testing.assert_array_equal(lo, x.min(axis=0))
+        np.testing.assert_array_equal(hi, x.max(axis=0))
