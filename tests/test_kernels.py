@@ -311,3 +311,13 @@ def test_parallel_bounds_equal_numpy():
         lo, hi = kernels._bounds(x)
         np.testing.assert_array_equal(lo, x.min(axis=0))
         np.testing.assert_array_equal(hi, x.max(axis=0))
+
+
+def test_simulate_large_stops_at_tol_with_a_full_last_record():
+    b = Aggregation(r=1.0, s=1.2)
+    x0 = uniform_start(500, s=1.2, rng=6)
+    res = simulate_large(b, x0, dt=0.05, steps=10_000, record_every=50, tol=0.05)
+    assert res.status.value == "converged" and res.steps[-1] < 10_000
+    assert res.metrics["max_speed"][-1] < 0.05 <= res.metrics["max_speed"][-2]
+    assert res.components[-1] >= 1 and res.position_steps[-1] == res.steps[-1]
+    np.testing.assert_array_equal(res.positions[-1], res.final_positions)

@@ -269,7 +269,7 @@ def simulate_large(
 
     n_records = len(rec["step"])
 
-    def record(k, u, deg, energy, dmin):
+    def record(k, u, deg, energy, dmin, last):
         nonlocal n_records
         if rec["step"] and rec["step"][-1] == k:  # resumed from the final checkpoint
             return
@@ -285,7 +285,6 @@ def simulate_large(
         c = x.mean(axis=0)
         rec["cx"].append(float(c[0]))
         rec["cy"].append(float(c[1]))
-        last = k == steps
         want_c = last or (components_every and n_records % components_every == 0)
         rec["components"].append(_components(x, s) if want_c or k == 0 else -1)
         if k == 0 or last or (positions_every and n_records % positions_every == 0):
@@ -319,7 +318,7 @@ def simulate_large(
                     speed_max = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
                     done = speed_max < tol
                     if k % record_every == 0 or k == steps or done:
-                        record(k, u, deg, energy, dmin)
+                        record(k, u, deg, energy, dmin, k == steps or done)
                     if done:
                         status, message = Status.CONVERGED, f"max speed {speed_max:.3g} < tol"
                         message += f" at step {k}"
