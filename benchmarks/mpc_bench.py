@@ -39,7 +39,7 @@ def main() -> None:
     )
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for method, qp, label in (
-        ("nlp", "qpoases", "nonlinear (IPOPT)"),
+        ("nlp", "osqp", "nonlinear (IPOPT)"),
         ("ltv", "qpoases", "LTV (qpOASES)"),
         ("ltv", "osqp", "LTV (OSQP)"),
     ):

@@ -67,6 +67,8 @@ def make_step(method: str, x):
         def step(_x):  # simulate_large's step between records
             g = kernels.build_grid(state["x"], S)
             xs, state["ids"] = kernels.gather(state["x"], state["ids"], g.order)
+            if not g.dense:  # the general kernel reads the order; now the identity
+                g.order = np.arange(xs.shape[0])
             state["x"] = kernels.euler_step(xs, S, R, DT, g)
             return state["x"]
 

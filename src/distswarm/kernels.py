@@ -66,6 +66,8 @@ MAX_CELL_SPAN = 1e8
 #: default refusal threshold of :func:`cell_edges`: 2^28 edges, 4 GiB of int64 pairs
 DEFAULT_MAX_EDGES = 1 << 28
 _CHUNK = 256  # agents a parallel work item (each allocates its scratch once)
+#: the Euler step's kernel may reassociate sums and use a reciprocal (no approximate functions)
+_FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
 _BUF = 64  # neighbours buffered before their field terms are summed
 
 _backend = os.environ.get("DISTSWARM_BACKEND", "numba" if nb is not None else "reference")
@@ -137,7 +139,7 @@ def build_grid(x: np.ndarray, s: float) -> CellGrid | None:
         buckets = 1 << max(6, math.ceil(math.log2(2 * n)))
         dense, mask = False, buckets - 1
     keys = _bucket_keys(x, lo[0], lo[1], 1.0 / cell, ny, dense, mask)
-    order, start = _counting_sort(keys, buckets)
+    order, start = _counting_sort(keys, buckets, max(1, min(nb.get_num_threads(), n // 4096)))
     return CellGrid(lo, cell, nx, ny, dense, mask, order, start)
 
 
@@ -182,20 +184,36 @@ if nb is not None:
             keys[i] = cx * ny + cy if dense else _hash(cx, cy, mask)
         return keys
 
-    @njit(cache=True)
-    def _counting_sort(keys, buckets):
-        """Stable: within a bucket, agents keep increasing index."""
-        start = np.zeros(buckets + 1, np.int64)
-        for k in keys:
-            start[k + 1] += 1
+    @njit(cache=True, parallel=True)
+    def _counting_sort(keys, buckets, chunks):
+        """Stable: within a bucket, agents keep increasing index.
+
+        Parallel: each of a few contiguous chunks of agents counts its own
+        histogram, one serial pass over the buckets turns the histograms into
+        write offsets (chunk 0's agents first in every bucket), and the chunks
+        scatter in parallel. The result is that of the serial counting sort.
+        """
+        n = keys.shape[0]
+        size = (n + chunks - 1) // chunks
+        hist = np.zeros((chunks, buckets), np.int64)
+        for c in prange(chunks):
+            for i in range(c * size, min(n, (c + 1) * size)):
+                hist[c, keys[i]] += 1
+        start = np.empty(buckets + 1, np.int64)
+        running = 0
         for b in range(buckets):
-            start[b + 1] += start[b]
-        fill = start[:-1].copy()
-        order = np.empty(keys.shape[0], np.int64)
-        for i in range(keys.shape[0]):
-            k = keys[i]
-            order[fill[k]] = i
-            fill[k] += 1
+            start[b] = running
+            for c in range(chunks):
+                h = hist[c, b]
+                hist[c, b] = running
+                running += h
+        start[buckets] = running
+        order = np.empty(n, np.int64)
+        for c in prange(chunks):
+            for i in range(c * size, min(n, (c + 1) * size)):
+                k = keys[i]
+                order[hist[c, k]] = i
+                hist[c, k] += 1
         return order, start
 
     @njit(cache=True, inline="always")
@@ -427,6 +445,41 @@ if nb is not None:
                     u[i, 1] = yi + dt * acc[1]
         return bad[0]
 
+    @njit(cache=True, parallel=True, fastmath=_FASTMATH)
+    def _euler_sorted(x, start, lox, loy, inv, nx, ny, s2, r, dt, out):
+        """``out = x + dt·u(x)`` (eqs. 1.2, 4.6) for ``x`` in cell order: the runner's step
+        between records.
+
+        Unlike :func:`_fused_sorted` every candidate of the three runs is computed
+        and masked (no branch, no buffer), which lets LLVM vectorise the runs; the
+        flags allow reassociating the sums and a reciprocal, nothing that changes
+        more than the last bits (the tests hold it to the reference at 1e-12).
+        Coincident agents are not checked here (a count in the loop would stop
+        the vectorisation): a pair at distance 0 adds no term.
+        """
+        n = x.shape[0]
+        for i in prange(n):
+            xi = x[i, 0]
+            yi = x[i, 1]
+            cx = np.int64((xi - lox) * inv)
+            cy = np.int64((yi - loy) * inv)
+            y0 = max(cy - 1, 0)
+            y1 = min(cy + 1, ny - 1)
+            ux = 0.0
+            uy = 0.0
+            for ax in range(max(cx - 1, 0), min(cx + 2, nx)):
+                for j in range(start[ax * ny + y0], start[ax * ny + y1 + 1]):
+                    dx = xi - x[j, 0]
+                    dy = yi - x[j, 1]
+                    d2 = dx * dx + dy * dy
+                    d = math.sqrt(d2)
+                    g = (d - r) / max(d, 1e-300)  # itself: d = 0, dx = dy = 0, no term
+                    g = g if d2 <= s2 else 0.0
+                    ux -= g * dx
+                    uy -= g * dy
+            out[i, 0] = xi + dt * ux
+            out[i, 1] = yi + dt * uy
+
 else:  # pragma: no cover
     _bucket_keys = _counting_sort = gather = None
 
@@ -541,19 +594,19 @@ def cell_field(x: np.ndarray, edges: np.ndarray, r: float) -> np.ndarray:
 
 
 def euler_step(x: np.ndarray, s: float, r: float, dt: float, grid: CellGrid) -> np.ndarray:
-    """``x + dt·u(x)`` (eqs. 1.2, 4.6) for ``x`` already in the cell order of a dense ``grid``.
+    """``x + dt·u(x)`` (eqs. 1.2, 4.6) for ``x`` already in the cell order of ``grid``.
 
     The large-swarm runner's step between records: :func:`fused_field` without
-    the statistics, the Euler update fused in.
+    the statistics, the Euler update fused in, vectorised. It does not check for
+    coincident agents (a pair at distance 0 adds no term): :func:`fused_field`,
+    which the runner calls at every record, does. Equal to ``x + dt·u`` of the
+    reference to rounding (reassociated sums).
     """
     if not grid.dense:
         u = fused_field(x, s, r, grid)[0]
         return x + dt * u
     out = np.empty_like(x)
-    none = np.empty(0, np.int64), np.empty(0), np.empty(0)
-    bad = _fused_sorted(x, *_dense_args(grid, s, r), float(dt), False, out, *none)
-    if bad >= 0:
-        raise _coincident(bad)
+    _euler_sorted(x, *_dense_args(grid, s, r), float(dt), out)
     return out
 
 

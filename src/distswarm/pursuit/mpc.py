@@ -9,8 +9,8 @@
   ``method="ltv"``: the thesis' version, the prediction model linearised once
   per solve at the current state and last input (3.27-3.28, the Jacobians by
   automatic differentiation, as the reading notes allow), a QP solved by
-  qpOASES (an active-set solver made for MPC, warm-started by CasADi between
-  solves) or, with ``qp_solver="osqp"``, by OSQP.
+  OSQP or, with ``qp_solver="qpoases"``, by qpOASES (active set; the better
+  choice for short horizons, see :class:`ForcingMPC`).
 
 Both are warm-started from the previous solution shifted by one period. Each
 solve returns an :class:`MPCStep` with the input to apply, the solver status,
@@ -224,10 +224,13 @@ class ForcingMPC(_Base):
     v_bounds, omega_max : the pursuer's input bounds.
     R, Q : cost weights (3.29).
     method : "nlp" or "ltv".
-    qp_solver : "qpoases" (default) or "osqp"
-        The QP solver of the LTV method. OSQP (ADMM) needs thousands of iterations
-        on these small, slack-penalised QPs and often stops at its limit; qpOASES
-        solves them exactly in a few active-set steps (benchmarks/README.md).
+    qp_solver : "osqp" (default) or "qpoases"
+        The QP solver of the LTV method. From random starts of the guard set at
+        N = 10, OSQP (ADMM) often stops at its iteration limit on these small,
+        slack-penalised QPs where qpOASES (active set) solves every one, 5-10×
+        faster; qpOASES's dense solves grow fast with N, though: at N = 20 its
+        mean is above OSQP's and its cold start takes about a second, at N = 40
+        it is not real-time (benchmarks/README.md).
     inside_margin : float
         How far inside the cone (radians) φ0 is held, so the evader stays in ν = 1.
     """
@@ -251,7 +254,7 @@ class ForcingMPC(_Base):
         R=(0.0, 0.0, 10.0),
         Q=(1.0, 1.0),
         method: str = "nlp",
-        qp_solver: str = "qpoases",
+        qp_solver: str = "osqp",
         separation: float = 0.05,
         inside_margin: float = 0.05,
         slack_weight: float = 1e3,

@@ -311,7 +311,8 @@ def simulate_large(
                 kernels.check_density(x, s, grid, max_pairs)
             # keep the state in cell order: neighbours are near in memory
             x, ids = kernels.gather(x, ids, grid.order)
-            grid.order = np.arange(n)
+            if not grid.dense:  # the general kernel reads the order; now the identity
+                grid.order = np.arange(n)
             try:
                 if k % record_every == 0 or k == steps or tol > 0:
                     u, deg, energy, dmin = kernels.fused_field(x, s, r, grid, in_cell_order=True)
