@@ -62,15 +62,19 @@ def make_step(method: str, x):
     if method == "distswarm-fused":
         from distswarm import kernels
 
-        state = {"x": x.copy(), "ids": np.arange(x.shape[0])}
+        n = x.shape[0]
+        state = {"x": x.copy(), "ids": np.arange(n), "work": {}}
+        spare = [np.empty_like(x), np.empty(n, np.int64), np.empty_like(x)]
 
-        def step(_x):  # simulate_large's step between records
-            g = kernels.build_grid(state["x"], S)
-            xs, state["ids"] = kernels.gather(state["x"], state["ids"], g.order)
+        def step(_x):  # simulate_large's step between records, with its reused buffers
+            g = kernels.build_grid(state["x"], S, state["work"])
+            xs, ids = kernels.gather(state["x"], state["ids"], g.order, out=(spare[0], spare[1]))
             if not g.dense:  # the general kernel reads the order; now the identity
-                g.order = np.arange(xs.shape[0])
-            state["x"] = kernels.euler_step(xs, S, R, DT, g)
-            return state["x"]
+                g.order = np.arange(n)
+            new = kernels.euler_step(xs, S, R, DT, g, out=spare[2])
+            spare[:] = [state["x"], state["ids"], xs]
+            state["x"], state["ids"] = new, ids
+            return new
 
         def original_order():
             out = np.empty_like(state["x"])

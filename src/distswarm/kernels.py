@@ -120,11 +120,24 @@ class CellGrid:
         return int(self.start.shape[0] - 1)
 
 
-def build_grid(x: np.ndarray, s: float) -> CellGrid | None:
+def _buffer(work: dict | None, name: str, size: int, dtype) -> np.ndarray:
+    """A scratch array of ``size`` from ``work`` (kept there for the next call), or a new one."""
+    if work is None:
+        return np.empty(size, dtype)
+    buf = work.get(name)
+    if buf is None or buf.shape[0] < size:
+        buf = work[name] = np.empty(max(size, 1), dtype)
+    return buf[:size]
+
+
+def build_grid(x: np.ndarray, s: float, work: dict | None = None) -> CellGrid | None:
     """The cell grid of trusted positions ``x`` (n, 2) for radius ``s``.
 
     Returns ``None`` when the box spans more than :data:`MAX_CELL_SPAN` cells on an
-    axis (the caller then uses the k-d tree).
+    axis (the caller then uses the k-d tree). ``work``: a dict of scratch arrays
+    reused from call to call (a loop that builds a grid every step; fresh
+    arrays of 10⁶ agents cost page faults each time); the grid's arrays are then
+    views into it, valid until the next call with the same ``work``.
     """
     n = x.shape[0]
     lo, hi = _bounds(x)
@@ -138,8 +151,13 @@ def build_grid(x: np.ndarray, s: float) -> CellGrid | None:
     else:
         buckets = 1 << max(6, math.ceil(math.log2(2 * n)))
         dense, mask = False, buckets - 1
-    keys = _bucket_keys(x, lo[0], lo[1], 1.0 / cell, ny, dense, mask)
-    order, start = _counting_sort(keys, buckets, max(1, min(nb.get_num_threads(), n // 4096)))
+    keys = _buffer(work, "keys", n, np.int64)
+    _bucket_keys(x, lo[0], lo[1], 1.0 / cell, ny, dense, mask, keys)
+    chunks = max(1, min(nb.get_num_threads(), n // 4096))
+    hist = _buffer(work, "hist", chunks * buckets, np.int64).reshape(chunks, buckets)
+    start = _buffer(work, "start", buckets + 1, np.int64)
+    order = _buffer(work, "order", n, np.int64)
+    _counting_sort(keys, hist, start, order)
     return CellGrid(lo, cell, nx, ny, dense, mask, order, start)
 
 
@@ -158,34 +176,27 @@ if nb is not None:
         return np.array([lox, loy]), np.array([hix, hiy])
 
     @njit(cache=True, parallel=True)
-    def gather(x, ids, order):
-        """``x[order], ids[order]`` in parallel (the runner's reordering into cells)."""
+    def _gather(x, ids, order, xo, io):
         n = order.shape[0]
-        xo = np.empty_like(x)
-        io = np.empty_like(ids)
         for p in prange(n):
             q = order[p]
             xo[p, 0] = x[q, 0]
             xo[p, 1] = x[q, 1]
             io[p] = ids[q]
-        return xo, io
 
     @njit(cache=True, inline="always")
     def _hash(cx, cy, mask):
         return ((cx * np.int64(73856093)) ^ (cy * np.int64(19349663))) & mask
 
     @njit(cache=True, parallel=True)
-    def _bucket_keys(x, lox, loy, inv, ny, dense, mask):
-        n = x.shape[0]
-        keys = np.empty(n, np.int64)
-        for i in prange(n):
+    def _bucket_keys(x, lox, loy, inv, ny, dense, mask, keys):
+        for i in prange(x.shape[0]):
             cx = np.int64((x[i, 0] - lox) * inv)
             cy = np.int64((x[i, 1] - loy) * inv)
             keys[i] = cx * ny + cy if dense else _hash(cx, cy, mask)
-        return keys
 
     @njit(cache=True, parallel=True)
-    def _counting_sort(keys, buckets, chunks):
+    def _counting_sort(keys, hist, start, order):
         """Stable: within a bucket, agents keep increasing index.
 
         Parallel: each of a few contiguous chunks of agents counts its own
@@ -194,12 +205,12 @@ if nb is not None:
         scatter in parallel. The result is that of the serial counting sort.
         """
         n = keys.shape[0]
+        chunks, buckets = hist.shape
         size = (n + chunks - 1) // chunks
-        hist = np.zeros((chunks, buckets), np.int64)
         for c in prange(chunks):
+            hist[c, :] = 0
             for i in range(c * size, min(n, (c + 1) * size)):
                 hist[c, keys[i]] += 1
-        start = np.empty(buckets + 1, np.int64)
         running = 0
         for b in range(buckets):
             start[b] = running
@@ -208,13 +219,11 @@ if nb is not None:
                 hist[c, b] = running
                 running += h
         start[buckets] = running
-        order = np.empty(n, np.int64)
         for c in prange(chunks):
             for i in range(c * size, min(n, (c + 1) * size)):
                 k = keys[i]
                 order[hist[c, k]] = i
                 hist[c, k] += 1
-        return order, start
 
     @njit(cache=True, inline="always")
     def _neighbour_buckets(px, py, lox, loy, inv, nx, ny, dense, mask, out):
@@ -481,7 +490,14 @@ if nb is not None:
             out[i, 1] = yi + dt * uy
 
 else:  # pragma: no cover
-    _bucket_keys = _counting_sort = gather = None
+    _bucket_keys = _counting_sort = _gather = None
+
+
+def gather(x: np.ndarray, ids: np.ndarray, order: np.ndarray, out=None):
+    """``x[order], ids[order]`` in parallel (the reordering into cells); ``out``: two arrays."""
+    xo, io = (np.empty_like(x), np.empty_like(ids)) if out is None else out
+    _gather(x, ids, order, xo, io)
+    return xo, io
 
 
 def _grid_args(g: CellGrid):
@@ -593,19 +609,20 @@ def cell_field(x: np.ndarray, edges: np.ndarray, r: float) -> np.ndarray:
     return u
 
 
-def euler_step(x: np.ndarray, s: float, r: float, dt: float, grid: CellGrid) -> np.ndarray:
+def euler_step(x: np.ndarray, s: float, r: float, dt: float, grid: CellGrid, out=None):
     """``x + dt·u(x)`` (eqs. 1.2, 4.6) for ``x`` already in the cell order of ``grid``.
 
     The large-swarm runner's step between records: :func:`fused_field` without
     the statistics, the Euler update fused in, vectorised. It does not check for
     coincident agents (a pair at distance 0 adds no term): :func:`fused_field`,
     which the runner calls at every record, does. Equal to ``x + dt·u`` of the
-    reference to rounding (reassociated sums).
+    reference to rounding (reassociated sums). ``out``: where to write (not ``x``).
     """
+    out = np.empty_like(x) if out is None else out
     if not grid.dense:
         u = fused_field(x, s, r, grid)[0]
-        return x + dt * u
-    out = np.empty_like(x)
+        np.add(x, dt * u, out=out)
+        return out
     _euler_sorted(x, *_dense_args(grid, s, r), float(dt), out)
     return out
 

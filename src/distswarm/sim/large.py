@@ -299,9 +299,12 @@ def simulate_large(
         bar = tqdm(total=steps, initial=k0, desc=f"n={n}", unit="step", dynamic_ncols=True)
     status, message = Status.FINAL_TIME, f"ran {steps} steps"
     k = k0
+    # buffers reused every step (fresh arrays of 10⁶ agents cost page faults each time)
+    work: dict = {}
+    spare_x, spare_ids = np.empty_like(x), np.empty_like(ids)
     try:
         while True:
-            grid = kernels.build_grid(x, s)
+            grid = kernels.build_grid(x, s, work)
             if grid is None:
                 raise ParameterError(
                     f"at step {k} the agents span more than {kernels.MAX_CELL_SPAN:g} cells "
@@ -310,7 +313,8 @@ def simulate_large(
             if k == k0:
                 kernels.check_density(x, s, grid, max_pairs)
             # keep the state in cell order: neighbours are near in memory
-            x, ids = kernels.gather(x, ids, grid.order)
+            xs, ids_s = kernels.gather(x, ids, grid.order, out=(spare_x, spare_ids))
+            (x, spare_x), (ids, spare_ids) = (xs, x), (ids_s, ids)
             if not grid.dense:  # the general kernel reads the order; now the identity
                 grid.order = np.arange(n)
             try:
@@ -326,9 +330,10 @@ def simulate_large(
                         break
                     if k == steps:
                         break
-                    x += dt * u
+                    np.add(x, dt * u, out=spare_x)
                 else:  # a step that records nothing: the Euler update fused into the kernel
-                    x = kernels.euler_step(x, s, r, dt, grid)
+                    kernels.euler_step(x, s, r, dt, grid, out=spare_x)
+                x, spare_x = spare_x, x
             except CoincidentAgentsError as err:
                 status, message = Status.FAILED, f"step {k}: {err}"
                 break
