@@ -160,6 +160,19 @@ def make_jaxmd_step(x):
     return step
 
 
+def peak_rss_mib() -> float:
+    """This process's peak resident memory (VmHWM: since its exec, unlike ``ru_maxrss``,
+    which on Linux keeps the forking parent's peak)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 def worker(method: str, n: int, min_seconds: float, max_steps: int) -> dict:
     """Time one implementation at one n (run in a fresh process)."""
     x = start(n)
@@ -183,7 +196,7 @@ def worker(method: str, n: int, min_seconds: float, max_steps: int) -> dict:
         "seconds_per_step": el / steps,
         "agent_steps_per_second": n * steps / el,
         "first_step_seconds": first,
-        "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "peak_rss_mib": peak_rss_mib(),
         "finite": ok,
     }
 
