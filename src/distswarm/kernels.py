@@ -380,11 +380,18 @@ if nb is not None:
         return bad[0]
 
     @njit(cache=True, inline="always")
-    def _flush(x, i, buf, k, r, acc, stats):
+    def _stencil(xi, yi, lox, loy, inv, nx, ny):
+        """The columns ``[a0, a1)`` and rows ``[y0, y1]`` of the 3 × 3 cells around a point."""
+        cx = np.int64((xi - lox) * inv)
+        cy = np.int64((yi - loy) * inv)
+        return max(cx - 1, 0), min(cx + 2, nx), max(cy - 1, 0), min(cy + 1, ny - 1)
+
+    @njit(cache=True, inline="always")
+    def _flush(x, i, buf, k, r, acc):
         """Field terms of the buffered neighbours j of i (all within s, i itself included).
 
-        ``acc``: u_x, u_y, zero distances and, with ``stats``, energy, closest d²
-        (other than i) and the number of neighbours.
+        ``acc``: u_x, u_y, zero distances, energy, closest d² (other than i) and
+        the number of neighbours.
         """
         xi = x[i, 0]
         yi = x[i, 1]
@@ -398,22 +405,19 @@ if nb is not None:
             acc[0] -= g * dx
             acc[1] -= g * dy
             acc[2] += 1.0 if d == 0.0 else 0.0
-            if stats:
-                acc[3] += 0.25 * (d - r) * (d - r)
-                acc[4] = min(acc[4], d2 if j != i else np.inf)
-                acc[5] += 1.0
+            acc[3] += 0.25 * (d - r) * (d - r)
+            acc[4] = min(acc[4], d2 if j != i else np.inf)
+            acc[5] += 1.0
 
     @njit(cache=True, parallel=True)
-    def _fused_sorted(x, start, lox, loy, inv, nx, ny, s2, r, dt, stats, u, deg, energy, dmin):
+    def _fused_sorted(x, start, lox, loy, inv, nx, ny, s2, r, u, deg, energy, dmin):
         """:func:`_fused` for a dense grid with ``x`` already in cell order (``order`` = identity).
 
         The three cells (ax, cy−1 … cy+1) of a column are consecutive buckets, so
         their agents are one contiguous run of ``x``: three runs per agent. The
         neighbour test is branch-free (it would mispredict a third of the time):
         candidates within ``s`` are appended to a small buffer, and the square
-        root and division are taken only for those. ``stats``: also degree,
-        energy share and closest neighbour, and ``u`` is the field; otherwise
-        ``u`` receives ``x + dt·u`` (eq. 1.2) and the statistics are not touched.
+        root and division are taken only for those.
         """
         n = x.shape[0]
         bad = np.full(1, -1, np.int64)
@@ -424,34 +428,27 @@ if nb is not None:
             for i in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
                 xi = x[i, 0]
                 yi = x[i, 1]
-                cx = np.int64((xi - lox) * inv)
-                cy = np.int64((yi - loy) * inv)
-                y0 = max(cy - 1, 0)
-                y1 = min(cy + 1, ny - 1)
+                a0, a1, y0, y1 = _stencil(xi, yi, lox, loy, inv, nx, ny)
                 acc[:] = 0.0
                 acc[4] = np.inf
                 k = 0
-                for ax in range(max(cx - 1, 0), min(cx + 2, nx)):
+                for ax in range(a0, a1):
                     for j in range(start[ax * ny + y0], start[ax * ny + y1 + 1]):
                         dx = xi - x[j, 0]
                         dy = yi - x[j, 1]
                         buf[k] = j
                         k += 1 if dx * dx + dy * dy <= s2 else 0
                         if k == _BUF:
-                            _flush(x, i, buf, k, r, acc, stats)
+                            _flush(x, i, buf, k, r, acc)
                             k = 0
-                _flush(x, i, buf, k, r, acc, stats)
+                _flush(x, i, buf, k, r, acc)
                 if acc[2] > 1.0:  # itself, and another agent at distance 0
                     bad[0] = i
-                if stats:
-                    u[i, 0] = acc[0]
-                    u[i, 1] = acc[1]
-                    deg[i] = np.int64(acc[5]) - 1  # not itself (distance 0 <= s)
-                    energy[i] = acc[3] - 0.25 * r * r
-                    dmin[i] = math.sqrt(acc[4])
-                else:
-                    u[i, 0] = xi + dt * acc[0]
-                    u[i, 1] = yi + dt * acc[1]
+                u[i, 0] = acc[0]
+                u[i, 1] = acc[1]
+                deg[i] = np.int64(acc[5]) - 1  # not itself (distance 0 <= s)
+                energy[i] = acc[3] - 0.25 * r * r
+                dmin[i] = math.sqrt(acc[4])
         return bad[0]
 
     @njit(cache=True, parallel=True, fastmath=_FASTMATH)
@@ -470,13 +467,10 @@ if nb is not None:
         for i in prange(n):
             xi = x[i, 0]
             yi = x[i, 1]
-            cx = np.int64((xi - lox) * inv)
-            cy = np.int64((yi - loy) * inv)
-            y0 = max(cy - 1, 0)
-            y1 = min(cy + 1, ny - 1)
+            a0, a1, y0, y1 = _stencil(xi, yi, lox, loy, inv, nx, ny)
             ux = 0.0
             uy = 0.0
-            for ax in range(max(cx - 1, 0), min(cx + 2, nx)):
+            for ax in range(a0, a1):
                 for j in range(start[ax * ny + y0], start[ax * ny + y1 + 1]):
                     dx = xi - x[j, 0]
                     dy = yi - x[j, 1]
@@ -651,7 +645,7 @@ def fused_field(
     energy = np.empty(n)
     dmin = np.empty(n)
     if in_cell_order and g.dense:
-        bad = _fused_sorted(x, *_dense_args(g, s, r), 0.0, True, u, deg, energy, dmin)
+        bad = _fused_sorted(x, *_dense_args(g, s, r), u, deg, energy, dmin)
     else:
         bad = _fused(x, *_grid_args(g), s * s, float(r), u, deg, energy, dmin)
     if bad >= 0:
