@@ -18,7 +18,9 @@ block of cells only.
 * :func:`cell_field` is the aggregation field ``u_i = −Σ_j (d_ij − r)/d_ij (x_i −
   x_j)`` (eq. 4.6) over given edges; :func:`fused_field` computes it straight from
   the grid (no edge list), with per-agent degree, energy and closest neighbour,
-  for the large-swarm runner (:func:`distswarm.sim.large.simulate_large`).
+  and :func:`euler_step` is the Euler step ``x + dt·u`` (eq. 1.2) in one
+  vectorised pass (AVX2 here), both for the large-swarm runner
+  (:func:`distswarm.sim.large.simulate_large`).
 
 The NumPy/SciPy implementations in :mod:`distswarm.graphs.proximity` and
 :mod:`distswarm.potentials` are the reference: the tests hold these kernels equal

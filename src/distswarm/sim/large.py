@@ -2,9 +2,11 @@
 
 :func:`simulate_large` is the discrete-time runner (the Euler step of eq. 1.2,
 ``x(k+1) = x(k) + dt·u(x(k))`` with ``u`` of eq. 4.6) stripped of everything that
-grows with n in Python: each step is one grid build and one fused kernel call
-(:func:`distswarm.kernels.fused_field`), the positions kept in cell order for
-memory locality. It records summary metrics every ``record_every`` steps
+grows with n in Python: each step is one grid build into reused buffers, a
+gather into cell order (memory locality) and one kernel call: the vectorised
+Euler step (:func:`distswarm.kernels.euler_step`) between records, the field
+with per-agent statistics (:func:`distswarm.kernels.fused_field`, which also
+catches coincident agents) on record steps. It records summary metrics every ``record_every`` steps
 (edge count, potential, speeds, degrees, closest pair, centroid), the number of
 connected components every ``components_every`` records (an edge list and a
 graph search, O(n + m)) and the positions only every ``positions_every``
