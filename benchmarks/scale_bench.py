@@ -10,8 +10,8 @@ its peak resident memory (RSS) is its own; compile / JIT time is measured apart
 Implementations:
 
 * ``distswarm-fused``: :func:`distswarm.sim.large.simulate_large`'s step
-  between records (cell grid, state gathered into cell order, one fused Numba
-  kernel with the Euler update);
+  between records (:meth:`distswarm.kernels.CellSwarm.step`: the state re-sorted
+  into cells, one vectorised Numba kernel with the Euler update);
 * ``distswarm-edges``: the default path of :func:`distswarm.simulate` (compiled
   cell-list edge list, then the compiled field over it);
 * ``scipy-ckdtree``: the reference path (``cKDTree.query_pairs`` + NumPy
@@ -62,26 +62,13 @@ def make_step(method: str, x):
     if method == "distswarm-fused":
         from distswarm import kernels
 
-        n = x.shape[0]
-        state = {"x": x.copy(), "ids": np.arange(n), "work": {}}
-        spare = [np.empty_like(x), np.empty(n, np.int64), np.empty_like(x)]
+        sw = kernels.CellSwarm(x, S, R)
 
-        def step(_x):  # simulate_large's step between records, with its reused buffers
-            g = kernels.build_grid(state["x"], S, state["work"])
-            xs, ids = kernels.gather(state["x"], state["ids"], g.order, out=(spare[0], spare[1]))
-            if not g.dense:  # the general kernel reads the order; now the identity
-                g.order = np.arange(n)
-            new = kernels.euler_step(xs, S, R, DT, g, out=spare[2])
-            spare[:] = [state["x"], state["ids"], xs]
-            state["x"], state["ids"] = new, ids
-            return new
+        def step(_x):  # simulate_large's step between records: re-sort, one kernel
+            sw.step(DT)
+            return sw
 
-        def original_order():
-            out = np.empty_like(state["x"])
-            out[state["ids"]] = state["x"]
-            return out
-
-        step.original_order = original_order
+        step.original_order = sw.positions
         return step
     if method in ("distswarm-edges", "scipy-ckdtree"):
         from distswarm import kernels
@@ -187,6 +174,8 @@ def worker(method: str, n: int, min_seconds: float, max_steps: int) -> dict:
     el = time.perf_counter() - t1
     import numpy as np
 
+    if hasattr(step, "original_order"):  # the state is kept apart, in cell order
+        y = step.original_order()
     ok = bool(np.all(np.isfinite(np.asarray(y))))
     return {
         "method": method,

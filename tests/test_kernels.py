@@ -85,35 +85,83 @@ def test_compiled_field_equals_the_reference(name):
         assert dmin.min() == pytest.approx(d.min(), rel=1e-12)
 
 
+def _reference_step(x, s, r, dt):
+    with kernels.use_backend("reference"):
+        return x + dt * swarm_control(DistancePotential(r, s), x, proximity_edges(x, s))
+
+
 @pytest.mark.parametrize("name", ["uniform-1e3", "uniform-1e5", "triangular-lattice", "line"])
 def test_cell_ordered_fast_path_equals_the_reference(name):
     x, s = SWARMS[name]
     r = 0.7 * s
-    g = kernels.build_grid(x, s)
+    n = x.shape[0]
+    sw = kernels.CellSwarm(x, s, r)
+    g = sw.sort()
     assert g.dense
-    xs, ids = kernels.gather(x, np.arange(x.shape[0]), g.order)
-    np.testing.assert_array_equal(xs, x[g.order])
-    np.testing.assert_array_equal(ids, g.order)
-    g = kernels.build_grid(xs, s)
-    np.testing.assert_array_equal(g.order, np.arange(x.shape[0]))  # stable: already sorted
+    # the state moved into cell order: a stable counting sort (the order build_grid gives)
+    np.testing.assert_array_equal(sw.ids, kernels.build_grid(x, s).order)
+    np.testing.assert_array_equal(sw.x, x[sw.ids])
+    np.testing.assert_array_equal(sw.positions(), x)
+    xs = sw.x
+    np.testing.assert_array_equal(kernels.build_grid(xs, s).order, np.arange(n))  # sorted
     pot = DistancePotential(r, s)
     with kernels.use_backend("reference"):
         e = proximity_edges(xs, s)
         u_ref = swarm_control(pot, xs, e)
     u, deg, energy, dmin = kernels.fused_field(xs, s, r, g, in_cell_order=True)
     assert np.abs(u - u_ref).max() <= 1e-12 * max(1.0, float(np.abs(u_ref).max()))
-    step = kernels.euler_step(xs, s, r, 0.05, g)
-    assert np.abs(step - (xs + 0.05 * u_ref)).max() <= 1e-12 * max(1.0, float(np.abs(xs).max()))
-    np.testing.assert_array_equal(deg, np.bincount(e.ravel(), minlength=x.shape[0]))
+    np.testing.assert_array_equal(deg, np.bincount(e.ravel(), minlength=n))
     assert energy.sum() == pytest.approx(edge_energy(pot, xs, e), rel=1e-12)
     d = np.linalg.norm(xs[e[:, 0]] - xs[e[:, 1]], axis=1)
     assert dmin.min() == pytest.approx(d.min(), rel=1e-12)
+    # the Euler kernel, three steps (each re-sorts), against the reference in the original order
+    ref = x
+    for _ in range(3):
+        sw.step(0.05)
+        ref = _reference_step(ref, s, r, 0.05)
+        assert sw.finite and not sw.sorted
+        assert np.abs(sw.positions() - ref).max() <= 1e-12 * max(1.0, float(np.abs(ref).max()))
+    # the bounds the kernel returned are the new box
+    np.testing.assert_array_equal(sw.lo, sw.positions().min(axis=0))
+    np.testing.assert_array_equal(sw.hi, sw.positions().max(axis=0))
     bad = np.array([[0.0, 0.0], [0.0, 0.0], [0.5, 0.0]])
     gb = kernels.build_grid(bad, 1.0)
     with pytest.raises(CoincidentAgentsError):
         kernels.fused_field(
             bad[gb.order], 1.0, 0.5, kernels.build_grid(bad[gb.order], 1.0), in_cell_order=True
         )
+    with pytest.raises(CoincidentAgentsError):
+        kernels.CellSwarm(bad, 1.0, 0.5).field()
+
+
+@pytest.mark.parametrize(
+    "name", ["one-tight-cluster", "clusters-far-apart", "negative-large-coordinates"]
+)
+def test_cell_swarm_steps_crowded_and_hashed_grids(name):
+    # one cell holding 300 agents: blocks past the kernel's buffer read the runs in place;
+    # clusters 10^7 apart: the hashed grid and the general kernel
+    x, s = SWARMS[name]
+    r = 0.7 * s
+    sw = kernels.CellSwarm(x, s, r)
+    ref = x
+    for _ in range(2):
+        sw.step(1e-4)
+        ref = _reference_step(ref, s, r, 1e-4)
+    scale = max(1.0, float(np.abs(ref).max()))
+    assert np.abs(sw.positions() - ref).max() <= 1e-12 * scale
+    assert sw.grid.dense == (name != "clusters-far-apart")
+
+
+def test_cell_swarm_flags_a_non_finite_step_and_a_spread_swarm():
+    x = uniform_start(2000, s=1.0, rng=3)
+    sw = kernels.CellSwarm(x, 1.0, 50.0)  # |u| > 1 for every agent with a neighbour
+    sw.step(1e308)  # overflows
+    assert not sw.finite
+    far = np.array([[0.0, 0.0], [0.5, 0.0], [1e12, 0.0], [1e12 + 0.5, 0.0]])
+    sw = kernels.CellSwarm(far, 1.0, 0.7)
+    assert sw.sort() is None
+    with pytest.raises(ParameterError, match="span more than"):
+        sw.step(0.1)
 
 
 def test_small_and_degenerate_swarms():
@@ -308,9 +356,18 @@ def test_parallel_bounds_equal_numpy():
     for _ in range(50):
         n = int(rng.integers(1, 200_000))
         x = rng.normal(rng.normal(0, 100), rng.uniform(0.1, 1e3), (n, 2))
-        lo, hi = kernels._bounds(x)
+        lo, hi, bad = kernels._bounds(x[:, 0], x[:, 1])
         np.testing.assert_array_equal(lo, x.min(axis=0))
         np.testing.assert_array_equal(hi, x.max(axis=0))
+        assert bad == 0
+        k = int(rng.integers(0, n))
+        x[k, int(rng.integers(0, 2))] = rng.choice([np.nan, np.inf, -np.inf])
+        lo, hi, bad = kernels._bounds(x[:, 0], x[:, 1])
+        ok = np.isfinite(x).all(axis=1)
+        assert bad == 1
+        if ok.any():
+            np.testing.assert_array_equal(lo, x[ok].min(axis=0))
+            np.testing.assert_array_equal(hi, x[ok].max(axis=0))
 
 
 def test_simulate_large_stops_at_tol_with_a_full_last_record():

@@ -17,10 +17,11 @@ block of cells only.
   truncated.
 * :func:`cell_field` is the aggregation field ``u_i = −Σ_j (d_ij − r)/d_ij (x_i −
   x_j)`` (eq. 4.6) over given edges; :func:`fused_field` computes it straight from
-  the grid (no edge list), with per-agent degree, energy and closest neighbour,
-  and :func:`euler_step` is the Euler step ``x + dt·u`` (eq. 1.2) in one
-  vectorised pass (AVX2 here), both for the large-swarm runner
-  (:func:`distswarm.sim.large.simulate_large`).
+  the grid (no edge list), with per-agent degree, energy and closest neighbour.
+* :class:`CellSwarm` is the large-swarm runner's state
+  (:func:`distswarm.sim.large.simulate_large`): coordinates kept in cell order,
+  re-sorted and advanced by an Euler step ``x + dt·u`` (eq. 1.2) in two passes
+  and one vectorised kernel (AVX2 here) per step.
 
 The NumPy/SciPy implementations in :mod:`distswarm.graphs.proximity` and
 :mod:`distswarm.potentials` are the reference: the tests hold these kernels equal
@@ -48,15 +49,14 @@ __all__ = [
     "CELL_MARGIN",
     "MAX_CELL_SPAN",
     "CellGrid",
+    "CellSwarm",
     "DenseGraphError",
     "backend",
     "build_grid",
     "cell_edges",
     "cell_field",
     "check_density",
-    "euler_step",
     "fused_field",
-    "gather",
     "use_backend",
 ]
 
@@ -71,6 +71,9 @@ _CHUNK = 256  # agents a parallel work item (each allocates its scratch once)
 #: the Euler step's kernel may reassociate sums and use a reciprocal (no approximate functions)
 _FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
 _BUF = 64  # neighbours buffered before their field terms are summed
+_MAX_FLOAT = float(np.finfo(np.float64).max)
+_BLOCK = 2  # cells up a column that the Euler kernel takes at once
+_CAP = 1024  # candidates it buffers for a block (a more crowded block reads them in place)
 
 _backend = os.environ.get("DISTSWARM_BACKEND", "numba" if nb is not None else "reference")
 
@@ -132,6 +135,39 @@ def _buffer(work: dict | None, name: str, size: int, dtype) -> np.ndarray:
     return buf[:size]
 
 
+def _geometry(lo, hi, s: float, n: int):
+    """Cell side, ``nx``, ``ny``, dense or hashed, bucket count and hash mask of a box.
+
+    ``None`` when the box spans more than :data:`MAX_CELL_SPAN` cells on an axis.
+    """
+    span = hi - lo
+    cell = s * (1.0 + CELL_MARGIN)
+    if not float(span.max()) / cell <= MAX_CELL_SPAN:
+        return None
+    nx, ny = int(span[0] // cell) + 1, int(span[1] // cell) + 1
+    if nx * ny <= 2 * n + 64:
+        return cell, nx, ny, True, nx * ny, 0
+    buckets = 1 << max(6, math.ceil(math.log2(2 * n)))
+    return cell, nx, ny, False, buckets, buckets - 1
+
+
+def _sort_keys(xs, ys, lo, geo, work: dict | None):
+    """Bucket keys and per-chunk histograms turned into write offsets; ``(keys, hist, start)``.
+
+    The first two passes of the parallel counting sort (see :func:`_key_hist`); the
+    caller scatters with the offsets left in ``hist``.
+    """
+    n = xs.shape[0]
+    cell, nx, ny, dense, buckets, mask = geo
+    keys = _buffer(work, "keys", n, np.int64)
+    chunks = max(1, min(nb.get_num_threads(), n // 4096))
+    hist = _buffer(work, "hist", chunks * buckets, np.int64).reshape(chunks, buckets)
+    start = _buffer(work, "start", buckets + 1, np.int64)
+    _key_hist(xs, ys, lo[0], lo[1], 1.0 / cell, ny, dense, mask, keys, hist)
+    _offsets(hist, start)
+    return keys, hist, start
+
+
 def build_grid(x: np.ndarray, s: float, work: dict | None = None) -> CellGrid | None:
     """The cell grid of trusted positions ``x`` (n, 2) for radius ``s``.
 
@@ -142,77 +178,70 @@ def build_grid(x: np.ndarray, s: float, work: dict | None = None) -> CellGrid | 
     views into it, valid until the next call with the same ``work``.
     """
     n = x.shape[0]
-    lo, hi = _bounds(x)
-    span = hi - lo
-    cell = s * (1.0 + CELL_MARGIN)
-    if not float(span.max()) / cell <= MAX_CELL_SPAN:
+    lo, hi, _ = _bounds(x[:, 0], x[:, 1])
+    geo = _geometry(lo, hi, s, n)
+    if geo is None:
         return None
-    nx, ny = int(span[0] // cell) + 1, int(span[1] // cell) + 1
-    if nx * ny <= 2 * n + 64:
-        dense, buckets, mask = True, nx * ny, 0
-    else:
-        buckets = 1 << max(6, math.ceil(math.log2(2 * n)))
-        dense, mask = False, buckets - 1
-    keys = _buffer(work, "keys", n, np.int64)
-    _bucket_keys(x, lo[0], lo[1], 1.0 / cell, ny, dense, mask, keys)
-    chunks = max(1, min(nb.get_num_threads(), n // 4096))
-    hist = _buffer(work, "hist", chunks * buckets, np.int64).reshape(chunks, buckets)
-    start = _buffer(work, "start", buckets + 1, np.int64)
+    keys, hist, start = _sort_keys(x[:, 0], x[:, 1], lo, geo, work)
     order = _buffer(work, "order", n, np.int64)
-    _counting_sort(keys, hist, start, order)
+    _scatter_order(keys, hist, order)
+    cell, nx, ny, dense, _, mask = geo
     return CellGrid(lo, cell, nx, ny, dense, mask, order, start)
 
 
 if nb is not None:
 
     @njit(cache=True, parallel=True)
-    def _bounds(x):
-        """Per-axis min and max (NumPy's strided ``min(axis=0)`` is many times slower)."""
-        n = x.shape[0]
-        lox, loy, hix, hiy = np.inf, np.inf, -np.inf, -np.inf
-        for i in prange(n):
-            lox = min(lox, x[i, 0])
-            loy = min(loy, x[i, 1])
-            hix = max(hix, x[i, 0])
-            hiy = max(hiy, x[i, 1])
-        return np.array([lox, loy]), np.array([hix, hiy])
+    def _bounds(xs, ys):
+        """Per-axis min and max of the finite points, and how many are not finite.
 
-    @njit(cache=True, parallel=True)
-    def _gather(x, ids, order, xo, io):
-        n = order.shape[0]
-        for p in prange(n):
-            q = order[p]
-            xo[p, 0] = x[q, 0]
-            xo[p, 1] = x[q, 1]
-            io[p] = ids[q]
+        (NumPy's strided ``min(axis=0)`` is many times slower.)
+        """
+        n = xs.shape[0]
+        lox, loy, hix, hiy = np.inf, np.inf, -np.inf, -np.inf
+        bad = 0
+        for i in prange(n):
+            a = xs[i]
+            b = ys[i]
+            if math.isfinite(a) and math.isfinite(b):
+                lox = min(lox, a)
+                loy = min(loy, b)
+                hix = max(hix, a)
+                hiy = max(hiy, b)
+            else:
+                bad += 1
+        return np.array([lox, loy]), np.array([hix, hiy]), bad
 
     @njit(cache=True, inline="always")
     def _hash(cx, cy, mask):
         return ((cx * np.int64(73856093)) ^ (cy * np.int64(19349663))) & mask
 
     @njit(cache=True, parallel=True)
-    def _bucket_keys(x, lox, loy, inv, ny, dense, mask, keys):
-        for i in prange(x.shape[0]):
-            cx = np.int64((x[i, 0] - lox) * inv)
-            cy = np.int64((x[i, 1] - loy) * inv)
-            keys[i] = cx * ny + cy if dense else _hash(cx, cy, mask)
+    def _key_hist(xs, ys, lox, loy, inv, ny, dense, mask, keys, hist):
+        """Each agent's bucket, and each chunk's histogram of them (rows of ``hist``).
 
-    @njit(cache=True, parallel=True)
-    def _counting_sort(keys, hist, start, order):
-        """Stable: within a bucket, agents keep increasing index.
-
-        Parallel: each of a few contiguous chunks of agents counts its own
-        histogram, one serial pass over the buckets turns the histograms into
-        write offsets (chunk 0's agents first in every bucket), and the chunks
-        scatter in parallel. The result is that of the serial counting sort.
+        The parallel counting sort: a few contiguous chunks of agents each count
+        their own histogram; :func:`_offsets` turns the histograms into write
+        offsets (chunk 0's agents first in every bucket) and the chunks scatter
+        in parallel. The result is the serial, stable counting sort's: within a
+        bucket, agents keep increasing index.
         """
         n = keys.shape[0]
-        chunks, buckets = hist.shape
+        chunks = hist.shape[0]
         size = (n + chunks - 1) // chunks
         for c in prange(chunks):
             hist[c, :] = 0
             for i in range(c * size, min(n, (c + 1) * size)):
-                hist[c, keys[i]] += 1
+                cx = np.int64((xs[i] - lox) * inv)
+                cy = np.int64((ys[i] - loy) * inv)
+                k = cx * ny + cy if dense else _hash(cx, cy, mask)
+                keys[i] = k
+                hist[c, k] += 1
+
+    @njit(cache=True)
+    def _offsets(hist, start):
+        """Histograms to write offsets (in place) and bucket starts ``start``."""
+        chunks, buckets = hist.shape
         running = 0
         for b in range(buckets):
             start[b] = running
@@ -221,11 +250,33 @@ if nb is not None:
                 hist[c, b] = running
                 running += h
         start[buckets] = running
+
+    @njit(cache=True, parallel=True)
+    def _scatter_order(keys, hist, order):
+        """``order``: the agents by bucket, from the offsets :func:`_offsets` left."""
+        n = keys.shape[0]
+        chunks = hist.shape[0]
+        size = (n + chunks - 1) // chunks
         for c in prange(chunks):
             for i in range(c * size, min(n, (c + 1) * size)):
                 k = keys[i]
                 order[hist[c, k]] = i
                 hist[c, k] += 1
+
+    @njit(cache=True, parallel=True)
+    def _scatter_state(keys, hist, xs, ys, ids, px, py, pids):
+        """The state itself moved into bucket order (no ``order`` array, no gather)."""
+        n = keys.shape[0]
+        chunks = hist.shape[0]
+        size = (n + chunks - 1) // chunks
+        for c in prange(chunks):
+            for i in range(c * size, min(n, (c + 1) * size)):
+                k = keys[i]
+                p = hist[c, k]
+                hist[c, k] = p + 1
+                px[p] = xs[i]
+                py[p] = ys[i]
+                pids[p] = ids[i]
 
     @njit(cache=True, inline="always")
     def _neighbour_buckets(px, py, lox, loy, inv, nx, ny, dense, mask, out):
@@ -453,47 +504,92 @@ if nb is not None:
                 dmin[i] = math.sqrt(acc[4])
         return bad[0]
 
-    @njit(cache=True, parallel=True, fastmath=_FASTMATH)
-    def _euler_sorted(x, start, lox, loy, inv, nx, ny, s2, r, dt, out):
-        """``out = x + dt·u(x)`` (eqs. 1.2, 4.6) for ``x`` in cell order: the runner's step
-        between records.
+    @njit(cache=True, inline="always", fastmath=_FASTMATH)
+    def _gain(dx, dy, s2, r):
+        """``(d − r)/d`` of eq. 4.6 for a candidate at offset (dx, dy), 0 beyond ``s``.
 
-        Unlike :func:`_fused_sorted` every candidate of the three runs is computed
-        and masked (no branch, no buffer), which lets LLVM vectorise the runs; the
-        flags allow reassociating the sums and a reciprocal, nothing that changes
-        more than the last bits (the tests hold it to the reference at 1e-12).
-        Coincident agents are not checked here (a count in the loop would stop
-        the vectorisation): a pair at distance 0 adds no term.
+        Branch-free so that LLVM vectorises the loops calling it; at ``d = 0`` (an
+        agent and itself) the offset is 0 and the term vanishes.
         """
-        n = x.shape[0]
-        for i in prange(n):
-            xi = x[i, 0]
-            yi = x[i, 1]
-            a0, a1, y0, y1 = _stencil(xi, yi, lox, loy, inv, nx, ny)
-            ux = 0.0
-            uy = 0.0
-            for ax in range(a0, a1):
-                for j in range(start[ax * ny + y0], start[ax * ny + y1 + 1]):
-                    dx = xi - x[j, 0]
-                    dy = yi - x[j, 1]
-                    d2 = dx * dx + dy * dy
-                    d = math.sqrt(d2)
-                    g = (d - r) / max(d, 1e-300)  # itself: d = 0, dx = dy = 0, no term
-                    g = g if d2 <= s2 else 0.0
-                    ux -= g * dx
-                    uy -= g * dy
-            out[i, 0] = xi + dt * ux
-            out[i, 1] = yi + dt * uy
+        d2 = dx * dx + dy * dy
+        d = math.sqrt(d2)
+        g = (d - r) / max(d, 1e-300)
+        return g if d2 <= s2 else 0.0
+
+    @njit(cache=True, parallel=True, fastmath=_FASTMATH)
+    def _euler_cells(px, py, start, nx, ny, s2, r, dt, ox, oy, cb):
+        """``o = p + dt·u(p)`` (eqs. 1.2, 4.6) for positions ``px, py`` in the cell order of a
+        dense grid; per column of cells, the bounds of ``o`` and its non-finite count.
+
+        Work goes by blocks of :data:`_BLOCK` cells up a column (one thread a column):
+        the block's candidates (3 columns × its rows ± 1, three contiguous runs of
+        ``p``) are copied once into a small buffer, and each of its agents runs one
+        vectorised loop over the buffer (AVX2 here; the runs alone are too short
+        for the vector body). Sums may be reassociated and divisions done by a
+        reciprocal, nothing that moves more than the last bits. Coincident agents
+        add no term and are not reported: :func:`fused_field` checks them.
+        """
+        nblk = (ny + _BLOCK - 1) // _BLOCK
+        for cx in prange(nx):
+            bx = np.empty(_CAP)
+            by = np.empty(_CAP)
+            a0, a1 = max(cx - 1, 0), min(cx + 2, nx)
+            lox, loy, hix, hiy, bad = np.inf, np.inf, -np.inf, -np.inf, 0.0
+            for blk in range(nblk):
+                cy0 = blk * _BLOCK
+                cy1 = min(cy0 + _BLOCK, ny)  # the block: rows [cy0, cy1) of column cx
+                i0, i1 = start[cx * ny + cy0], start[cx * ny + cy1]
+                if i0 == i1:
+                    continue
+                y0, y1 = max(cy0 - 1, 0), min(cy1, ny - 1)  # candidate rows, inclusive
+                k = 0
+                for ax in range(a0, a1):
+                    k += start[ax * ny + y1 + 1] - start[ax * ny + y0]
+                buffered = k <= _CAP
+                if buffered:
+                    k = 0
+                    for ax in range(a0, a1):
+                        j0, j1 = start[ax * ny + y0], start[ax * ny + y1 + 1]
+                        bx[k : k + j1 - j0] = px[j0:j1]
+                        by[k : k + j1 - j0] = py[j0:j1]
+                        k += j1 - j0
+                for i in range(i0, i1):
+                    xi, yi = px[i], py[i]
+                    ux = 0.0
+                    uy = 0.0
+                    if buffered:
+                        for q in range(k):
+                            dx, dy = xi - bx[q], yi - by[q]
+                            g = _gain(dx, dy, s2, r)
+                            ux -= g * dx
+                            uy -= g * dy
+                    else:  # a crowded block: straight from the runs
+                        for ax in range(a0, a1):
+                            for j in range(start[ax * ny + y0], start[ax * ny + y1 + 1]):
+                                dx, dy = xi - px[j], yi - py[j]
+                                g = _gain(dx, dy, s2, r)
+                                ux -= g * dx
+                                uy -= g * dy
+                    vx, vy = xi + dt * ux, yi + dt * uy
+                    ox[i] = vx
+                    oy[i] = vy
+                    # (not math.isfinite: under reassociation it folds to True)
+                    if abs(vx) <= _MAX_FLOAT and abs(vy) <= _MAX_FLOAT:
+                        lox, hix = min(lox, vx), max(hix, vx)
+                        loy, hiy = min(loy, vy), max(hiy, vy)
+                    else:
+                        bad += 1.0
+            cb[cx, 0], cb[cx, 1], cb[cx, 2], cb[cx, 3], cb[cx, 4] = lox, loy, hix, hiy, bad
+
+    @njit(cache=True, parallel=True)
+    def _advance(px, py, u, dt, ox, oy):
+        """``o = p + dt·u`` for a given field (the runner's record steps)."""
+        for i in prange(px.shape[0]):
+            ox[i] = px[i] + dt * u[i, 0]
+            oy[i] = py[i] + dt * u[i, 1]
 
 else:  # pragma: no cover
-    _bucket_keys = _counting_sort = _gather = None
-
-
-def gather(x: np.ndarray, ids: np.ndarray, order: np.ndarray, out=None):
-    """``x[order], ids[order]`` in parallel (the reordering into cells); ``out``: two arrays."""
-    xo, io = (np.empty_like(x), np.empty_like(ids)) if out is None else out
-    _gather(x, ids, order, xo, io)
-    return xo, io
+    _key_hist = _offsets = _scatter_state = _scatter_order = None
 
 
 def _grid_args(g: CellGrid):
@@ -605,22 +701,126 @@ def cell_field(x: np.ndarray, edges: np.ndarray, r: float) -> np.ndarray:
     return u
 
 
-def euler_step(x: np.ndarray, s: float, r: float, dt: float, grid: CellGrid, out=None):
-    """``x + dt·u(x)`` (eqs. 1.2, 4.6) for ``x`` already in the cell order of ``grid``.
+class CellSwarm:
+    """A swarm kept sorted by cell, advanced by Euler steps of the aggregation (eqs. 1.2, 4.6).
 
-    The large-swarm runner's step between records: :func:`fused_field` without
-    the statistics, the Euler update fused in, vectorised. It does not check for
-    coincident agents (a pair at distance 0 adds no term): :func:`fused_field`,
-    which the runner calls at every record, does. Equal to ``x + dt·u`` of the
-    reference to rounding (reassociated sums). ``out``: where to write (not ``x``).
+    The large-swarm runner's state (:func:`distswarm.sim.large.simulate_large`):
+    coordinates as two contiguous arrays in cell order, with ``ids`` (the original
+    index of each). Each :meth:`step` re-sorts the agents into cells (bucket keys
+    and histograms in one pass, the state moved in a second: no order array, no
+    gather; the agents mostly stay in their cells, so the moves are nearly
+    sequential) and runs one kernel: :func:`_euler_cells` on a dense grid (which
+    also yields the next step's bounding box), :func:`fused_field` on a hashed one.
+    Every buffer is allocated once. Nothing per step in Python grows with n.
+
+    Parameters
+    ----------
+    x : ndarray (n, 2)
+        Trusted, finite positions (n >= 2).
+    s, r : float
+        The protocol's sensing radius and target distance.
+    ids : ndarray (n,), optional
+        Original indices of the rows of ``x`` (a resumed run); default ``arange(n)``.
     """
-    out = np.empty_like(x) if out is None else out
-    if not grid.dense:
-        u = fused_field(x, s, r, grid)[0]
-        np.add(x, dt * u, out=out)
+
+    def __init__(self, x: np.ndarray, s: float, r: float, ids: np.ndarray | None = None):
+        n = x.shape[0]
+        self.s, self.r, self.n = float(s), float(r), n
+        self.px, self.py = np.ascontiguousarray(x[:, 0]), np.ascontiguousarray(x[:, 1])
+        self.ids = np.arange(n) if ids is None else np.asarray(ids, np.int64).copy()
+        self._spare = (np.empty(n), np.empty(n), np.empty(n, np.int64))
+        self.lo, self.hi, bad = _bounds(self.px, self.py)
+        self.finite = bad == 0
+        self.grid: CellGrid | None = None  # valid while ``sorted``
+        self.sorted = False
+        self._work: dict = {}
+        self._identity = None
+
+    @property
+    def x(self) -> np.ndarray:
+        """Positions (n, 2) in the current (cell) order: row ``p`` is agent ``ids[p]``."""
+        return np.column_stack([self.px, self.py])
+
+    def positions(self) -> np.ndarray:
+        """Positions (n, 2) in the original order."""
+        out = np.empty((self.n, 2))
+        out[self.ids, 0] = self.px
+        out[self.ids, 1] = self.py
         return out
-    _euler_sorted(x, *_dense_args(grid, s, r), float(dt), out)
-    return out
+
+    def sort(self) -> CellGrid | None:
+        """Sort the agents into the cells of their current positions; the grid.
+
+        ``None`` (nothing moved) when the box spans more than :data:`MAX_CELL_SPAN`
+        cells of ``s``.
+        """
+        if self.sorted:
+            return self.grid
+        geo = _geometry(self.lo, self.hi, self.s, self.n)
+        if geo is None:
+            return None
+        keys, hist, start = _sort_keys(self.px, self.py, self.lo, geo, self._work)
+        qx, qy, qids = self._spare
+        _scatter_state(keys, hist, self.px, self.py, self.ids, qx, qy, qids)
+        self._spare = (self.px, self.py, self.ids)
+        self.px, self.py, self.ids = qx, qy, qids
+        cell, nx, ny, dense, buckets, mask = geo
+        order = None
+        if not dense:  # the general kernels read an order: the identity now
+            if self._identity is None:
+                self._identity = np.arange(self.n)
+            order = self._identity
+        self.grid = CellGrid(self.lo.copy(), cell, nx, ny, dense, mask, order, start)
+        self.sorted = True
+        return self.grid
+
+    def field(self):
+        """Sort, then :func:`fused_field` (field and per-agent statistics) in the cell order."""
+        g = self.sort()
+        if g is None:
+            raise ParameterError(_spread_message(self.s))
+        return fused_field(self.x, self.s, self.r, g, in_cell_order=True)
+
+    def advance(self, u: np.ndarray, dt: float) -> None:
+        """``x += dt·u`` with a field ``u`` in the current order (from :meth:`field`)."""
+        qx, qy, _ = self._spare
+        _advance(self.px, self.py, u, float(dt), qx, qy)
+        self._moved(qx, qy)
+        self.lo, self.hi, bad = _bounds(self.px, self.py)
+        self.finite = bad == 0
+
+    def step(self, dt: float) -> None:
+        """One Euler step ``x += dt·u(x)`` (eqs. 1.2, 4.6); ``finite`` says if it stayed finite.
+
+        Raises
+        ------
+        ParameterError
+            If the agents span more than :data:`MAX_CELL_SPAN` cells of ``s``.
+        CoincidentAgentsError
+            On a hashed grid only, if two agents coincide (a dense grid's kernel
+            does not check: see :func:`_euler_cells`).
+        """
+        g = self.sort()
+        if g is None:
+            raise ParameterError(_spread_message(self.s))
+        if not g.dense:
+            self.advance(self.field()[0], dt)
+            return
+        qx, qy, _ = self._spare
+        cb = _buffer(self._work, "cb", 5 * g.nx, np.float64).reshape(g.nx, 5)
+        _euler_cells(self.px, self.py, g.start, g.nx, g.ny, self.s**2, self.r, dt, qx, qy, cb)
+        self._moved(qx, qy)
+        self.lo, self.hi = cb[:, :2].min(axis=0), cb[:, 2:4].max(axis=0)
+        self.finite = not cb[:, 4].any()
+
+    def _moved(self, qx, qy) -> None:
+        self._spare = (self.px, self.py, self._spare[2])
+        self.px, self.py = qx, qy
+        self.sorted = False
+
+
+def _spread_message(s: float) -> str:
+    return f"the agents span more than {MAX_CELL_SPAN:g} cells of s={s!r}: too spread for cells"
 
 
 def fused_field(
@@ -638,10 +838,7 @@ def fused_field(
     n = x.shape[0]
     g = build_grid(x, s) if grid is None else grid
     if g is None:
-        raise ParameterError(
-            f"positions span more than {MAX_CELL_SPAN:g} cells of s={s!r}: too spread for "
-            "the cell list"
-        )
+        raise ParameterError(_spread_message(s))
     u = np.empty_like(x)
     deg = np.empty(n, np.int64)
     energy = np.empty(n)

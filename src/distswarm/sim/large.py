@@ -2,11 +2,12 @@
 
 :func:`simulate_large` is the discrete-time runner (the Euler step of eq. 1.2,
 ``x(k+1) = x(k) + dt·u(x(k))`` with ``u`` of eq. 4.6) stripped of everything that
-grows with n in Python: each step is one grid build into reused buffers, a
-gather into cell order (memory locality) and one kernel call: the vectorised
-Euler step (:func:`distswarm.kernels.euler_step`) between records, the field
-with per-agent statistics (:func:`distswarm.kernels.fused_field`, which also
-catches coincident agents) on record steps. It records summary metrics every ``record_every`` steps
+grows with n in Python. Its state is a :class:`distswarm.kernels.CellSwarm`:
+coordinates kept in cell order (memory locality), re-sorted into cells in two
+passes over reused buffers each step, then one kernel call: the vectorised Euler
+step between records, the field with per-agent statistics
+(:func:`distswarm.kernels.fused_field`, which also catches coincident agents) on
+record steps. It records summary metrics every ``record_every`` steps
 (edge count, potential, speeds, degrees, closest pair, centroid), the number of
 connected components every ``components_every`` records (an edge list and a
 graph search, O(n + m)) and the positions only every ``positions_every``
@@ -264,17 +265,14 @@ def simulate_large(
             rec = {key: z[f"rec_{key}"].tolist() for key in rec}
             snaps, snap_steps = list(z["snaps"]), z["snap_steps"].tolist()
 
-    def unsorted(xs):
-        out = np.empty_like(xs)
-        out[ids] = xs
-        return out
-
+    sw = kernels.CellSwarm(x, s, r, ids)
     n_records = len(rec["step"])
 
     def record(k, u, deg, energy, dmin, last):
         nonlocal n_records
         if rec["step"] and rec["step"][-1] == k:  # resumed from the final checkpoint
             return
+        x = sw.x
         speed = np.sqrt(np.einsum("ij,ij->i", u, u))
         rec["step"].append(k)
         rec["edge_count"].append(int(deg.sum()) // 2)
@@ -290,7 +288,7 @@ def simulate_large(
         want_c = last or (components_every and n_records % components_every == 0)
         rec["components"].append(_components(x, s) if want_c or k == 0 else -1)
         if k == 0 or last or (positions_every and n_records % positions_every == 0):
-            snaps.append(unsorted(x))
+            snaps.append(sw.positions())
             snap_steps.append(k)
         n_records += 1
 
@@ -301,27 +299,18 @@ def simulate_large(
         bar = tqdm(total=steps, initial=k0, desc=f"n={n}", unit="step", dynamic_ncols=True)
     status, message = Status.FINAL_TIME, f"ran {steps} steps"
     k = k0
-    # buffers reused every step (fresh arrays of 10⁶ agents cost page faults each time)
-    work: dict = {}
-    spare_x, spare_ids = np.empty_like(x), np.empty_like(ids)
     try:
         while True:
-            grid = kernels.build_grid(x, s, work)
-            if grid is None:
+            if sw.sort() is None:
                 raise ParameterError(
                     f"at step {k} the agents span more than {kernels.MAX_CELL_SPAN:g} cells "
                     f"of s={s!r}"
                 )
             if k == k0:
-                kernels.check_density(x, s, grid, max_pairs)
-            # keep the state in cell order: neighbours are near in memory
-            xs, ids_s = kernels.gather(x, ids, grid.order, out=(spare_x, spare_ids))
-            (x, spare_x), (ids, spare_ids) = (xs, x), (ids_s, ids)
-            if not grid.dense:  # the general kernel reads the order; now the identity
-                grid.order = np.arange(n)
+                kernels.check_density(sw.x, s, sw.grid, max_pairs)
             try:
                 if k % record_every == 0 or k == steps or tol > 0:
-                    u, deg, energy, dmin = kernels.fused_field(x, s, r, grid, in_cell_order=True)
+                    u, deg, energy, dmin = sw.field()
                     speed_max = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
                     done = speed_max < tol
                     if k % record_every == 0 or k == steps or done:
@@ -332,26 +321,25 @@ def simulate_large(
                         break
                     if k == steps:
                         break
-                    np.add(x, dt * u, out=spare_x)
+                    sw.advance(u, dt)
                 else:  # a step that records nothing: the Euler update fused into the kernel
-                    kernels.euler_step(x, s, r, dt, grid, out=spare_x)
-                x, spare_x = spare_x, x
+                    sw.step(dt)
             except CoincidentAgentsError as err:
                 status, message = Status.FAILED, f"step {k}: {err}"
                 break
-            if not np.isfinite(x).all():
+            if not sw.finite:
                 status, message = Status.FAILED, f"non-finite state at step {k + 1}"
                 break
             k += 1
             if bar is not None:
                 bar.update(1)
             if ck is not None and checkpoint_every and k % checkpoint_every == 0:
-                _save_checkpoint(ck, x, ids, k, rec, snaps, snap_steps, params)
+                _save_checkpoint(ck, sw.x, sw.ids, k, rec, snaps, snap_steps, params)
     finally:
         if bar is not None:
             bar.close()
     if ck is not None:
-        _save_checkpoint(ck, x, ids, k, rec, snaps, snap_steps, params)
+        _save_checkpoint(ck, sw.x, sw.ids, k, rec, snaps, snap_steps, params)
     times = np.asarray(rec["step"], float) * dt
     return LargeRunResult(
         steps=np.asarray(rec["step"], np.int64),
@@ -361,7 +349,7 @@ def simulate_large(
         components=np.asarray(rec["components"], np.int64),
         position_steps=np.asarray(snap_steps, np.int64),
         positions=np.asarray(snaps).reshape(-1, n, 2),
-        final_positions=unsorted(x),
+        final_positions=sw.positions(),
         status=status,
         message=message,
         parameters=params,
