@@ -158,7 +158,7 @@ def _sort_keys(xs, ys, lo, geo, work: dict | None):
     caller scatters with the offsets left in ``hist``.
     """
     n = xs.shape[0]
-    cell, nx, ny, dense, buckets, mask = geo
+    cell, _, ny, dense, buckets, mask = geo
     keys = _buffer(work, "keys", n, np.int64)
     chunks = max(1, min(nb.get_num_threads(), n // 4096))
     hist = _buffer(work, "hist", chunks * buckets, np.int64).reshape(chunks, buckets)
@@ -764,7 +764,7 @@ class CellSwarm:
         _scatter_state(keys, hist, self.px, self.py, self.ids, qx, qy, qids)
         self._spare = (self.px, self.py, self.ids)
         self.px, self.py, self.ids = qx, qy, qids
-        cell, nx, ny, dense, buckets, mask = geo
+        cell, nx, ny, dense, _, mask = geo
         order = None
         if not dense:  # the general kernels read an order: the identity now
             if self._identity is None:
