@@ -134,13 +134,16 @@ def test_cell_ordered_fast_path_equals_the_reference(name):
         kernels.CellSwarm(bad, 1.0, 0.5).field()
 
 
-@pytest.mark.parametrize(
-    "name", ["one-tight-cluster", "clusters-far-apart", "negative-large-coordinates"]
-)
+@pytest.mark.parametrize("name", ["crowded-cell", "clusters-far-apart", "far-negative"])
 def test_cell_swarm_steps_crowded_and_hashed_grids(name):
-    # one cell holding 300 agents: blocks past the kernel's buffer read the runs in place;
-    # clusters 10^7 apart: the hashed grid and the general kernel
-    x, s = SWARMS[name]
+    # 1,500 agents in one cell: more candidates than the kernel's buffer holds, taken in
+    # pieces; clusters 10^7 apart: the hashed grid and the general kernel
+    x, s = {
+        "crowded-cell": (np.random.default_rng(4).normal(0, 1e-2, (1500, 2)), 1.0),
+        "clusters-far-apart": SWARMS["clusters-far-apart"],
+        "far-negative": SWARMS["negative-large-coordinates"],
+    }[name]
+    assert name != "crowded-cell" or x.shape[0] > kernels._CAP
     r = 0.7 * s
     sw = kernels.CellSwarm(x, s, r)
     ref = x
@@ -150,6 +153,22 @@ def test_cell_swarm_steps_crowded_and_hashed_grids(name):
     scale = max(1.0, float(np.abs(ref).max()))
     assert np.abs(sw.positions() - ref).max() <= 1e-12 * scale
     assert sw.grid.dense == (name != "clusters-far-apart")
+    # the statistics kernel on the same grid
+    pot = DistancePotential(r, s)
+    u, deg, energy, dmin = sw.field()
+    xs = sw.x
+    with kernels.use_backend("reference"):
+        e = proximity_edges(xs, s)
+        u_ref = swarm_control(pot, xs, e)
+    assert np.abs(u - u_ref).max() <= 1e-12 * max(1.0, float(np.abs(u_ref).max()))
+    np.testing.assert_array_equal(deg, np.bincount(e.ravel(), minlength=x.shape[0]))
+    assert energy.sum() == pytest.approx(edge_energy(pot, xs, e), rel=1e-12)
+    d = np.linalg.norm(xs[e[:, 0]] - xs[e[:, 1]], axis=1)
+    nearest = np.full(x.shape[0], np.inf)
+    np.minimum.at(nearest, e.ravel(), np.repeat(d, 2))
+    near = np.isfinite(nearest)  # none within s: inf (dense) or a candidate beyond s (hashed)
+    np.testing.assert_allclose(dmin[near], nearest[near], rtol=1e-12)
+    assert (dmin[~near] > s).all()
 
 
 def test_cell_swarm_flags_a_non_finite_step_and_a_spread_swarm():

@@ -70,10 +70,9 @@ DEFAULT_MAX_EDGES = 1 << 28
 _CHUNK = 256  # agents a parallel work item (each allocates its scratch once)
 #: the Euler step's kernel may reassociate sums and use a reciprocal (no approximate functions)
 _FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
-_BUF = 64  # neighbours buffered before their field terms are summed
 _MAX_FLOAT = float(np.finfo(np.float64).max)
 _BLOCK = 2  # cells up a column that the Euler kernel takes at once
-_CAP = 1024  # candidates it buffers for a block (a more crowded block reads them in place)
+_CAP = 1024  # candidates it buffers for a block (a more crowded one reads them in place)
 
 _backend = os.environ.get("DISTSWARM_BACKEND", "numba" if nb is not None else "reference")
 
@@ -432,102 +431,75 @@ if nb is not None:
                 dmin[i] = math.sqrt(best)
         return bad[0]
 
-    @njit(cache=True, inline="always")
-    def _stencil(xi, yi, lox, loy, inv, nx, ny):
-        """The columns ``[a0, a1)`` and rows ``[y0, y1]`` of the 3 × 3 cells around a point."""
-        cx = np.int64((xi - lox) * inv)
-        cy = np.int64((yi - loy) * inv)
-        return max(cx - 1, 0), min(cx + 2, nx), max(cy - 1, 0), min(cy + 1, ny - 1)
-
-    @njit(cache=True, inline="always")
-    def _flush(x, i, buf, k, r, acc):
-        """Field terms of the buffered neighbours j of i (all within s, i itself included).
-
-        ``acc``: u_x, u_y, zero distances, energy, closest d² (other than i) and
-        the number of neighbours.
-        """
-        xi = x[i, 0]
-        yi = x[i, 1]
-        for q in range(k):
-            j = buf[q]
-            dx = xi - x[j, 0]
-            dy = yi - x[j, 1]
-            d2 = dx * dx + dy * dy
-            d = math.sqrt(d2)
-            g = (d - r) / (d if d > 0.0 else 1.0)
-            acc[0] -= g * dx
-            acc[1] -= g * dy
-            acc[2] += 1.0 if d == 0.0 else 0.0
-            acc[3] += 0.25 * (d - r) * (d - r)
-            acc[4] = min(acc[4], d2 if j != i else np.inf)
-            acc[5] += 1.0
-
-    @njit(cache=True, parallel=True)
-    def _fused_sorted(x, start, lox, loy, inv, nx, ny, s2, r, u, deg, energy, dmin):
-        """:func:`_fused` for a dense grid with ``x`` already in cell order (``order`` = identity).
-
-        The three cells (ax, cy−1 … cy+1) of a column are consecutive buckets, so
-        their agents are one contiguous run of ``x``: three runs per agent. The
-        neighbour test is branch-free (it would mispredict a third of the time):
-        candidates within ``s`` are appended to a small buffer, and the square
-        root and division are taken only for those.
-        """
-        n = x.shape[0]
-        bad = np.full(1, -1, np.int64)
-        chunks = (n + _CHUNK - 1) // _CHUNK
-        for ch in prange(chunks):
-            buf = np.empty(_BUF, np.int64)
-            acc = np.empty(6)
-            for i in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
-                xi = x[i, 0]
-                yi = x[i, 1]
-                a0, a1, y0, y1 = _stencil(xi, yi, lox, loy, inv, nx, ny)
-                acc[:] = 0.0
-                acc[4] = np.inf
-                k = 0
-                for ax in range(a0, a1):
-                    for j in range(start[ax * ny + y0], start[ax * ny + y1 + 1]):
-                        dx = xi - x[j, 0]
-                        dy = yi - x[j, 1]
-                        buf[k] = j
-                        k += 1 if dx * dx + dy * dy <= s2 else 0
-                        if k == _BUF:
-                            _flush(x, i, buf, k, r, acc)
-                            k = 0
-                _flush(x, i, buf, k, r, acc)
-                if acc[2] > 1.0:  # itself, and another agent at distance 0
-                    bad[0] = i
-                u[i, 0] = acc[0]
-                u[i, 1] = acc[1]
-                deg[i] = np.int64(acc[5]) - 1  # not itself (distance 0 <= s)
-                energy[i] = acc[3] - 0.25 * r * r
-                dmin[i] = math.sqrt(acc[4])
-        return bad[0]
-
     @njit(cache=True, inline="always", fastmath=_FASTMATH)
-    def _gain(dx, dy, s2, r):
-        """``(d − r)/d`` of eq. 4.6 for a candidate at offset (dx, dy), 0 beyond ``s``.
+    def _terms(dx, dy, s2, r):
+        """For a candidate at offset (dx, dy): ``(g, d, d², near)``, g = (d − r)/d (eq. 4.6)
+        when within ``s`` (``near``), else 0.
 
         Branch-free so that LLVM vectorises the loops calling it; at ``d = 0`` (an
         agent and itself) the offset is 0 and the term vanishes.
         """
         d2 = dx * dx + dy * dy
         d = math.sqrt(d2)
+        near = d2 <= s2
         g = (d - r) / max(d, 1e-300)
-        return g if d2 <= s2 else 0.0
+        return (g if near else 0.0), d, d2, near
+
+    @njit(cache=True, inline="always", fastmath=_FASTMATH)
+    def _agent_field(xi, yi, cx, cy, j0, j1, s2, r):
+        """``u`` (eq. 4.6) at (xi, yi) from the candidates ``j0 <= j < j1`` of ``cx, cy``: one
+        vectorised loop (no branch, no reduction LLVM cannot vectorise)."""
+        ux = 0.0
+        uy = 0.0
+        for j in range(j0, j1):
+            dx, dy = xi - cx[j], yi - cy[j]
+            g = _terms(dx, dy, s2, r)[0]
+            ux -= g * dx
+            uy -= g * dy
+        return ux, uy
+
+    @njit(cache=True, inline="always", fastmath=_FASTMATH)
+    def _agent_stats(xi, yi, cx, cy, j0, j1, s2, r):
+        """:func:`_agent_field` with the neighbours within ``s``, Σ (d − r)²/4 over them and
+        the candidates at distance 0 (the agent itself included), then the closest d² of
+        another one within ``s`` (a second, scalar loop: a min would stop the vector one)."""
+        ux, uy, c, e, z = 0.0, 0.0, 0.0, 0.0, 0.0
+        for j in range(j0, j1):
+            dx, dy = xi - cx[j], yi - cy[j]
+            g, d, d2, near = _terms(dx, dy, s2, r)
+            ux -= g * dx
+            uy -= g * dy
+            c += 1.0 if near else 0.0
+            e += 0.25 * (d - r) * (d - r) if near else 0.0
+            z += 1.0 if d2 == 0.0 else 0.0
+        best = np.inf
+        for j in range(j0, j1):
+            dx, dy = xi - cx[j], yi - cy[j]
+            d2 = dx * dx + dy * dy
+            if d2 <= s2 and d2 > 0.0 and d2 < best:
+                best = d2
+        return ux, uy, c, e, z, best
 
     @njit(cache=True, parallel=True, fastmath=_FASTMATH)
-    def _euler_cells(px, py, start, nx, ny, s2, r, dt, ox, oy, cb):
-        """``o = p + dt·u(p)`` (eqs. 1.2, 4.6) for positions ``px, py`` in the cell order of a
-        dense grid; per column of cells, the bounds of ``o`` and its non-finite count.
+    def _cells(px, py, start, nx, ny, s2, r, dt, stats, ox, oy, deg, energy, dmin, zeros, cb):
+        """The aggregation field (eq. 4.6) of positions ``px, py`` in the cell order of a
+        dense grid, straight from the grid.
+
+        ``stats`` False, the Euler step (eq. 1.2): ``ox, oy`` receive ``p + dt·u`` and
+        ``cb`` (nx, 5) each column's bounds of it and its non-finite count; coincident
+        agents add no term and are not reported. ``stats`` True: ``ox, oy`` receive
+        ``u``; ``deg`` the neighbours within ``s`` (itself included), ``energy``
+        Σ_j (d − r)²/4 over them (itself included: r²/4), ``dmin`` the distance to the
+        nearest other one within ``s`` (``inf`` if none) and ``zeros`` the number at
+        distance 0 (1: itself only).
 
         Work goes by blocks of :data:`_BLOCK` cells up a column (one thread a column):
         the block's candidates (3 columns × its rows ± 1, three contiguous runs of
-        ``p``) are copied once into a small buffer, and each of its agents runs one
-        vectorised loop over the buffer (AVX2 here; the runs alone are too short
-        for the vector body). Sums may be reassociated and divisions done by a
-        reciprocal, nothing that moves more than the last bits. Coincident agents
-        add no term and are not reported: :func:`fused_field` checks them.
+        ``p``) are copied once into a small buffer and each of its agents runs one
+        vectorised loop over the buffer (AVX2 here; the runs alone are too short for
+        the vector body); a block with more than :data:`_CAP` candidates reads the
+        runs in place. Sums may be reassociated and divisions done by a reciprocal,
+        nothing that moves more than the last bits.
         """
         nblk = (ny + _BLOCK - 1) // _BLOCK
         for cx in prange(nx):
@@ -555,21 +527,27 @@ if nb is not None:
                         k += j1 - j0
                 for i in range(i0, i1):
                     xi, yi = px[i], py[i]
-                    ux = 0.0
-                    uy = 0.0
+                    if stats:
+                        if buffered:
+                            ux, uy, c, e, z, best = _agent_stats(xi, yi, bx, by, 0, k, s2, r)
+                        else:  # a crowded block: the three runs in place
+                            ux, uy, c, e, z, best = 0.0, 0.0, 0.0, 0.0, 0.0, np.inf
+                            for ax in range(a0, a1):
+                                j0, j1 = start[ax * ny + y0], start[ax * ny + y1 + 1]
+                                t = _agent_stats(xi, yi, px, py, j0, j1, s2, r)
+                                ux, uy, c, e, z = ux + t[0], uy + t[1], c + t[2], e + t[3], z + t[4]
+                                best = min(best, t[5])
+                        ox[i], oy[i] = ux, uy
+                        deg[i], energy[i], zeros[i], dmin[i] = c, e, z, math.sqrt(best)
+                        continue
                     if buffered:
-                        for q in range(k):
-                            dx, dy = xi - bx[q], yi - by[q]
-                            g = _gain(dx, dy, s2, r)
-                            ux -= g * dx
-                            uy -= g * dy
-                    else:  # a crowded block: straight from the runs
+                        ux, uy = _agent_field(xi, yi, bx, by, 0, k, s2, r)
+                    else:
+                        ux, uy = 0.0, 0.0
                         for ax in range(a0, a1):
-                            for j in range(start[ax * ny + y0], start[ax * ny + y1 + 1]):
-                                dx, dy = xi - px[j], yi - py[j]
-                                g = _gain(dx, dy, s2, r)
-                                ux -= g * dx
-                                uy -= g * dy
+                            j0, j1 = start[ax * ny + y0], start[ax * ny + y1 + 1]
+                            t = _agent_field(xi, yi, px, py, j0, j1, s2, r)
+                            ux, uy = ux + t[0], uy + t[1]
                     vx, vy = xi + dt * ux, yi + dt * uy
                     ox[i] = vx
                     oy[i] = vy
@@ -605,8 +583,22 @@ def _coincident(i) -> CoincidentAgentsError:
     )
 
 
-def _dense_args(g: CellGrid, s: float, r: float):
-    return (g.start, g.lo[0], g.lo[1], 1.0 / g.cell, g.nx, g.ny, s * s, float(r))
+def _cell_field(px, py, g: CellGrid, s: float, r: float, work: dict | None = None):
+    """:func:`fused_field` for positions in the cell order of a dense grid ``g``.
+
+    ``work``: scratch arrays reused from call to call (the results are views into them).
+    """
+    n = px.shape[0]
+    u = _buffer(work, "u", 2 * n, np.float64).reshape(2, n)
+    deg, energy, dmin, zeros = (_buffer(work, k, n, np.float64) for k in ("deg", "e", "d", "z"))
+    cb = np.empty((g.nx, 5))
+    _cells(
+        px, py, g.start, g.nx, g.ny, s * s, r, 0.0, True, u[0], u[1], deg, energy, dmin, zeros, cb
+    )
+    if zeros.max() > 1.0:  # itself, and another agent at distance 0
+        raise _coincident(int(np.argmax(zeros > 1.0)))
+    energy -= 0.25 * r * r  # its own term
+    return u.T, deg.astype(np.int64) - 1, energy, dmin
 
 
 def _mem(m: float) -> str:
@@ -709,7 +701,7 @@ class CellSwarm:
     index of each). Each :meth:`step` re-sorts the agents into cells (bucket keys
     and histograms in one pass, the state moved in a second: no order array, no
     gather; the agents mostly stay in their cells, so the moves are nearly
-    sequential) and runs one kernel: :func:`_euler_cells` on a dense grid (which
+    sequential) and runs one kernel: :func:`_cells` on a dense grid (which
     also yields the next step's bounding box), :func:`fused_field` on a hashed one.
     Every buffer is allocated once. Nothing per step in Python grows with n.
 
@@ -779,6 +771,8 @@ class CellSwarm:
         g = self.sort()
         if g is None:
             raise ParameterError(_spread_message(self.s))
+        if g.dense:
+            return _cell_field(self.px, self.py, g, self.s, self.r, self._work)
         return fused_field(self.x, self.s, self.r, g, in_cell_order=True)
 
     def advance(self, u: np.ndarray, dt: float) -> None:
@@ -798,7 +792,7 @@ class CellSwarm:
             If the agents span more than :data:`MAX_CELL_SPAN` cells of ``s``.
         CoincidentAgentsError
             On a hashed grid only, if two agents coincide (a dense grid's kernel
-            does not check: see :func:`_euler_cells`).
+            does not check: see :func:`_cells`).
         """
         g = self.sort()
         if g is None:
@@ -808,7 +802,9 @@ class CellSwarm:
             return
         qx, qy, _ = self._spare
         cb = _buffer(self._work, "cb", 5 * g.nx, np.float64).reshape(g.nx, 5)
-        _euler_cells(self.px, self.py, g.start, g.nx, g.ny, self.s**2, self.r, dt, qx, qy, cb)
+        none = self._work.setdefault("none", np.empty(0))
+        _cells(self.px, self.py, g.start, g.nx, g.ny, self.s**2, self.r, float(dt), False,
+               qx, qy, none, none, none, none, cb)  # fmt: skip
         self._moved(qx, qy)
         self.lo, self.hi = cb[:, :2].min(axis=0), cb[:, 2:4].max(axis=0)
         self.finite = not cb[:, 4].any()
@@ -839,14 +835,13 @@ def fused_field(
     g = build_grid(x, s) if grid is None else grid
     if g is None:
         raise ParameterError(_spread_message(s))
+    if in_cell_order and g.dense:
+        return _cell_field(np.ascontiguousarray(x[:, 0]), np.ascontiguousarray(x[:, 1]), g, s, r)
     u = np.empty_like(x)
     deg = np.empty(n, np.int64)
     energy = np.empty(n)
     dmin = np.empty(n)
-    if in_cell_order and g.dense:
-        bad = _fused_sorted(x, *_dense_args(g, s, r), u, deg, energy, dmin)
-    else:
-        bad = _fused(x, *_grid_args(g), s * s, float(r), u, deg, energy, dmin)
+    bad = _fused(x, *_grid_args(g), s * s, float(r), u, deg, energy, dmin)
     if bad >= 0:
         raise _coincident(bad)
     return u, deg, energy, dmin

@@ -268,12 +268,11 @@ def simulate_large(
     sw = kernels.CellSwarm(x, s, r, ids)
     n_records = len(rec["step"])
 
-    def record(k, u, deg, energy, dmin, last):
+    def record(k, speed2, deg, energy, dmin, last):
         nonlocal n_records
         if rec["step"] and rec["step"][-1] == k:  # resumed from the final checkpoint
             return
-        x = sw.x
-        speed = np.sqrt(np.einsum("ij,ij->i", u, u))
+        speed = np.sqrt(speed2)
         rec["step"].append(k)
         rec["edge_count"].append(int(deg.sum()) // 2)
         rec["potential"].append(float(energy.sum()))
@@ -282,11 +281,10 @@ def simulate_large(
         rec["max_degree"].append(int(deg.max()))
         rec["min_distance"].append(float(dmin.min()))
         rec["isolated"].append(int((deg == 0).sum()))
-        c = x.mean(axis=0)
-        rec["cx"].append(float(c[0]))
-        rec["cy"].append(float(c[1]))
-        want_c = last or (components_every and n_records % components_every == 0)
-        rec["components"].append(_components(x, s) if want_c or k == 0 else -1)
+        rec["cx"].append(float(sw.px.mean()))
+        rec["cy"].append(float(sw.py.mean()))
+        want_c = last or k == 0 or (components_every and n_records % components_every == 0)
+        rec["components"].append(_components(sw.x, s) if want_c else -1)
         if k == 0 or last or (positions_every and n_records % positions_every == 0):
             snaps.append(sw.positions())
             snap_steps.append(k)
@@ -311,10 +309,11 @@ def simulate_large(
             try:
                 if k % record_every == 0 or k == steps or tol > 0:
                     u, deg, energy, dmin = sw.field()
-                    speed_max = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
+                    speed2 = np.einsum("ij,ij->i", u, u)
+                    speed_max = math.sqrt(float(speed2.max()))
                     done = speed_max < tol
                     if k % record_every == 0 or k == steps or done:
-                        record(k, u, deg, energy, dmin, k == steps or done)
+                        record(k, speed2, deg, energy, dmin, k == steps or done)
                     if done:
                         status, message = Status.CONVERGED, f"max speed {speed_max:.3g} < tol"
                         message += f" at step {k}"
