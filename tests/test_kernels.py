@@ -98,7 +98,12 @@ def test_cell_ordered_fast_path_equals_the_reference(name):
     sw = kernels.CellSwarm(x, s, r)
     g = sw.sort()
     assert g.dense
-    # the state moved into cell order: a stable counting sort (the order build_grid gives)
+    # the state moved into cell order: a stable sort by bucket (against NumPy's), the order
+    # build_grid gives
+    c = np.floor((x - x.min(axis=0)) / g.cell).astype(np.int64)
+    keys = c[:, 0] * g.ny + c[:, 1]
+    np.testing.assert_array_equal(sw.ids, np.argsort(keys, kind="stable"))
+    np.testing.assert_array_equal(g.start, np.searchsorted(np.sort(keys), np.arange(g.buckets + 1)))
     np.testing.assert_array_equal(sw.ids, kernels.build_grid(x, s).order)
     np.testing.assert_array_equal(sw.x, x[sw.ids])
     np.testing.assert_array_equal(sw.positions(), x)

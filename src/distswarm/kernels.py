@@ -237,18 +237,35 @@ if nb is not None:
                 keys[i] = k
                 hist[c, k] += 1
 
-    @njit(cache=True)
+    @njit(cache=True, parallel=True)
     def _offsets(hist, start):
-        """Histograms to write offsets (in place) and bucket starts ``start``."""
+        """Histograms to write offsets (in place) and bucket starts ``start``.
+
+        An exclusive scan over (bucket, chunk) in that order, in parallel: each of a
+        few ranges of buckets sums its counts, a serial scan over the ranges gives
+        each its offset, and the ranges are scanned in parallel from it.
+        """
         chunks, buckets = hist.shape
-        running = 0
-        for b in range(buckets):
-            start[b] = running
-            for c in range(chunks):
-                h = hist[c, b]
-                hist[c, b] = running
-                running += h
-        start[buckets] = running
+        parts = max(1, min(64, buckets // 4096))
+        size = (buckets + parts - 1) // parts
+        base = np.zeros(parts + 1, np.int64)
+        for p in prange(parts):
+            t = 0
+            for b in range(p * size, min(buckets, (p + 1) * size)):
+                for c in range(chunks):
+                    t += hist[c, b]
+            base[p + 1] = t
+        for p in range(parts):
+            base[p + 1] += base[p]
+        for p in prange(parts):
+            running = base[p]
+            for b in range(p * size, min(buckets, (p + 1) * size)):
+                start[b] = running
+                for c in range(chunks):
+                    h = hist[c, b]
+                    hist[c, b] = running
+                    running += h
+        start[buckets] = base[parts]
 
     @njit(cache=True, parallel=True)
     def _scatter_order(keys, hist, order):
