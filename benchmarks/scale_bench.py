@@ -5,7 +5,9 @@ One step = rebuild the s-disk neighbourhood from scratch, compute
 Every implementation starts from the same uniform random swarm (``r = 1``,
 ``s = 1.2``, about 6 neighbours an agent) and is run in a fresh subprocess, so
 its peak resident memory (RSS) is its own; compile / JIT time is measured apart
-(the first step) and excluded from the rate.
+(the first step) and excluded from the rate. Each step is timed: the rate is n over the
+median step time (the machine this was written on is a shared VM whose speed moves
+by tens of per cent for seconds at a time); the mean is reported beside it.
 
 Implementations:
 
@@ -167,12 +169,15 @@ def worker(method: str, n: int, min_seconds: float, max_steps: int) -> dict:
     step = make_jaxmd_step(x) if method == "jax-md" else make_step(method, x)
     y = step(x)  # first step: compile / JIT / allocation
     first = time.perf_counter() - t0
-    steps, t1 = 0, time.perf_counter()
-    while steps < max_steps and (steps < 3 or time.perf_counter() - t1 < min_seconds):
-        y = step(y)
-        steps += 1
-    el = time.perf_counter() - t1
     import numpy as np
+
+    times, t1 = [], time.perf_counter()
+    while len(times) < max_steps and (len(times) < 3 or time.perf_counter() - t1 < min_seconds):
+        t = time.perf_counter()
+        y = step(y)
+        times.append(time.perf_counter() - t)
+    steps, el = len(times), time.perf_counter() - t1
+    median = float(np.median(times))
 
     if hasattr(step, "original_order"):  # the state is kept apart, in cell order
         y = step.original_order()
@@ -182,8 +187,10 @@ def worker(method: str, n: int, min_seconds: float, max_steps: int) -> dict:
         "n": n,
         "steps": steps,
         "seconds": el,
-        "seconds_per_step": el / steps,
-        "agent_steps_per_second": n * steps / el,
+        "seconds_per_step": median,
+        "mean_seconds_per_step": el / steps,
+        "agent_steps_per_second": n / median,
+        "mean_agent_steps_per_second": n * steps / el,
         "first_step_seconds": first,
         "peak_rss_mib": peak_rss_mib(),
         "finite": ok,
@@ -329,8 +336,11 @@ def main() -> None:
     same = check_same(peer_python=a.peer_python)
     print("max |x - x_ref| after 5 steps, n = 5000:", same)
     rows = []
-    print("\n| n | method | agent-steps/s | s/step | first step (s) | peak RSS (MiB) | steps |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
+    print(
+        "\n| n | method | agent-steps/s (median step) | (mean) | s/step (median) "
+        "| first step (s) | peak RSS (MiB) | steps |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for n in a.sizes:
         for m in a.methods:
             if m == "numpy-allpairs" and n > ALLPAIRS_MAX:
@@ -343,10 +353,11 @@ def main() -> None:
                 row = _run_sub(sys.executable, m, n, a)
             rows.append(row)
             if "error" in row:
-                print(f"| {n} | {m} | error: {row['error']} | | | | |")
+                print(f"| {n} | {m} | error: {row['error']} | | | | | |")
             else:
                 print(
                     f"| {n} | {m} | {row['agent_steps_per_second']:.3g} | "
+                    f"{row['mean_agent_steps_per_second']:.3g} | "
                     f"{row['seconds_per_step']:.3g} | {row['first_step_seconds']:.2f} | "
                     f"{row['peak_rss_mib']:.0f} | {row['steps']} |",
                     flush=True,

@@ -158,9 +158,11 @@ def _sort_keys(xs, ys, lo, geo, work: dict | None):
     """
     n = xs.shape[0]
     cell, _, ny, dense, buckets, mask = geo
-    keys = _buffer(work, "keys", n, np.int64)
+    # 32-bit keys and counts where they fit: half the memory traffic of the two passes
+    kt = np.int32 if max(n, buckets) < 2**31 - 1 else np.int64
+    keys = _buffer(work, f"keys{kt.__name__}", n, kt)
     chunks = max(1, min(nb.get_num_threads(), n // 4096))
-    hist = _buffer(work, "hist", chunks * buckets, np.int64).reshape(chunks, buckets)
+    hist = _buffer(work, f"hist{kt.__name__}", chunks * buckets, kt).reshape(chunks, buckets)
     start = _buffer(work, "start", buckets + 1, np.int64)
     _key_hist(xs, ys, lo[0], lo[1], 1.0 / cell, ny, dense, mask, keys, hist)
     _offsets(hist, start)
