@@ -143,7 +143,9 @@ def _geometry(lo, hi, s: float, n: int):
     cell = s * (1.0 + CELL_MARGIN)
     if not float(span.max()) / cell <= MAX_CELL_SPAN:
         return None
-    nx, ny = int(span[0] // cell) + 1, int(span[1] // cell) + 1
+    # the keys' own arithmetic ((x − lo)·(1/cell), monotone in x), so the last cell holds hi
+    inv = 1.0 / cell
+    nx, ny = int(span[0] * inv) + 1, int(span[1] * inv) + 1
     if nx * ny <= 2 * n + 64:
         return cell, nx, ny, True, nx * ny, 0
     buckets = 1 << max(6, math.ceil(math.log2(2 * n)))
