@@ -375,6 +375,27 @@ def test_cli_run_large(tmp_path, capsys):
     assert "at least 2 agents" in capsys.readouterr().err
 
 
+def test_peak_rss_covers_the_current_resident_memory():
+    import os
+    import resource
+
+    from distswarm.cli import _peak_rss_mib
+
+    held = np.ones(64 * 2**20 // 8)  # 64 MiB, touched
+    page = resource.getpagesize()
+    try:
+        with open("/proc/self/statm") as fh:
+            rss_now = int(fh.read().split()[1]) * page / 2**20
+    except OSError:  # not Linux: the held array at least
+        rss_now = held.nbytes / 2**20
+    peak = _peak_rss_mib()
+    assert rss_now >= 64 and peak >= rss_now  # MiB, not KiB or bytes
+    if hasattr(os, "sysconf") and "SC_PHYS_PAGES" in os.sysconf_names:
+        ram = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**20
+        assert peak <= ram  # in KiB (1024× too big) it would exceed the RAM
+    del held
+
+
 def test_parallel_bounds_equal_numpy():
     rng = np.random.default_rng(1)
     for _ in range(50):

@@ -335,8 +335,27 @@ def _localization_keys() -> dict:
 LOCALIZATION_KEYS = _localization_keys()
 
 
-def cmd_run_large(args) -> int:
+def _peak_rss_mib() -> float:
+    """This process's peak resident memory in MiB.
+
+    Linux: ``VmHWM`` (since this process's exec; ``ru_maxrss`` keeps the peak of a
+    forking parent). Elsewhere ``ru_maxrss``: KiB on Linux and the BSDs, bytes on macOS.
+    """
     import resource
+    import sys
+
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 2**20 if sys.platform == "darwin" else peak / 1024
+
+
+def cmd_run_large(args) -> int:
     import time
 
     from ._io import write_json
@@ -366,7 +385,7 @@ def cmd_run_large(args) -> int:
         progress=not args.no_progress,
     )
     wall = time.perf_counter() - t0
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
+    peak = _peak_rss_mib()
     m = res.metrics
     summary = {
         "version": __version__,
