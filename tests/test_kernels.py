@@ -240,6 +240,34 @@ def test_property_edges_equal(n, spread, s, seed):
     np.testing.assert_array_equal(kernels.cell_edges(x, s), _kdtree_edges(x, s))
 
 
+@settings(max_examples=40, deadline=None)
+@given(
+    n=st.integers(2, 400),
+    spread=st.sampled_from([0.3, 3.0, 30.0, 1e7]),
+    s=st.floats(0.2, 3.0),
+    seed=st.integers(0, 2**31),
+)
+def test_property_cell_swarm_step_equals_the_reference(n, spread, s, seed):
+    # dense and hashed grids, crowded and empty cells; the statistics on the sorted state
+    x = np.random.default_rng(seed).uniform(-spread, spread, (n, 2))
+    r, dt = 0.7 * s, 1e-3
+    sw = kernels.CellSwarm(x, s, r)
+    u, deg, energy, _ = sw.field()
+    xs = sw.x
+    pot = DistancePotential(r, s)
+    with kernels.use_backend("reference"):
+        e = proximity_edges(xs, s)
+        u_ref = swarm_control(pot, xs, e)
+    assert np.abs(u - u_ref).max() <= 1e-12 * max(1.0, float(np.abs(u_ref).max()))
+    np.testing.assert_array_equal(deg, np.bincount(e.ravel(), minlength=n))
+    assert energy.sum() == pytest.approx(edge_energy(pot, xs, e), rel=1e-12, abs=1e-12)
+    sw = kernels.CellSwarm(x, s, r)
+    sw.step(dt)
+    ref = _reference_step(x, s, r, dt)
+    assert sw.finite
+    assert np.abs(sw.positions() - ref).max() <= 1e-12 * max(1.0, float(np.abs(ref).max()))
+
+
 # -- the large-swarm runner -------------------------------------------------------------------
 def test_simulate_large_equals_the_reference_runner():
     b = Aggregation(r=1.0, s=1.3)
