@@ -141,8 +141,8 @@ def test_cell_ordered_fast_path_equals_the_reference(name):
 
 @pytest.mark.parametrize("name", ["crowded-cell", "clusters-far-apart", "far-negative"])
 def test_cell_swarm_steps_crowded_and_hashed_grids(name):
-    # 1,500 agents in one cell: more candidates than the kernel's buffer holds, taken in
-    # pieces; clusters 10^7 apart: the hashed grid and the general kernel
+    # 1,500 agents in one cell: more candidates than the kernel's buffer holds, read in
+    # place; clusters 10^7 apart: the hashed grid and the general kernel
     x, s = {
         "crowded-cell": (np.random.default_rng(4).normal(0, 1e-2, (1500, 2)), 1.0),
         "clusters-far-apart": SWARMS["clusters-far-apart"],
