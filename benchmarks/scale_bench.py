@@ -150,8 +150,12 @@ def make_jaxmd_step(x):
 
 
 def peak_rss_mib() -> float:
-    """This process's peak resident memory (VmHWM: since its exec, unlike ``ru_maxrss``,
-    which on Linux keeps the forking parent's peak)."""
+    """This process's peak resident memory in MiB (VmHWM: since its exec, unlike
+    ``ru_maxrss``, which on Linux keeps the forking parent's peak).
+
+    As ``distswarm.cli._peak_rss_mib``: this script also runs in the peers'
+    environment, which has no distswarm.
+    """
     try:
         with open("/proc/self/status") as fh:
             for line in fh:
@@ -159,7 +163,8 @@ def peak_rss_mib() -> float:
                     return int(line.split()[1]) / 1024
     except OSError:
         pass
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # bytes on macOS, else KiB
+    return peak / 2**20 if sys.platform == "darwin" else peak / 1024
 
 
 def worker(method: str, n: int, min_seconds: float, max_steps: int) -> dict:
