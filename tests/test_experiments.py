@@ -34,14 +34,6 @@ SMALL = dict(
     seed=11,
     fixed={"t_final": 60.0},
 )
-# tasks that take a few tenths of a second each, for the interruption tests
-SLOW = dict(
-    task="aggregation",
-    grid={"s_over_r": [1.2, 1.4], "n": [30]},
-    replicas=14,
-    seed=5,
-    fixed={"tol": 1e-6},
-)
 
 
 def spec_file(tmp_path, d, name="spec.toml"):
@@ -69,12 +61,6 @@ def cli(*args, **kw):
 def serial_small(tmp_path_factory):
     out = tmp_path_factory.mktemp("serial")
     return sweep(SweepSpec(**SMALL), out, mode="serial").table
-
-
-@pytest.fixture(scope="module")
-def serial_slow(tmp_path_factory):
-    out = tmp_path_factory.mktemp("serial_slow")
-    return sweep(SweepSpec(**SLOW), out, mode="serial").table
 
 
 # -- specs and seeds -------------------------------------------------------------
@@ -233,36 +219,78 @@ def test_keyboard_interrupt_then_resume(tmp_path, serial_small):
     assert [e["interrupted"] for e in log] == [True, False]
 
 
-def _wait_for_parts(folder: Path, k: int, proc, timeout=120):
-    t0 = time.time()
-    while time.time() - t0 < timeout:
-        if len(list((folder / "parts").glob("part-*.parquet"))) >= k:
-            return
+GATE = Path(__file__).with_name("_gate.py")
+
+
+def _wait_for(what: str, cond, proc, state, timeout=120.0):
+    """Wait for ``cond()`` to hold; fail loudly if ``proc`` ends first or time runs out.
+
+    ``state()`` describes what there is, for the message.
+    """
+    t0 = time.monotonic()
+    while not cond():
         if proc.poll() is not None:
-            raise AssertionError(f"sweep ended early: {proc.communicate()}")
-        time.sleep(0.05)
-    raise AssertionError("no progress")
+            raise AssertionError(f"ended before {what} ({state()}): {proc.communicate()}")
+        if time.monotonic() - t0 > timeout:
+            proc.kill()
+            raise AssertionError(
+                f"not {what} within {timeout:g} s ({state()}): {proc.communicate()}"
+            )
+        time.sleep(0.02)
+
+
+def _parts(folder: Path) -> int:
+    return len(list((folder / "parts").glob("part-*.parquet")))
+
+
+def _held(gate: Path) -> list[int]:
+    """The pids of processes holding a task at the gate (see tests/_gate.py)."""
+    return [int(p.name.split("-")[1]) for p in gate.glob("held-*")]
+
+
+def _gate_env(gate: Path, hold_after: int) -> dict:
+    gate.mkdir()
+    return {
+        **os.environ,
+        "DISTSWARM_TEST_GATE": str(gate),
+        "DISTSWARM_TEST_HOLD_AFTER": str(hold_after),
+    }
 
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
-def test_killed_client_then_resume(tmp_path, serial_slow, sig):
-    spec = spec_file(tmp_path, SLOW)
-    out = tmp_path / "run"
-    proc = cli("sweep", spec, "--out", out, "--serial", "--batch-size", 1)
-    _wait_for_parts(out, 3, proc)
+def test_killed_client_then_resume(tmp_path, serial_small, sig):
+    # The sweep runs 3 tasks, then holds the 4th at a gate the test never opens:
+    # the signal arrives while 9 of 12 tasks remain, on every machine and load.
+    spec = spec_file(tmp_path, SMALL)
+    out, gate = tmp_path / "run", tmp_path / "gate"
+    proc = subprocess.Popen(
+        [sys.executable, GATE, "sweep", spec, "--out", out, "--serial", "--batch-size", "1"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=_gate_env(gate, 3),
+    )
+    _wait_for(
+        "3 parts and a held task",
+        lambda: _parts(out) == 3 and _held(gate),
+        proc,
+        lambda: f"{_parts(out)} parts, held by {_held(gate)}",
+    )
     proc.send_signal(sig)
-    proc.communicate(timeout=60)
+    stdout, _ = proc.communicate(timeout=60)
     if sig == signal.SIGINT:
         assert proc.returncode == 130
-    done = ResultStore.open(out).done_ids()
-    assert 3 <= len(done) < len(serial_slow)
+        assert "interrupted after 3 tasks" in stdout
+    else:
+        assert proc.returncode == -signal.SIGKILL
+    assert len(ResultStore.open(out).done_ids()) == 3
     proc = cli("sweep", "--resume", out, "--serial")
     stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 0, stderr
-    assert f"{len(done)} already done" in stdout
-    table = pd.read_parquet(out / "results.parquet").astype(serial_slow.dtypes.to_dict())
-    assert table["task_id"].is_unique and len(table) == len(serial_slow)
-    pd.testing.assert_frame_equal(table, serial_slow)
+    assert "3 already done, 9 run now" in stdout
+    table = pd.read_parquet(out / "results.parquet").astype(serial_small.dtypes.to_dict())
+    assert table["task_id"].is_unique and len(table) == len(serial_small)
+    pd.testing.assert_frame_equal(table, serial_small)
 
 
 # -- Dask ------------------------------------------------------------------------
@@ -281,52 +309,26 @@ def _free_port():
         return s.getsockname()[1]
 
 
-@pytest.fixture
-def dask_cluster():
+def _dask_cluster(env=None, preload=None):
     """A real `dask scheduler` and two `dask worker` processes (no nanny) on 127.0.0.1."""
     from dask.distributed import Client
 
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
-    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    env = {**(env or os.environ), "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    scheduler = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    worker = [sys.executable, "-m", "distributed.cli.dask_worker", addr, "--nthreads", "1"]
+    worker += ["--no-nanny", "--no-dashboard", "--host", "127.0.0.1"]
+    if preload is not None:
+        worker += ["--preload", str(preload)]
     procs = [
         subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "distributed.cli.dask_scheduler",
-                "--host",
-                "127.0.0.1",
-                "--port",
-                str(port),
-                "--no-dashboard",
-            ],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-            env=env,
+            [*scheduler, "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"], **quiet
         )
     ]
     try:
-        workers = [
-            subprocess.Popen(
-                [
-                    sys.executable,
-                    "-m",
-                    "distributed.cli.dask_worker",
-                    addr,
-                    "--nthreads",
-                    "1",
-                    "--no-nanny",
-                    "--no-dashboard",
-                    "--host",
-                    "127.0.0.1",
-                ],
-                stdout=subprocess.DEVNULL,
-                stderr=subprocess.DEVNULL,
-                env=env,
-            )
-            for _ in range(2)
-        ]
+        workers = [subprocess.Popen(worker, **quiet) for _ in range(2)]
         procs += workers
         with Client(addr, timeout=30) as c:
             c.wait_for_workers(2, timeout=60)
@@ -337,21 +339,45 @@ def dask_cluster():
             p.wait()
 
 
-def test_scheduler_mode_survives_a_killed_worker(tmp_path, serial_slow, dask_cluster):
-    addr, workers = dask_cluster
+@pytest.fixture
+def dask_cluster():
+    yield from _dask_cluster()
+
+
+@pytest.fixture
+def gated_dask_cluster(tmp_path):
+    """Two workers that each run 2 tasks, then hold the next at tmp_path/gate."""
+    gate = tmp_path / "gate"
+    yield from (
+        (addr, workers, gate) for addr, workers in _dask_cluster(_gate_env(gate, 2), preload=GATE)
+    )
+
+
+def test_scheduler_mode_survives_a_killed_worker(tmp_path, serial_small, gated_dask_cluster):
+    # Each worker holds its third task at the gate; the first worker is killed
+    # while it holds one, so a task in flight is lost and must be run again.
+    addr, workers, gate = gated_dask_cluster
     out = tmp_path / "sched"
     proc = cli(
-        "sweep", spec_file(tmp_path, SLOW), "--out", out, "--scheduler", addr, "--batch-size", 1
+        "sweep", spec_file(tmp_path, SMALL), "--out", out, "--scheduler", addr, "--batch-size", 1
     )
-    _wait_for_parts(out, 4, proc)
-    workers[0].kill()  # mid-run: its tasks are rescheduled on the other worker
+    pids = {w.pid for w in workers}
+    _wait_for(
+        "4 parts and a task held by each worker",
+        lambda: _parts(out) == 4 and set(_held(gate)) == pids,
+        proc,
+        lambda: f"{_parts(out)} parts, held by {_held(gate)}, workers {sorted(pids)}",
+    )
+    workers[0].kill()
+    workers[0].wait()
+    (gate / "release").touch()
     stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 0, stderr
-    assert "0 failed" in stdout and "[scheduler]" in stdout
-    assert workers[0].poll() is not None and workers[1].poll() is None
-    table = pd.read_parquet(out / "results.parquet").astype(serial_slow.dtypes.to_dict())
-    assert table["task_id"].is_unique and len(table) == len(serial_slow)  # each task once
-    pd.testing.assert_frame_equal(table, serial_slow)  # row for row
+    assert "12 tasks: 0 already done, 12 run now (0 failed)" in stdout and "[scheduler]" in stdout
+    assert workers[1].poll() is None
+    table = pd.read_parquet(out / "results.parquet").astype(serial_small.dtypes.to_dict())
+    assert table["task_id"].is_unique and len(table) == len(serial_small)  # each task once
+    pd.testing.assert_frame_equal(table, serial_small)  # row for row
 
 
 def test_scheduler_mode_equals_serial(tmp_path, serial_small, dask_cluster):
