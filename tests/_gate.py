@@ -5,8 +5,9 @@ CLI) or into a ``dask worker`` (``--preload tests/_gate.py``), it replaces the
 ``aggregation`` task kind by one that runs the first ``DISTSWARM_TEST_HOLD_AFTER``
 calls of this process as usual and holds every later call until the file
 ``release`` appears in the folder ``DISTSWARM_TEST_GATE``. A held call first
-writes ``held-<pid>-<seed>`` there, so a test can wait for "work remains and
-is in flight" as a condition instead of guessing it from a time. The rows are
+writes ``held-<pid>-<seed>`` there, holding the number of threads Numba gives
+the task, so a test can wait for "work remains and is in flight" as a condition
+instead of guessing it from a time. The rows are
 those of the real task: the gate only delays them.
 """
 
@@ -31,7 +32,9 @@ def _gated(params: dict, seed: int) -> dict:
     global _calls
     _calls += 1
     if _calls > HOLD_AFTER:
-        (GATE / f"held-{os.getpid()}-{seed}").touch()
+        import numba
+
+        (GATE / f"held-{os.getpid()}-{seed}").write_text(str(numba.get_num_threads()))
         t0 = time.monotonic()
         while not (GATE / "release").exists():
             if time.monotonic() - t0 > TIMEOUT_S:

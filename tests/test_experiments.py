@@ -368,6 +368,9 @@ def test_scheduler_mode_survives_a_killed_worker(tmp_path, serial_small, gated_d
         proc,
         lambda: f"{_parts(out)} parts, held by {_held(gate)}, workers {sorted(pids)}",
     )
+    # the tasks run their kernels with one thread (threads_per_worker=1), though
+    # Numba started one a core in each worker
+    assert {p.read_text() for p in gate.glob("held-*")} == {"1"}
     workers[0].kill()
     workers[0].wait()
     (gate / "release").touch()
@@ -408,6 +411,11 @@ def test_cli_sweep_errors(tmp_path):
     proc = cli("sweep", "--resume", tmp_path / "nothing")
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 2 and "not a sweep folder" in err
+    good = spec_file(tmp_path, SMALL)
+    proc = cli("sweep", good, "--out", tmp_path / "t", "--threads-per-worker", 0)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2 and "threads_per_worker must be >= 1" in err
+    assert not (tmp_path / "t" / "parts").exists()  # refused before anything ran
 
 
 def test_cli_sweep_writes_summary_and_figure(tmp_path, serial_small):

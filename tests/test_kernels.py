@@ -424,18 +424,21 @@ def test_peak_rss_covers_the_current_resident_memory():
     del held
 
 
-def test_parallel_bounds_equal_numpy():
+@pytest.mark.parametrize("build", ["serial", "parallel"])
+def test_parallel_bounds_equal_numpy(build):
     rng = np.random.default_rng(1)
     for _ in range(50):
         n = int(rng.integers(1, 200_000))
         x = rng.normal(rng.normal(0, 100), rng.uniform(0.1, 1e3), (n, 2))
-        lo, hi, bad = kernels._bounds(x[:, 0], x[:, 1])
+        with kernels.use_parallel(build):
+            lo, hi, bad = kernels._bounds(x[:, 0], x[:, 1])
         np.testing.assert_array_equal(lo, x.min(axis=0))
         np.testing.assert_array_equal(hi, x.max(axis=0))
         assert bad == 0
         k = int(rng.integers(0, n))
         x[k, int(rng.integers(0, 2))] = rng.choice([np.nan, np.inf, -np.inf])
-        lo, hi, bad = kernels._bounds(x[:, 0], x[:, 1])
+        with kernels.use_parallel(build):
+            lo, hi, bad = kernels._bounds(x[:, 0], x[:, 1])
         ok = np.isfinite(x).all(axis=1)
         assert bad == 1
         if ok.any():
@@ -451,3 +454,109 @@ def test_simulate_large_stops_at_tol_with_a_full_last_record():
     assert res.metrics["max_speed"][-1] < 0.05 <= res.metrics["max_speed"][-2]
     assert res.components[-1] >= 1 and res.position_steps[-1] == res.steps[-1]
     np.testing.assert_array_equal(res.positions[-1], res.final_positions)
+
+
+# -- serial and parallel builds (issue 21) ------------------------------------------------
+
+
+def _kernel_calls(x, s, r):
+    """Every kernel call of the pipelines on ``x``, as ``(kernel, args)`` with copied args."""
+    calls = []
+    call = kernels._Kernel.__call__
+
+    def spy(self, *args):
+        calls.append((self, [a.copy() if isinstance(a, np.ndarray) else a for a in args]))
+        return call(self, *args)
+
+    kernels._Kernel.__call__ = spy
+    try:
+        e = kernels.cell_edges(x, s)
+        kernels.cell_field(x, e, r)
+        far = x.copy()
+        far[: x.shape[0] // 2] += 1e6  # hashed grid, `_fused`
+        kernels.fused_field(far, s, r)
+        sw = kernels.CellSwarm(x, s, r)
+        sw.step(0.01)
+        sw.advance(sw.field()[0], 0.01)
+    finally:
+        kernels._Kernel.__call__ = call
+    return calls
+
+
+def _run(fn, args):
+    args = [a.copy() if isinstance(a, np.ndarray) else a for a in args]
+    out = fn(*args)
+    return out, args  # the return value and every array it wrote into
+
+
+@pytest.mark.parametrize("n", [3000, 60_000])
+def test_serial_and_parallel_builds_agree(n):
+    # each kernel's two builds on the same arguments: equal returns and equal outputs,
+    # bit for bit, except `_cells`, whose fastmath lets LLVM reassociate its sums
+    # differently in each build (last bits)
+    x = uniform_start(n, s=1.5, rng=n)
+    calls = _kernel_calls(x, 1.5, 1.0)
+    assert {k.name for k, _ in calls} == set(kernels.PARALLEL_MIN)  # every kernel was called
+    for k, args in calls:
+        (ra, wa), (rb, wb) = _run(k.serial, args), _run(k.parallel, args)
+        ra, rb = (v if isinstance(v, tuple) else (v,) for v in (ra, rb))
+        for a, b in zip([*ra, *wa], [*rb, *wb], strict=True):
+            if k.name == "_cells" and isinstance(a, np.ndarray) and a.dtype.kind == "f":
+                np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13, err_msg=k.name)
+            elif isinstance(a, np.ndarray) or np.isscalar(a):
+                np.testing.assert_array_equal(a, b, err_msg=k.name)
+
+
+def test_the_build_follows_the_size_the_mode_and_the_threads():
+    import numba
+
+    k = kernels._edge_field
+    big = np.zeros((kernels.PARALLEL_MIN["_edge_field"], 2), np.int64)
+    small = big[:-1]
+    x = np.zeros((2, 2))
+    assert k.build(x, small) is k.serial
+    assert k.build(x, big) is (k.parallel if numba.get_num_threads() > 1 else k.serial)
+    with kernels.kernel_threads(1):
+        assert numba.get_num_threads() == 1 and k.build(x, big) is k.serial
+    with kernels.use_parallel("parallel"):
+        assert k.build(x, small) is k.parallel
+    with kernels.use_parallel("serial"):
+        assert k.build(x, big) is k.serial
+    with pytest.raises(ParameterError, match="mode must be one of auto, serial, parallel"):
+        with kernels.use_parallel("threads"):
+            pass
+
+
+def test_kernel_threads_limits_numba_and_blas_and_restores_them():
+    import numba
+    from threadpoolctl import threadpool_info
+
+    before = numba.get_num_threads()
+    blas_before = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+    with kernels.kernel_threads(1):
+        assert numba.get_num_threads() == 1
+        assert all(p["num_threads"] == 1 for p in threadpool_info() if p["user_api"] == "blas")
+    assert numba.get_num_threads() == before
+    assert [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"] == blas_before
+    with kernels.kernel_threads(10_000):  # capped at the threads Numba started
+        assert numba.get_num_threads() == numba.config.NUMBA_NUM_THREADS
+    with kernels.kernel_threads(None):
+        assert numba.get_num_threads() == before
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ParameterError, match="threads must be"):
+            with kernels.kernel_threads(bad):
+                pass
+
+
+def test_omp_wait_policy_is_passive_unless_the_user_set_one():
+    import os
+    import subprocess
+    import sys
+
+    code = "import os, distswarm; print(os.environ['OMP_WAIT_POLICY'])"
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.stdout.strip() == "PASSIVE", out.stderr
+    env["OMP_WAIT_POLICY"] = "ACTIVE"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.stdout.strip() == "ACTIVE", out.stderr

@@ -816,6 +816,7 @@ def cmd_sweep(args) -> int:
             mode=mode,
             scheduler=args.scheduler,
             workers=args.workers,
+            threads_per_worker=args.threads_per_worker,
             batch_size=args.batch_size,
             csv=args.csv,
             progress=progress,
@@ -1077,6 +1078,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="seconds to wait for the scheduler (default 5)",
     )
     sw.add_argument("--workers", type=int, help="LocalCluster worker processes (default: cores)")
+    sw.add_argument(
+        "--threads-per-worker",
+        type=int,
+        default=1,
+        help="threads each task's compiled kernels and BLAS may use on a worker (default 1)",
+    )
     sw.add_argument("--serial", action="store_true", help="run in this process (debugging)")
     sw.add_argument("--batch-size", type=int, default=50, help="rows per part file (default 50)")
     sw.add_argument("--csv", action="store_true", help="also write results.csv")

@@ -33,10 +33,19 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import types
 
 import numpy as np
 
+from ._validate import check_int
 from .errors import CoincidentAgentsError, ParameterError
+
+# Numba's OpenMP layer (libgomp) reads this once, when its first parallel region starts.
+# Its default lets a waiting thread spin; with another process on the core, a kernel's
+# threads then wait for each other for a scheduler slice at every barrier (measured in
+# benchmarks/README.md: parallel calls 10-100x slower, sweeps slower than serial). Passive
+# waiting costs nothing measurable at 10^6 agents. A value the user set is kept.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 try:  # Numba is a dependency; the reference path still works without it
     import numba as nb
@@ -48,6 +57,7 @@ __all__ = [
     "BACKENDS",
     "CELL_MARGIN",
     "MAX_CELL_SPAN",
+    "PARALLEL_MIN",
     "CellGrid",
     "CellSwarm",
     "DenseGraphError",
@@ -57,7 +67,9 @@ __all__ = [
     "cell_field",
     "check_density",
     "fused_field",
+    "kernel_threads",
     "use_backend",
+    "use_parallel",
 ]
 
 BACKENDS = ("numba", "reference")
@@ -74,7 +86,26 @@ _MAX_FLOAT = float(np.finfo(np.float64).max)
 _BLOCK = 2  # cells up a column that the Euler kernel takes at once
 _CAP = 1024  # candidates it buffers for a block (a more crowded one reads them in place)
 
+#: the work size (agents, edges or buckets) from which each kernel runs its parallel
+#: build; below it, its serial build. Measured by ``benchmarks/threads_bench.py`` on 2
+#: cores (table in benchmarks/README.md): a parallel region costs tens of microseconds
+#: on a quiet machine and milliseconds on a busy one, which small swarms never win back.
+PARALLEL_MIN = {
+    "_advance": 100_000,
+    "_bounds": 300_000,
+    "_cells": 1_000,
+    "_edge_field": 30_000,  # edges
+    "_edge_pass": 1_000,
+    "_fused": 1_000,
+    "_key_hist": 30_000,
+    "_offsets": 16_000,  # buckets
+    "_scatter_order": 500_000,
+    "_scatter_state": 200_000,
+}
+PARALLEL_MODES = ("auto", "serial", "parallel")
+
 _backend = os.environ.get("DISTSWARM_BACKEND", "numba" if nb is not None else "reference")
+_parallel = "auto"
 
 
 class DenseGraphError(ParameterError):
@@ -103,6 +134,97 @@ def use_backend(name: str):
 
 def _compiled() -> bool:
     return _backend == "numba" and nb is not None
+
+
+@contextlib.contextmanager
+def use_parallel(mode: str):
+    """Which build of each kernel runs inside a ``with`` block.
+
+    ``"auto"`` (default): the parallel build from :data:`PARALLEL_MIN` on, and only
+    when Numba has more than one thread (``numba.set_num_threads``, per calling
+    thread); ``"serial"`` or ``"parallel"``: that build at every size (tests and
+    benchmarks). Both builds give the same bits (every parallel loop writes
+    disjoint outputs, and its only reductions, min, max and integer counts, are
+    exact), except :func:`_cells`, whose fastmath lets LLVM reassociate its sums
+    differently in each build: they differ in the last bits. (Of several
+    coincident pairs, the error may name another one.)
+    """
+    global _parallel
+    if mode not in PARALLEL_MODES:
+        raise ParameterError(f"mode must be one of {', '.join(PARALLEL_MODES)}, got {mode!r}")
+    old, _parallel = _parallel, mode
+    try:
+        yield
+    finally:
+        _parallel = old
+
+
+class _Kernel:
+    """One Python kernel compiled twice, serial and parallel, called by work size.
+
+    ``size(*args)`` is the work size compared with ``PARALLEL_MIN[name]``. Each build
+    compiles on its first call (a small swarm never compiles the parallel one) and
+    is cached on disk under its own name.
+    """
+
+    def __init__(self, fn, size, **opts):
+        self.name = fn.__name__
+        self.size = size
+        twin = types.FunctionType(
+            fn.__code__, fn.__globals__, fn.__name__ + "_serial", fn.__defaults__, fn.__closure__
+        )
+        twin.__qualname__ = fn.__qualname__ + "_serial"  # its own cache file
+        self.serial = njit(cache=True, **opts)(twin)
+        self.parallel = njit(cache=True, parallel=True, **opts)(fn)
+        self.__doc__ = fn.__doc__
+
+    def build(self, *args):
+        """The build a call with ``args`` runs."""
+        if _parallel == "auto":
+            par = self.size(*args) >= PARALLEL_MIN[self.name] and nb.get_num_threads() > 1
+        else:
+            par = _parallel == "parallel"
+        return self.parallel if par else self.serial
+
+    def __call__(self, *args):
+        return self.build(*args)(*args)
+
+
+@contextlib.contextmanager
+def kernel_threads(n: int | None):
+    """At most ``n`` threads for the compiled kernels and BLAS, in the calling thread.
+
+    ``None`` changes nothing. Numba's setting is per calling thread
+    (``numba.set_num_threads``) and capped at the threads Numba started
+    (``NUMBA_NUM_THREADS``); BLAS is limited through threadpoolctl. A sweep task
+    runs inside ``kernel_threads(1)`` by default, so worker processes sharing the
+    cores do not also share each kernel's threads.
+    """
+    if n is None:
+        yield
+        return
+    n = check_int("threads", n, minimum=1)
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=n, user_api="blas"):
+        if nb is None:  # pragma: no cover
+            yield
+            return
+        old = nb.get_num_threads()
+        nb.set_num_threads(min(n, nb.config.NUMBA_NUM_THREADS))
+        try:
+            yield
+        finally:
+            nb.set_num_threads(old)
+
+
+def _kernel(size, **opts):
+    """Decorator: a :class:`_Kernel` with work size ``size(*args)`` and Numba options."""
+    return lambda fn: _Kernel(fn, size, **opts)
+
+
+def _agents(x, *_):
+    return x.shape[0]
 
 
 # -- the grid ---------------------------------------------------------------------------------
@@ -163,7 +285,7 @@ def _sort_keys(xs, ys, lo, geo, work: dict | None):
     # 32-bit keys and counts where they fit: half the memory traffic of the two passes
     kt = np.int32 if max(n, buckets) < 2**31 - 1 else np.int64
     keys = _buffer(work, f"keys{kt.__name__}", n, kt)
-    chunks = max(1, min(nb.get_num_threads(), n // 4096))
+    chunks = 1 if n < 8192 else max(1, min(nb.get_num_threads(), n // 4096))
     hist = _buffer(work, f"hist{kt.__name__}", chunks * buckets, kt).reshape(chunks, buckets)
     start = _buffer(work, "start", buckets + 1, np.int64)
     _key_hist(xs, ys, lo[0], lo[1], 1.0 / cell, ny, dense, mask, keys, hist)
@@ -194,7 +316,7 @@ def build_grid(x: np.ndarray, s: float, work: dict | None = None) -> CellGrid | 
 
 if nb is not None:
 
-    @njit(cache=True, parallel=True)
+    @_kernel(_agents)
     def _bounds(xs, ys):
         """Per-axis min and max of the finite points, and how many are not finite.
 
@@ -219,7 +341,7 @@ if nb is not None:
     def _hash(cx, cy, mask):
         return ((cx * np.int64(73856093)) ^ (cy * np.int64(19349663))) & mask
 
-    @njit(cache=True, parallel=True)
+    @_kernel(_agents)
     def _key_hist(xs, ys, lox, loy, inv, ny, dense, mask, keys, hist):
         """Each agent's bucket, and each chunk's histogram of them (rows of ``hist``).
 
@@ -241,7 +363,7 @@ if nb is not None:
                 keys[i] = k
                 hist[c, k] += 1
 
-    @njit(cache=True, parallel=True)
+    @_kernel(lambda hist, start: start.shape[0] - 1)
     def _offsets(hist, start):
         """Histograms to write offsets (in place) and bucket starts ``start``.
 
@@ -271,7 +393,7 @@ if nb is not None:
                     running += h
         start[buckets] = base[parts]
 
-    @njit(cache=True, parallel=True)
+    @_kernel(_agents)
     def _scatter_order(keys, hist, order):
         """``order``: the agents by bucket, from the offsets :func:`_offsets` left."""
         n = keys.shape[0]
@@ -283,7 +405,7 @@ if nb is not None:
                 order[hist[c, k]] = i
                 hist[c, k] += 1
 
-    @njit(cache=True, parallel=True)
+    @_kernel(_agents)
     def _scatter_state(keys, hist, xs, ys, ids, px, py, pids):
         """The state itself moved into bucket order (no ``order`` array, no gather)."""
         n = keys.shape[0]
@@ -323,7 +445,7 @@ if nb is not None:
                         k += 1
         return k
 
-    @njit(cache=True, parallel=True)
+    @_kernel(_agents)
     def _edge_pass(x, order, start, lox, loy, inv, nx, ny, dense, mask, s2, off, out, fill):
         """Count each agent's neighbours j > i (``fill`` False), or write them into ``out``
         from row ``off[i]`` on, sorted by j (``fill`` True). Returns the counts."""
@@ -382,7 +504,7 @@ if nb is not None:
                 total += 9.0 * c * c / 2.0
         return total
 
-    @njit(cache=True, parallel=True)
+    @_kernel(lambda x, edges, *_: edges.shape[0])
     def _edge_field(x, edges, r, u):
         """u_i = −Σ_j k(d)(x_i − x_j) over edges; serial scatter (no races), parallel lengths."""
         m = edges.shape[0]
@@ -409,7 +531,7 @@ if nb is not None:
             u[i, 1] -= f[k, 1]
         return bad[0]
 
-    @njit(cache=True, parallel=True)
+    @_kernel(_agents)
     def _fused(x, order, start, lox, loy, inv, nx, ny, dense, mask, s2, r, u, deg, energy, dmin):
         """Field (eq. 4.6), degree, half the pair energy and the closest neighbour per agent."""
         n = x.shape[0]
@@ -501,7 +623,7 @@ if nb is not None:
                 best = d2
         return ux, uy, c, e, z, best
 
-    @njit(cache=True, parallel=True, fastmath=_FASTMATH)
+    @_kernel(_agents, fastmath=_FASTMATH)
     def _cells(px, py, start, nx, ny, s2, r, dt, stats, ox, oy, deg, energy, dmin, zeros, cb):
         """The aggregation field (eq. 4.6) of positions ``px, py`` in the cell order of a
         dense grid, straight from the grid.
@@ -580,7 +702,7 @@ if nb is not None:
                         bad += 1.0
             cb[cx, 0], cb[cx, 1], cb[cx, 2], cb[cx, 3], cb[cx, 4] = lox, loy, hix, hiy, bad
 
-    @njit(cache=True, parallel=True)
+    @_kernel(_agents)
     def _advance(px, py, u, dt, ox, oy):
         """``o = p + dt·u`` for a given field (the runner's record steps)."""
         for i in prange(px.shape[0]):

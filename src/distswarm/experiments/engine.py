@@ -28,7 +28,7 @@ from .spec import SweepSpec, Task
 from .store import ResultStore
 from .tasks import TASKS
 
-__all__ = ["SweepOutcome", "execute_task", "resume", "sweep"]
+__all__ = ["SweepOutcome", "default_workers", "execute_task", "resume", "sweep"]
 
 MODES = ("serial", "local", "scheduler")
 
@@ -70,10 +70,17 @@ def _error_row(task: Task, swept: list[str], err: BaseException) -> dict:
     }
 
 
-def execute_task(kind: str, task: Task, swept: list[str]) -> dict:
-    """Run one task and return its row; an exception becomes a row with ``status='error'``."""
+def execute_task(kind: str, task: Task, swept: list[str], threads: int | None = None) -> dict:
+    """Run one task and return its row; an exception becomes a row with ``status='error'``.
+
+    ``threads``: at most this many threads for its compiled kernels and BLAS
+    (:func:`distswarm.kernels.kernel_threads`; ``None``: as the process has them).
+    """
+    from ..kernels import kernel_threads
+
     try:
-        return {**_base_row(task, swept), **TASKS[kind].func(task.params, task.seed)}
+        with kernel_threads(threads):
+            return {**_base_row(task, swept), **TASKS[kind].func(task.params, task.seed)}
     except Exception as err:  # recorded with its seed, never fatal to the sweep
         return _error_row(task, swept, err)
 
@@ -97,13 +104,21 @@ class _Flusher:
         self.last = time.monotonic()
 
 
+def default_workers() -> int:
+    """The local cluster's default size: one worker a core this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
 def _connect(mode: str, scheduler: str | None, workers: int | None, timeout: float):
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError as err:  # pragma: no cover - a declared dependency
         raise EngineError(f"dask.distributed is needed for mode={mode!r}: {err}") from None
     if mode == "local":
-        n = workers or os.cpu_count() or 1
+        n = workers or default_workers()
         cluster = LocalCluster(
             n_workers=n,
             threads_per_worker=1,
@@ -132,6 +147,7 @@ def sweep(
     flush_seconds: float = 10.0,
     csv: bool = False,
     connect_timeout: float = 10.0,
+    threads_per_worker: int = 1,
     progress: Callable[[int, int, int], None] | None = None,
 ) -> SweepOutcome:
     """Run every task of ``spec`` that ``out`` does not hold yet.
@@ -150,7 +166,12 @@ def sweep(
     scheduler : str, optional
         Address for ``mode="scheduler"``; giving it implies that mode.
     workers : int, optional
-        LocalCluster size.
+        LocalCluster size (default: one worker a core, :func:`default_workers`).
+    threads_per_worker : int
+        Threads each task's compiled kernels and BLAS may use on a worker, in
+        ``"local"`` and ``"scheduler"`` mode (default 1: the workers already
+        share the cores; more threads per worker made a 2-core sweep 5.6× slower,
+        see benchmarks/README.md). ``"serial"`` mode leaves the process as it is.
     batch_size, flush_seconds
         Rows are written in a part file every ``batch_size`` rows or
         ``flush_seconds``, whichever comes first.
@@ -176,6 +197,7 @@ def sweep(
     if workers is not None:
         workers = check_int("workers", workers, minimum=1)
     batch_size = check_int("batch_size", batch_size, minimum=1)
+    threads_per_worker = check_int("threads_per_worker", threads_per_worker, minimum=1)
     flush_seconds = check_positive("flush_seconds", flush_seconds)
     connect_timeout = check_positive("connect_timeout", connect_timeout)
 
@@ -221,6 +243,7 @@ def sweep(
                     spec.task,
                     t,
                     swept,
+                    threads_per_worker,
                     pure=False,
                     key=f"distswarm-{token}-{t.task_id}",
                 )
@@ -253,6 +276,7 @@ def sweep(
                 "mode": mode,
                 "scheduler": scheduler,
                 "workers": n_workers if mode != "serial" else 1,
+                "threads_per_worker": threads_per_worker if mode != "serial" else None,
                 "ran": ran,
                 "failed": flusher.failed,
                 "skipped": skipped,
