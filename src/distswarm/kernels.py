@@ -41,10 +41,11 @@ from ._validate import check_int
 from .errors import CoincidentAgentsError, ParameterError
 
 # Numba's OpenMP layer (libgomp) reads this once, when its first parallel region starts.
-# Its default lets a waiting thread spin; with another process on the core, a kernel's
+# Its default lets a waiting thread spin; with another process on a core, a kernel's
 # threads then wait for each other for a scheduler slice at every barrier (measured in
 # benchmarks/README.md: parallel calls 10-100x slower, sweeps slower than serial). Passive
-# waiting costs nothing measurable at 10^6 agents. A value the user set is kept.
+# waiting costs nothing measurable at 10^6 agents. A value the user set is kept (and
+# GOMP_SPINCOUNT, if set, still rules how long a thread spins).
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 try:  # Numba is a dependency; the reference path still works without it
@@ -87,18 +88,20 @@ _BLOCK = 2  # cells up a column that the Euler kernel takes at once
 _CAP = 1024  # candidates it buffers for a block (a more crowded one reads them in place)
 
 #: the work size (agents, edges or buckets) from which each kernel runs its parallel
-#: build; below it, its serial build. Measured by ``benchmarks/threads_bench.py`` on 2
-#: cores (table in benchmarks/README.md): a parallel region costs tens of microseconds
-#: on a quiet machine and milliseconds on a busy one, which small swarms never win back.
+#: build; below it, its serial build. Read off ``benchmarks/threads_bench.py`` on 2 cores
+#: (table in benchmarks/README.md): the size from which the parallel build is faster on a
+#: quiet machine. With passive waiting (below) a parallel region costs 60-190 µs to wake
+#: its threads, which small swarms never win back; with one core busy, the parallel build
+#: is then no faster than the serial one at any size, and not much slower above these.
 PARALLEL_MIN = {
-    "_advance": 100_000,
-    "_bounds": 300_000,
-    "_cells": 1_000,
-    "_edge_field": 30_000,  # edges
-    "_edge_pass": 1_000,
+    "_advance": 300_000,
+    "_bounds": 500_000,
+    "_cells": 3_000,
+    "_edge_field": 200_000,  # edges
+    "_edge_pass": 3_000,
     "_fused": 1_000,
-    "_key_hist": 30_000,
-    "_offsets": 16_000,  # buckets
+    "_key_hist": 300_000,
+    "_offsets": 100_000,  # buckets
     "_scatter_order": 500_000,
     "_scatter_state": 200_000,
 }
