@@ -5,8 +5,8 @@ CLI) or into a ``dask worker`` (``--preload tests/_gate.py``), it replaces the
 ``aggregation`` task kind by one that runs the first ``DISTSWARM_TEST_HOLD_AFTER``
 calls of this process as usual and holds every later call until the file
 ``release`` appears in the folder ``DISTSWARM_TEST_GATE``. A held call first
-writes ``held-<pid>-<seed>`` there, holding the number of threads Numba gives
-the task, so a test can wait for "work remains and is in flight" as a condition
+writes ``held-<pid>-<seed>`` there, holding the number of threads Numba and
+BLAS give the task, so a test can wait for "work remains and is in flight" as a condition
 instead of guessing it from a time. The rows are
 those of the real task: the gate only delays them.
 """
@@ -33,8 +33,13 @@ def _gated(params: dict, seed: int) -> dict:
     _calls += 1
     if _calls > HOLD_AFTER:
         import numba
+        from threadpoolctl import threadpool_info
 
-        (GATE / f"held-{os.getpid()}-{seed}").write_text(str(numba.get_num_threads()))
+        blas = max((p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"),
+                   default=0)  # fmt: skip
+        tmp = GATE / f".held-{os.getpid()}-{seed}.tmp"  # written whole, then renamed
+        tmp.write_text(f"{numba.get_num_threads()} {blas}")
+        tmp.rename(GATE / f"held-{os.getpid()}-{seed}")
         t0 = time.monotonic()
         while not (GATE / "release").exists():
             if time.monotonic() - t0 > TIMEOUT_S:

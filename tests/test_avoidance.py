@@ -7,6 +7,7 @@ import pytest
 
 import distswarm as ds
 from distswarm.avoidance import closest_approach, collision_cone, in_collision_cone
+from distswarm.avoidance.evader import AvoidingUnicycle, CollisionAvoidance, Navigator
 from distswarm.geometry import FULL_CIRCLE, arc_contains, arc_union, wrap_angle
 
 
@@ -236,3 +237,156 @@ def test_safe_heading_special_cases():
     assert 5 * abs(math.sin(b)) / math.hypot(math.cos(b) + 10, math.sin(b)) == pytest.approx(
         d.max(), abs=1e-12
     )
+
+
+# -- the evader never turns through B_ep (issue 14) ------------------------------------------
+
+BETAS = np.linspace(-math.pi, math.pi, 3600, endpoint=False)
+
+
+def _blocked_brute_force(q_e, v_e, q_p, v_p, R):
+    """B_ep on 3,600 sampled headings from the closest approach of straight-line relative
+    motion (future times only), not from the cone formulas under test."""
+    blocked = np.zeros(BETAS.shape, dtype=bool)
+    for p, v in zip(q_p, v_p, strict=True):
+        r = p - q_e
+        w = v_e * np.column_stack([np.cos(BETAS), np.sin(BETAS)]) - v
+        ww = np.einsum("ij,ij->i", w, w)
+        t = np.maximum(np.where(ww > 0, (w @ r) / np.where(ww > 0, ww, 1.0), 0.0), 0.0)
+        blocked |= np.linalg.norm(r[None, :] - w * t[:, None], axis=1) < R
+    return blocked
+
+
+def _sweeps_through(blocked, start, turn):
+    """Whether turning by ``turn`` from ``start`` passes a heading clearly inside the sampled
+    set (it and both sampled neighbours blocked: boundaries are not decided by sampling)."""
+    path = start + turn * np.linspace(0.0, 1.0, 600)[1:-1]
+    j = np.round((wrap_angle(path) + math.pi) / (2 * math.pi) * BETAS.size).astype(int)
+    j %= BETAS.size
+    return bool(np.any(blocked[j] & blocked[(j + 1) % BETAS.size] & blocked[j - 1]))
+
+
+CASES = [
+    ("deterministic", "desired", 0),
+    ("deterministic", "current", 1),
+    ("random-side", "desired", 2),
+]
+
+
+@pytest.mark.parametrize("policy, boundary, seed", CASES)
+def test_evader_never_turns_through_b_ep_brute_force(policy, boundary, seed):
+    # 1-3 intruders at 0.3-0.95 v_e, the evader's heading at least 1° outside B_ep, every
+    # one-step turn of AvoidingUnicycle against the brute-force B_ep of its own cone
+    rng = np.random.default_rng(seed)
+    v_e, dt = 1.0, 0.1
+    turns = crossings = short_way_crossings = 0
+    for _ in range(2500):
+        k = int(rng.integers(1, 4))
+        q_p = rng.uniform(-6, 6, (k, 2))
+        if np.any(np.linalg.norm(q_p, axis=1) < 1.5):
+            continue
+        speed, psi = rng.uniform(0.3, 0.95, k) * v_e, rng.uniform(-math.pi, math.pi, k)
+        v_p = np.column_stack([speed * np.cos(psi), speed * np.sin(psi)])
+        av = CollisionAvoidance(R_pz=1.0, policy=policy, boundary=boundary)
+        blocked = _blocked_brute_force(np.zeros(2), v_e, q_p, v_p, 1.0 + av.margin)
+        phi = float(rng.uniform(-math.pi, math.pi))
+        if blocked.all() or blocked[np.abs(wrap_angle(BETAS - phi)) <= math.radians(1.0)].any():
+            continue
+        nav = Navigator(heading=float(rng.uniform(-math.pi, math.pi)))
+        ev = AvoidingUnicycle(v_e, nav, av, gain=5.0)
+        poses = np.vstack([[0.0, 0.0, phi], np.column_stack([q_p, psi])])
+        vel = np.vstack([[v_e * math.cos(phi), v_e * math.sin(phi)], v_p])
+        _, omega = ev.control(0, 0.0, poses, vel, dt, rng)
+        if not ev.info["nu"] or omega == 0.0:
+            continue
+        turns += 1
+        crossings += _sweeps_through(blocked, phi, omega * dt)
+        short = wrap_angle(ev.info["target"] - phi)  # the old law's turn
+        short_way_crossings += _sweeps_through(blocked, phi, short)
+    assert turns >= 400
+    assert crossings == 0
+    if boundary == "desired":  # the hard case is in the sample: the short way crosses
+        assert short_way_crossings > 0
+    else:  # the closer end along the gap is at most half the gap away, under π: the short way
+        assert short_way_crossings == 0
+
+
+def test_gap_turn_goes_the_way_inside_the_gap():
+    from distswarm.avoidance.deconfliction import gap_turn
+
+    arcs = [(0.5, 1.5)]
+    assert gap_turn(arcs, 0.0, 1.5) == pytest.approx(-(2 * math.pi - 1.5))  # the long way, CW
+    assert gap_turn(arcs, 0.0, 0.5) == pytest.approx(0.5)
+    assert gap_turn(arcs, 0.0, -2.0) == pytest.approx(-2.0)
+    assert gap_turn(arcs, 3.0, 1.5) == pytest.approx(-1.5)
+    assert gap_turn(arcs, 0.0, 1.0) == pytest.approx(1.0)  # a target inside B_ep: short way
+    assert gap_turn([], 0.0, 3.0) == pytest.approx(3.0)
+    assert gap_turn(arcs, 1.0, 1.5) == pytest.approx(0.5)  # from inside: the short way out
+    # the ends of the gap as wrap_angle returns them (rounded) are still the ends
+    arcs = arc_union([(2.0, -2.5)])
+    assert gap_turn(arcs, 0.0, wrap_angle(arcs[0][1])) == pytest.approx(-2.5)
+    assert gap_turn(arcs, -2.4, wrap_angle(arcs[0][0])) == pytest.approx(2.0 + 2.4)
+
+
+def test_safe_heading_boundary_rules():
+    arcs = [(0.5, 1.5)]
+    # φ0 = 1.4 is blocked; closest to it is 1.5 (reached the long way round), closest to the
+    # current heading 0 along the gap is 0.5
+    assert safe_heading(arcs, 1.4, 0.0) == (1.5, True)
+    assert safe_heading(arcs, 1.4, 0.0, boundary="current") == (0.5, True)
+    assert safe_heading(arcs, 1.4, 2.0, boundary="current") == (1.5, True)
+    assert safe_heading(arcs, -1.0, 0.0, boundary="current") == (-1.0, False)
+    with pytest.raises(ds.ParameterError, match="boundary must be one of"):
+        safe_heading(arcs, 1.4, 0.0, boundary="nearest")
+    with pytest.raises(ds.ParameterError, match="boundary must be one of"):
+        CollisionAvoidance(R_pz=1.0, boundary="nearest")
+
+
+def test_arc_union_keeps_exact_ends_and_sampled_membership():
+    rng = np.random.default_rng(11)
+    grid = np.linspace(-math.pi, math.pi, 20_001)
+    for _ in range(2000):
+        s = float(rng.uniform(-math.pi, math.pi))
+        e = float(wrap_angle(s + rng.uniform(1e-6, 2 * math.pi - 1e-6)))
+        assert arc_union([(s, e)]) == [(s, e)]  # one arc comes back exactly, never split
+        k = int(rng.integers(1, 5))
+        arcs = [
+            (float(a), float(wrap_angle(a + rng.uniform(0.01, 2.0))))
+            for a in rng.uniform(-math.pi, math.pi, k)
+        ]
+        u = arc_union(arcs)
+        if u == [FULL_CIRCLE]:
+            assert all(any(arc_contains([a], g) for a in arcs) for g in grid[::500])
+            continue
+        np.testing.assert_array_equal(
+            arc_contains(u, grid), np.any([arc_contains([a], grid) for a in arcs], axis=0)
+        )
+        starts = [a for a, _ in u]
+        assert starts == sorted(starts) and len(set(starts)) == len(starts)
+
+
+def test_recorded_inside_b_ep_against_brute_force():
+    from distswarm.avoidance.encounters import encounter_metrics, run_encounter
+
+    checked = inside = 0
+    for seed in range(6):
+        res = run_encounter(seed=seed, intruders=1 + seed % 3)
+        nu, rec = res.info["nu"][:, 0], res.info["inside_pz"][:, 0]
+        for k in np.flatnonzero(nu > 0):
+            P = res.poses[k]
+            v_p = res.speed[k, 1:, None] * np.column_stack([np.cos(P[1:, 2]), np.sin(P[1:, 2])])
+            if np.any(np.hypot(*(P[1:, :2] - P[0, :2]).T) <= 1.0):
+                assert rec[k] == 1.0
+                continue
+            blocked = _blocked_brute_force(P[0, :2], 1.0, P[1:, :2], v_p, 1.0)
+            near = np.abs(wrap_angle(BETAS - P[0, 2])) <= 2e-3
+            if blocked[near].all() != blocked[near].any():
+                continue  # on a boundary: sampling cannot decide
+            assert rec[k] == float(blocked[near].all())
+            checked += 1
+            inside += rec[k]
+        m = encounter_metrics(res)
+        avoiding = nu[: len(rec)] > 0
+        if avoiding.any():
+            assert m["inside_pz_fraction"] == pytest.approx(rec[avoiding].mean())
+    assert checked >= 200 and inside > 0  # both outcomes were checked

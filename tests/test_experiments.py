@@ -348,9 +348,8 @@ def dask_cluster():
 def gated_dask_cluster(tmp_path):
     """Two workers that each run 2 tasks, then hold the next at tmp_path/gate."""
     gate = tmp_path / "gate"
-    yield from (
-        (addr, workers, gate) for addr, workers in _dask_cluster(_gate_env(gate, 2), preload=GATE)
-    )
+    env = {**_gate_env(gate, 2), "NUMBA_NUM_THREADS": "2", "OPENBLAS_NUM_THREADS": "2"}
+    yield from ((addr, workers, gate) for addr, workers in _dask_cluster(env, preload=GATE))
 
 
 def test_scheduler_mode_survives_a_killed_worker(tmp_path, serial_small, gated_dask_cluster):
@@ -368,9 +367,9 @@ def test_scheduler_mode_survives_a_killed_worker(tmp_path, serial_small, gated_d
         proc,
         lambda: f"{_parts(out)} parts, held by {_held(gate)}, workers {sorted(pids)}",
     )
-    # the tasks run their kernels with one thread (threads_per_worker=1), though
-    # Numba started one a core in each worker
-    assert {p.read_text() for p in gate.glob("held-*")} == {"1"}
+    # the tasks run their kernels and BLAS with one thread (threads_per_worker=1), though
+    # each worker started two of each
+    assert {p.read_text() for p in gate.glob("held-*")} == {"1 1"}
     workers[0].kill()
     workers[0].wait()
     (gate / "release").touch()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -489,12 +491,17 @@ def _run(fn, args):
     return out, args  # the return value and every array it wrote into
 
 
-@pytest.mark.parametrize("n", [3000, 60_000])
+@pytest.mark.parametrize("n", [3000, 60_000, "crowded"])
 def test_serial_and_parallel_builds_agree(n):
     # each kernel's two builds on the same arguments: equal returns and equal outputs,
     # bit for bit, except `_cells`, whose fastmath lets LLVM reassociate its sums
-    # differently in each build (last bits)
-    x = uniform_start(n, s=1.5, rng=n)
+    # differently in each build (last bits); "crowded": 1,500 agents in one cell too,
+    # so `_cells` reads a block's candidates in place
+    if n == "crowded":
+        rng = np.random.default_rng(3)
+        x = np.concatenate([uniform_start(3000, s=1.5, rng=3), rng.uniform(20, 21, (1500, 2))])
+    else:
+        x = uniform_start(n, s=1.5, rng=n)
     calls = _kernel_calls(x, 1.5, 1.0)
     assert {k.name for k, _ in calls} == set(kernels.PARALLEL_MIN)  # every kernel was called
     for k, args in calls:
@@ -518,6 +525,9 @@ def test_the_build_follows_the_size_the_mode_and_the_threads():
     assert k.build(x, big) is (k.parallel if numba.get_num_threads() > 1 else k.serial)
     with kernels.kernel_threads(1):
         assert numba.get_num_threads() == 1 and k.build(x, big) is k.serial
+        c = kernels._cells  # by size only: the same bits on any number of threads
+        assert c.runs_parallel(kernels.PARALLEL_MIN["_cells"])
+        assert not c.runs_parallel(kernels.PARALLEL_MIN["_cells"] - 1)
     with kernels.use_parallel("parallel"):
         assert k.build(x, small) is k.parallel
     with kernels.use_parallel("serial"):
@@ -527,19 +537,21 @@ def test_the_build_follows_the_size_the_mode_and_the_threads():
             pass
 
 
-def test_kernel_threads_limits_numba_and_blas_and_restores_them():
+def test_kernel_threads_limits_numba_never_raises_it_and_restores_it():
     import numba
-    from threadpoolctl import threadpool_info
 
     before = numba.get_num_threads()
-    blas_before = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
     with kernels.kernel_threads(1):
         assert numba.get_num_threads() == 1
-        assert all(p["num_threads"] == 1 for p in threadpool_info() if p["user_api"] == "blas")
+        with kernels.kernel_threads(2):  # never raises a limit set outside
+            assert numba.get_num_threads() == 1
     assert numba.get_num_threads() == before
-    assert [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"] == blas_before
-    with kernels.kernel_threads(10_000):  # capped at the threads Numba started
-        assert numba.get_num_threads() == numba.config.NUMBA_NUM_THREADS
+    with pytest.raises(RuntimeError, match="inside"):  # restored on the way out of an error
+        with kernels.kernel_threads(1):
+            raise RuntimeError("inside")
+    assert numba.get_num_threads() == before
+    with kernels.kernel_threads(10_000):
+        assert numba.get_num_threads() == before
     with kernels.kernel_threads(None):
         assert numba.get_num_threads() == before
     for bad in (0, -1, 1.5, True):
@@ -548,8 +560,26 @@ def test_kernel_threads_limits_numba_and_blas_and_restores_them():
                 pass
 
 
+def test_limit_blas_limits_every_blas_of_the_process():
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy, scipy.linalg; from threadpoolctl import threadpool_info as i; "
+        "from distswarm.kernels import limit_blas; "
+        "b = [p['num_threads'] for p in i() if p['user_api'] == 'blas']; limit_blas(1); "
+        "print(max(b), len(b), sorted({p['num_threads'] for p in i() if p['user_api'] == 'blas'}))"
+    )
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "2"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    before, libs, after = out.stdout.split(maxsplit=2)
+    assert int(libs) >= 1 and int(before) == 2, out.stderr  # there was a BLAS with 2 threads
+    assert after.strip() == "[1]"
+
+
 def test_omp_wait_policy_is_passive_unless_the_user_set_one():
-    import os
+    # what the process (and libgomp, which reads it when it loads) is given; whether the
+    # threads then sleep is measured in benchmarks/threads_bench.py, not asserted here
     import subprocess
     import sys
 
@@ -560,3 +590,19 @@ def test_omp_wait_policy_is_passive_unless_the_user_set_one():
     env["OMP_WAIT_POLICY"] = "ACTIVE"
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert out.stdout.strip() == "ACTIVE", out.stderr
+
+
+def test_large_swarm_bits_do_not_depend_on_the_thread_count():
+    x = uniform_start(5000, s=1.2, rng=4)
+
+    def run(threads):
+        sw = kernels.CellSwarm(x, 1.2, 1.0)
+        with kernels.kernel_threads(threads):
+            for _ in range(20):
+                sw.step(0.05)
+            u = sw.field()[0]
+        return sw.positions(), u
+
+    (p1, u1), (p2, u2) = run(1), run(None)
+    np.testing.assert_array_equal(p1, p2)
+    np.testing.assert_array_equal(u1, u2)

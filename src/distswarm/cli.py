@@ -1081,8 +1081,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument(
         "--threads-per-worker",
         type=int,
-        default=1,
-        help="threads each task's compiled kernels and BLAS may use on a worker (default 1)",
+        help="threads each task's compiled kernels and BLAS may use (workers: default 1)",
     )
     sw.add_argument("--serial", action="store_true", help="run in this process (debugging)")
     sw.add_argument("--batch-size", type=int, default=50, help="rows per part file (default 50)")

@@ -53,12 +53,21 @@ def arc_contains(arcs, angle, *, closed: bool = False) -> np.ndarray | bool:
     return bool(out[0]) if np.ndim(angle) == 0 else out
 
 
+def _exact_wrap(a: float) -> float:
+    """``a`` itself when it is in (−π, π] already, else :func:`wrap_angle` (no rounding of
+    an angle that needs no wrapping)."""
+    a = float(a)
+    return a if -math.pi < a <= math.pi else wrap_angle(a)
+
+
 def arc_union(arcs, *, tol: float = 0.0) -> list[tuple[float, float]]:
     """The union of arcs, merged and sorted by start; ``[(−π, π)]`` if it covers the circle.
 
     Arcs that touch or overlap (gap <= ``tol``) are merged. Works on the line
     [−π, π]: each arc is cut at π, the pieces merged, and a piece ending at π
-    joined to one starting at −π.
+    joined to one starting at −π. The ends are the given ends, wrapped only
+    when outside (−π, π], never recomputed from a length: an arc comes back
+    exactly as it went in, and one is never split in two by rounding.
     """
     pieces = []
     for a in arcs:
@@ -67,13 +76,12 @@ def arc_union(arcs, *, tol: float = 0.0) -> list[tuple[float, float]]:
         length = float(np.mod(a[1] - a[0], TWO_PI))
         if length == 0.0:
             continue
-        s0 = wrap_angle(a[0])
-        e0 = s0 + length
-        if e0 <= math.pi:
+        s0, e0 = _exact_wrap(a[0]), _exact_wrap(a[1])
+        if s0 < e0:
             pieces.append([s0, e0])
-        else:
+        else:  # through π (or the whole circle less the point s0 = e0, which rounds to it)
             pieces.append([s0, math.pi])
-            pieces.append([-math.pi, e0 - TWO_PI])
+            pieces.append([-math.pi, e0])
     if not pieces:
         return []
     pieces.sort()
@@ -88,4 +96,4 @@ def arc_union(arcs, *, tol: float = 0.0) -> list[tuple[float, float]]:
             return [FULL_CIRCLE]
         first, last = merged.pop(0), merged.pop()
         merged.append([last[0], first[1]])  # across the wrap: ends past −π
-    return sorted((wrap_angle(lo), wrap_angle(hi)) for lo, hi in merged)
+    return sorted((_exact_wrap(lo), _exact_wrap(hi)) for lo, hi in merged)

@@ -40,12 +40,15 @@ import numpy as np
 from ._validate import check_int
 from .errors import CoincidentAgentsError, ParameterError
 
-# Numba's OpenMP layer (libgomp) reads this once, when its first parallel region starts.
-# Its default lets a waiting thread spin; with another process on a core, a kernel's
-# threads then wait for each other for a scheduler slice at every barrier (measured in
-# benchmarks/README.md: parallel calls 10-100x slower, sweeps slower than serial). Passive
-# waiting costs nothing measurable at 10^6 agents. A value the user set is kept (and
-# GOMP_SPINCOUNT, if set, still rules how long a thread spins).
+# Numba's OpenMP layer (libgomp) reads this once, when the library loads: at the first
+# parallel region of the process, or the first numba.get/set_num_threads. Its default lets
+# a waiting thread spin; with another process on a core, a kernel's threads then wait for
+# each other for a scheduler slice at every barrier (measured in benchmarks/README.md:
+# parallel calls 10-100x slower, sweeps slower than serial). Passive waiting costs nothing
+# measurable at 10^6 agents. A value the user set is kept (and GOMP_SPINCOUNT, if set, still
+# rules how long a thread spins). It is set for the whole process and its children, and
+# too late if the process ran Numba's threads before importing distswarm (then set
+# OMP_WAIT_POLICY=PASSIVE in the environment).
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 try:  # Numba is a dependency; the reference path still works without it
@@ -69,6 +72,7 @@ __all__ = [
     "check_density",
     "fused_field",
     "kernel_threads",
+    "limit_blas",
     "use_backend",
     "use_parallel",
 ]
@@ -90,9 +94,10 @@ _CAP = 1024  # candidates it buffers for a block (a more crowded one reads them 
 #: the work size (agents, edges or buckets) from which each kernel runs its parallel
 #: build; below it, its serial build. Read off ``benchmarks/threads_bench.py`` on 2 cores
 #: (table in benchmarks/README.md): the size from which the parallel build is faster on a
-#: quiet machine. With passive waiting (below) a parallel region costs 60-190 µs to wake
-#: its threads, which small swarms never win back; with one core busy, the parallel build
-#: is then no faster than the serial one at any size, and not much slower above these.
+#: quiet machine (``_bounds`` a little above: 1.06× at 300,000). With passive waiting
+#: (below) a parallel region costs 60-190 µs to wake its threads, which small swarms never
+#: win back; with one core busy, the parallel build is then 0.8-1.3× the serial one above
+#: these sizes, never the collapse of spinning threads.
 PARALLEL_MIN = {
     "_advance": 300_000,
     "_bounds": 500_000,
@@ -167,12 +172,16 @@ class _Kernel:
 
     ``size(*args)`` is the work size compared with ``PARALLEL_MIN[name]``. Each build
     compiles on its first call (a small swarm never compiles the parallel one) and
-    is cached on disk under its own name.
+    is cached on disk under its own name. ``by_size`` (a kernel whose builds differ
+    in the last bits, :func:`_cells`): choose by size alone, not by the thread
+    count too, so that a run's bits do not depend on ``NUMBA_NUM_THREADS`` (the
+    parallel build gives the same bits on any number of threads).
     """
 
-    def __init__(self, fn, size, **opts):
+    def __init__(self, fn, size, *, by_size=False, **opts):
         self.name = fn.__name__
         self.size = size
+        self.by_size = by_size
         twin = types.FunctionType(
             fn.__code__, fn.__globals__, fn.__name__ + "_serial", fn.__defaults__, fn.__closure__
         )
@@ -181,13 +190,17 @@ class _Kernel:
         self.parallel = njit(cache=True, parallel=True, **opts)(fn)
         self.__doc__ = fn.__doc__
 
+    def runs_parallel(self, size: int) -> bool:
+        """Whether a call of work size ``size`` runs the parallel build."""
+        if _parallel != "auto":
+            return _parallel == "parallel"
+        if size < PARALLEL_MIN[self.name]:
+            return False
+        return self.by_size or nb.get_num_threads() > 1
+
     def build(self, *args):
         """The build a call with ``args`` runs."""
-        if _parallel == "auto":
-            par = self.size(*args) >= PARALLEL_MIN[self.name] and nb.get_num_threads() > 1
-        else:
-            par = _parallel == "parallel"
-        return self.parallel if par else self.serial
+        return self.parallel if self.runs_parallel(self.size(*args)) else self.serial
 
     def __call__(self, *args):
         return self.build(*args)(*args)
@@ -195,30 +208,37 @@ class _Kernel:
 
 @contextlib.contextmanager
 def kernel_threads(n: int | None):
-    """At most ``n`` threads for the compiled kernels and BLAS, in the calling thread.
+    """At most ``n`` threads for the compiled kernels called from this thread, in a block.
 
     ``None`` changes nothing. Numba's setting is per calling thread
-    (``numba.set_num_threads``) and capped at the threads Numba started
-    (``NUMBA_NUM_THREADS``); BLAS is limited through threadpoolctl. A sweep task
-    runs inside ``kernel_threads(1)`` by default, so worker processes sharing the
-    cores do not also share each kernel's threads.
+    (``numba.set_num_threads``): the block runs with ``min(n, threads now)``, so it
+    never raises a limit set before, and the old value is restored after it. A
+    sweep task runs inside ``kernel_threads(threads_per_worker)`` (see
+    :func:`limit_blas` for BLAS), so worker processes sharing the cores do not
+    also share each kernel's threads.
     """
-    if n is None:
+    if n is None or nb is None:
         yield
         return
     n = check_int("threads", n, minimum=1)
+    old = nb.get_num_threads()
+    nb.set_num_threads(min(n, old))
+    try:
+        yield
+    finally:
+        nb.set_num_threads(old)
+
+
+def limit_blas(n: int) -> None:
+    """Limit BLAS to ``n`` threads for the rest of this process (threadpoolctl).
+
+    BLAS thread pools are process-wide, so the limit is not restored: a context
+    per task would race with other tasks of the same process (a ``dask worker``
+    with several threads). For a worker process, which only runs tasks.
+    """
     from threadpoolctl import threadpool_limits
 
-    with threadpool_limits(limits=n, user_api="blas"):
-        if nb is None:  # pragma: no cover
-            yield
-            return
-        old = nb.get_num_threads()
-        nb.set_num_threads(min(n, nb.config.NUMBA_NUM_THREADS))
-        try:
-            yield
-        finally:
-            nb.set_num_threads(old)
+    threadpool_limits(limits=check_int("threads", n, minimum=1), user_api="blas")
 
 
 def _kernel(size, **opts):
@@ -288,7 +308,9 @@ def _sort_keys(xs, ys, lo, geo, work: dict | None):
     # 32-bit keys and counts where they fit: half the memory traffic of the two passes
     kt = np.int32 if max(n, buckets) < 2**31 - 1 else np.int64
     keys = _buffer(work, f"keys{kt.__name__}", n, kt)
-    chunks = 1 if n < 8192 else max(1, min(nb.get_num_threads(), n // 4096))
+    # chunks for the parallel passes; one when they run serially (no split work for nothing)
+    par = n >= 8192 and _key_hist.runs_parallel(n)
+    chunks = max(1, min(nb.get_num_threads(), n // 4096)) if par else 1
     hist = _buffer(work, f"hist{kt.__name__}", chunks * buckets, kt).reshape(chunks, buckets)
     start = _buffer(work, "start", buckets + 1, np.int64)
     _key_hist(xs, ys, lo[0], lo[1], 1.0 / cell, ny, dense, mask, keys, hist)
@@ -626,7 +648,7 @@ if nb is not None:
                 best = d2
         return ux, uy, c, e, z, best
 
-    @_kernel(_agents, fastmath=_FASTMATH)
+    @_kernel(_agents, by_size=True, fastmath=_FASTMATH)
     def _cells(px, py, start, nx, ny, s2, r, dt, stats, ox, oy, deg, energy, dmin, zeros, cb):
         """The aggregation field (eq. 4.6) of positions ``px, py`` in the cell order of a
         dense grid, straight from the grid.

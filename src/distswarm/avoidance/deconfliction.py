@@ -16,7 +16,13 @@ from ..errors import ParameterError
 from ..geometry import FULL_CIRCLE, TWO_PI, arc_contains, wrap_angle
 from .cone import closest_approach
 
-__all__ = ["least_bad_heading", "safe_heading", "turn_crosses"]
+__all__ = ["BOUNDARY_RULES", "gap_turn", "least_bad_heading", "safe_heading", "turn_crosses"]
+
+#: which end of the current gap eq. (3.12) steers to when the desired heading is blocked:
+#: ``"desired"``, the end closest to φ0 (distswarm's choice so far); ``"current"``, the
+#: end closest to the current heading φe (eq. 3.12 as the reading notes read it)
+BOUNDARY_RULES = ("desired", "current")
+_END_TOL = 1e-12  # a target this close to a gap end is that end (rounding of wrap_angle)
 
 
 def _ccw(a: float, b: float) -> float:
@@ -45,8 +51,47 @@ def turn_crosses(arcs, start: float, end: float, direction: int, *, tol: float =
     return False
 
 
+def _gap(arcs, current: float) -> tuple[float, float]:
+    """The ends ``(left, right)`` of the gap of free headings holding ``current``: ``left``
+    clockwise of it, ``right`` counter-clockwise (``current`` outside every open arc)."""
+    left = min((e for _, e in arcs), key=lambda e: _ccw(e, current))
+    right = min((s for s, _ in arcs), key=lambda s: _ccw(current, s))
+    return left, right
+
+
+def gap_turn(arcs, current: float, target: float) -> float:
+    """The signed turn from ``current`` to ``target`` that stays in the current gap.
+
+    Definition 2 forbids turning through B_ep: when ``current`` lies in a gap
+    of the circle minus the (open) arcs and ``target`` in the same gap (its
+    ends included), the turn goes the way inside the gap, which may be the long
+    way round (more than π). Otherwise (no arcs, every heading blocked, the
+    current heading inside B_ep, or a target outside this gap) it is the short
+    way, ``wrap(target − current)``. Positive is counter-clockwise.
+    """
+    current, target = wrap_angle(current), wrap_angle(target)
+    short = wrap_angle(target - current)
+    if not arcs or arcs == [FULL_CIRCLE] or arc_contains(arcs, current):
+        return short
+    left, right = _gap(arcs, current)
+    width = _ccw(left, right)
+    u_t = _ccw(left, target)  # the target's place along the gap, from its CW end
+    if u_t > TWO_PI - _END_TOL:
+        u_t = 0.0  # the CW end itself (wrapped once more, rounded)
+    elif u_t > width:
+        if u_t > width + _END_TOL:
+            return short
+        u_t = width  # the CCW end itself
+    return u_t - _ccw(left, current)
+
+
 def safe_heading(
-    arcs, desired: float, current: float, *, side: str | None = None
+    arcs,
+    desired: float,
+    current: float,
+    *,
+    side: str | None = None,
+    boundary: str = "desired",
 ) -> tuple[float, bool]:
     """The heading to steer to, and whether avoidance is active (ν = 1 of eq. 3.13).
 
@@ -62,9 +107,15 @@ def safe_heading(
     ``side`` picks the gap end instead of the closest: ``"cw"`` the end
     clockwise of the current heading, ``"ccw"`` the other (the stochastic
     countermeasure of thesis §7.1 draws it at random). ``None`` is eq. 3.12.
+    ``boundary`` (:data:`BOUNDARY_RULES`) says closest to what: ``"desired"``
+    (default) the desired heading, ``"current"`` the current heading (eq. 3.12
+    as the reading notes read it). Either way, turn by :func:`gap_turn`, never
+    the short way: the end may be more than π away along the gap.
     """
     if side not in (None, "cw", "ccw"):
         raise ParameterError(f"side must be None, 'cw' or 'ccw', got side={side!r}")
+    if boundary not in BOUNDARY_RULES:
+        raise ParameterError(f"boundary must be one of {BOUNDARY_RULES}, got boundary={boundary!r}")
     desired, current = wrap_angle(desired), wrap_angle(current)
     if not arcs:
         return desired, False
@@ -74,12 +125,13 @@ def safe_heading(
         for s, e in arcs:
             if arc_contains([(s, e)], current):
                 return wrap_angle(s if _ccw(s, current) <= _ccw(current, e) else e), True
-    left = min((e for _, e in arcs), key=lambda e: _ccw(e, current))  # gap start, CW of current
-    right = min((s for s, _ in arcs), key=lambda s: _ccw(current, s))  # gap end, CCW of current
+    left, right = _gap(arcs, current)  # the gap's ends, CW and CCW of the current heading
     if _ccw(left, desired) <= _ccw(left, right):
         return desired, False
     if side is not None:
         return wrap_angle(left if side == "cw" else right), True
+    if boundary == "current":  # the end closer along the gap, the way the turn goes
+        return wrap_angle(left if _ccw(left, current) <= _ccw(current, right) else right), True
 
     def off(b):
         return min(_ccw(b, desired), _ccw(desired, b))

@@ -106,7 +106,10 @@ def encounter_metrics(res: UnicycleResult) -> dict:
     stops (``stop_at_goal``) and is no longer avoiding anything, so traffic that
     runs into it afterwards is not counted. ``path_added``: path length minus
     the straight distance from start to end (the detour); ``time_to_goal``: when
-    it reached its goal (NaN if not).
+    it reached its goal (NaN if not); ``inside_fraction`` and
+    ``inside_pz_fraction``: the share of its avoiding control periods that began
+    with its heading inside B_ep, of the inflated radius it avoids and of R_pz
+    itself (NaN if it never avoided; the thesis assumes "φe ∉ B_ep at all times").
     """
     t_goal = next(
         (e.time for e in res.events if e.kind.value == "goal_reached" and e.i == 0), math.nan
@@ -116,6 +119,14 @@ def encounter_metrics(res: UnicycleResult) -> dict:
     d = np.hypot(P[:, 1:, 0] - P[:, :1, 0], P[:, 1:, 1] - P[:, :1, 1])
     path = float(np.sum(np.hypot(*np.diff(P[:, 0, :2], axis=0).T)))
     nu = res.info.get("nu", np.zeros((len(res.times), 1)))[: end - 1, 0]
+    avoiding = nu > 0
+
+    def share(key):
+        rec = res.info.get(key)
+        if rec is None or not avoiding.any():
+            return math.nan
+        return float(np.mean(rec[: end - 1, 0][avoiding]))
+
     dt = float(res.parameters["dt"])
     t_end = res.times[end - 1]
     return {
@@ -130,4 +141,6 @@ def encounter_metrics(res: UnicycleResult) -> dict:
         "path_added": path - float(np.hypot(*(P[-1, 0, :2] - P[0, 0, :2]))),
         "time_to_goal": t_goal,
         "blocked_steps": int(np.nansum(res.info.get("blocked", np.zeros((1, 1)))[: end - 1, 0])),
+        "inside_fraction": share("inside"),
+        "inside_pz_fraction": share("inside_pz"),
     }

@@ -73,12 +73,15 @@ def _error_row(task: Task, swept: list[str], err: BaseException) -> dict:
 def execute_task(kind: str, task: Task, swept: list[str], threads: int | None = None) -> dict:
     """Run one task and return its row; an exception becomes a row with ``status='error'``.
 
-    ``threads``: at most this many threads for its compiled kernels and BLAS
-    (:func:`distswarm.kernels.kernel_threads`; ``None``: as the process has them).
+    ``threads``: at most this many threads for its compiled kernels
+    (:func:`distswarm.kernels.kernel_threads`) and, for the rest of the process,
+    BLAS (:func:`distswarm.kernels.limit_blas`); ``None``: as the process has them.
     """
-    from ..kernels import kernel_threads
+    from ..kernels import kernel_threads, limit_blas
 
     try:
+        if threads is not None:
+            limit_blas(threads)
         with kernel_threads(threads):
             return {**_base_row(task, swept), **TASKS[kind].func(task.params, task.seed)}
     except Exception as err:  # recorded with its seed, never fatal to the sweep
@@ -147,7 +150,7 @@ def sweep(
     flush_seconds: float = 10.0,
     csv: bool = False,
     connect_timeout: float = 10.0,
-    threads_per_worker: int = 1,
+    threads_per_worker: int | None = None,
     progress: Callable[[int, int, int], None] | None = None,
 ) -> SweepOutcome:
     """Run every task of ``spec`` that ``out`` does not hold yet.
@@ -167,11 +170,12 @@ def sweep(
         Address for ``mode="scheduler"``; giving it implies that mode.
     workers : int, optional
         LocalCluster size (default: one worker a core, :func:`default_workers`).
-    threads_per_worker : int
-        Threads each task's compiled kernels and BLAS may use on a worker, in
-        ``"local"`` and ``"scheduler"`` mode (default 1: the workers already
-        share the cores; more threads per worker made a 2-core sweep 5.6× slower,
-        see benchmarks/README.md). ``"serial"`` mode leaves the process as it is.
+    threads_per_worker : int, optional
+        Threads each task's compiled kernels and BLAS may use. On workers
+        (``"local"`` and ``"scheduler"`` mode) the default is 1: the worker
+        processes already share the cores (the worker itself runs one task at
+        a time on the local cluster; a ``dask worker --nthreads K`` runs K).
+        In ``"serial"`` mode the default leaves this process as it is.
     batch_size, flush_seconds
         Rows are written in a part file every ``batch_size`` rows or
         ``flush_seconds``, whichever comes first.
@@ -197,7 +201,9 @@ def sweep(
     if workers is not None:
         workers = check_int("workers", workers, minimum=1)
     batch_size = check_int("batch_size", batch_size, minimum=1)
-    threads_per_worker = check_int("threads_per_worker", threads_per_worker, minimum=1)
+    if threads_per_worker is not None:
+        threads_per_worker = check_int("threads_per_worker", threads_per_worker, minimum=1)
+    task_threads = threads_per_worker or 1  # on workers
     flush_seconds = check_positive("flush_seconds", flush_seconds)
     connect_timeout = check_positive("connect_timeout", connect_timeout)
 
@@ -225,7 +231,7 @@ def sweep(
     try:
         if mode == "serial" or not todo:
             for t in todo:
-                finished(execute_task(spec.task, t, swept))
+                finished(execute_task(spec.task, t, swept, threads_per_worker))
         else:
             from dask.distributed import as_completed
 
@@ -243,7 +249,7 @@ def sweep(
                     spec.task,
                     t,
                     swept,
-                    threads_per_worker,
+                    task_threads,
                     pure=False,
                     key=f"distswarm-{token}-{t.task_id}",
                 )
@@ -276,7 +282,7 @@ def sweep(
                 "mode": mode,
                 "scheduler": scheduler,
                 "workers": n_workers if mode != "serial" else 1,
-                "threads_per_worker": threads_per_worker if mode != "serial" else None,
+                "threads_per_worker": task_threads if mode != "serial" else threads_per_worker,
                 "ran": ran,
                 "failed": flusher.failed,
                 "skipped": skipped,
