@@ -116,7 +116,7 @@ def main() -> None:
         f"distswarm {distswarm.__version__}, Python {platform.python_version()}, "
         f"{os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}; {n} aggregation tasks "
         f"(n = 25, s/r = 1.4, continuous time, t = 300), threads per worker "
-        f"{args.threads_per_worker}, OMP_WAIT_POLICY={OMP_WAIT_POLICY or 'unset'}\n"
+        f"{args.threads_per_worker}, OMP_WAIT_POLICY={OMP_WAIT_POLICY or 'unset, so PASSIVE'}\n"
     )
     print("| mode | workers | wall time (s) | tasks/s | speed-up |")
     print("| --- | --- | --- | --- | --- |")

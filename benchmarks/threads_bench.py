@@ -21,52 +21,27 @@ which the parallel build is faster on a quiet machine.
 from __future__ import annotations
 
 import argparse
-import multiprocessing as mp
+import contextlib
 import os
 import platform
 import time
 
 import numba
 import numpy as np
+from contention_bench import Busy  # the same busy core (this folder is on sys.path)
 
 import distswarm
 from distswarm import kernels as K
 
 
-def _burn(stop):
-    while not stop.is_set():
-        pass
-
-
 def capture(n: int, rng) -> dict:
-    """Each kernel's arguments (copied) from one pass of the pipelines at size n."""
+    """Each kernel's arguments (copied) from its first call in the pipelines at size n
+    (``_cells`` twice: the Euler step and the record statistics)."""
     s, r = 1.5, 1.0
-    spread = np.sqrt(n * np.pi * s**2 / 6.0)
-    x = rng.uniform(0.0, spread, size=(n, 2))
+    x = rng.uniform(0.0, np.sqrt(n * np.pi * s**2 / 6.0), size=(n, 2))
     seen: dict = {}
-    call = K._Kernel.__call__
-
-    def spy(self, *args):
-        if self.name not in seen or (
-            self.name == "_cells" and args[8] and "_cells/stats" not in seen
-        ):
-            key = self.name if self.name not in seen else "_cells/stats"
-            seen[key] = (self, [a.copy() if isinstance(a, np.ndarray) else a for a in args])
-        return call(self, *args)
-
-    K._Kernel.__call__ = spy
-    try:
-        e = K.cell_edges(x, s)
-        K.cell_field(x, e, r)
-        far = x.copy()
-        far[: n // 2] += 1e6  # two clusters far apart: the hashed grid and `_fused`
-        K.fused_field(far, s, r)
-        sw = K.CellSwarm(x, s, r)
-        sw.step(0.01)
-        u = sw.field()[0]
-        sw.advance(u, 0.01)
-    finally:
-        K._Kernel.__call__ = call
+    for k, args in K._every_kernel_call(x, s, r):
+        seen.setdefault("_cells/stats" if k.name == "_cells" and args[8] else k.name, (k, args))
     return seen
 
 
@@ -91,15 +66,10 @@ def main() -> None:
     )
     ap.add_argument("--busy", action="store_true", help="keep one core busy meanwhile")
     args = ap.parse_args()
-    stop = mp.Event()
-    burner = None
-    if args.busy:
-        burner = mp.Process(target=_burn, args=(stop,), daemon=True)
-        burner.start()
     rng = np.random.default_rng(0)
     capture(2000, rng)  # compile what the pipelines call
     results: dict = {}
-    try:
+    with Busy() if args.busy else contextlib.nullcontext():
         for n in args.sizes:
             for name, (k, a) in capture(n, rng).items():
                 k.serial(*[v.copy() if isinstance(v, np.ndarray) else v for v in a])
@@ -109,10 +79,6 @@ def main() -> None:
                     ts = min(ts, time_build(k.serial, a))
                     tp = min(tp, time_build(k.parallel, a))
                 results.setdefault(name, []).append((n, k.size(*a), ts, tp))
-    finally:
-        stop.set()
-        if burner is not None:
-            burner.join()
     print(
         f"distswarm {distswarm.__version__}, Python {platform.python_version()}, Numba "
         f"{numba.__version__} ({numba.threading_layer()} layer, {numba.get_num_threads()} "

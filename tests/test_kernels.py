@@ -461,30 +461,6 @@ def test_simulate_large_stops_at_tol_with_a_full_last_record():
 # -- serial and parallel builds (issue 21) ------------------------------------------------
 
 
-def _kernel_calls(x, s, r):
-    """Every kernel call of the pipelines on ``x``, as ``(kernel, args)`` with copied args."""
-    calls = []
-    call = kernels._Kernel.__call__
-
-    def spy(self, *args):
-        calls.append((self, [a.copy() if isinstance(a, np.ndarray) else a for a in args]))
-        return call(self, *args)
-
-    kernels._Kernel.__call__ = spy
-    try:
-        e = kernels.cell_edges(x, s)
-        kernels.cell_field(x, e, r)
-        far = x.copy()
-        far[: x.shape[0] // 2] += 1e6  # hashed grid, `_fused`
-        kernels.fused_field(far, s, r)
-        sw = kernels.CellSwarm(x, s, r)
-        sw.step(0.01)
-        sw.advance(sw.field()[0], 0.01)
-    finally:
-        kernels._Kernel.__call__ = call
-    return calls
-
-
 def _run(fn, args):
     args = [a.copy() if isinstance(a, np.ndarray) else a for a in args]
     out = fn(*args)
@@ -502,7 +478,7 @@ def test_serial_and_parallel_builds_agree(n):
         x = np.concatenate([uniform_start(3000, s=1.5, rng=3), rng.uniform(20, 21, (1500, 2))])
     else:
         x = uniform_start(n, s=1.5, rng=n)
-    calls = _kernel_calls(x, 1.5, 1.0)
+    calls = kernels._every_kernel_call(x, 1.5, 1.0)
     assert {k.name for k, _ in calls} == set(kernels.PARALLEL_MIN)  # every kernel was called
     for k, args in calls:
         (ra, wa), (rb, wb) = _run(k.serial, args), _run(k.parallel, args)

@@ -241,6 +241,35 @@ def limit_blas(n: int) -> None:
     threadpool_limits(limits=check_int("threads", n, minimum=1), user_api="blas")
 
 
+def _every_kernel_call(x: np.ndarray, s: float, r: float) -> list:
+    """Every compiled kernel called once or more on ``x``, as ``(kernel, copied args)``.
+
+    Runs the pipelines that use them: :func:`cell_edges` and :func:`cell_field`
+    (what ``simulate`` calls), :func:`fused_field` on two clusters far apart (the
+    hashed grid), and a :class:`CellSwarm` step, record field and advance (what
+    ``simulate_large`` calls). For the build tests and ``benchmarks/threads_bench.py``.
+    """
+    calls = []
+    call = _Kernel.__call__
+
+    def spy(self, *args):
+        calls.append((self, [a.copy() if isinstance(a, np.ndarray) else a for a in args]))
+        return call(self, *args)
+
+    _Kernel.__call__ = spy
+    try:
+        cell_field(x, cell_edges(x, s), r)
+        far = x.copy()
+        far[: x.shape[0] // 2] += 1e6
+        fused_field(far, s, r)
+        sw = CellSwarm(x, s, r)
+        sw.step(0.01)
+        sw.advance(sw.field()[0], 0.01)
+    finally:
+        _Kernel.__call__ = call
+    return calls
+
+
 def _kernel(size, **opts):
     """Decorator: a :class:`_Kernel` with work size ``size(*args)`` and Numba options."""
     return lambda fn: _Kernel(fn, size, **opts)
