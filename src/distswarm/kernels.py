@@ -150,12 +150,13 @@ def use_parallel(mode: str):
 
     ``"auto"`` (default): the parallel build from :data:`PARALLEL_MIN` on, and only
     when Numba has more than one thread (``numba.set_num_threads``, per calling
-    thread); ``"serial"`` or ``"parallel"``: that build at every size (tests and
-    benchmarks). Both builds give the same bits (every parallel loop writes
-    disjoint outputs, and its only reductions, min, max and integer counts, are
-    exact), except :func:`_cells`, whose fastmath lets LLVM reassociate its sums
-    differently in each build: they differ in the last bits. (Of several
-    coincident pairs, the error may name another one.)
+    thread; :func:`_cells` by size alone, see :class:`_Kernel`); ``"serial"`` or
+    ``"parallel"``: that build at every size (tests and benchmarks). Both builds
+    give the same bits (every parallel loop writes disjoint outputs, and its only
+    reductions, min, max and integer counts, are exact), except :func:`_cells`,
+    whose fastmath lets LLVM reassociate its sums differently in each build: they
+    differ in the last bits. (Of several coincident pairs, the error may name
+    another one.)
     """
     global _parallel
     if mode not in PARALLEL_MODES:
