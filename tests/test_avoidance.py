@@ -322,10 +322,18 @@ def test_gap_turn_goes_the_way_inside_the_gap():
     assert gap_turn(arcs, 0.0, 1.0) == pytest.approx(1.0)  # a target inside B_ep: short way
     assert gap_turn([], 0.0, 3.0) == pytest.approx(3.0)
     assert gap_turn(arcs, 1.0, 1.5) == pytest.approx(0.5)  # from inside: the short way out
-    # the ends of the gap as wrap_angle returns them (rounded) are still the ends
-    arcs = arc_union([(2.0, -2.5)])
-    assert gap_turn(arcs, 0.0, wrap_angle(arcs[0][1])) == pytest.approx(-2.5)
-    assert gap_turn(arcs, -2.4, wrap_angle(arcs[0][0])) == pytest.approx(2.0 + 2.4)
+    # a heading an ulp clockwise of an arc's end, which arc_contains counts as outside: it
+    # is at the gap's end, not 2π round (it was -2π, a full turn through the arc)
+    e = -1.1986363058299236
+    arcs = [(2.3045650208541266, e)]
+    phi = np.nextafter(e, -4.0)
+    assert not arc_contains(arcs, phi)
+    assert abs(gap_turn(arcs, phi, e)) < 1e-12
+    assert safe_heading(arcs, -1.25, phi, boundary="current") == (e, True)
+    # on an arc's start, to the other end of the gap: the long way, clockwise
+    arcs = [(-2.47325044709054, -2.131027365421927), (1.196683385018728, math.pi)]
+    turn = gap_turn(arcs, 1.196683385018728, -2.131027365421927)
+    assert turn == pytest.approx(-(1.196683385018728 + 2.131027365421927))
 
 
 def test_safe_heading_boundary_rules():
@@ -349,6 +357,9 @@ def test_arc_union_keeps_exact_ends_and_sampled_membership():
         s = float(rng.uniform(-math.pi, math.pi))
         e = float(wrap_angle(s + rng.uniform(1e-6, 2 * math.pi - 1e-6)))
         assert arc_union([(s, e)]) == [(s, e)]  # one arc comes back exactly, never split
+        L = float(np.mod(e - s, 2 * math.pi))  # the same arc with its end written s + L
+        (u,) = arc_union([(s, s + L)]) if s + L != s else [(s, e)]
+        assert abs(np.mod(u[1] - u[0], 2 * math.pi) - L) < 1e-9
         k = int(rng.integers(1, 5))
         arcs = [
             (float(a), float(wrap_angle(a + rng.uniform(0.01, 2.0))))
@@ -363,6 +374,29 @@ def test_arc_union_keeps_exact_ends_and_sampled_membership():
         )
         starts = [a for a, _ in u]
         assert starts == sorted(starts) and len(set(starts)) == len(starts)
+
+
+def test_arc_union_of_tiny_and_nearly_full_arcs_given_out_of_range():
+    tiny = arc_union([(6.4229140048741975, 6.422914004874198)])  # 8.9e-16 long
+    assert tiny != [FULL_CIRCLE] and len(tiny) == 1
+    assert np.mod(tiny[0][1] - tiny[0][0], 2 * math.pi) < 1e-12
+    full = arc_union([(-1.22768837477663, 5.0554969324029555)])  # 2π less an ulp
+    assert full == [FULL_CIRCLE] or np.mod(full[0][1] - full[0][0], 2 * math.pi) > 6.28
+
+
+def test_blocked_evader_records_inside_at_both_radii():
+    # three still neighbours 120° apart at 1.06: every heading collides at 1.05 and at 1
+    ang = np.array([0.0, 2.0, 4.0]) * math.pi / 3
+    ring = np.column_stack([1.06 * np.cos(ang), 1.06 * np.sin(ang), ang])
+    poses = np.vstack([[0.0, 0.0, 0.3], ring])
+    vel = np.vstack([[math.cos(0.3), math.sin(0.3)], np.zeros((3, 2))])
+    ev = AvoidingUnicycle(1.0, Navigator(heading=0.0), CollisionAvoidance(R_pz=1.0))
+    ev.control(0, 0.0, poses, vel, 0.1, np.random.default_rng(0))
+    assert ev.info["blocked"] == 1.0 and ev.info["inside"] == 1.0 and ev.info["inside_pz"] == 1.0
+    orca_avoid = CollisionAvoidance(R_pz=1.0, policy="orca")
+    orca = AvoidingUnicycle(1.0, Navigator(heading=0.0), orca_avoid)
+    orca.control(0, 0.0, poses, vel, 0.1, np.random.default_rng(0))
+    assert orca.info["inside"] == 0.0 and orca.info["inside_pz"] == 0.0  # not computed
 
 
 def test_recorded_inside_b_ep_against_brute_force():

@@ -65,9 +65,11 @@ def arc_union(arcs, *, tol: float = 0.0) -> list[tuple[float, float]]:
 
     Arcs that touch or overlap (gap <= ``tol``) are merged. Works on the line
     [−π, π]: each arc is cut at π, the pieces merged, and a piece ending at π
-    joined to one starting at −π. The ends are the given ends, wrapped only
-    when outside (−π, π], never recomputed from a length: an arc comes back
-    exactly as it went in, and one is never split in two by rounding.
+    joined to one starting at −π. Ends in (−π, π] are kept as given, never
+    recomputed from a length: such an arc comes back exactly as it went in, and
+    is never split in two by rounding. Ends outside are wrapped, and where the
+    wrapped ends disagree with the arc's length by rounding (a tiny or a nearly
+    full arc) the length decides.
     """
     pieces = []
     for a in arcs:
@@ -77,9 +79,15 @@ def arc_union(arcs, *, tol: float = 0.0) -> list[tuple[float, float]]:
         if length == 0.0:
             continue
         s0, e0 = _exact_wrap(a[0]), _exact_wrap(a[1])
-        if s0 < e0:
+        through = e0 <= s0  # the arc passes π
+        if abs((e0 - s0 + (TWO_PI if through else 0.0)) - length) > 1e-9:
+            # ends given outside (−π, π] and wrapped apart by rounding (a tiny or a
+            # nearly full arc): the length decides
+            through = s0 + length > math.pi
+            e0 = s0 + length - (TWO_PI if through else 0.0)
+        if not through:
             pieces.append([s0, e0])
-        else:  # through π (or the whole circle less the point s0 = e0, which rounds to it)
+        else:
             pieces.append([s0, math.pi])
             pieces.append([-math.pi, e0])
     if not pieces:

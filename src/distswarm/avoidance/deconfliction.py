@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from ..errors import ParameterError
-from ..geometry import FULL_CIRCLE, TWO_PI, arc_contains, wrap_angle
+from ..geometry import FULL_CIRCLE, TWO_PI, _exact_wrap, arc_contains, wrap_angle
 from .cone import closest_approach
 
 __all__ = ["BOUNDARY_RULES", "gap_turn", "least_bad_heading", "safe_heading", "turn_crosses"]
@@ -69,20 +69,28 @@ def gap_turn(arcs, current: float, target: float) -> float:
     current heading inside B_ep, or a target outside this gap) it is the short
     way, ``wrap(target − current)``. Positive is counter-clockwise.
     """
-    current, target = wrap_angle(current), wrap_angle(target)
+    current, target = _exact_wrap(current), _exact_wrap(target)
     short = wrap_angle(target - current)
     if not arcs or arcs == [FULL_CIRCLE] or arc_contains(arcs, current):
         return short
     left, right = _gap(arcs, current)
     width = _ccw(left, right)
-    u_t = _ccw(left, target)  # the target's place along the gap, from its CW end
-    if u_t > TWO_PI - _END_TOL:
-        u_t = 0.0  # the CW end itself (wrapped once more, rounded)
-    elif u_t > width:
-        if u_t > width + _END_TOL:
-            return short
-        u_t = width  # the CCW end itself
-    return u_t - _ccw(left, current)
+    u_c, u_t = _place(left, width, current), _place(left, width, target)
+    if u_c is None or u_t is None:  # not in this gap (by more than rounding)
+        return short
+    return u_t - u_c
+
+
+def _place(left: float, width: float, a: float) -> float | None:
+    """``a``'s place along the gap ``[left, left + width]`` (CCW from ``left``), with the
+    ends snapped within :data:`_END_TOL` (rounding of angles on the circle: a heading an
+    ulp clockwise of ``left`` is at ``left``, not 2π round); ``None`` if outside."""
+    u = _ccw(left, a)
+    if u > TWO_PI - _END_TOL:
+        return 0.0
+    if u > width:
+        return width if u <= width + _END_TOL else None
+    return u
 
 
 def safe_heading(
@@ -116,7 +124,7 @@ def safe_heading(
         raise ParameterError(f"side must be None, 'cw' or 'ccw', got side={side!r}")
     if boundary not in BOUNDARY_RULES:
         raise ParameterError(f"boundary must be one of {BOUNDARY_RULES}, got boundary={boundary!r}")
-    desired, current = wrap_angle(desired), wrap_angle(current)
+    desired, current = _exact_wrap(desired), _exact_wrap(current)
     if not arcs:
         return desired, False
     if arcs == [FULL_CIRCLE]:
@@ -131,7 +139,10 @@ def safe_heading(
     if side is not None:
         return wrap_angle(left if side == "cw" else right), True
     if boundary == "current":  # the end closer along the gap, the way the turn goes
-        return wrap_angle(left if _ccw(left, current) <= _ccw(current, right) else right), True
+        width = _ccw(left, right)
+        u = _place(left, width, current)
+        u = width / 2 if u is None else u
+        return wrap_angle(left if u <= width - u else right), True
 
     def off(b):
         return min(_ccw(b, desired), _ccw(desired, b))

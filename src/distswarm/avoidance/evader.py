@@ -38,8 +38,6 @@ from .orca import orca_blocked_headings
 __all__ = ["POLICIES", "AvoidingUnicycle", "CollisionAvoidance", "ConstantVelocity", "Navigator"]
 
 POLICIES = ("deterministic", "random-side", "random-margin", "random", "orca")
-#: a boundary that moved more than this (rad) in one period is another boundary: no feedforward
-_MAX_BOUNDARY_STEP = 0.5
 
 
 @dataclass(frozen=True)
@@ -181,20 +179,12 @@ class AvoidingUnicycle:
         Turn-rate limit.
     stop_at_goal : bool
         Stop (speed 0, no longer an obstacle that moves) when the goal is reached.
-    feedforward : bool
-        Add the boundary's rate to the heading law while it steers to the same
-        end of the gap on consecutive periods (``dβ̂/dt`` by a difference of the
-        last two; saturated with the rest at ``omega_max``), so that a heading
-        that reached a moving boundary stays on it instead of lagging into B_ep.
-        Off by default: in 150 random encounters it moved the share of avoiding
-        records with the heading inside B_ep at R_pz only from 12.7 % to 12.0 %,
-        brought the closest approach from 1.050 to 1.011 R_pz, and the pursuer's
-        model of the evader (:mod:`distswarm.pursuit.model`) has no such term.
-
-    The turn toward the target goes the way that stays in the current gap of
-    free headings (:func:`~distswarm.avoidance.deconfliction.gap_turn`,
-    Definition 2), never the short way through B_ep, and never past the target
-    (or its predicted place, with the feedforward) in one period.
+    With a cone policy the turn toward the target goes the way that stays in
+    the current gap of free headings
+    (:func:`~distswarm.avoidance.deconfliction.gap_turn`, Definition 2), never
+    the short way through B_ep, and never past the target in one period. (The
+    ``"orca"`` policy turns the short way to its target: its permitted set is
+    ORCA's, not B_ep.)
 
     After each :meth:`control` call, ``info`` holds ``nu`` (1 when avoiding),
     ``target`` (the heading steered to: φ0 or β̂), ``desired`` (φ0),
@@ -202,8 +192,8 @@ class AvoidingUnicycle:
     boundary of a stochastic policy: −1 clockwise, +1 counter-clockwise, 0
     the closest, eq. 3.12), ``inside`` (1 when the current heading is inside
     B_ep of the inflated radius, the cone it avoids) and ``inside_pz`` (inside
-    B_ep at R_pz itself; the thesis assumes "φe ∉ B_ep at all times"). The
-    ORCA policy records 0 for both.
+    B_ep at R_pz itself; the thesis assumes "φe ∉ B_ep at all times"); the
+    ``"orca"`` policy does not compute B_ep and records 0 for both.
     """
 
     def __init__(
@@ -215,7 +205,6 @@ class AvoidingUnicycle:
         gain: float = 2.0,
         omega_max: float = math.inf,
         stop_at_goal: bool = True,
-        feedforward: bool = False,
     ):
         self.speed = check_positive("speed", speed)
         self.navigator = navigator
@@ -223,7 +212,6 @@ class AvoidingUnicycle:
         self.gain = check_positive("gain", gain)
         self.limits = UnicycleLimits(0.0, self.speed, omega_max)
         self.stop_at_goal = bool(stop_at_goal)
-        self.feedforward = bool(feedforward)
         self.info: dict = {}
         self.events: list = []
         self.done = False
@@ -231,7 +219,6 @@ class AvoidingUnicycle:
         self._extra = 0.0
         self._active = False
         self._arcs: list | None = None  # B_ep of this period (None: not the cone policy)
-        self._end: tuple[str, float] | None = None  # the gap end steered to last, and where
 
     def _orca_target(self, i, poses, velocities, desired, dt):
         """ORCA: ``(target, active, blocked)``, the permitted heading closest to ``desired``."""
@@ -317,13 +304,11 @@ class AvoidingUnicycle:
         self._active = active
         arcs = self._arcs if self._arcs is not None and not blocked else []
         err = gap_turn(arcs, phi, target)  # within the gap: never through B_ep
-        rate = self._boundary_rate(arcs, phi, target, active and not blocked, dt)
-        omega = max(-self.limits.omega_max, min(self.limits.omega_max, self.gain * err + rate))
-        goal = err + rate * dt  # where the target will be at the end of the period
-        if omega * goal > 0 and abs(omega) * dt > abs(goal):
-            omega = goal / dt  # no overshoot past the (moving) target
+        # proportional, saturated, and never past the target in one period
+        omega = math.copysign(min(self.gain * abs(err), self.limits.omega_max, abs(err) / dt), err)
         side = {None: 0.0, "cw": -1.0, "ccw": 1.0}[self._side]
-        inside = blocked or (bool(arcs) and bool(arc_contains(arcs, phi)))
+        cone = self._arcs is not None
+        inside = cone and (blocked or (bool(arcs) and bool(arc_contains(arcs, phi))))
         self.info = {
             "nu": float(active),
             "target": target,
@@ -331,34 +316,12 @@ class AvoidingUnicycle:
             "blocked": float(blocked),
             "side": side,
             "inside": float(inside),
-            "inside_pz": float(self._inside_pz(i, poses, velocities, phi, blocked)),
+            "inside_pz": float(cone and self._inside_pz(i, poses, velocities, phi)),
         }
         return self.speed, omega
 
-    def _boundary_rate(self, arcs, phi, target, steering, dt) -> float:
-        """The rate of the boundary steered to (the feedforward); 0 if none, or a new one."""
-        # a boundary by its kind: an arc's start (the CCW end of the gap before it) or its
-        # end (the CW end of the gap after it), from inside the gap or from inside the arc
-        end = None
-        if steering and arcs:
-            if any(target == wrap_angle(a) for a, _ in arcs):
-                end = "ccw"
-            elif any(target == wrap_angle(b) for _, b in arcs):
-                end = "cw"
-        prev, self._end = self._end, (None if end is None else (end, target))
-        if not self.feedforward or end is None or prev is None or prev[0] != end:
-            return 0.0
-        step = wrap_angle(target - prev[1])
-        if abs(step) > _MAX_BOUNDARY_STEP:  # another boundary (arcs appeared or merged)
-            return 0.0
-        return step / dt
-
-    def _inside_pz(self, i, poses, velocities, phi, blocked) -> bool:
+    def _inside_pz(self, i, poses, velocities, phi) -> bool:
         """Whether the heading is inside B_ep at R_pz (not inflated), for the record."""
-        if self._arcs is None:
-            return False
-        if blocked:
-            return True
         if not self._arcs:
             return False  # nothing blocked at the inflated radius: nothing at R_pz either
         av = self.avoidance
@@ -377,6 +340,7 @@ class AvoidingUnicycle:
         side and margin when avoidance switches on, and forgets them when it switches off."""
         q, phi = poses[i, :2], float(poses[i, 2])
         arcs = self.collision_set(i, poses, velocities)
+        self._arcs = arcs
         if arcs == [FULL_CIRCLE]:
             others = np.arange(len(poses)) != i
             return (
@@ -384,7 +348,6 @@ class AvoidingUnicycle:
                 True,
                 True,
             )
-        self._arcs = arcs
         rule = self.avoidance.boundary
         target, active = safe_heading(arcs, desired, phi, side=self._side, boundary=rule)
         if active and not self._active:
