@@ -179,6 +179,9 @@ class AvoidingUnicycle:
         Turn-rate limit.
     stop_at_goal : bool
         Stop (speed 0, no longer an obstacle that moves) when the goal is reached.
+
+    Notes
+    -----
     With a cone policy the turn toward the target goes the way that stays in
     the current gap of free headings
     (:func:`~distswarm.avoidance.deconfliction.gap_turn`, Definition 2), never
