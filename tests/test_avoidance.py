@@ -241,30 +241,8 @@ def test_safe_heading_special_cases():
 
 # -- the evader never turns through B_ep (issue 14) ------------------------------------------
 
-BETAS = np.linspace(-math.pi, math.pi, 3600, endpoint=False)
-
-
-def _blocked_brute_force(q_e, v_e, q_p, v_p, R):
-    """B_ep on 3,600 sampled headings from the closest approach of straight-line relative
-    motion (future times only), not from the cone formulas under test."""
-    blocked = np.zeros(BETAS.shape, dtype=bool)
-    for p, v in zip(q_p, v_p, strict=True):
-        r = p - q_e
-        w = v_e * np.column_stack([np.cos(BETAS), np.sin(BETAS)]) - v
-        ww = np.einsum("ij,ij->i", w, w)
-        t = np.maximum(np.where(ww > 0, (w @ r) / np.where(ww > 0, ww, 1.0), 0.0), 0.0)
-        blocked |= np.linalg.norm(r[None, :] - w * t[:, None], axis=1) < R
-    return blocked
-
-
-def _sweeps_through(blocked, start, turn):
-    """Whether turning by ``turn`` from ``start`` passes a heading clearly inside the sampled
-    set (it and both sampled neighbours blocked: boundaries are not decided by sampling)."""
-    path = start + turn * np.linspace(0.0, 1.0, 600)[1:-1]
-    j = np.round((wrap_angle(path) + math.pi) / (2 * math.pi) * BETAS.size).astype(int)
-    j %= BETAS.size
-    return bool(np.any(blocked[j] & blocked[(j + 1) % BETAS.size] & blocked[j - 1]))
-
+from evader_oracle import BETAS, one_step_turns  # noqa: E402
+from evader_oracle import blocked_brute_force as _blocked_brute_force  # noqa: E402
 
 CASES = [
     ("deterministic", "desired", 0),
@@ -275,34 +253,11 @@ CASES = [
 
 @pytest.mark.parametrize("policy, boundary, seed", CASES)
 def test_evader_never_turns_through_b_ep_brute_force(policy, boundary, seed):
-    # 1-3 intruders at 0.3-0.95 v_e, the evader's heading at least 1° outside B_ep, every
-    # one-step turn of AvoidingUnicycle against the brute-force B_ep of its own cone
-    rng = np.random.default_rng(seed)
-    v_e, dt = 1.0, 0.1
-    turns = crossings = short_way_crossings = 0
-    for _ in range(2500):
-        k = int(rng.integers(1, 4))
-        q_p = rng.uniform(-6, 6, (k, 2))
-        if np.any(np.linalg.norm(q_p, axis=1) < 1.5):
-            continue
-        speed, psi = rng.uniform(0.3, 0.95, k) * v_e, rng.uniform(-math.pi, math.pi, k)
-        v_p = np.column_stack([speed * np.cos(psi), speed * np.sin(psi)])
-        av = CollisionAvoidance(R_pz=1.0, policy=policy, boundary=boundary)
-        blocked = _blocked_brute_force(np.zeros(2), v_e, q_p, v_p, 1.0 + av.margin)
-        phi = float(rng.uniform(-math.pi, math.pi))
-        if blocked.all() or blocked[np.abs(wrap_angle(BETAS - phi)) <= math.radians(1.0)].any():
-            continue
-        nav = Navigator(heading=float(rng.uniform(-math.pi, math.pi)))
-        ev = AvoidingUnicycle(v_e, nav, av, gain=5.0)
-        poses = np.vstack([[0.0, 0.0, phi], np.column_stack([q_p, psi])])
-        vel = np.vstack([[v_e * math.cos(phi), v_e * math.sin(phi)], v_p])
-        _, omega = ev.control(0, 0.0, poses, vel, dt, rng)
-        if not ev.info["nu"] or omega == 0.0:
-            continue
-        turns += 1
-        crossings += _sweeps_through(blocked, phi, omega * dt)
-        short = wrap_angle(ev.info["target"] - phi)  # the old law's turn
-        short_way_crossings += _sweeps_through(blocked, phi, short)
+    # every one-step turn of AvoidingUnicycle against the brute-force B_ep of its own cone
+    # (tests/evader_oracle.py: 1-3 intruders at 0.3-0.95 v_e, heading >= 1° outside B_ep)
+    turns, crossings, short_way_crossings = one_step_turns(
+        seed, 2500, policy=policy, boundary=boundary
+    )
     assert turns >= 400
     assert crossings == 0
     if boundary == "desired":  # the hard case is in the sample: the short way crosses

@@ -4,73 +4,31 @@ Run from the repository root after installing distswarm:
 
     python docs/studies/evader-turns/check.py
 
-1. One-step turns: 4,000 random geometries (1-3 intruders within 6 R_pz on each
-   axis and at least 1.5 R_pz away, at 0.3-0.95 v_e; the evader's heading at
-   least 1° outside B_ep; gain 5, no turn-rate limit, Δt = 0.1). B_ep by brute
-   force: the closest approach of straight-line relative motion on 3,600
-   sampled headings, for the evader's own cone radius 1.05 R_pz. A turn counts
-   as through B_ep when it sweeps a sampled heading blocked with both of its
-   sampled neighbours.
+1. One-step turns: 4,000 random geometries of ``tests/evader_oracle.py``
+   (1-3 intruders within 6 R_pz on each axis and at least 1.5 R_pz away, at
+   0.3-0.95 v_e; the evader's heading at least 1° outside B_ep; gain 5, no
+   turn-rate limit, Δt = 0.1). B_ep by brute force: the closest approach of
+   straight-line relative motion on 3,600 sampled headings, for the evader's
+   own cone radius 1.05 R_pz. A turn counts as through B_ep when it sweeps a
+   sampled heading blocked with both of its sampled neighbours.
 2. Encounters: 150 runs of ``run_encounter`` (seeds 0-149, 1 + seed % 3
    intruders). At the start of every avoiding period: is the heading inside
    B_ep at R_pz and at 1.05 R_pz (``collision_headings``)? And the closest
    approach over the runs.
 """
 
-import math
+import sys
+from pathlib import Path
 
 import numpy as np
 
 from distswarm.avoidance.cone import collision_headings
 from distswarm.avoidance.encounters import run_encounter
-from distswarm.avoidance.evader import AvoidingUnicycle, CollisionAvoidance, Navigator
-from distswarm.geometry import arc_contains, wrap_angle
+from distswarm.geometry import arc_contains
 
-BETAS = np.linspace(-math.pi, math.pi, 3600, endpoint=False)
-
-
-def blocked_brute_force(q_e, v_e, qp, vp, R):
-    """B_ep on the sampled headings: closest approach of straight-line motion below R."""
-    blocked = np.zeros(BETAS.shape, bool)
-    for p, v in zip(qp, vp, strict=True):
-        r = p - q_e
-        w = v_e * np.column_stack([np.cos(BETAS), np.sin(BETAS)]) - v
-        ww = (w * w).sum(1)
-        t = np.maximum(np.where(ww > 0, (w @ r) / np.where(ww > 0, ww, 1), 0.0), 0.0)
-        blocked |= np.linalg.norm(r[None, :] - w * t[:, None], axis=1) < R
-    return blocked
-
-
-def turns(trials=4000, seed=0, **avoidance):
-    """``(turns, through)``: one-step turns of the evader, and those through B_ep."""
-    rng = np.random.default_rng(seed)
-    v_e, dt = 1.0, 0.1
-    n = through = 0
-    for _ in range(trials):
-        k = int(rng.integers(1, 4))
-        qp = rng.uniform(-6, 6, (k, 2))
-        if np.any(np.linalg.norm(qp, axis=1) < 1.5):
-            continue
-        sp, hp = rng.uniform(0.3, 0.95, k) * v_e, rng.uniform(-math.pi, math.pi, k)
-        vp = np.column_stack([sp * np.cos(hp), sp * np.sin(hp)])
-        av = CollisionAvoidance(R_pz=1.0, **avoidance)
-        blocked = blocked_brute_force(np.zeros(2), v_e, qp, vp, 1.0 + av.margin)
-        phi = float(rng.uniform(-math.pi, math.pi))
-        if blocked.all() or blocked[np.abs(wrap_angle(BETAS - phi)) <= math.radians(1)].any():
-            continue
-        ev = AvoidingUnicycle(v_e, Navigator(heading=float(rng.uniform(-math.pi, math.pi))), av,
-                              gain=5.0)  # fmt: skip
-        poses = np.vstack([[0.0, 0.0, phi], np.column_stack([qp, hp])])
-        vel = np.vstack([[v_e * math.cos(phi), v_e * math.sin(phi)], vp])
-        _, om = ev.control(0, 0.0, poses, vel, dt, rng)
-        if not ev.info["nu"] or om == 0:
-            continue
-        n += 1
-        path = phi + om * dt * np.linspace(0, 1, 400)[1:-1]
-        j = np.round((wrap_angle(path) + math.pi) / (2 * math.pi) * BETAS.size).astype(int)
-        j %= BETAS.size
-        through += bool(np.any(blocked[j] & blocked[(j + 1) % BETAS.size] & blocked[j - 1]))
-    return n, through
+# the brute-force B_ep and the one-step turns are the test suite's (one oracle)
+sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "tests"))
+from evader_oracle import one_step_turns
 
 
 def inside_counts(res, R_pz=1.0, margin=0.05, v_e=1.0):
@@ -105,6 +63,6 @@ def encounters(n=150):
 
 if __name__ == "__main__":
     for kw in ({}, {"boundary": "current"}, {"policy": "random-side"}):
-        n, c = turns(**kw)
+        n, c, _ = one_step_turns(0, 4000, **kw)
         print(f"one-step turns, {kw or 'deterministic, boundary=desired'}: {c} of {n} through B_ep")
     encounters()
