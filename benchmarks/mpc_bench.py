@@ -19,6 +19,7 @@ import casadi
 import numpy as np
 
 from distswarm import __version__
+from distswarm.params import HijackParams
 from distswarm.pursuit import hijack_metrics, run_hijack
 
 
@@ -44,7 +45,9 @@ def main() -> None:
         ("ltv", "osqp", "LTV (OSQP)"),
     ):
         for N in a.horizons:
-            res = run_hijack(method=method, qp_solver=qp, horizon=N, t_final=a.t_final, dt=a.dt)
+            res = run_hijack(
+                HijackParams(method=method, qp_solver=qp, horizon=N, t_final=a.t_final, dt=a.dt)
+            )
             m = hijack_metrics(res, tolerance=0.02, hold=10.0)
             st = res.info["solve_time"][:-1, 1] * 1e3
             print(

@@ -9,6 +9,7 @@ import distswarm as ds
 from distswarm.avoidance import closest_approach, collision_cone, in_collision_cone
 from distswarm.avoidance.evader import AvoidingUnicycle, CollisionAvoidance, Navigator
 from distswarm.geometry import FULL_CIRCLE, arc_contains, arc_union, wrap_angle
+from distswarm.params import EncounterParams
 
 
 def _min_distance_sampled(r, w, t_max=None, n=200_001):
@@ -359,7 +360,7 @@ def test_recorded_inside_b_ep_against_brute_force():
 
     checked = inside = 0
     for seed in range(6):
-        res = run_encounter(seed=seed, intruders=1 + seed % 3)
+        res = run_encounter(EncounterParams(intruders=1 + seed % 3, t_final=24.0), seed=seed)
         nu, rec = res.info["nu"][:, 0], res.info["inside_pz"][:, 0]
         for k in np.flatnonzero(nu > 0):
             P = res.poses[k]

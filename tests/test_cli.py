@@ -68,7 +68,7 @@ def test_run_from_positions_file(tmp_path, capsys):
 @pytest.mark.parametrize(
     "argv, match",
     [
-        (["run", "aggregation", "--s-over-r", "0.9"], "s must be > r, got s=0.9, r=1.0"),
+        (["run", "aggregation", "--s-over-r", "0.9"], "s_over_r must be > 1, got s_over_r=0.9"),
         (["run", "aggregation", "--n", "1"], "n must be >= 2, got n=1"),
         (["run", "aggregation", "--tol", "-1"], "tol must be > 0, got tol=-1.0"),
         (["run", "aggregation", "missing.toml"], "config file not found: missing.toml"),

@@ -113,8 +113,15 @@ def test_adding_replicas_or_points_keeps_existing_seeds():
     assert not set(old.values()) & {t.seed for t in other_root.tasks()}
 
 
-def test_task_replays_from_its_seed(serial_small):
+def test_task_replays_from_its_seed(serial_small, capsys):
+    """A sweep row replays, from its seed and the task defaults (the dataclass's), both with
+    ``simulate`` and with ``distswarm run aggregation``."""
+    import json
+
+    from distswarm.cli import main
+
     row = serial_small.iloc[4]
+    defaults = ds.AggregationParams()
     x0 = ds.random_connected(
         int(row["n"]), r=1.0, s=float(row["s_over_r"]), rng=np.random.default_rng(int(row["seed"]))
     )
@@ -122,11 +129,19 @@ def test_task_replays_from_its_seed(serial_small):
         ds.Aggregation(r=1.0, s=float(row["s_over_r"])),
         x0,
         t_final=60.0,
-        tol=1e-5,
+        dt=defaults.dt,
+        tol=defaults.tol,
     )
     assert res.final_edges.shape[0] == row["edges"]
     assert res.potential[-1] == pytest.approx(row["final_potential"], rel=1e-12, abs=1e-15)
     assert bool(res.connected.all()) == row["connected_kept"]
+    argv = ["run", "aggregation", "--seed", str(int(row["seed"])), "--n", str(int(row["n"]))]
+    argv += ["--s-over-r", str(float(row["s_over_r"])), "--t-final", "60", "--json"]
+    main(argv)
+    summary = json.loads(capsys.readouterr().out)
+    m = summary["metrics"]
+    assert m["final_potential"] == pytest.approx(row["final_potential"], rel=1e-12, abs=1e-15)
+    assert m["edges"] == row["edges"] and m["min_distance"] == pytest.approx(row["min_distance"])
 
 
 @pytest.mark.parametrize(

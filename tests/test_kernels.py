@@ -559,7 +559,8 @@ def test_omp_wait_policy_is_passive_unless_the_user_set_one():
     import subprocess
     import sys
 
-    code = "import os, distswarm; print(os.environ['OMP_WAIT_POLICY'])"
+    # the kernels set it when they load (every simulation loads them before a parallel call)
+    code = "import os, distswarm.kernels; print(os.environ['OMP_WAIT_POLICY'])"
     env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert out.stdout.strip() == "PASSIVE", out.stderr

@@ -431,9 +431,9 @@ def test_cli_run_leader_follower(tmp_path, capsys):
         (["--leader", "99"], "leader index must be in [0, 11], got index=99"),
         (["--leader", "loudest"], "leader must be an index or one of"),
         (["--speed", "0"], "speed must be > 0, got speed=0"),
-        (["--s-over-r", "1.0"], "s must be > r"),
+        (["--s-over-r", "1.0"], "s_over_r must be > 1, got s_over_r=1.0"),
         (["--n", "1"], "n must be >= 2"),
-        (["--reference", "ramp"], "needs --ramp-end"),
+        (["--reference", "ramp"], "needs ramp_end (--ramp-end"),
         (["--reference", "waypoints", "--waypoints", "a,b"], "waypoints must read"),
     ):
         assert main(["run", "leader-follower", *bad]) == 2

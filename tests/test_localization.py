@@ -25,6 +25,7 @@ from distswarm.localization import (
     track_transition,
     viterbi,
 )
+from distswarm.params import LocalizationParams
 from tolerances import EXACT
 
 
@@ -208,7 +209,7 @@ def test_microscopic_bump_rate_agrees_with_poisson_where_the_assumptions_hold():
 
 
 def test_run_localization_scores_and_round_trip(tmp_path):
-    res = run_localization(seed=3, steps=120)
+    res = run_localization(LocalizationParams(steps=120), seed=3)
     m = localization_metrics(res)
     q = res.cells[1:]
     assert m["accuracy"] == pytest.approx(np.mean(res.estimate == q))
@@ -219,9 +220,11 @@ def test_run_localization_scores_and_round_trip(tmp_path):
     np.testing.assert_array_equal(back.cells, res.cells)
     np.testing.assert_allclose(back.beliefs, res.beliefs)
     assert back.parameters == res.parameters and back.seed == 3
-    again = run_localization(seed=3, steps=120)
+    again = run_localization(LocalizationParams(steps=120), seed=3)
     np.testing.assert_array_equal(again.observations, res.observations)
-    micro = run_localization(seed=3, steps=120, measurements="microscopic", start="unknown")
+    micro = run_localization(
+        LocalizationParams(steps=120, measurements="microscopic", start="unknown"), seed=3
+    )
     np.testing.assert_allclose(micro.beliefs.sum(axis=1), 1.0)
 
 
@@ -250,8 +253,8 @@ def test_run_localization_scores_and_round_trip(tmp_path):
             lambda: forward_filter(np.eye(2), np.ones((2, 2, 2)) / 2, [0, 1], [0.7, 0.7]),
             "prior must sum to 1",
         ),
-        (lambda: run_localization(measurements="guess"), "measurements must be one of"),
-        (lambda: run_localization(agents=0), "agents must be >= 1"),
+        (lambda: LocalizationParams(measurements="guess"), "measurements must be one of"),
+        (lambda: LocalizationParams(agents=0), "agents must be >= 1"),
     ],
 )
 def test_bad_input_names_the_value(call, match):

@@ -20,6 +20,7 @@ from distswarm.avoidance.evader import (
 from distswarm.avoidance.navigation import herding_point, navigation_velocity, run_navigation
 from distswarm.dynamics import UnicycleLimits, unicycle_step
 from distswarm.geometry import arc_contains, wrap_angle
+from distswarm.params import EncounterParams, HijackParams
 from distswarm.pursuit import (
     ApproachMPC,
     ForcingMPC,
@@ -207,7 +208,7 @@ def test_approach_model_is_the_relative_kinematics():
 # -- MPC ------------------------------------------------------------------------------------
 @pytest.mark.parametrize("method", ["ltv", "nlp"])
 def test_forcing_holds_the_target_heading(method):
-    res = run_hijack(method=method, t_final=12.0)
+    res = run_hijack(HijackParams(method=method, t_final=12.0))
     m = hijack_metrics(res, tolerance=0.02, hold=6.0)
     assert m["captured"], m
     assert m["separation_kept"] and m["min_distance"] > 1.0
@@ -243,14 +244,16 @@ def test_ltv_qp_solvers_agree():
 
 def test_approach_reaches_the_guard_and_switches():
     res = run_hijack(
-        approach=True,
-        start="pose",
-        start_x=6.0,
-        start_y=-3.0,
-        start_heading=0.0,
-        v_p=0.5,
-        t_final=4.0,
-        method="ltv",
+        HijackParams(
+            approach=True,
+            start="pose",
+            start_x=6.0,
+            start_y=-3.0,
+            start_heading=0.0,
+            v_p=0.5,
+            t_final=4.0,
+            method="ltv",
+        )
     )
     sw = res.events_of(EventKind.MODE_SWITCH)
     assert len(sw) == 1
@@ -290,8 +293,12 @@ def test_mpc_bad_input():
             R_pz=1.0,
             dt=0.1,
         )
-    with pytest.raises(ParameterError, match="unknown hijack parameter"):
-        run_hijack(horizn=3)
+    with pytest.raises(ParameterError, match=r"unknown pursuit parameter.*horizn.*valid: R_pz"):
+        HijackParams.from_dict({"horizn": 3})
+    with pytest.raises(TypeError, match="horizn"):
+        HijackParams(horizn=3)
+    with pytest.raises(ParameterError, match=r"params must be a distswarm\.params\.HijackParams"):
+        run_hijack({"horizon": 3})
 
 
 # -- the evader as a safety filter ----------------------------------------------------------
@@ -361,7 +368,7 @@ def test_evader_reaches_its_goal_and_the_run_stops():
 
 
 def test_unicycle_result_round_trip(tmp_path):
-    res = run_hijack(method="ltv", t_final=1.0)
+    res = run_hijack(HijackParams(method="ltv", t_final=1.0))
     back = load_unicycle(res.save(tmp_path / "run.nc"))
     np.testing.assert_array_equal(back.poses, res.poses)
     np.testing.assert_array_equal(back.info["solve_time"], res.info["solve_time"])
@@ -421,7 +428,7 @@ def test_navigation_scenario_reaches_target_only_with_the_pursuer():
 
 
 def test_encounter_metrics_and_geometry():
-    res = run_encounter(seed=3, intruders=1, policy="deterministic")
+    res = run_encounter(EncounterParams(intruders=1, t_final=24.0), seed=3)
     m = encounter_metrics(res)
     assert m["separation_kept"] and m["min_distance"] >= 1.0
     assert m["time_avoiding"] > 0  # the intruder was on a collision course
@@ -520,10 +527,11 @@ def test_hijack_and_encounter_tasks_and_their_studies():
     from distswarm.experiments.tasks import TASKS
 
     hj = TASKS["hijack"]
-    row = hj.func(dict(hj.defaults, t_final=2.0, hold=1.0), 11)
+    ltv = dict(method="ltv", qp_solver="qpoases", horizon=10)  # the countermeasures study's MPC
+    row = hj.func(dict(hj.defaults, **ltv, t_final=2.0, hold=1.0), 11)
     assert set(row) == set(hj.columns)
     assert 2.0 <= row["guard_distance"] <= 5.0 and row["separation_kept"]
-    again = hj.func(dict(hj.defaults, t_final=2.0, hold=1.0), 11)  # pure in (params, seed)
+    again = hj.func(dict(hj.defaults, **ltv, t_final=2.0, hold=1.0), 11)  # pure in (params, seed)
     assert all(row[k] == again[k] or (row[k] != row[k] and again[k] != again[k]) for k in row)
     enc = TASKS["encounter"]
     row = enc.func(dict(enc.defaults, intruders=1), 4)

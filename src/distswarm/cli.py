@@ -10,33 +10,68 @@ from pathlib import Path
 
 from ._version import __version__
 from .errors import DistswarmError, ParameterError
+from .params import (
+    AggregationParams,
+    EncounterParams,
+    HijackParams,
+    LargeSwarmParams,
+    LeaderFollowerParams,
+    LocalizationParams,
+)
 
 __all__ = ["main"]
 
-RUN_KEYS = {
-    "n": int,
-    "r": float,
-    "s_over_r": float,
-    "seed": int,
-    "method": str,
-    "dt": float,
-    "t_final": float,
-    "tol": float,
-    "positions": str,
-}
-LEADER_KEYS = {
-    **{k: v for k, v in RUN_KEYS.items() if k != "method"},
-    "mode": str,
-    "leader": str,
-    "reference": str,
-    "speed": float,
-    "heading": float,
-    "t0": float,
-    "ramp_end": float,
-    "waypoints": str,
-    "start": str,
-    "isolated": str,
-}
+POSITIONS_HELP = (
+    "initial positions: .npy, or CSV with one row 'x,y' per agent (a header row is allowed); sets n"
+)
+
+
+def _add_seed(parser, meaning: str) -> None:
+    parser.add_argument("--seed", type=int, help=f"{meaning} (default: 0)")
+
+
+def _add_params(parser, system, *, skip=()) -> None:
+    """One flag per field of ``system`` (a :mod:`distswarm.params` class), help from its metadata.
+
+    Every flag defaults to None ("not given"), so that a TOML file's value stands
+    unless the flag is given; the dataclass supplies the default.
+    """
+    for info in system.info().values():
+        if info.name in skip:
+            continue
+        kw = dict(dest=info.name, default=None, help=info.describe())
+        if info.type is bool:
+            kw["action"] = argparse.BooleanOptionalAction
+        else:
+            kw["type"] = info.type
+            if info.choices is not None:
+                kw["choices"] = info.choices
+        parser.add_argument(info.flag, **kw)
+
+
+def _add_config(parser, system, *, extra=()) -> None:
+    keys = ", ".join([*system.info(), *extra])
+    parser.add_argument(
+        "config",
+        nargs="?",
+        help=f"TOML file: a [{system.system}] table or top-level keys, from {keys}",
+    )
+
+
+def _gather(args, system, *, extra: dict | None = None) -> tuple[dict, dict]:
+    """The run's settings: the TOML file's, then the flags given (a flag wins over the file).
+
+    Returns ``(params, other)``: the values of ``system``'s fields, and those of
+    the ``extra`` keys ``{name: type}`` (seed, positions).
+    """
+    extra = extra or {}
+    cfg = _load_config(args.config, system, extra) if getattr(args, "config", None) else {}
+    for k in [*system.info(), *extra]:
+        v = getattr(args, k, None)
+        if v is not None:
+            cfg[k] = v
+    other = {k: cfg.pop(k) for k in extra if k in cfg}
+    return cfg, other
 
 
 def _progress_bar(total: float, desc: str, unit: str = "time"):
@@ -57,22 +92,45 @@ def _progress_bar(total: float, desc: str, unit: str = "time"):
     return bar, update
 
 
-def _load_config(path: str, keys: dict = RUN_KEYS, table: str = "aggregation") -> dict:
+def _load_config(path: str, system, extra: dict) -> dict:
+    """A TOML file's settings for ``system``: its ``[system]`` table, or its top-level keys.
+
+    Keys outside ``system``'s fields and ``extra`` are refused with the valid
+    list; a file with both the table and top-level settings is refused too
+    (which would win is not obvious), naming both values.
+    """
     from ._validate import check_type, read_toml
 
-    cfg = read_toml(path, what="config file")
-    cfg = cfg.get(table, cfg)
+    raw = read_toml(path, what="config file")
+    table = system.system
+    keys = {**{k: v.type for k, v in system.info().items()}, **extra}
+    if table in raw:
+        cfg = raw[table]
+        top = {k: v for k, v in raw.items() if k != table}
+        if top:
+            clash = ", ".join(
+                f"{k}={v!r} (the table has {cfg[k]!r})" if k in cfg else f"{k}={v!r}"
+                for k, v in top.items()
+            )
+            raise ParameterError(
+                f"config {path}: settings both in the [{table}] table and at the top level "
+                f"({clash}); put them all in [{table}] or all at the top level"
+            )
+    else:
+        cfg = raw
+    if not isinstance(cfg, dict):
+        raise ParameterError(f"config {path}: [{table}] must be a table, got {cfg!r}")
     unknown = sorted(set(cfg) - set(keys))
     if unknown:
         raise ParameterError(
-            f"config {path}: unknown key(s) {', '.join(unknown)}; known: {', '.join(keys)}"
+            f"config {path}: unknown key(s) {', '.join(unknown)}; valid: {', '.join(keys)}"
         )
     for k, v in cfg.items():
         try:
             check_type(k, v, keys[k])
         except ParameterError as err:
             raise ParameterError(f"config {path}: {err}") from None
-    return cfg
+    return dict(cfg)
 
 
 def _read_positions(path: str):
@@ -87,6 +145,24 @@ def _read_positions(path: str):
         return np.loadtxt(p, delimiter=",", ndmin=2)
     except ValueError as err:
         raise ParameterError(f"positions file {path} could not be read: {err}") from None
+
+
+def _positions(other: dict, cfg: dict):
+    """The start read from ``positions`` (or None); an ``n`` given beside it is refused
+    unless it matches, naming both."""
+    if "positions" not in other:
+        return None
+    from .initial import as_positions
+
+    x0 = as_positions(_read_positions(other["positions"]), name="positions")
+    if "n" in cfg:
+        if cfg["n"] != x0.shape[0]:
+            raise ParameterError(
+                f"n={cfg['n']} conflicts with positions={other['positions']!r}, which holds "
+                f"{x0.shape[0]} agents; give one of them (the positions file sets n)"
+            )
+    cfg["n"] = int(x0.shape[0])
+    return x0
 
 
 def _is_leader(behavior) -> bool:
@@ -131,19 +207,15 @@ def _summary(res, claims, behavior, extra_params: dict | None = None) -> dict:
 def cmd_run(args) -> int:
     import numpy as np
 
-    from .initial import as_positions, random_connected
+    from .initial import random_connected
     from .scenarios import Scenario
     from .scenarios.registry import AGGREGATION_CLAIMS, make_behavior
 
-    cfg = _load_config(args.config) if args.config else {}
-    for k in RUN_KEYS:
-        v = getattr(args, k, None)
-        if v is not None:
-            cfg[k] = v
-    n = cfg.get("n", 12)
-    r = cfg.get("r", 1.0)
-    q = cfg.get("s_over_r", 1.2)
-    seed = cfg.get("seed", 0)
+    cfg, other = _gather(args, AggregationParams, extra={"seed": int, "positions": str})
+    x_given = _positions(other, cfg)
+    p = AggregationParams.from_dict(cfg)
+    n, r, q = (p.n if x_given is None else x_given.shape[0]), p.r, p.s_over_r
+    seed = other.get("seed", 0)
     sc = Scenario(
         "aggregation",
         "run",
@@ -153,15 +225,14 @@ def cmd_run(args) -> int:
         s_over_r=q,
         seed=seed,
         r=r,
-        method=cfg.get("method", "continuous"),
-        t_final=cfg.get("t_final", 300.0),
-        tol=cfg.get("tol", 1e-6),
+        method=p.method,
+        t_final=p.t_final,
+        tol=p.tol,
         claims=AGGREGATION_CLAIMS,
     )
     behavior = make_behavior(sc)
-    if "positions" in cfg:
-        x0 = as_positions(_read_positions(cfg["positions"]), name="positions")
-        sc = replace(sc, n=x0.shape[0], title=f"aggregation, n = {x0.shape[0]}, s/r = {q:g}")
+    if x_given is not None:
+        x0 = x_given
     else:
         x0 = random_connected(n, r=r, s=sc.s, rng=np.random.default_rng(seed))
 
@@ -174,10 +245,10 @@ def cmd_run(args) -> int:
         )
 
     opts = dict(method=sc.method, parameters={"r": r, "s": sc.s, "s_over_r": q})
-    return _simulate_and_report(args, sc, behavior, x0, cfg, opts, headline)
+    return _simulate_and_report(args, sc, behavior, x0, p.dt, opts, headline)
 
 
-def _simulate_and_report(args, sc, behavior, x0, cfg: dict, opts: dict, headline) -> int:
+def _simulate_and_report(args, sc, behavior, x0, dt: float, opts: dict, headline) -> int:
     """Run, check the scenario's claims, write the files and print (shared by ``run``)."""
     from .scenarios import check_claims
     from .sim import simulate
@@ -188,7 +259,7 @@ def _simulate_and_report(args, sc, behavior, x0, cfg: dict, opts: dict, headline
             behavior,
             x0,
             t_final=sc.t_final,
-            dt=cfg.get("dt", 0.05),
+            dt=dt,
             tol=sc.tol,
             seed=sc.seed,
             progress=update,
@@ -214,62 +285,37 @@ def _simulate_and_report(args, sc, behavior, x0, cfg: dict, opts: dict, headline
     return 0 if res.success else 1
 
 
-def _reference(cfg: dict):
-    """The reference signal the leader-follower flags describe."""
+def _reference(p: LeaderFollowerParams):
+    """The reference signal the leader-follower parameters describe."""
+    import math
+
     from .behaviors import Ramp, Step, Waypoints
 
-    kind = cfg.get("reference", "step")
-    speed = cfg.get("speed", 0.05)
-    heading = cfg.get("heading", 0.0)
-    t0 = cfg.get("t0", 0.0)
-    if kind == "step":
-        return Step.polar(speed, heading, t0=t0)
-    if kind == "ramp":
-        import math
-
-        end = cfg.get("ramp_end")
-        if end is None:
-            raise ParameterError(
-                "--reference ramp needs --ramp-end T (the ramp reaches --speed at T)"
-            )
-        if not end > t0:
-            raise ParameterError(f"ramp_end must be > t0={t0:g}, got ramp_end={end!r}")
-        acc = speed / (end - t0)
-        return Ramp([acc * math.cos(heading), acc * math.sin(heading)], t0=t0, t1=end)
-    if kind == "waypoints":
-        text = cfg.get("waypoints")
-        if not text:
-            raise ParameterError("--reference waypoints needs --waypoints 'x,y;x,y;...'")
-        try:
-            pts = [[float(v) for v in p.split(",")] for p in text.split(";") if p.strip()]
-        except ValueError:
-            raise ParameterError(f"waypoints must read 'x,y;x,y;...', got {text!r}") from None
-        return Waypoints(pts, speed=speed, t0=t0)
-    raise ParameterError(f"reference must be step, ramp or waypoints, got reference={kind!r}")
+    if p.reference == "step":
+        return Step.polar(p.speed, p.heading, t0=p.t0)
+    if p.reference == "ramp":  # LeaderFollowerParams checked ramp_end > t0
+        acc = p.speed / (p.ramp_end - p.t0)
+        return Ramp([acc * math.cos(p.heading), acc * math.sin(p.heading)], t0=p.t0, t1=p.ramp_end)
+    try:
+        pts = [[float(v) for v in q.split(",")] for q in p.waypoints.split(";") if q.strip()]
+    except ValueError:
+        raise ParameterError(f"waypoints must read 'x,y;x,y;...', got {p.waypoints!r}") from None
+    return Waypoints(pts, speed=p.speed, t0=p.t0)
 
 
 def cmd_run_leader(args) -> int:
     import numpy as np
 
     from .behaviors import LEADER_RULES, LeaderFollower, choose_leader
-    from .initial import as_positions
     from .scenarios import Scenario
     from .scenarios.registry import initial_positions
 
-    cfg = _load_config(args.config, LEADER_KEYS, "leader-follower") if args.config else {}
-    for k in LEADER_KEYS:
-        v = getattr(args, k, None)
-        if v is not None:
-            cfg[k] = v
-    n = cfg.get("n", 12)
-    r = cfg.get("r", 1.0)
-    q = cfg.get("s_over_r", 1.5)
-    seed = cfg.get("seed", 0)
-    mode = cfg.get("mode", "stubborn")
-    start = cfg.get("start", "aggregated")
-    if start not in ("aggregated", "random_connected"):
-        raise ParameterError(f"start must be aggregated or random_connected, got start={start!r}")
-    ref = _reference(cfg)
+    cfg, other = _gather(args, LeaderFollowerParams, extra={"seed": int, "positions": str})
+    x_given = _positions(other, cfg)
+    p = LeaderFollowerParams.from_dict(cfg)
+    n, r, q, mode = p.n, p.r, p.s_over_r, p.mode
+    seed = other.get("seed", 0)
+    ref = _reference(p)
     claims = {"mixed": ("centroid_mixed",), "stubborn": ("centroid_leader",)}.get(
         mode, ("centroid_leader", "psi_range")
     )
@@ -283,20 +329,20 @@ def cmd_run_leader(args) -> int:
         seed=seed,
         r=r,
         behavior="leader-follower",
-        initial=start,
+        initial=p.start,
         mode=mode,
         speed=ref.peak_speed,
-        t_final=cfg.get("t_final", 100.0),
-        tol=cfg.get("tol", 1e-6),
+        t_final=p.t_final,
+        tol=p.tol,
         claims=(*claims, "collisions", "connectivity"),
     )
     rng = np.random.default_rng(seed)
-    if "positions" in cfg:
-        x0 = as_positions(_read_positions(cfg["positions"]), name="positions")
-        sc = replace(sc, n=x0.shape[0])
+    if x_given is not None:
+        x0 = x_given
+        sc = replace(sc, n=x0.shape[0], title=f"{mode} leader, n = {x0.shape[0]}, s/r = {q:g}")
     else:
         x0 = initial_positions(sc, rng=rng)
-    lead = cfg.get("leader", "random")
+    lead = p.leader
     if lead in LEADER_RULES:
         leader = choose_leader(x0, s=sc.s, rule=lead, rng=rng)
     else:
@@ -308,7 +354,7 @@ def cmd_run_leader(args) -> int:
             ) from None
         leader = choose_leader(x0, s=sc.s, rule="index", index=index)
     behavior = LeaderFollower(
-        r=r, s=sc.s, leader=leader, mode=mode, reference=ref, isolated=cfg.get("isolated", "stop")
+        r=r, s=sc.s, leader=leader, mode=mode, reference=ref, isolated=p.isolated
     )
 
     def headline(res, summary):
@@ -323,16 +369,7 @@ def cmd_run_leader(args) -> int:
         )
 
     opts = dict(parameters={"r": r, "s": sc.s, "s_over_r": q, "reference": ref.as_dict()})
-    return _simulate_and_report(args, sc, behavior, x0, cfg, opts, headline)
-
-
-def _localization_keys() -> dict:
-    from .experiments.tasks import TASKS  # one list of run parameters and their types
-
-    return {**TASKS["localization"].types, "seed": int}
-
-
-LOCALIZATION_KEYS = _localization_keys()
+    return _simulate_and_report(args, sc, behavior, x0, p.dt, opts, headline)
 
 
 def _peak_rss_mib() -> float:
@@ -362,9 +399,12 @@ def cmd_run_large(args) -> int:
     from .behaviors import Aggregation
     from .sim.large import simulate_large, uniform_start
 
-    s = args.r * args.s_over_r
-    behavior = Aggregation(r=args.r, s=s)  # validates r and s first
-    x0 = uniform_start(args.n, s=s, mean_degree=args.mean_degree, rng=args.seed)
+    cfg, other = _gather(args, LargeSwarmParams, extra={"seed": int})
+    p = LargeSwarmParams.from_dict(cfg)
+    seed = other.get("seed", 0)
+    s = p.s
+    behavior = Aggregation(r=p.r, s=s)  # validates r and s first
+    x0 = uniform_start(p.n, s=s, mean_degree=p.mean_degree, rng=seed)
     out = Path(args.out) if args.out else None
     ck = None
     if out is not None:
@@ -374,14 +414,14 @@ def cmd_run_large(args) -> int:
     res = simulate_large(
         behavior,
         x0,
-        dt=args.dt,
-        steps=args.steps,
-        record_every=args.record_every,
-        positions_every=args.positions_every,
-        components_every=args.components_every,
-        tol=args.tol,
+        dt=p.dt,
+        steps=p.steps,
+        record_every=p.record_every,
+        positions_every=p.positions_every,
+        components_every=p.components_every,
+        tol=p.tol,
         checkpoint=ck,
-        checkpoint_every=args.checkpoint_every if ck is not None else 0,
+        checkpoint_every=p.checkpoint_every if ck is not None else 0,
         progress=not args.no_progress,
     )
     wall = time.perf_counter() - t0
@@ -389,12 +429,12 @@ def cmd_run_large(args) -> int:
     m = res.metrics
     summary = {
         "version": __version__,
-        "parameters": {**res.parameters, "mean_degree_start": args.mean_degree, "seed": args.seed},
+        "parameters": {**res.parameters, "mean_degree_start": p.mean_degree, "seed": seed},
         "status": str(res.status),
         "message": res.message,
         "wall_seconds": wall,
         "resumed_from_step": res.resumed_from,
-        "agent_steps_per_second": args.n * (res.steps[-1] - res.resumed_from) / wall,
+        "agent_steps_per_second": p.n * (res.steps[-1] - res.resumed_from) / wall,
         "peak_rss_mib": peak,
         "first": {k: float(v[0]) for k, v in m.items()},
         "last": {k: float(v[-1]) for k, v in m.items()},
@@ -408,7 +448,7 @@ def cmd_run_large(args) -> int:
     else:
         f, last = summary["first"], summary["last"]
         print(
-            f"n={args.n}, {res.steps[-1]} steps of dt={args.dt:g} in {wall:.1f} s "
+            f"n={p.n}, {res.steps[-1]} steps of dt={p.dt:g} in {wall:.1f} s "
             f"({summary['agent_steps_per_second']:.3g} agent-steps/s, peak RSS {peak:.0f} MiB), "
             f"{res.status}: edges {f['edge_count']:.0f} -> {last['edge_count']:.0f}, potential "
             f"{f['potential']:.6g} -> {last['potential']:.6g}, max speed {last['max_speed']:.3g}, "
@@ -423,15 +463,8 @@ def cmd_run_localization(args) -> int:
     from ._io import write_json
     from .localization import localization_metrics, run_localization
 
-    if args.config:
-        cfg = _load_config(args.config, LOCALIZATION_KEYS, "localization")
-    else:
-        cfg = {}
-    for k in LOCALIZATION_KEYS:
-        v = getattr(args, k, None)
-        if v is not None:
-            cfg[k] = v
-    res = run_localization(**cfg)
+    cfg, other = _gather(args, LocalizationParams, extra={"seed": int})
+    res = run_localization(LocalizationParams.from_dict(cfg), seed=other.get("seed", 0))
     m = localization_metrics(res)
     summary = {
         "version": __version__,
@@ -511,32 +544,12 @@ def _reproduce_localization(sc, out: Path, figures: bool):
     return res, claims
 
 
-def _hijack_help() -> dict:
-    from .pursuit.run import HIJACK_DEFAULTS
-
-    return {k: repr(v) for k, v in HIJACK_DEFAULTS.items()}
-
-
-HIJACK_HELP = _hijack_help()
-
-
-def _hijack_keys() -> dict:
-    from .pursuit.run import HIJACK_DEFAULTS
-
-    return {k: (type(v) if not isinstance(v, float) else float) for k, v in HIJACK_DEFAULTS.items()}
-
-
 def cmd_run_pursuit(args) -> int:
     from ._io import write_json
     from .pursuit import hijack_metrics, run_hijack
 
-    keys = _hijack_keys()
-    cfg = _load_config(args.config, keys, "pursuit") if args.config else {}
-    for k in keys:
-        v = getattr(args, k, None)
-        if v is not None:
-            cfg[k] = v
-    res = run_hijack(**cfg)
+    cfg, other = _gather(args, HijackParams, extra={"seed": int})
+    res = run_hijack(HijackParams.from_dict(cfg), seed=other.get("seed", 0))
     m = hijack_metrics(res)
     summary = {"version": __version__, "parameters": res.parameters, "metrics": m}
     if args.out:
@@ -569,16 +582,14 @@ def cmd_run_avoidance(args) -> int:
     from ._io import write_json
     from .avoidance.encounters import encounter_metrics, run_encounter
 
+    cfg, other = _gather(args, EncounterParams, extra={"seed": int})
+    p = EncounterParams.from_dict(cfg)
+    seed = other.get("seed", 0)
+    if args.encounters < 1:
+        raise ParameterError(f"encounters must be >= 1, got encounters={args.encounters}")
     rows = []
     for k in range(args.encounters):
-        res = run_encounter(
-            seed=args.seed + k,
-            intruders=args.intruders,
-            policy=args.policy,
-            R_pz=args.R_pz,
-            t_final=args.t_final,
-            dt=args.dt,
-        )
+        res = run_encounter(p, seed=seed + k)
         rows.append(encounter_metrics(res))
         if k == 0 and args.out:
             out = Path(args.out)
@@ -594,22 +605,14 @@ def cmd_run_avoidance(args) -> int:
                     fig.subplots(),
                     res,
                     labels=["evader"] + [f"intruder {i}" for i in range(1, res.n)],
-                    R_pz=args.R_pz,
-                    title=f"encounter, seed {args.seed}",
+                    R_pz=p.R_pz,
+                    title=f"encounter, seed {seed}",
                 )
                 save_figure(fig, out / "run.png")
     kept = sum(r["separation_kept"] for r in rows)
     summary = {
         "version": __version__,
-        "parameters": {
-            "encounters": args.encounters,
-            "intruders": args.intruders,
-            "policy": args.policy,
-            "seed": args.seed,
-            "R_pz": args.R_pz,
-            "dt": args.dt,
-            "t_final": args.t_final,
-        },
+        "parameters": {"encounters": args.encounters, "seed": seed, **p.to_dict()},
         "separation_kept": kept,
         "min_distance": min(r["min_distance"] for r in rows),
         "mean_time_avoiding": sum(r["time_avoiding"] for r in rows) / len(rows),
@@ -621,9 +624,9 @@ def cmd_run_avoidance(args) -> int:
         print(json.dumps(summary, indent=2))
     else:
         print(
-            f"{args.encounters} encounters ({args.intruders} intruder(s), {args.policy}): "
+            f"{args.encounters} encounters ({p.intruders} intruder(s), {p.policy}): "
             "separation kept in "
-            f"{kept}, smallest distance {summary['min_distance']:.3f} (R_pz = {args.R_pz:g})"
+            f"{kept}, smallest distance {summary['min_distance']:.3f} (R_pz = {p.R_pz:g})"
         )
     return 0
 
@@ -858,195 +861,72 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run one system and record it")
     rsub = run.add_subparsers(dest="system", required=True)
-    agg = rsub.add_parser("aggregation", help="the aggregation protocol of thesis Ch. 4")
-    agg.add_argument(
-        "config", nargs="?", help="TOML scenario file (keys: " + ", ".join(RUN_KEYS) + ")"
+    _outputs = argparse.ArgumentParser(add_help=False)
+    _outputs.add_argument("--out", help="folder for run.nc, run.png and summary.json")
+    _outputs.add_argument("--json", action="store_true", help="print the summary as JSON")
+    _outputs.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+
+    agg = rsub.add_parser(
+        "aggregation",
+        help="the aggregation protocol of thesis Ch. 4",
+        parents=[_outputs],
     )
-    agg.add_argument("--n", type=int, help="number of agents (default 12)")
-    agg.add_argument("--r", type=float, help="desired distance r (default 1)")
-    agg.add_argument(
-        "--s-over-r", dest="s_over_r", type=float, help="sensing radius s/r (default 1.2)"
-    )
-    agg.add_argument("--seed", type=int, help="seed of the random connected start (default 0)")
-    agg.add_argument("--positions", help="initial positions, .npy or CSV with n rows 'x,y'")
-    agg.add_argument("--method", choices=["continuous", "discrete"])
-    agg.add_argument("--dt", type=float, help="discrete step / recording interval (default 0.05)")
-    agg.add_argument("--t-final", dest="t_final", type=float, help="final time (default 300)")
-    agg.add_argument("--tol", type=float, help="convergence tolerance on max speed (default 1e-6)")
-    agg.add_argument("--out", help="folder for run.nc, run.png and summary.json")
-    agg.add_argument("--json", action="store_true", help="print the summary as JSON")
-    agg.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    _add_config(agg, AggregationParams, extra=("seed", "positions"))
+    _add_seed(agg, "seed of the random connected start")
+    agg.add_argument("--positions", help=POSITIONS_HELP)
+    _add_params(agg, AggregationParams)
     agg.set_defaults(func=cmd_run)
 
     lg = rsub.add_parser(
         "large",
         help="the aggregation protocol on a large swarm (10^6 agents), summary records only",
     )
-    lg.add_argument("--n", type=int, default=100_000, help="number of agents (default 100000)")
-    lg.add_argument("--r", type=float, default=1.0, help="desired distance r (default 1)")
-    lg.add_argument("--s-over-r", dest="s_over_r", type=float, default=1.2, help="(default 1.2)")
-    lg.add_argument(
-        "--mean-degree",
-        dest="mean_degree",
-        type=float,
-        default=6.0,
-        help="the uniform random start's expected neighbours within s (default 6)",
-    )
-    lg.add_argument("--seed", type=int, default=0, help="seed of the start (default 0)")
-    lg.add_argument("--dt", type=float, default=0.05, help="Euler step (default 0.05)")
-    lg.add_argument("--steps", type=int, default=1000, help="steps (default 1000)")
-    lg.add_argument("--record-every", dest="record_every", type=int, default=10)
-    lg.add_argument(
-        "--positions-every",
-        dest="positions_every",
-        type=int,
-        default=0,
-        help="positions every k-th record (default 0: first and last only)",
-    )
-    lg.add_argument(
-        "--components-every",
-        dest="components_every",
-        type=int,
-        default=0,
-        help="connected components every k-th record (default 0: first and last only)",
-    )
-    lg.add_argument("--tol", type=float, default=0.0, help="stop below this max speed (0: never)")
-    lg.add_argument(
-        "--checkpoint-every",
-        dest="checkpoint_every",
-        type=int,
-        default=100,
-        help="with --out: checkpoint every k steps; rerunning resumes from it (default 100)",
-    )
+    _add_seed(lg, "seed of the uniform start")
+    _add_params(lg, LargeSwarmParams)
     lg.add_argument("--out", help="folder for run.nc, summary.json and checkpoint.npz")
     lg.add_argument("--json", action="store_true", help="print the summary as JSON")
     lg.add_argument("--no-progress", action="store_true", help="no progress bar")
     lg.set_defaults(func=cmd_run_large)
 
-    lf = rsub.add_parser("leader-follower", help="a leader driving the swarm (thesis Ch. 5)")
-    lf.add_argument(
-        "config",
-        nargs="?",
-        help="TOML file, table [leader-follower] or top level (keys: "
-        + ", ".join(LEADER_KEYS)
-        + ")",
+    lf = rsub.add_parser(
+        "leader-follower", help="a leader driving the swarm (thesis Ch. 5)", parents=[_outputs]
     )
-    lf.add_argument(
-        "--mode", choices=["mixed", "stubborn", "feedback"], help="eq. 5.2, 5.6 or 5.12"
-    )
-    lf.add_argument("--n", type=int, help="number of agents, leader included (default 12)")
-    lf.add_argument("--r", type=float, help="desired distance r (default 1)")
-    lf.add_argument("--s-over-r", dest="s_over_r", type=float, help="s/r (default 1.5)")
-    lf.add_argument("--seed", type=int, help="seed of the start and of a random leader (default 0)")
-    lf.add_argument(
-        "--start",
-        choices=["aggregated", "random_connected"],
-        help="random connected start, run to rest first or not (default aggregated)",
-    )
-    lf.add_argument("--positions", help="initial positions, .npy or CSV with n rows 'x,y'")
-    lf.add_argument(
-        "--leader",
-        help="agent index, or last|random|degree|closeness|eigenvector (default random)",
-    )
-    lf.add_argument("--reference", choices=["step", "ramp", "waypoints"], help="default step")
-    lf.add_argument("--speed", type=float, help="step speed / ramp end speed / path speed")
-    lf.add_argument("--heading", type=float, help="heading of step and ramp, radians (default 0)")
-    lf.add_argument("--t0", type=float, help="time the reference starts (default 0)")
-    lf.add_argument("--ramp-end", dest="ramp_end", type=float, help="time the ramp ends")
-    lf.add_argument(
-        "--waypoints", help="path displacements 'x,y;x,y;...' for --reference waypoints"
-    )
-    lf.add_argument(
-        "--isolated",
-        choices=["stop", "reference"],
-        help="feedback leader with no neighbours: stop (default) or follow u_ref",
-    )
-    lf.add_argument("--dt", type=float, help="recording interval (default 0.05)")
-    lf.add_argument("--t-final", dest="t_final", type=float, help="final time (default 100)")
-    lf.add_argument("--tol", type=float, help="stop when max ‖u_i − u_ℓ‖ < tol (default 1e-6)")
-    lf.add_argument("--out", help="folder for run.nc, run.png and summary.json")
-    lf.add_argument("--json", action="store_true", help="print the summary as JSON")
-    lf.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    _add_config(lf, LeaderFollowerParams, extra=("seed", "positions"))
+    _add_seed(lf, "seed of the start and of a random leader")
+    lf.add_argument("--positions", help=POSITIONS_HELP)
+    _add_params(lf, LeaderFollowerParams)
     lf.set_defaults(func=cmd_run_leader)
 
     loc = rsub.add_parser(
-        "localization", help="self-localization from bumps on the circular track (thesis Ch. 6)"
+        "localization",
+        help="self-localization from bumps on the circular track (thesis Ch. 6)",
+        parents=[_outputs],
     )
-    loc.add_argument(
-        "config",
-        nargs="?",
-        help="TOML file, table [localization] or top level (keys: "
-        + ", ".join(LOCALIZATION_KEYS)
-        + ")",
-    )
-    loc.add_argument("--agents", type=int, help="number of robots N (default 45)")
-    loc.add_argument("--epsilon", type=float, help="P(i, i) = epsilon / w_i (default 0.07)")
-    loc.add_argument("--steps", type=int, help="iterations (default 300)")
-    loc.add_argument(
-        "--robot-radius", dest="robot_radius", type=float, help="footprint r (default 0.01)"
-    )
-    loc.add_argument("--thickness", type=float, help="track band thickness (default 0.1)")
-    loc.add_argument(
-        "--measurements",
-        choices=["model", "microscopic"],
-        help="bumps sampled from the model, or from simulated robots (default model)",
-    )
-    loc.add_argument("--start", choices=["known", "unknown"], help="the filter's prior")
-    loc.add_argument(
-        "--filter-agents", dest="filter_agents", type=int, help="N the filter believes"
-    )
-    loc.add_argument(
-        "--filter-epsilon", dest="filter_epsilon", type=float, help="epsilon the filter believes"
-    )
-    loc.add_argument("--seed", type=int, help="seed of everything random (default 0)")
-    loc.add_argument("--out", help="folder for run.nc, run.png and summary.json")
-    loc.add_argument("--json", action="store_true", help="print the summary as JSON")
-    loc.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
+    _add_config(loc, LocalizationParams, extra=("seed",))
+    _add_seed(loc, "seed of everything random")
+    _add_params(loc, LocalizationParams)
     loc.set_defaults(func=cmd_run_localization)
 
     pur = rsub.add_parser(
-        "pursuit", help="the MPC pursuer hijacking an avoiding evader (thesis Ch. 3)"
+        "pursuit",
+        help="the MPC pursuer hijacking an avoiding evader (thesis Ch. 3)",
+        parents=[_outputs],
     )
-    pur.add_argument(
-        "config",
-        nargs="?",
-        help="TOML file, table [pursuit] or top level (keys: " + ", ".join(_hijack_keys()) + ")",
-    )
-    for k, t in _hijack_keys().items():
-        if t is bool:
-            pur.add_argument(
-                f"--{k.replace('_', '-')}",
-                dest=k,
-                action="store_const",
-                const=True,
-                help=f"(default {HIJACK_HELP[k]})",
-            )
-        else:
-            pur.add_argument(
-                f"--{k.replace('_', '-')}", dest=k, type=t, help=f"default {HIJACK_HELP[k]}"
-            )
-    pur.add_argument("--out", help="folder for run.nc, run.png and summary.json")
-    pur.add_argument("--json", action="store_true", help="print the summary as JSON")
-    pur.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
+    _add_config(pur, HijackParams, extra=("seed",))
+    _add_seed(pur, "seed of the stochastic avoidance policies")
+    _add_params(pur, HijackParams)
     pur.set_defaults(func=cmd_run_pursuit)
 
     avo = rsub.add_parser(
-        "avoidance", help="the collision-cone safety filter in random encounters (Ch. 3)"
+        "avoidance",
+        help="the collision-cone safety filter in random encounters (Ch. 3)",
+        parents=[_outputs],
     )
-    avo.add_argument("--encounters", type=int, default=1, help="how many (seeds seed, seed+1, ...)")
     avo.add_argument(
-        "--intruders", type=int, default=1, help="straight-line intruders per encounter"
+        "--encounters", type=int, default=1, help="how many, seeds seed, seed+1, ... (default: 1)"
     )
-    from .avoidance.evader import POLICIES
-
-    avo.add_argument("--policy", choices=POLICIES, default="deterministic")
-    avo.add_argument("--seed", type=int, default=0)
-    avo.add_argument("--R-pz", dest="R_pz", type=float, default=1.0, help="protected-zone radius")
-    avo.add_argument("--dt", type=float, default=0.1, help="control period")
-    avo.add_argument("--t-final", dest="t_final", type=float, default=24.0)
-    avo.add_argument("--out", help="folder for the first run's run.nc, run.png and summary.json")
-    avo.add_argument("--json", action="store_true", help="print the summary as JSON")
-    avo.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
+    _add_seed(avo, "seed of the first encounter")
+    _add_params(avo, EncounterParams)
     avo.set_defaults(func=cmd_run_avoidance)
 
     rep = sub.add_parser(

@@ -47,7 +47,7 @@ from .errors import CoincidentAgentsError, ParameterError
 # parallel calls 10-100x slower, sweeps slower than serial). Passive waiting costs nothing
 # measurable at 10^6 agents. A value the user set is kept (and GOMP_SPINCOUNT, if set, still
 # rules how long a thread spins). It is set for the whole process and its children, and
-# too late if the process ran Numba's threads before importing distswarm (then set
+# too late if the process ran Numba's threads before importing this module (then set
 # OMP_WAIT_POLICY=PASSIVE in the environment).
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 

@@ -25,6 +25,7 @@ import numpy as np
 from distswarm.avoidance.cone import collision_headings
 from distswarm.avoidance.encounters import run_encounter
 from distswarm.geometry import arc_contains
+from distswarm.params import EncounterParams
 
 # the brute-force B_ep and the one-step turns are the test suite's (one oracle)
 sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "tests"))
@@ -49,7 +50,7 @@ def inside_counts(res, R_pz=1.0, margin=0.05, v_e=1.0):
 def encounters(n=150):
     tot, closest = np.zeros(3, int), np.inf
     for seed in range(n):
-        res = run_encounter(seed=seed, intruders=1 + seed % 3)
+        res = run_encounter(EncounterParams(intruders=1 + seed % 3, t_final=24.0), seed=seed)
         tot += inside_counts(res)
         P = res.poses
         closest = min(

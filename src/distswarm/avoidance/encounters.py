@@ -17,6 +17,7 @@ import numpy as np
 
 from .._validate import check_int, check_positive, check_rng
 from ..errors import ParameterError
+from ..params import EncounterParams
 from ..sim.unicycle import UnicycleResult, simulate_unicycles
 from .evader import AvoidingUnicycle, CollisionAvoidance, ConstantVelocity, Navigator
 
@@ -78,24 +79,39 @@ def random_encounter(
     return np.array(poses), ctrls, np.array(speeds)
 
 
-def run_encounter(*, seed: int, dt: float = 0.1, t_final: float = 24.0, **kwargs) -> UnicycleResult:
-    """One random encounter (seeded) run on the unicycle runner."""
+def run_encounter(params: EncounterParams | None = None, *, seed: int) -> UnicycleResult:
+    """One random encounter (:func:`random_encounter`, seeded) run on the unicycle runner.
+
+    Parameters
+    ----------
+    params : EncounterParams, optional
+        Intruders, policy, R_pz, control period and final time (default
+        ``EncounterParams()``).
+    seed : int
+        ``numpy.random.default_rng(seed)`` draws the encounter and the policy's
+        randomness.
+    """
+    if params is None:
+        params = EncounterParams()
+    elif not isinstance(params, EncounterParams):
+        raise ParameterError(
+            f"params must be a distswarm.params.EncounterParams, got {type(params).__name__}"
+        )
     rng = np.random.default_rng(seed)
-    poses, ctrls, speeds = random_encounter(rng, **kwargs)
+    poses, ctrls, speeds = random_encounter(
+        rng, intruders=params.intruders, R_pz=params.R_pz, policy=params.policy
+    )
     return simulate_unicycles(
         poses,
         ctrls,
-        dt=dt,
-        t_final=t_final,
-        R_pz=kwargs.get("R_pz", 1.0),
+        dt=params.dt,
+        t_final=params.t_final,
+        R_pz=params.R_pz,
         speeds0=speeds,
         rng=rng,
         seed=seed,
         stop_when_done=False,
-        parameters={
-            "kind": "encounter",
-            **{k: list(v) if isinstance(v, tuple) else v for k, v in kwargs.items()},
-        },
+        parameters={"kind": "encounter", **params.to_dict()},
     )
 
 

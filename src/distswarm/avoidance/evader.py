@@ -31,13 +31,14 @@ from .._validate import check_positive
 from ..dynamics import UnicycleLimits
 from ..errors import ParameterError
 from ..geometry import FULL_CIRCLE, arc_contains, arc_union, wrap_angle
+from ..params import ENCOUNTER_POLICIES
 from .cone import collision_headings
 from .deconfliction import BOUNDARY_RULES, gap_turn, least_bad_heading, safe_heading
 from .orca import orca_blocked_headings
 
 __all__ = ["POLICIES", "AvoidingUnicycle", "CollisionAvoidance", "ConstantVelocity", "Navigator"]
 
-POLICIES = ("deterministic", "random-side", "random-margin", "random", "orca")
+POLICIES = ENCOUNTER_POLICIES  #: the avoidance policies (defined in distswarm.params)
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ import numpy as np
 
 from .._validate import check_positive, check_rng
 from ..errors import ParameterError
+from ..params import LEADER_MODES
 from ..potentials import swarm_control
 from .aggregation import Aggregation
 
@@ -45,7 +46,6 @@ __all__ = [
     "symmetric_controllable_rank",
 ]
 
-LEADER_MODES = ("mixed", "stubborn", "feedback")
 LEADER_RULES = ("index", "last", "random", "degree", "closeness", "eigenvector")
 _ISOLATED = ("stop", "reference")
 

@@ -303,7 +303,33 @@ def sweep(
     )
 
 
-def resume(out, **kwargs) -> SweepOutcome:
-    """Resume the sweep in folder ``out`` with the spec stored there."""
+def resume(
+    out,
+    *,
+    mode: str | None = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    batch_size: int | None = None,
+    flush_seconds: float | None = None,
+    csv: bool | None = None,
+    connect_timeout: float | None = None,
+    threads_per_worker: int | None = None,
+    progress: Callable[[int, int, int], None] | None = None,
+) -> SweepOutcome:
+    """Resume the sweep in folder ``out`` with the spec stored there.
+
+    The options are :func:`sweep`'s; one left at None takes :func:`sweep`'s default.
+    """
+    given = dict(
+        mode=mode,
+        scheduler=scheduler,
+        workers=workers,
+        batch_size=batch_size,
+        flush_seconds=flush_seconds,
+        csv=csv,
+        connect_timeout=connect_timeout,
+        threads_per_worker=threads_per_worker,
+        progress=progress,
+    )
     store = ResultStore.open(out)
-    return sweep(store.spec, out, **kwargs)
+    return sweep(store.spec, out, **{k: v for k, v in given.items() if v is not None})

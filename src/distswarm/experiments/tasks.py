@@ -14,6 +14,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validate import check_type
+from ..params import (
+    AggregationParams,
+    CriticalSpeedParams,
+    EncounterParams,
+    HijackParams,
+    LeaderFollowerParams,
+    LocalizationParams,
+)
 
 __all__ = [
     "TASKS",
@@ -36,6 +44,7 @@ class TaskKind:
     defaults: dict
     types: dict
     schema: dict  #: metric column -> pandas dtype, in order
+    system: type | None = None  #: the system's parameter class (distswarm.params)
 
     @property
     def columns(self) -> tuple[str, ...]:
@@ -86,6 +95,7 @@ def aggregation_task(params: dict, seed: int) -> dict:
     from ..sim import Status, simulate
     from ..sim.metrics import run_metrics
 
+    AggregationParams.from_dict(dict(params))  # bounds, choices
     n, r = params["n"], params["r"]
     s = params["s_over_r"] * r
     x0 = random_connected(n, r=r, s=s, rng=np.random.default_rng(seed))
@@ -160,6 +170,7 @@ def critical_speed_task(params: dict, seed: int) -> dict:
     from ..graphs.proximity import proximity_edges
     from ..sim.leader import aggregated_start, critical_speed, keeps_connectivity
 
+    CriticalSpeedParams.from_dict(dict(params))
     n, r = params["n"], params["r"]
     s = params["s_over_r"] * r
     rng = np.random.default_rng(seed)
@@ -227,6 +238,7 @@ def leader_step_task(params: dict, seed: int) -> dict:
     from ..sim.leader import aggregated_start
     from ..sim.metrics import leader_metrics
 
+    LeaderFollowerParams.from_dict(dict(params))
     n, r = params["n"], params["r"]
     s = params["s_over_r"] * r
     rng = np.random.default_rng(seed)
@@ -278,18 +290,7 @@ def localization_task(params: dict, seed: int) -> dict:
     """
     from ..localization import localization_metrics, run_localization
 
-    res = run_localization(
-        epsilon=params["epsilon"],
-        agents=params["agents"],
-        steps=params["steps"],
-        robot_radius=params["robot_radius"],
-        thickness=params["thickness"],
-        measurements=params["measurements"],
-        start=params["start"],
-        filter_agents=params["filter_agents"] or None,
-        filter_epsilon=params["filter_epsilon"] or None,
-        seed=seed,
-    )
+    res = run_localization(LocalizationParams.from_dict(dict(params)), seed=seed)
     m = localization_metrics(res)
     return {"status": "ok", **m, "gain_over_prior": m["accuracy"] - m["prior_accuracy"]}
 
@@ -325,13 +326,14 @@ def hijack_task(params: dict, seed: int) -> dict:
     they are measured by ``benchmarks/mpc_bench.py``.
     """
     from ..errors import ParameterError
-    from ..pursuit import HIJACK_DEFAULTS, hijack_metrics, run_hijack
+    from ..pursuit import hijack_metrics, run_hijack
     from ..pursuit.guard import guard_pose
 
     geo_ss, run_ss = np.random.SeedSequence(seed).spawn(2)
     geo = np.random.default_rng(geo_ss)
     v_p = 0.8 * min(1.0, params["v_p_max"])
-    R_ev = HIJACK_DEFAULTS["R_pz"] * (1.0 + HIJACK_DEFAULTS["margin"])
+    defaults = HijackParams()
+    R_ev = defaults.R_pz * (1.0 + defaults.margin)
     for _ in range(1000):
         d = float(geo.uniform(params["d_min"], params["d_max"]))
         psi = float(geo.uniform(-math.pi, math.pi))
@@ -343,7 +345,7 @@ def hijack_task(params: dict, seed: int) -> dict:
         raise ParameterError(
             f"no closing guard pose drawn for d in [{params['d_min']}, {params['d_max']}]"
         )
-    res = run_hijack(
+    run = HijackParams(
         policy=params["policy"],
         v_p_max=params["v_p_max"],
         v_p=v_p,
@@ -353,9 +355,8 @@ def hijack_task(params: dict, seed: int) -> dict:
         qp_solver=params["qp_solver"],
         horizon=params["horizon"],
         t_final=params["t_final"],
-        rng=np.random.default_rng(run_ss),
-        seed=seed,
     )
+    res = run_hijack(run, rng=np.random.default_rng(run_ss), seed=seed)
     m = hijack_metrics(res, tolerance=params["tolerance"], hold=params["hold"])
     return {
         "status": "ok",
@@ -388,146 +389,71 @@ def encounter_task(params: dict, seed: int) -> dict:
     """
     from ..avoidance.encounters import encounter_metrics, run_encounter
 
-    res = run_encounter(
-        seed=seed,
-        intruders=params["intruders"],
-        policy=params["policy"],
-        t_final=params["t_final"],
-        dt=params["dt"],
-    )
+    res = run_encounter(EncounterParams.from_dict(dict(params)), seed=seed)
     m = encounter_metrics(res)
     return {"status": "ok", **{k: m[k] for k in ENCOUNTER_SCHEMA if k in m}}
 
 
+def _kind(name, func, system, keys, schema, extras=None) -> TaskKind:
+    """A task kind whose parameters are ``keys`` of the system's dataclass (their
+    defaults and types read from it, so that a sweep row replays with
+    ``distswarm run``), plus task-only ``extras`` ``{name: (default, type)}``."""
+    info = system.info()
+    defaults = {k: info[k].default for k in keys}
+    types = {k: info[k].type for k in keys}
+    for k, (default, want) in (extras or {}).items():
+        defaults[k], types[k] = default, want
+    return TaskKind(name, func, defaults, types, schema, system=system)
+
+
+_RUN = ("n", "r", "s_over_r")
 TASKS: dict[str, TaskKind] = {
-    "aggregation": TaskKind(
+    "aggregation": _kind(
         "aggregation",
         aggregation_task,
-        defaults={
-            "n": 12,
-            "r": 1.0,
-            "s_over_r": 1.2,
-            "method": "continuous",
-            "dt": 0.05,
-            "t_final": 300.0,
-            "tol": 1e-5,
-        },
-        types={
-            "n": int,
-            "r": float,
-            "s_over_r": float,
-            "method": str,
-            "dt": float,
-            "t_final": float,
-            "tol": float,
-        },
-        schema=AGGREGATION_SCHEMA,
+        AggregationParams,
+        (*_RUN, "method", "dt", "t_final", "tol"),
+        AGGREGATION_SCHEMA,
     ),
-    "critical_speed": TaskKind(
+    "critical_speed": _kind(
         "critical_speed",
         critical_speed_task,
-        defaults={
-            "n": 12,
-            "r": 1.0,
-            "s_over_r": 1.5,
-            "t_final": 200.0,
-            "tol": 1e-5,
-            "rel_tol": 0.05,
-            "compare_centrality": False,
-        },
-        types={
-            "n": int,
-            "r": float,
-            "s_over_r": float,
-            "t_final": float,
-            "tol": float,
-            "rel_tol": float,
-            "compare_centrality": bool,
-        },
-        schema=CRITICAL_SCHEMA,
+        CriticalSpeedParams,
+        tuple(CriticalSpeedParams.info()),
+        CRITICAL_SCHEMA,
     ),
-    "leader_step": TaskKind(
+    "leader_step": _kind(
         "leader_step",
         leader_step_task,
-        defaults={
-            "n": 12,
-            "r": 1.0,
-            "s_over_r": 1.5,
-            "speed": 0.2,
-            "t_final": 100.0,
-            "tol": 1e-6,
-        },
-        types={
-            "n": int,
-            "r": float,
-            "s_over_r": float,
-            "speed": float,
-            "t_final": float,
-            "tol": float,
-        },
-        schema=LEADER_STEP_SCHEMA,
+        LeaderFollowerParams,
+        (*_RUN, "speed", "t_final", "tol"),
+        LEADER_STEP_SCHEMA,
     ),
-    "localization": TaskKind(
+    "localization": _kind(
         "localization",
         localization_task,
-        defaults={
-            "agents": 45,
-            "epsilon": 0.07,
-            "steps": 300,
-            "robot_radius": 0.01,
-            "thickness": 0.1,
-            "measurements": "model",
-            "start": "known",
-            "filter_agents": 0,
-            "filter_epsilon": 0.0,
-        },
-        types={
-            "agents": int,
-            "epsilon": float,
-            "steps": int,
-            "robot_radius": float,
-            "thickness": float,
-            "measurements": str,
-            "start": str,
-            "filter_agents": int,
-            "filter_epsilon": float,
-        },
-        schema=LOCALIZATION_SCHEMA,
+        LocalizationParams,
+        tuple(LocalizationParams.info()),
+        LOCALIZATION_SCHEMA,
     ),
-    "hijack": TaskKind(
+    "hijack": _kind(
         "hijack",
         hijack_task,
-        defaults={
-            "policy": "deterministic",
-            "v_p_max": 1.0,
-            "method": "ltv",
-            "qp_solver": "qpoases",
-            "horizon": 10,
-            "t_final": 15.0,
-            "tolerance": 0.05,
-            "hold": 5.0,
-            "d_min": 2.0,
-            "d_max": 5.0,
+        HijackParams,
+        ("policy", "v_p_max", "method", "qp_solver", "horizon", "t_final"),
+        HIJACK_SCHEMA,
+        extras={
+            "tolerance": (0.05, float),
+            "hold": (5.0, float),
+            "d_min": (2.0, float),
+            "d_max": (5.0, float),
         },
-        types={
-            "policy": str,
-            "v_p_max": float,
-            "method": str,
-            "qp_solver": str,
-            "horizon": int,
-            "t_final": float,
-            "tolerance": float,
-            "hold": float,
-            "d_min": float,
-            "d_max": float,
-        },
-        schema=HIJACK_SCHEMA,
     ),
-    "encounter": TaskKind(
+    "encounter": _kind(
         "encounter",
         encounter_task,
-        defaults={"policy": "deterministic", "intruders": 2, "t_final": 60.0, "dt": 0.1},
-        types={"policy": str, "intruders": int, "t_final": float, "dt": float},
-        schema=ENCOUNTER_SCHEMA,
+        EncounterParams,
+        ("policy", "intruders", "t_final", "dt"),
+        ENCOUNTER_SCHEMA,
     ),
 }

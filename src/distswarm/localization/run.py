@@ -11,6 +11,7 @@ import numpy as np
 from .._validate import check_int, check_positive, check_rng
 from .._version import __version__
 from ..errors import ParameterError
+from ..params import LocalizationParams
 from .hmm import HMMFilter, forward_backward, forward_filter, pmap, viterbi
 from .model import THESIS_WIDTHS, CircularTrack, CollisionModel, simulate_microscopic
 
@@ -24,8 +25,8 @@ __all__ = [
 ]
 
 FORMAT = "distswarm-localization/1"
-MEASUREMENTS = ("model", "microscopic")
-STARTS = ("known", "unknown")
+MEASUREMENTS = LocalizationParams.info()["measurements"].choices
+STARTS = LocalizationParams.info()["start"].choices
 
 
 class CollisionLocalizer:
@@ -153,49 +154,40 @@ def load_localization(path) -> LocalizationResult:
 
 
 def run_localization(
+    params: LocalizationParams | None = None,
     *,
-    widths=THESIS_WIDTHS,
-    epsilon: float = 0.07,
-    agents: int = 45,
-    steps: int = 300,
-    robot_radius: float = 0.01,
-    thickness: float = 0.1,
-    collision_area: float | None = None,
-    measurements: str = "model",
-    start: str = "known",
-    filter_agents: int | None = None,
-    filter_epsilon: float | None = None,
     seed: int = 0,
+    widths=THESIS_WIDTHS,
+    collision_area: float | None = None,
 ) -> LocalizationResult:
     """Generate bumps on the circular track (§6.3.1) and localize from them.
 
     Parameters
     ----------
-    widths, epsilon : the track and its transition matrix (:func:`track_transition`).
-    agents : int
-        N robots, the observed one (robot 0) included.
-    steps : int
-        T iterations.
-    robot_radius, thickness : float
-        Footprint radius r and the track's band thickness (cell j has area
-        ``w_j · thickness``). The thesis gives neither; 0.01 and 0.1 are ours.
+    params : LocalizationParams, optional
+        N, ε, T, the footprint, the band thickness, how bumps are made, the
+        filter's prior and what it believes (default ``LocalizationParams()``,
+        the thesis' set-up; 0.01 and 0.1 for the footprint and thickness are
+        ours, the thesis gives neither). ``filter_agents`` / ``filter_epsilon``
+        of 0 mean the truth.
+    widths : sequence of float
+        The track's cell widths (default the thesis', §6.3.1).
     collision_area : float, optional
-        A of eq. (6.2); default ``π(2r)²``.
-    measurements : {"model", "microscopic"}
-        Bumps sampled from the model, or from :func:`simulate_microscopic`.
-    start : {"known", "unknown"}
-        The filter's prior: the true initial cell, or uniform.
-    filter_agents, filter_epsilon : optional
-        What the filter believes N and ε to be (default: the truth).
+        A of eq. (6.2); default ``π(2r)²`` with r = ``params.robot_radius``.
     seed : int
         ``numpy.random.default_rng(seed)`` draws everything.
     """
-    if measurements not in MEASUREMENTS:
+    if params is None:
+        params = LocalizationParams()
+    elif not isinstance(params, LocalizationParams):
         raise ParameterError(
-            f"measurements must be one of {MEASUREMENTS}, got measurements={measurements!r}"
+            f"params must be a distswarm.params.LocalizationParams, got {type(params).__name__}"
         )
-    if start not in STARTS:
-        raise ParameterError(f"start must be one of {STARTS}, got start={start!r}")
+    epsilon, agents, steps = params.epsilon, params.agents, params.steps
+    robot_radius, thickness = params.robot_radius, params.thickness
+    measurements, start = params.measurements, params.start
+    filter_agents = params.filter_agents or None
+    filter_epsilon = params.filter_epsilon or None
     seed = check_int("seed", seed, minimum=0)
     rng = check_rng(np.random.default_rng(seed))
     track = CircularTrack(tuple(np.asarray(widths, dtype=float)), thickness)
@@ -232,17 +224,11 @@ def run_localization(
         occupancy=belief_model.occupancy(steps),
         collision_probability=belief_model.collision_probability(steps),
         parameters={
+            **params.to_dict(),  # as given: LocalizationParams.from_dict reads them back
             "widths": list(track.widths),
-            "epsilon": float(epsilon),
-            "agents": int(agents),
-            "steps": int(steps),
-            "robot_radius": r,
-            "thickness": float(thickness),
             "collision_area": float(area),
-            "measurements": measurements,
-            "start": start,
-            "filter_agents": int(belief_model.agents),
-            "filter_epsilon": float(epsilon if filter_epsilon is None else filter_epsilon),
+            "filter_agents_used": int(belief_model.agents),
+            "filter_epsilon_used": float(epsilon if filter_epsilon is None else filter_epsilon),
         },
         seed=seed,
     )

@@ -1,7 +1,7 @@
 """One evader, one pursuer: set up, run and measure the hijack (thesis §3.3-3.4).
 
-:func:`run_hijack` takes flat keyword parameters (what a scenario, a sweep
-task or the CLI gives), builds the evader (:class:`AvoidingUnicycle`) and the
+:func:`run_hijack` takes a :class:`~distswarm.params.HijackParams` (what a
+scenario, a sweep task and the CLI all build), builds the evader (:class:`AvoidingUnicycle`) and the
 pursuer (:class:`HijackingPursuer`), and runs them on the unicycle runner.
 The pursuer's start is given in the evader's frame, as in Fig. 3.6, either
 explicitly or as a pose of the guard set C. :func:`hijack_metrics` turns the
@@ -12,12 +12,14 @@ record into numbers. The thesis gives no R_pz, speeds, gains, Δt or N
 from __future__ import annotations
 
 import math
+from types import MappingProxyType
 
 import numpy as np
 
 from ..avoidance.evader import AvoidingUnicycle, CollisionAvoidance, Navigator
 from ..errors import ParameterError
 from ..geometry import wrap_angle
+from ..params import HijackParams
 from ..sim.result import EventKind
 from ..sim.unicycle import UnicycleResult, simulate_unicycles
 from .guard import guard_pose, to_global
@@ -26,38 +28,8 @@ from .pursuer import HijackingPursuer
 
 __all__ = ["HIJACK_DEFAULTS", "approach_target", "hijack_metrics", "run_hijack"]
 
-HIJACK_DEFAULTS = dict(
-    R_pz=1.0,
-    v_e=1.0,
-    phi_E=0.7,  # the evader's heading and its own desired heading φ0 (Fig. 3.9)
-    phi_T=1.25,  # the target heading (Fig. 3.9-3.10)
-    gain=2.0,
-    omega_e_max=1.0,
-    margin=0.05,
-    policy="deterministic",
-    margin_spread=0.5,
-    v_p=0.8,  # the pursuer's starting speed
-    v_p_max=1.0,
-    omega_p_max=2.0,
-    start="guard",  # "guard": a pose of C (guard_distance, guard_heading); "pose": start_x/y/..
-    guard_distance=3.0,
-    guard_heading=math.pi - 0.5,
-    start_x=6.0,
-    start_y=-3.0,
-    start_heading=0.0,
-    approach=False,
-    approach_distance=3.0,
-    approach_inside=0.05,
-    approach_speed=0.95,  # the approach's top speed, as a fraction of v_e (see approach_target)
-    method="nlp",
-    qp_solver="osqp",  # the LTV method's QP solver: "osqp" or "qpoases"
-    horizon=20,
-    dt=0.1,
-    t_final=30.0,
-    side=1,
-    weight_heading=10.0,
-    weight_du=1.0,
-)
+#: The hijack's defaults, by name (read-only view of :class:`distswarm.params.HijackParams`).
+HIJACK_DEFAULTS = MappingProxyType(HijackParams.defaults())
 
 
 def approach_target(distance, R_evader, *, inside: float = 0.05, side: int = 1) -> np.ndarray:
@@ -75,19 +47,33 @@ def approach_target(distance, R_evader, *, inside: float = 0.05, side: int = 1) 
     return np.array([distance * math.cos(b), distance * math.sin(b), 0.0])
 
 
-def _params(overrides: dict) -> dict:
-    unknown = set(overrides) - set(HIJACK_DEFAULTS)
-    if unknown:
+def run_hijack(
+    params: HijackParams | None = None, *, seed: int | None = None, rng=None
+) -> UnicycleResult:
+    """Run the hijack of thesis §3.4: the forcing MPC pursuer against the avoiding evader.
+
+    Parameters
+    ----------
+    params : HijackParams, optional
+        Every parameter of the run (default ``HijackParams()``, the Fig. 3.9
+        set-up); e.g. ``run_hijack(HijackParams(method="ltv", t_final=12.0))``.
+    seed, rng : optional
+        Randomness of the stochastic avoidance policies (``rng`` wins), recorded
+        as the run's seed.
+
+    Returns
+    -------
+    UnicycleResult
+        Evader (agent 0) and pursuer (agent 1); ``parameters`` holds
+        ``params.to_dict()``.
+    """
+    if params is None:
+        params = HijackParams()
+    elif not isinstance(params, HijackParams):
         raise ParameterError(
-            f"unknown hijack parameter(s) {sorted(unknown)}; "
-            f"valid: {', '.join(sorted(HIJACK_DEFAULTS))}"
+            f"params must be a distswarm.params.HijackParams, got {type(params).__name__}"
         )
-    return {**HIJACK_DEFAULTS, **overrides}
-
-
-def run_hijack(*, seed: int | None = None, rng=None, **overrides) -> UnicycleResult:
-    """Run the hijack of thesis §3.4 (see :data:`HIJACK_DEFAULTS` for the parameters)."""
-    p = _params(overrides)
+    p = params.to_dict()
     R, ve = float(p["R_pz"]), float(p["v_e"])
     R_ev = R * (1.0 + p["margin"])
     avoid = CollisionAvoidance(
@@ -134,10 +120,8 @@ def run_hijack(*, seed: int | None = None, rng=None, **overrides) -> UnicycleRes
         rel = guard_pose(
             p["guard_distance"], p["guard_heading"], ve, p["v_p"], R_ev, side=p["side"]
         )
-    elif p["start"] == "pose":
+    else:  # "pose" (HijackParams checks the choice)
         rel = np.array([p["start_x"], p["start_y"], p["start_heading"]])
-    else:
-        raise ParameterError(f"start must be 'guard' or 'pose', got start={p['start']!r}")
     pursuer = HijackingPursuer(0, forcing, approach, u0=(p["v_p"], 0.0))
     poses0 = np.array([e0, to_global(e0, rel)])
     return simulate_unicycles(
@@ -150,10 +134,7 @@ def run_hijack(*, seed: int | None = None, rng=None, **overrides) -> UnicycleRes
         rng=rng,
         seed=seed,
         stop_when_done=False,
-        parameters={
-            k: (float(v) if isinstance(v, int | float) and not isinstance(v, bool) else v)
-            for k, v in p.items()
-        },
+        parameters=p,
     )
 
 

@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..localization import localization_metrics, run_localization
+from ..params import LocalizationParams
 from .claims import Claim
 
 __all__ = ["LOCALIZATION_SCENARIOS", "LocalizationScenario", "run_localization_scenario"]
@@ -39,7 +40,7 @@ class LocalizationScenario:
         return asdict(self)
 
     def run(self, seed: int | None = None):
-        return run_localization(
+        params = LocalizationParams(
             epsilon=self.epsilon,
             agents=self.agents,
             steps=self.steps,
@@ -47,8 +48,8 @@ class LocalizationScenario:
             thickness=self.thickness,
             measurements=self.measurements,
             start=self.start,
-            seed=self.seed if seed is None else seed,
         )
+        return run_localization(params, seed=self.seed if seed is None else seed)
 
 
 _NOTE = (

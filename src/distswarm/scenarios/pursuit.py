@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..avoidance.navigation import run_navigation
+from ..params import HijackParams
 from ..pursuit.run import hijack_metrics, run_hijack
 from .claims import Claim
 
@@ -42,7 +43,7 @@ class PursuitScenario:
     def run(self):
         if self.kind == "navigation":
             return run_navigation(**self.params), run_navigation(**{**self.params, "herd": False})
-        return run_hijack(**self.params)
+        return run_hijack(HijackParams.from_dict(self.params, source=f"scenario {self.name}"))
 
 
 _NOTE = (

@@ -1,0 +1,560 @@
+"""One parameter model per system: frozen, keyword-only dataclasses, validated where built.
+
+A changed copy is ``dataclasses.replace(p, t_final=50.0)`` (validated again).
+Every entry point derives its parameters from these classes: the CLI's flags,
+their help text and defaults (:mod:`distswarm.cli`), the keys a TOML file may
+hold, the sweep tasks' defaults and types (:mod:`distswarm.experiments.tasks`)
+and the provenance written into result files. A default is written here once.
+
+Each field carries its meaning, unit, bounds and choices in its metadata, so
+that an error names the parameter, the bound and the value::
+
+    >>> AggregationParams(s_over_r=0.9)
+    Traceback (most recent call last):
+    ...
+    distswarm.errors.ParameterError: s_over_r must be > 1, got s_over_r=0.9
+
+The seed is not a parameter of a system: it is passed beside the parameters
+(and recorded beside them), so that a sweep can run one parameter set under
+many seeds.
+
+This module sits at the bottom of the package: it imports nothing of
+distswarm but :mod:`distswarm.errors`.
+"""
+
+from __future__ import annotations
+
+import math
+import types
+import typing
+from dataclasses import MISSING, dataclass, field, fields
+from numbers import Integral, Real
+from typing import Any, ClassVar
+
+from .errors import ParameterError
+
+__all__ = [
+    "ENCOUNTER_POLICIES",
+    "LEADER_MODES",
+    "SYSTEMS",
+    "AggregationParams",
+    "CriticalSpeedParams",
+    "EncounterParams",
+    "HijackParams",
+    "LargeSwarmParams",
+    "LeaderFollowerParams",
+    "LocalizationParams",
+    "ParamInfo",
+    "Params",
+    "param",
+]
+
+#: The evader's avoidance policies (thesis §3.3 and the countermeasures of §3.6).
+ENCOUNTER_POLICIES = ("deterministic", "random-side", "random-margin", "random", "orca")
+#: The leader's control laws: eq. (5.2), eq. (5.6), eqs. (5.10)-(5.12).
+LEADER_MODES = ("mixed", "stubborn", "feedback")
+
+
+def param(
+    default,
+    help: str,
+    *,
+    unit: str | None = None,
+    choices: tuple | None = None,
+    minimum: float | None = None,
+    maximum: float | None = None,
+    exclusive: bool = False,
+    flag: str | None = None,
+):
+    """A field of a :class:`Params` class with its help text, unit, choices and bounds.
+
+    ``minimum``/``maximum`` bound the value (strictly when ``exclusive``);
+    ``flag`` overrides the CLI flag derived from the name (``t_final`` →
+    ``--t-final``).
+    """
+    meta = dict(
+        help=help,
+        unit=unit,
+        choices=choices,
+        minimum=minimum,
+        maximum=maximum,
+        exclusive=exclusive,
+        flag=flag,
+    )
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class ParamInfo:
+    """What one parameter is: the source the CLI help, TOML checks and tasks read."""
+
+    name: str
+    type: type  #: int, float, str or bool
+    optional: bool  #: None is a valid value (meaning "derived", see the help)
+    default: Any
+    help: str
+    unit: str | None
+    choices: tuple | None
+    minimum: float | None
+    maximum: float | None
+    exclusive: bool
+    flag: str
+
+    def describe(self) -> str:
+        """The help line: meaning, unit, choices and default."""
+        parts = [self.help]
+        if self.unit:
+            parts.append(f"[{self.unit}]")
+        text = " ".join(parts)
+        default = "none" if self.default is None else _show(self.default)
+        return f"{text} (default: {default})"
+
+    def check(self, value):
+        """``value`` checked against type, bounds and choices; an int is taken as a float."""
+        name = self.name
+        if value is None:
+            if self.optional:
+                return None
+            raise ParameterError(f"{name} must be given, got {name}=None")
+        want = self.type
+        is_bool = isinstance(value, bool)
+        if want is bool:
+            if not is_bool:
+                raise ParameterError(f"{name} must be true or false, got {name}={value!r}")
+            return value
+        if want is int:
+            if is_bool or not isinstance(value, Integral):
+                raise ParameterError(f"{name} must be an integer, got {name}={value!r}")
+            value = int(value)
+        elif want is float:
+            if is_bool or not isinstance(value, Real):
+                raise ParameterError(f"{name} must be a real number, got {name}={value!r}")
+            value = float(value)
+            if not math.isfinite(value):
+                raise ParameterError(f"{name} must be finite, got {name}={value!r}")
+        elif want is str:
+            if not isinstance(value, str):
+                raise ParameterError(f"{name} must be a string, got {name}={value!r}")
+        if self.choices is not None and value not in self.choices:
+            raise ParameterError(
+                f"{name} must be one of {', '.join(map(str, self.choices))}, got {name}={value!r}"
+            )
+        lo, hi, strict = self.minimum, self.maximum, self.exclusive
+        if lo is not None and (value <= lo if strict else value < lo):
+            raise ParameterError(
+                f"{name} must be {'>' if strict else '>='} {_show(lo)}, got {name}={value!r}"
+            )
+        if hi is not None and (value >= hi if strict else value > hi):
+            raise ParameterError(
+                f"{name} must be {'<' if strict else '<='} {_show(hi)}, got {name}={value!r}"
+            )
+        return value
+
+
+def _show(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v)
+
+
+def _base_type(hint) -> tuple[type, bool]:
+    """(type, optional) of an annotation such as ``float`` or ``float | None``."""
+    args = typing.get_args(hint)
+    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+        rest = [a for a in args if a is not type(None)]
+        if len(rest) != 1:
+            raise TypeError(f"unsupported parameter annotation {hint!r}")
+        return rest[0], True
+    return hint, False
+
+
+class Params:
+    """Base of the parameter classes: validation, (de)serialisation and the field table.
+
+    Subclasses are ``@dataclass(frozen=True, kw_only=True)`` with every field
+    made by :func:`param`. ``system`` names the system (the CLI's
+    ``distswarm run <system>`` and a TOML file's table).
+    """
+
+    system: ClassVar[str] = ""
+
+    def __post_init__(self):
+        for info in self.info().values():
+            object.__setattr__(self, info.name, info.check(getattr(self, info.name)))
+        self._check()
+
+    def _check(self) -> None:
+        """Checks that involve more than one field (subclasses override)."""
+
+    @classmethod
+    def info(cls) -> dict[str, ParamInfo]:
+        """Every parameter's :class:`ParamInfo`, in declaration order."""
+        cached = cls.__dict__.get("_info_cache")
+        if cached is not None:
+            return cached
+        hints = typing.get_type_hints(cls)
+        out = {}
+        for f in fields(cls):
+            m = f.metadata
+            want, optional = _base_type(hints[f.name])
+            default = f.default if f.default is not MISSING else None
+            out[f.name] = ParamInfo(
+                name=f.name,
+                type=want,
+                optional=optional,
+                default=default,
+                help=m.get("help", ""),
+                unit=m.get("unit"),
+                choices=m.get("choices"),
+                minimum=m.get("minimum"),
+                maximum=m.get("maximum"),
+                exclusive=m.get("exclusive", False),
+                flag=m.get("flag") or "--" + f.name.replace("_", "-"),
+            )
+        cls._info_cache = out
+        return out
+
+    @classmethod
+    def defaults(cls) -> dict:
+        """``{name: default}`` for every parameter."""
+        return {k: v.default for k, v in cls.info().items()}
+
+    @classmethod
+    def from_dict(cls, mapping: dict, *, source: str | None = None):
+        """Build from a mapping (a TOML table, a file's attributes); refuse unknown keys.
+
+        Raises
+        ------
+        ParameterError
+            Naming the unknown key(s) and the valid ones, or the parameter
+            whose value is wrong, with ``source`` (where the mapping came
+            from, e.g. a file's name) in front.
+        """
+        where = f"{source}: " if source else ""
+        if not isinstance(mapping, dict):
+            raise ParameterError(f"{where}expected a table of parameters, got {mapping!r}")
+        known = cls.info()
+        unknown = sorted(set(mapping) - set(known))
+        if unknown:
+            raise ParameterError(
+                f"{where}unknown {cls.system} parameter(s) {', '.join(unknown)}; "
+                f"valid: {', '.join(known)}"
+            )
+        try:
+            return cls(**mapping)
+        except ParameterError as err:
+            if not source:
+                raise
+            raise ParameterError(f"{where}{err}") from None
+
+    def to_dict(self) -> dict:
+        """``{name: value}``, plain Python values (JSON/TOML/netCDF attributes)."""
+        return {k: getattr(self, k) for k in self.info()}
+
+
+def _system(name: str):
+    def wrap(cls):
+        cls = dataclass(frozen=True, kw_only=True)(cls)
+        cls.system = name
+        return cls
+
+    return wrap
+
+
+def _r():
+    return param(1.0, "desired inter-agent distance r", unit="length", minimum=0, exclusive=True)
+
+
+def _s_over_r(default: float):
+    return param(
+        default, "sensing radius over r: s = s_over_r * r (s > r)", minimum=1, exclusive=True
+    )
+
+
+# -- Ch. 4: aggregation -----------------------------------------------------------------
+
+
+@_system("aggregation")
+class AggregationParams(Params):
+    """The aggregation protocol of thesis Ch. 4 (eqs. 4.4-4.6) from a random connected start."""
+
+    n: int = param(12, "number of agents", minimum=2)
+    r: float = _r()
+    s_over_r: float = _s_over_r(1.2)
+    method: str = param(
+        "continuous",
+        "continuous time, eq. (4.4), with located switches, or the discrete step of eq. (4.6)",
+        choices=("continuous", "discrete"),
+    )
+    dt: float = param(
+        0.05,
+        "discrete step; in continuous time the recording interval",
+        unit="time",
+        minimum=0,
+        exclusive=True,
+    )
+    t_final: float = param(300.0, "final time", unit="time", minimum=0, exclusive=True)
+    tol: float = param(
+        1e-6, "stop when the largest speed max_i |u_i| falls below tol", minimum=0, exclusive=True
+    )
+
+    @property
+    def s(self) -> float:
+        """The sensing radius s = s_over_r · r."""
+        return self.s_over_r * self.r
+
+
+# -- Ch. 5: leader-follower -------------------------------------------------------------
+
+
+@_system("leader-follower")
+class LeaderFollowerParams(Params):
+    """A leader driving the swarm (thesis §5.3: eqs. 5.2, 5.6, 5.10-5.12)."""
+
+    n: int = param(12, "number of agents, the leader included", minimum=2)
+    r: float = _r()
+    s_over_r: float = _s_over_r(1.5)
+    mode: str = param(
+        "stubborn",
+        "mixed-input leader (eq. 5.2), stubborn (eq. 5.6) or distance feedback (eqs. 5.10-5.12)",
+        choices=LEADER_MODES,
+    )
+    leader: str = param(
+        "random",
+        "the leader: an agent index, or a rule: last, random, degree, closeness, eigenvector",
+    )
+    start: str = param(
+        "aggregated",
+        "random connected start, run to rest first (aggregated) or not",
+        choices=("aggregated", "random_connected"),
+    )
+    reference: str = param(
+        "step", "the reference signal u_ref", choices=("step", "ramp", "waypoints")
+    )
+    speed: float = param(
+        0.05,
+        "step speed, ramp end speed or path speed of u_ref",
+        unit="length/time",
+        minimum=0,
+        exclusive=True,
+    )
+    heading: float = param(0.0, "heading of the step and the ramp", unit="rad")
+    t0: float = param(0.0, "time the reference starts", unit="time", minimum=0)
+    ramp_end: float | None = param(
+        None, "time the ramp reaches --speed (needed by --reference ramp)", unit="time"
+    )
+    waypoints: str | None = param(
+        None, "the path of --reference waypoints, 'x,y;x,y;...'", unit="length"
+    )
+    isolated: str = param(
+        "stop",
+        "a feedback leader with no neighbours stops or follows u_ref",
+        choices=("stop", "reference"),
+    )
+    dt: float = param(0.05, "recording interval", unit="time", minimum=0, exclusive=True)
+    t_final: float = param(100.0, "final time", unit="time", minimum=0, exclusive=True)
+    tol: float = param(
+        1e-6, "stop when max_i |u_i - u_leader| falls below tol", minimum=0, exclusive=True
+    )
+
+    @property
+    def s(self) -> float:
+        """The sensing radius s = s_over_r · r."""
+        return self.s_over_r * self.r
+
+    def _check(self) -> None:
+        if self.reference == "ramp":
+            if self.ramp_end is None:
+                raise ParameterError(
+                    "reference='ramp' needs ramp_end (--ramp-end: the time the ramp reaches speed)"
+                )
+            if not self.ramp_end > self.t0:
+                raise ParameterError(
+                    f"ramp_end must be > t0={self.t0:g}, got ramp_end={self.ramp_end!r}"
+                )
+        if self.reference == "waypoints" and not self.waypoints:
+            raise ParameterError(
+                "reference='waypoints' needs waypoints (--waypoints 'x,y;x,y;...')"
+            )
+
+
+@_system("critical-speed")
+class CriticalSpeedParams(Params):
+    """The largest step speed a stubborn leader takes without splitting the graph (§5.3)."""
+
+    n: int = param(12, "number of agents, the leader included", minimum=2)
+    r: float = _r()
+    s_over_r: float = _s_over_r(1.5)
+    t_final: float = param(200.0, "each trial's final time", unit="time", minimum=0, exclusive=True)
+    tol: float = param(
+        1e-5, "stop a trial below this max |u_i - u_leader|", minimum=0, exclusive=True
+    )
+    rel_tol: float = param(
+        0.05, "bisect to this relative width", minimum=0, maximum=1, exclusive=True
+    )
+    compare_centrality: bool = param(
+        False, "also find the critical speed of the most central leaders"
+    )
+
+
+# -- Ch. 6: localization ----------------------------------------------------------------
+
+
+@_system("localization")
+class LocalizationParams(Params):
+    """Self-localization from collisions on the circular track (thesis §6.3, eqs. 6.1-6.9)."""
+
+    agents: int = param(45, "number of robots N, the observed one included", minimum=1)
+    epsilon: float = param(0.07, "P(i, i) = epsilon / w_i, eq. (6.1)", minimum=0, exclusive=True)
+    steps: int = param(300, "iterations T", minimum=1)
+    robot_radius: float = param(
+        0.01,
+        "footprint radius r (collision area pi (2r)^2)",
+        unit="length",
+        minimum=0,
+        exclusive=True,
+    )
+    thickness: float = param(
+        0.1, "the track's band thickness", unit="length", minimum=0, exclusive=True
+    )
+    measurements: str = param(
+        "model",
+        "bumps sampled from the mean-field model, or from simulated robots",
+        choices=("model", "microscopic"),
+    )
+    start: str = param(
+        "known", "the filter's prior: the true start cell, or uniform", choices=("known", "unknown")
+    )
+    filter_agents: int = param(0, "N the filter believes (0: the truth)", minimum=0)
+    filter_epsilon: float = param(0.0, "epsilon the filter believes (0: the truth)", minimum=0)
+
+
+# -- Ch. 3: pursuit and avoidance -------------------------------------------------------
+
+
+@_system("pursuit")
+class HijackParams(Params):
+    """The MPC pursuer hijacking an avoiding evader (thesis §3.4, Figs. 3.9-3.10)."""
+
+    R_pz: float = param(
+        1.0, "protected-zone radius R_pz", unit="length", minimum=0, exclusive=True, flag="--R-pz"
+    )
+    v_e: float = param(1.0, "the evader's speed", unit="length/time", minimum=0, exclusive=True)
+    phi_E: float = param(
+        0.7, "the evader's heading and its desired heading phi_0", unit="rad", flag="--phi-E"
+    )
+    phi_T: float = param(1.25, "the target heading the pursuer forces", unit="rad", flag="--phi-T")
+    gain: float = param(2.0, "the evader's heading gain", unit="1/time", minimum=0, exclusive=True)
+    omega_e_max: float = param(
+        1.0, "the evader's turn-rate bound", unit="rad/time", minimum=0, exclusive=True
+    )
+    margin: float = param(0.05, "the evader inflates R_pz by (1 + margin)", minimum=0)
+    policy: str = param(
+        "deterministic", "the evader's avoidance policy", choices=ENCOUNTER_POLICIES
+    )
+    margin_spread: float = param(0.5, "the random-margin policy's spread", minimum=0)
+    v_p: float = param(0.8, "the pursuer's starting speed", unit="length/time", minimum=0)
+    v_p_max: float = param(
+        1.0, "the pursuer's top speed", unit="length/time", minimum=0, exclusive=True
+    )
+    omega_p_max: float = param(
+        2.0, "the pursuer's turn-rate bound", unit="rad/time", minimum=0, exclusive=True
+    )
+    start: str = param(
+        "guard",
+        "the pursuer's start: a pose of the guard set C (guard_*) or a given pose (start_*)",
+        choices=("guard", "pose"),
+    )
+    guard_distance: float = param(
+        3.0, "distance of the guard pose", unit="length", minimum=0, exclusive=True
+    )
+    guard_heading: float = param(math.pi - 0.5, "relative heading of the guard pose", unit="rad")
+    start_x: float = param(6.0, "the pursuer's start x (start = pose)", unit="length")
+    start_y: float = param(-3.0, "the pursuer's start y (start = pose)", unit="length")
+    start_heading: float = param(0.0, "the pursuer's start heading (start = pose)", unit="rad")
+    approach: bool = param(False, "approach a pose of C first, then force")
+    approach_distance: float = param(
+        3.0, "distance of the approach target", unit="length", minimum=0, exclusive=True
+    )
+    approach_inside: float = param(
+        0.05, "the target puts the evader this far inside the cone", unit="rad", minimum=0
+    )
+    approach_speed: float = param(
+        0.95, "the approach's top speed, a fraction of v_e", minimum=0, maximum=1
+    )
+    method: str = param(
+        "nlp",
+        "the MPC: nonlinear (CasADi/IPOPT) or linear time-varying QPs",
+        choices=("nlp", "ltv"),
+    )
+    qp_solver: str = param("osqp", "the LTV method's QP solver", choices=("osqp", "qpoases"))
+    horizon: int = param(20, "MPC horizon N, steps", minimum=1)
+    dt: float = param(0.1, "control period", unit="time", minimum=0, exclusive=True)
+    t_final: float = param(30.0, "final time", unit="time", minimum=0, exclusive=True)
+    side: int = param(1, "which side the pursuer forces from: +1 or -1", choices=(1, -1))
+    weight_heading: float = param(10.0, "MPC weight on the heading error", minimum=0)
+    weight_du: float = param(1.0, "MPC weight on control changes", minimum=0)
+
+
+@_system("avoidance")
+class EncounterParams(Params):
+    """A random encounter: the evader flies to a goal through straight-line intruders (§3.3)."""
+
+    intruders: int = param(1, "straight-line intruders, each on a collision course", minimum=1)
+    policy: str = param(
+        "deterministic", "the evader's avoidance policy", choices=ENCOUNTER_POLICIES
+    )
+    R_pz: float = param(
+        1.0, "protected-zone radius R_pz", unit="length", minimum=0, exclusive=True, flag="--R-pz"
+    )
+    dt: float = param(0.1, "control period", unit="time", minimum=0, exclusive=True)
+    t_final: float = param(
+        60.0, "final time (the goal is 40 R_pz ahead)", unit="time", minimum=0, exclusive=True
+    )
+
+
+# -- Ch. 4 at scale ---------------------------------------------------------------------
+
+
+@_system("large")
+class LargeSwarmParams(Params):
+    """The aggregation protocol on a large swarm: Euler steps of eq. (4.6) on the cell grid."""
+
+    n: int = param(100_000, "number of agents", minimum=1)
+    r: float = _r()
+    s_over_r: float = _s_over_r(1.2)
+    mean_degree: float = param(
+        6.0, "the uniform start's expected neighbours within s", minimum=0, exclusive=True
+    )
+    dt: float = param(0.05, "Euler step", unit="time", minimum=0, exclusive=True)
+    steps: int = param(1000, "Euler steps", minimum=1)
+    record_every: int = param(10, "record the metrics every this many steps", minimum=1)
+    positions_every: int = param(0, "record positions every this many steps (0: never)", minimum=0)
+    components_every: int = param(
+        0, "count connected components every this many steps (0: first and last only)", minimum=0
+    )
+    tol: float = param(0.0, "stop below this max speed (0: never)", minimum=0)
+    checkpoint_every: int = param(
+        100, "with --out, checkpoint every this many steps (0: never)", minimum=0
+    )
+
+    @property
+    def s(self) -> float:
+        """The sensing radius s = s_over_r · r."""
+        return self.s_over_r * self.r
+
+
+#: Every system's parameter class by its name (``distswarm run <name>``).
+SYSTEMS: dict[str, type[Params]] = {
+    c.system: c
+    for c in (
+        AggregationParams,
+        LeaderFollowerParams,
+        LocalizationParams,
+        HijackParams,
+        EncounterParams,
+        LargeSwarmParams,
+    )
+}
