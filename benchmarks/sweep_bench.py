@@ -27,14 +27,15 @@ import time
 
 import pandas as pd
 
-OMP_WAIT_POLICY = os.environ.get("OMP_WAIT_POLICY")  # before distswarm sets its default
+OMP_WAIT_POLICY = os.environ.get("OMP_WAIT_POLICY")  # before distswarm.kernels sets its default
 
 import distswarm  # noqa: E402
 
 SPEC = {
     "task": "aggregation",
     "grid": {"n": [25]},
-    "fixed": {"s_over_r": 1.4, "method": "continuous", "t_final": 300.0},
+    # tol: the task default when the tables below were measured (now 1e-6, distswarm.params)
+    "fixed": {"s_over_r": 1.4, "method": "continuous", "t_final": 300.0, "tol": 1e-5},
     "seed": 2026,
 }
 

@@ -1,6 +1,7 @@
 """The command line: run, reproduce, errors."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -132,3 +133,118 @@ def test_reproduce_writes_figures_and_claims(tmp_path):
     summary = json.loads((out / "fig4.4b" / "summary.json").read_text())
     assert summary["metrics"]["edges"] == len(res.final_edges)
     assert summary["parameters"]["scenario"]["s_over_r"] == 1.2
+
+
+# -- what a newcomer trips over (issue 22) ---------------------------------------------------
+
+
+def _strict_load(path):
+    """``json.load`` that refuses NaN and Infinity, as strict parsers (JavaScript, jq) do."""
+
+    def refuse(token):
+        raise ValueError(f"{path}: {token} is not JSON")
+
+    with open(path, encoding="utf-8") as fh:
+        return json.load(fh, parse_constant=refuse)
+
+
+def test_every_json_the_run_commands_write_is_strict(tmp_path, capsys):
+    runs = {
+        "agg": ["run", "aggregation", "--n", "5", "--t-final", "2"],
+        "pur": ["run", "pursuit", "--method", "ltv", "--t-final", "1.5"],  # no switch: NaN
+        "loc": ["run", "localization", "--steps", "20"],
+        "avo": ["run", "avoidance", "--t-final", "5"],
+        "big": ["run", "large", "--n", "300", "--steps", "3", "--no-progress"],
+    }
+    for name, argv in runs.items():
+        figures = ["--no-figures"] if name != "big" else []
+        assert main([*argv, "--out", str(tmp_path / name), *figures]) in (0, 1)
+        capsys.readouterr()
+    files = sorted(tmp_path.rglob("*.json"))
+    assert len(files) == len(runs)
+    loaded = {f.parent.name: _strict_load(f) for f in files}
+    assert loaded["pur"]["metrics"]["switch_time"] is None  # NaN written as null
+    # and --json on stdout is strict too
+    assert main(["run", "pursuit", "--method", "ltv", "--t-final", "1.5", "--json"]) == 0
+    out = capsys.readouterr().out
+    summary = json.loads(out, parse_constant=lambda t: pytest.fail(t))
+    assert summary["metrics"]["switch_time"] is None
+
+
+def test_files_follow_the_umask(tmp_path):
+    # a fresh process under umask 027: distswarm reads the umask once, when it loads
+    argv = ["run", "aggregation", "--n", "4", "--t-final", "1", "--out", str(tmp_path)]
+    subprocess.run(
+        [sys.executable, "-m", "distswarm", *argv],
+        preexec_fn=lambda: os.umask(0o027),
+        capture_output=True,
+        timeout=300,
+    )
+    for name in ("run.nc", "summary.json", "run.png"):
+        assert (tmp_path / name).stat().st_mode & 0o777 == 0o640, name
+
+
+def test_positions_csv_with_a_header(tmp_path, capsys):
+    rng = np.random.default_rng(1)
+    x = ds.random_connected(6, r=1.0, s=1.2, rng=rng)
+    plain, header, extra = tmp_path / "a.csv", tmp_path / "b.csv", tmp_path / "c.csv"
+    hashed, bom = tmp_path / "e.csv", tmp_path / "f.csv"
+    np.savetxt(plain, x, delimiter=",")
+    np.savetxt(header, x, delimiter=",", header="x,y", comments="")
+    np.savetxt(hashed, x, delimiter=",", header="x,y")  # NumPy's default: '# x,y'
+    bom.write_text("\ufeffx,y\n" + plain.read_text(), encoding="utf-8")
+    swapped = np.c_[np.arange(6), x[:, 1], x[:, 0]]
+    np.savetxt(extra, swapped, delimiter=",", header="id,y,x", comments="")
+    results = []
+    for f in (plain, header, hashed, bom, extra):
+        argv = ["run", "aggregation", "--positions", str(f), "--t-final", "1", "--json"]
+        assert main(argv) in (0, 1)
+        cap = capsys.readouterr()
+        results.append(json.loads(cap.out)["metrics"])
+    assert "read columns x, y of" in cap.err and "columns 3, 2 of 3" in cap.err
+    assert all(r == results[0] for r in results[1:])
+    bad = tmp_path / "d.csv"
+    bad.write_text("a,b\n1,2\n3,4\n")
+    assert main(["run", "aggregation", "--positions", str(bad)]) == 2
+    assert "names no 'x' and 'y' columns" in capsys.readouterr().err
+
+
+def test_warnings_are_one_line_each(tmp_path, capsys):
+    pos = tmp_path / "far.csv"
+    np.savetxt(pos, [[0, 0], [1, 0], [10, 0], [11, 0]], delimiter=",")
+    main(["run", "aggregation", "--positions", str(pos), "--t-final", "1"])
+    err = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    head = "distswarm: warning: DisconnectedStartWarning: "
+    assert err and all(line.startswith(head) for line in err)
+    assert not any(".py:" in line for line in err)
+
+
+def test_a_flag_typo_shows_the_subcommand_usage_and_the_closest_flag(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["run", "aggregation", "--sead", "3"])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("usage: distswarm run aggregation")
+    assert "unrecognized arguments: --sead" in err and "did you mean --seed?" in err
+    with pytest.raises(SystemExit):
+        main(["sweep", "--wrokers", "2"])
+    err = capsys.readouterr().err
+    assert err.startswith("usage: distswarm sweep") and "did you mean --workers?" in err
+
+
+def test_a_run_without_out_says_nothing_was_saved(capsys):
+    main(["run", "aggregation", "--n", "4", "--t-final", "1"])
+    assert "nothing saved: give --out DIR" in capsys.readouterr().out
+
+
+def test_resumed_large_run_reports_the_steps_it_ran(tmp_path, capsys):
+    argv = ["run", "large", "--n", "400", "--steps", "4", "--no-progress", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    first = _strict_load(tmp_path / "summary.json")
+    assert first["steps_run"] == 4 and first["agent_steps_per_second"] > 0
+    capsys.readouterr()
+    assert main(argv) == 0
+    assert "resumed from the checkpoint" in capsys.readouterr().out
+    again = _strict_load(tmp_path / "summary.json")
+    assert again["resumed_from_step"] == 4 and again["steps_run"] == 0
+    assert again["agent_steps_per_second"] is None

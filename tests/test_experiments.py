@@ -466,3 +466,23 @@ def test_execute_task_is_pure():
     spec = SweepSpec(**SMALL)
     t = spec.tasks()[3]
     assert execute_task("aggregation", t, spec.swept) == execute_task("aggregation", t, spec.swept)
+
+
+def test_resume_is_refused_when_the_task_defaults_changed(tmp_path):
+    """spec.json records the defaults the spec left open; a folder whose recorded
+    defaults differ from the current ones is not resumed (its rows would mix)."""
+    import json
+
+    spec = SweepSpec(task="aggregation", grid={"n": [4]}, replicas=1, fixed={"t_final": 1.0})
+    out = tmp_path / "s"
+    sweep(spec, out, mode="serial")
+    stored = json.loads((out / "spec.json").read_text())
+    assert stored["task_defaults"] == TASKS["aggregation"].defaults
+    stored["task_defaults"]["tol"] = 1e-5  # as a sweep started before tol's default moved
+    (out / "spec.json").write_text(json.dumps(stored))
+    with pytest.raises(ds.ParameterError, match=r"tol: 1e-05 then, 1e-06 now"):
+        resume(out, mode="serial")
+    del stored["task_defaults"]  # a folder from before the defaults were recorded
+    (out / "spec.json").write_text(json.dumps(stored))
+    with pytest.warns(UserWarning, match="does not record the task defaults"):
+        resume(out, mode="serial")

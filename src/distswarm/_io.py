@@ -8,7 +8,32 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["atomic_write", "read_netcdf", "write_json", "write_netcdf", "write_text"]
+__all__ = [
+    "atomic_write",
+    "json_text",
+    "read_netcdf",
+    "strict_json",
+    "write_json",
+    "write_netcdf",
+    "write_text",
+]
+
+
+def _read_umask() -> int:
+    mask = os.umask(0)  # the only portable way to read it; done once, at import
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _read_umask()
+
+
+def _file_mode() -> int:
+    """The mode a new file gets under the umask (0666 & ~umask), as read at import.
+
+    Read once: reading it means setting it, which would race other threads.
+    """
+    return 0o666 & ~_UMASK
 
 
 def atomic_write(path, writer: Callable[[str], None]) -> Path:
@@ -16,6 +41,8 @@ def atomic_write(path, writer: Callable[[str], None]) -> Path:
 
     The temporary file lives in the destination folder, so :func:`os.replace`
     is an atomic rename; on any error it is removed and ``path`` is untouched.
+    The file gets the mode a plain ``open`` would give it (the user's umask),
+    not the temporary file's 0600.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -23,6 +50,7 @@ def atomic_write(path, writer: Callable[[str], None]) -> Path:
     os.close(fd)
     try:
         writer(tmp)
+        os.chmod(tmp, _file_mode())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -35,9 +63,33 @@ def write_text(path, text: str) -> Path:
     return atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
 
+def strict_json(obj):
+    """``obj`` with every non-finite float (NaN, and ±inf) as None.
+
+    JSON has no NaN; strict parsers refuse Python's ``NaN`` token, so every JSON
+    distswarm writes holds ``null`` where a number is missing.
+    """
+    import math
+
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: strict_json(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [strict_json(v) for v in obj]
+    if hasattr(obj, "tolist") and hasattr(obj, "dtype"):  # a NumPy scalar or array
+        return strict_json(obj.tolist())
+    return obj
+
+
+def json_text(obj) -> str:
+    """Indented, strict JSON (missing numbers as null, see :func:`strict_json`)."""
+    return json.dumps(strict_json(obj), indent=2, allow_nan=False)
+
+
 def write_json(path, obj) -> Path:
-    """Write ``obj`` as indented JSON atomically."""
-    return write_text(path, json.dumps(obj, indent=2, sort_keys=False, allow_nan=True) + "\n")
+    """Write ``obj`` as indented, strict JSON atomically (NaN written as null)."""
+    return write_text(path, json_text(obj) + "\n")
 
 
 def write_netcdf(path, ds) -> Path:

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from dataclasses import replace
 from pathlib import Path
 
+from ._io import json_text
 from ._version import __version__
 from .errors import DistswarmError, ParameterError
 from .params import (
@@ -134,6 +134,11 @@ def _load_config(path: str, system, extra: dict) -> dict:
 
 
 def _read_positions(path: str):
+    """Positions from ``.npy``, or CSV: one row ``x,y`` per agent, an optional header row.
+
+    With a header, the columns named ``x`` and ``y`` are read (any others are
+    ignored, and the command says so); without one, the file must hold two columns.
+    """
     import numpy as np
 
     p = Path(path)
@@ -142,7 +147,27 @@ def _read_positions(path: str):
     try:
         if p.suffix == ".npy":
             return np.load(p)
-        return np.loadtxt(p, delimiter=",", ndmin=2)
+        with open(p, encoding="utf-8-sig") as fh:  # a spreadsheet's byte-order mark
+            lines = [line for line in fh if line.strip()]
+        first = lines[0] if lines else ""
+        names = [c.strip().strip('"').lower() for c in first.lstrip("#").split(",")]
+        try:
+            [float(c) for c in names]
+        except ValueError:  # a header row
+            if "x" not in names or "y" not in names:
+                raise ParameterError(
+                    f"positions file {path}: the header {first.strip()!r} names no 'x' and 'y' "
+                    "columns"
+                ) from None
+            cols = (names.index("x"), names.index("y"))
+            if len(names) > 2:
+                print(
+                    f"distswarm: read columns x, y of {path} (columns {cols[0] + 1}, "
+                    f"{cols[1] + 1} of {len(names)})",
+                    file=sys.stderr,
+                )
+            return np.loadtxt(lines[1:], delimiter=",", ndmin=2, usecols=cols)
+        return np.loadtxt(lines, delimiter=",", ndmin=2)
     except ValueError as err:
         raise ParameterError(f"positions file {path} could not be read: {err}") from None
 
@@ -163,6 +188,13 @@ def _positions(other: dict, cfg: dict):
             )
     cfg["n"] = int(x0.shape[0])
     return x0
+
+
+def _saved(args) -> str:
+    """What the command wrote, or that it wrote nothing and how to save."""
+    if args.out:
+        return f"wrote {args.out}/run.nc, summary.json" + ("" if args.no_figures else ", run.png")
+    return "nothing saved: give --out DIR to write run.nc, summary.json and run.png"
 
 
 def _is_leader(behavior) -> bool:
@@ -272,16 +304,13 @@ def _simulate_and_report(args, sc, behavior, x0, dt: float, opts: dict, headline
     if args.out:
         _write_run(Path(args.out), res, behavior, summary, sc.title, not args.no_figures)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json_text(summary))
     else:
         print(f"{res.status.value}: {res.message}")
         print(headline(res, summary))
         for c in claims:
             print(f"  [{'holds' if c.holds else 'FAILS'}] {c.reference}: {c.claim} -- {c.measured}")
-        if args.out:
-            print(
-                f"wrote {args.out}/run.nc, summary.json" + ("" if args.no_figures else ", run.png")
-            )
+        print(_saved(args))
     return 0 if res.success else 1
 
 
@@ -427,6 +456,7 @@ def cmd_run_large(args) -> int:
     wall = time.perf_counter() - t0
     peak = _peak_rss_mib()
     m = res.metrics
+    ran = int(res.steps[-1] - res.resumed_from)  # the steps this command ran
     summary = {
         "version": __version__,
         "parameters": {**res.parameters, "mean_degree_start": p.mean_degree, "seed": seed},
@@ -434,7 +464,9 @@ def cmd_run_large(args) -> int:
         "message": res.message,
         "wall_seconds": wall,
         "resumed_from_step": res.resumed_from,
-        "agent_steps_per_second": p.n * (res.steps[-1] - res.resumed_from) / wall,
+        "steps_run": ran,
+        # the rate of the steps this command ran; null when a resumed run had none left
+        "agent_steps_per_second": p.n * ran / wall if ran > 0 else None,
         "peak_rss_mib": peak,
         "first": {k: float(v[0]) for k, v in m.items()},
         "last": {k: float(v[-1]) for k, v in m.items()},
@@ -444,12 +476,19 @@ def cmd_run_large(args) -> int:
         res.save(out / "run.nc")
         write_json(out / "summary.json", summary)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json_text(summary))
     else:
         f, last = summary["first"], summary["last"]
+        if res.resumed_from:
+            print(
+                f"resumed from the checkpoint in {out} at step {res.resumed_from}; "
+                f"{ran} step(s) left to run"
+            )
+        rate = summary["agent_steps_per_second"]
         print(
-            f"n={p.n}, {res.steps[-1]} steps of dt={p.dt:g} in {wall:.1f} s "
-            f"({summary['agent_steps_per_second']:.3g} agent-steps/s, peak RSS {peak:.0f} MiB), "
+            f"n={p.n}, {ran} steps of dt={p.dt:g} in {wall:.1f} s "
+            f"({'no steps run' if rate is None else f'{rate:.3g} agent-steps/s'}, "
+            f"peak RSS {peak:.0f} MiB), "
             f"{res.status}: edges {f['edge_count']:.0f} -> {last['edge_count']:.0f}, potential "
             f"{f['potential']:.6g} -> {last['potential']:.6g}, max speed {last['max_speed']:.3g}, "
             f"components {res.components[0]} -> {res.components[-1]}"
@@ -483,7 +522,7 @@ def cmd_run_localization(args) -> int:
             save_figure(plot_localization(res, title=title), out / "run.png")
         write_json(out / "summary.json", summary)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json_text(summary))
     else:
         print(
             f"{res.observations.size} steps, {res.parameters['measurements']} bumps "
@@ -492,10 +531,7 @@ def cmd_run_localization(args) -> int:
             f"Viterbi {m['viterbi_accuracy']:.3f}), prior alone {m['prior_accuracy']:.3f}, "
             f"chance {m['chance']:.3f}; mean circular error {m['circular_error']:.2f} cells"
         )
-        if args.out:
-            print(
-                f"wrote {args.out}/run.nc, summary.json" + ("" if args.no_figures else ", run.png")
-            )
+        print(_saved(args))
     return 0
 
 
@@ -564,7 +600,7 @@ def cmd_run_pursuit(args) -> int:
             )
         write_json(out / "summary.json", summary)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json_text(summary))
     else:
         p = res.parameters
         print(
@@ -575,6 +611,7 @@ def cmd_run_pursuit(args) -> int:
             f"{1e3 * m['mean_solve_time']:.1f} ms, max {1e3 * m['max_solve_time']:.1f} ms, "
             f"{m['failed_solves']} failed"
         )
+        print(_saved(args))
     return 0
 
 
@@ -621,13 +658,14 @@ def cmd_run_avoidance(args) -> int:
     if args.out:
         write_json(Path(args.out) / "summary.json", summary)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json_text(summary))
     else:
         print(
             f"{args.encounters} encounters ({p.intruders} intruder(s), {p.policy}): "
             "separation kept in "
             f"{kept}, smallest distance {summary['min_distance']:.3f} (R_pz = {p.R_pz:g})"
         )
+        print(_saved(args).replace(" run.nc", " the first run's run.nc", 1))
     return 0
 
 
@@ -718,7 +756,7 @@ def cmd_reproduce(args) -> int:
     write_json(out / "claims.json", [c.as_dict() for c in all_claims])
     write_text(out / "claims.md", _claims_markdown(all_claims))
     if args.json:
-        print(json.dumps([c.as_dict() for c in all_claims], indent=2))
+        print(json_text([c.as_dict() for c in all_claims]))
     else:
         for c in all_claims:
             print(
@@ -974,14 +1012,57 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _chosen_subparser(parser: argparse.ArgumentParser, args) -> argparse.ArgumentParser:
+    """The deepest subcommand parser ``args`` went through (``run aggregation``, ``sweep``)."""
+    for dest in ("command", "system"):
+        action = next(
+            (a for a in parser._actions if isinstance(a, argparse._SubParsersAction)), None
+        )
+        name = getattr(args, dest, None)
+        if action is None or name not in action.choices:
+            break
+        parser = action.choices[name]
+    return parser
+
+
+def _unrecognized(parser, extras: list[str]) -> str:
+    """``unrecognized arguments: --sead 3 (did you mean --seed?)``."""
+    import difflib
+
+    flags = [o for a in parser._actions for o in a.option_strings if o.startswith("--")]
+    hints = []
+    for word in extras:
+        if word.startswith("-"):
+            lower = {f.lower(): f for f in flags}
+            key = word.split("=", 1)[0].lower()
+            close = difflib.get_close_matches(key, list(lower), n=1, cutoff=0.6)
+            if close:
+                hints.append(f"{word}: did you mean {lower[close[0]]}?")
+    text = "unrecognized arguments: " + " ".join(extras)
+    return text + (" (" + "; ".join(hints) + ")" if hints else "")
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """Warnings as one line each, like the errors: ``distswarm: warning: ...``."""
+    print(f"distswarm: warning: {category.__name__}: {message}", file=sys.stderr)
+
+
 def main(argv=None) -> int:
+    import warnings
+
     parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except (DistswarmError, OSError) as err:
-        print(f"distswarm: error: {err}", file=sys.stderr)
-        return 2
+    args, extras = parser.parse_known_args(argv)
+    if extras:  # the subcommand's usage, with the closest flag, not the top-level usage
+        _chosen_subparser(parser, args).error(
+            _unrecognized(_chosen_subparser(parser, args), extras)
+        )
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        try:
+            return args.func(args)
+        except (DistswarmError, OSError) as err:
+            print(f"distswarm: error: {err}", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -117,6 +117,8 @@ class ParamInfo:
                 return None
             raise ParameterError(f"{name} must be given, got {name}=None")
         want = self.type
+        if hasattr(value, "dtype") and getattr(value, "shape", None) == ():  # a NumPy scalar
+            value = value.item()
         is_bool = isinstance(value, bool)
         if want is bool:
             if not is_bool:
@@ -129,7 +131,10 @@ class ParamInfo:
         elif want is float:
             if is_bool or not isinstance(value, Real):
                 raise ParameterError(f"{name} must be a real number, got {name}={value!r}")
-            value = float(value)
+            try:
+                value = float(value)
+            except OverflowError:
+                value = math.inf
             if not math.isfinite(value):
                 raise ParameterError(f"{name} must be finite, got {name}={value!r}")
         elif want is str:
@@ -531,9 +536,11 @@ class LargeSwarmParams(Params):
     dt: float = param(0.05, "Euler step", unit="time", minimum=0, exclusive=True)
     steps: int = param(1000, "Euler steps", minimum=1)
     record_every: int = param(10, "record the metrics every this many steps", minimum=1)
-    positions_every: int = param(0, "record positions every this many steps (0: never)", minimum=0)
+    positions_every: int = param(
+        0, "record positions at every k-th record (0: the first and last only)", minimum=0
+    )
     components_every: int = param(
-        0, "count connected components every this many steps (0: first and last only)", minimum=0
+        0, "count connected components at every k-th record (0: the first and last only)", minimum=0
     )
     tol: float = param(0.0, "stop below this max speed (0: never)", minimum=0)
     checkpoint_every: int = param(

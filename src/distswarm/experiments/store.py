@@ -18,6 +18,7 @@ import json
 import os
 import time
 import uuid
+import warnings
 from pathlib import Path
 
 import pandas as pd
@@ -44,6 +45,32 @@ def table_schema(spec: SweepSpec) -> dict[str, str]:
     return cols
 
 
+def _check_defaults(spec_path, stored: dict | None, current: dict) -> None:
+    """Refuse to resume a sweep whose task defaults have changed since it started.
+
+    The defaults a spec leaves open are recorded in ``spec.json``
+    (``task_defaults``); tasks still to run would otherwise use other values
+    than the rows already written, with nothing in the table to show it.
+    """
+    if stored is None:  # a folder written before the defaults were recorded
+        warnings.warn(
+            f"{spec_path} does not record the task defaults it ran with (written by an "
+            "earlier distswarm); tasks still to run use the current ones: "
+            + ", ".join(f"{k}={v!r}" for k, v in current.items()),
+            stacklevel=3,
+        )
+        return
+    changed = {k: (stored.get(k), v) for k, v in current.items() if stored.get(k) != v}
+    changed.update({k: (v, None) for k, v in stored.items() if k not in current})
+    if changed:
+        diff = ", ".join(f"{k}: {a!r} then, {b!r} now" for k, (a, b) in changed.items())
+        raise ParameterError(
+            f"{spec_path}: the task defaults changed since this sweep started ({diff}); "
+            "resuming would mix results: give those values in the spec's [fixed] table and "
+            "run it into a new folder"
+        )
+
+
 class ResultStore:
     """The folder of one sweep.
 
@@ -62,9 +89,12 @@ class ResultStore:
         self.parts = self.out / "parts"
         self.schema = table_schema(spec)
         spec_path = self.out / "spec.json"
+        defaults = TASKS[spec.task].defaults
         if spec_path.exists():
             try:
-                old = SweepSpec.from_dict(json.loads(spec_path.read_text()), source=str(spec_path))
+                raw = json.loads(spec_path.read_text())
+                stored = raw.pop("task_defaults", None) if isinstance(raw, dict) else None
+                old = SweepSpec.from_dict(raw, source=str(spec_path))
             except (ValueError, TypeError) as err:
                 raise ParameterError(f"{spec_path} is not a readable sweep spec: {err}") from None
             if old.canonical_json() != spec.canonical_json():
@@ -73,9 +103,10 @@ class ResultStore:
                     f"(name {old.name!r}, task {old.task!r}, {len(old.tasks())} tasks); refusing "
                     "to mix results: use another --out, or --resume that folder"
                 )
+            _check_defaults(spec_path, stored, defaults)
         else:
             self.out.mkdir(parents=True, exist_ok=True)
-            write_json(spec_path, spec.as_dict())
+            write_json(spec_path, {**spec.as_dict(), "task_defaults": defaults})
         self.parts.mkdir(exist_ok=True)
 
     @classmethod
