@@ -115,7 +115,10 @@ class ResultStore:
         path = Path(out) / "spec.json"
         if not path.is_file():
             raise ParameterError(f"{out} is not a sweep folder: no spec.json")
-        spec = SweepSpec.from_dict(json.loads(path.read_text()), source=str(path))
+        raw = json.loads(path.read_text())
+        if isinstance(raw, dict):
+            raw.pop("task_defaults", None)  # checked against the current ones by __init__
+        spec = SweepSpec.from_dict(raw, source=str(path))
         return cls(out, spec)
 
     def part_files(self) -> list[Path]:
