@@ -225,6 +225,9 @@ def test_toml_with_table_and_top_level_settings_is_refused_naming_both(tmp_path,
     err = capsys.readouterr().err
     assert "both in the [aggregation] table and at the top level" in err
     assert "s_over_r=1.4 (the table has 1.2)" in err
+    cfg.write_text("[aggregation]\nn = 4\nt_final = 1.0\n[leader-follower]\nn = 9\n")  # shared
+    assert main(["run", "aggregation", str(cfg), "--json", "--no-figures"]) in (0, 1)
+    assert json.loads(capsys.readouterr().out)["metrics"]["n"] == 4
 
 
 def test_toml_unknown_key_and_wrong_type(tmp_path, capsys):

@@ -106,7 +106,8 @@ def _load_config(path: str, system, extra: dict) -> dict:
     keys = {**{k: v.type for k, v in system.info().items()}, **extra}
     if table in raw:
         cfg = raw[table]
-        top = {k: v for k, v in raw.items() if k != table}
+        # other tables (another system's, in a file shared by several commands) are not read
+        top = {k: v for k, v in raw.items() if k != table and not isinstance(v, dict)}
         if top:
             clash = ", ".join(
                 f"{k}={v!r} (the table has {cfg[k]!r})" if k in cfg else f"{k}={v!r}"
