@@ -7,6 +7,7 @@ the dataclass, field by field.
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import importlib
 import inspect
@@ -103,7 +104,7 @@ def test_from_dict_refuses_unknown_keys_listing_the_valid_ones():
 def _subparser(*names):
     p = build_parser()
     for name in names:
-        action = next(a for a in p._actions if isinstance(a, type(p._subparsers._actions[-1])))
+        action = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction))
         p = action.choices[name]
     return p
 

@@ -26,19 +26,28 @@ POSITIONS_HELP = (
 )
 
 
-def _add_seed(parser, meaning: str) -> None:
-    parser.add_argument("--seed", type=int, help=f"{meaning} (default: 0)")
+def _system_parser(rsub, system, *, func, help, seed, positions=False, config=True, parents=()):
+    """``distswarm run <system>``: its TOML file, ``--seed``, ``--positions`` and one flag per
+    field of ``system`` (a :mod:`distswarm.params` class), help from its metadata.
 
-
-def _add_params(parser, system, *, skip=()) -> None:
-    """One flag per field of ``system`` (a :mod:`distswarm.params` class), help from its metadata.
-
-    Every flag defaults to None ("not given"), so that a TOML file's value stands
-    unless the flag is given; the dataclass supplies the default.
+    Every field's flag defaults to None ("not given"), so that a TOML file's value
+    stands unless the flag is given; the dataclass supplies the default. The keys
+    beside the fields (``seed``, ``positions``) are recorded on the parser for
+    :func:`_gather`.
     """
+    extra = {"seed": int, **({"positions": str} if positions else {})}
+    parser = rsub.add_parser(system.system, help=help, parents=list(parents))
+    if config:
+        keys = ", ".join([*system.info(), *extra])
+        parser.add_argument(
+            "config",
+            nargs="?",
+            help=f"TOML file: a [{system.system}] table or top-level keys, from {keys}",
+        )
+    parser.add_argument("--seed", type=int, help=f"{seed} (default: 0)")
+    if positions:
+        parser.add_argument("--positions", help=POSITIONS_HELP)
     for info in system.info().values():
-        if info.name in skip:
-            continue
         kw = dict(dest=info.name, default=None, help=info.describe())
         if info.type is bool:
             kw["action"] = argparse.BooleanOptionalAction
@@ -47,24 +56,17 @@ def _add_params(parser, system, *, skip=()) -> None:
             if info.choices is not None:
                 kw["choices"] = info.choices
         parser.add_argument(info.flag, **kw)
+    parser.set_defaults(func=func, system_params=system, system_extra=extra)
+    return parser
 
 
-def _add_config(parser, system, *, extra=()) -> None:
-    keys = ", ".join([*system.info(), *extra])
-    parser.add_argument(
-        "config",
-        nargs="?",
-        help=f"TOML file: a [{system.system}] table or top-level keys, from {keys}",
-    )
-
-
-def _gather(args, system, *, extra: dict | None = None) -> tuple[dict, dict]:
+def _gather(args) -> tuple[dict, dict]:
     """The run's settings: the TOML file's, then the flags given (a flag wins over the file).
 
-    Returns ``(params, other)``: the values of ``system``'s fields, and those of
-    the ``extra`` keys ``{name: type}`` (seed, positions).
+    Returns ``(params, other)``: the values of the system's fields, and those of
+    the keys beside them (seed, positions), as :func:`_system_parser` declared.
     """
-    extra = extra or {}
+    system, extra = args.system_params, args.system_extra
     cfg = _load_config(args.config, system, extra) if getattr(args, "config", None) else {}
     for k in [*system.info(), *extra]:
         v = getattr(args, k, None)
@@ -244,7 +246,7 @@ def cmd_run(args) -> int:
     from .scenarios import Scenario
     from .scenarios.registry import AGGREGATION_CLAIMS, make_behavior
 
-    cfg, other = _gather(args, AggregationParams, extra={"seed": int, "positions": str})
+    cfg, other = _gather(args)
     x_given = _positions(other, cfg)
     p = AggregationParams.from_dict(cfg)
     n, r, q = (p.n if x_given is None else x_given.shape[0]), p.r, p.s_over_r
@@ -340,7 +342,7 @@ def cmd_run_leader(args) -> int:
     from .scenarios import Scenario
     from .scenarios.registry import initial_positions
 
-    cfg, other = _gather(args, LeaderFollowerParams, extra={"seed": int, "positions": str})
+    cfg, other = _gather(args)
     x_given = _positions(other, cfg)
     p = LeaderFollowerParams.from_dict(cfg)
     n, r, q, mode = p.n, p.r, p.s_over_r, p.mode
@@ -429,7 +431,7 @@ def cmd_run_large(args) -> int:
     from .behaviors import Aggregation
     from .sim.large import simulate_large, uniform_start
 
-    cfg, other = _gather(args, LargeSwarmParams, extra={"seed": int})
+    cfg, other = _gather(args)
     p = LargeSwarmParams.from_dict(cfg)
     seed = other.get("seed", 0)
     s = p.s
@@ -503,7 +505,7 @@ def cmd_run_localization(args) -> int:
     from ._io import write_json
     from .localization import localization_metrics, run_localization
 
-    cfg, other = _gather(args, LocalizationParams, extra={"seed": int})
+    cfg, other = _gather(args)
     res = run_localization(LocalizationParams.from_dict(cfg), seed=other.get("seed", 0))
     m = localization_metrics(res)
     summary = {
@@ -585,7 +587,7 @@ def cmd_run_pursuit(args) -> int:
     from ._io import write_json
     from .pursuit import hijack_metrics, run_hijack
 
-    cfg, other = _gather(args, HijackParams, extra={"seed": int})
+    cfg, other = _gather(args)
     res = run_hijack(HijackParams.from_dict(cfg), seed=other.get("seed", 0))
     m = hijack_metrics(res)
     summary = {"version": __version__, "parameters": res.parameters, "metrics": m}
@@ -620,7 +622,7 @@ def cmd_run_avoidance(args) -> int:
     from ._io import write_json
     from .avoidance.encounters import encounter_metrics, run_encounter
 
-    cfg, other = _gather(args, EncounterParams, extra={"seed": int})
+    cfg, other = _gather(args)
     p = EncounterParams.from_dict(cfg)
     seed = other.get("seed", 0)
     if args.encounters < 1:
@@ -905,68 +907,63 @@ def build_parser() -> argparse.ArgumentParser:
     _outputs.add_argument("--json", action="store_true", help="print the summary as JSON")
     _outputs.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
 
-    agg = rsub.add_parser(
-        "aggregation",
+    _system_parser(
+        rsub,
+        AggregationParams,
+        func=cmd_run,
         help="the aggregation protocol of thesis Ch. 4",
+        seed="seed of the random connected start",
+        positions=True,
         parents=[_outputs],
     )
-    _add_config(agg, AggregationParams, extra=("seed", "positions"))
-    _add_seed(agg, "seed of the random connected start")
-    agg.add_argument("--positions", help=POSITIONS_HELP)
-    _add_params(agg, AggregationParams)
-    agg.set_defaults(func=cmd_run)
-
-    lg = rsub.add_parser(
-        "large",
+    lg = _system_parser(
+        rsub,
+        LargeSwarmParams,
+        func=cmd_run_large,
         help="the aggregation protocol on a large swarm (10^6 agents), summary records only",
+        seed="seed of the uniform start",
+        config=False,
     )
-    _add_seed(lg, "seed of the uniform start")
-    _add_params(lg, LargeSwarmParams)
     lg.add_argument("--out", help="folder for run.nc, summary.json and checkpoint.npz")
     lg.add_argument("--json", action="store_true", help="print the summary as JSON")
     lg.add_argument("--no-progress", action="store_true", help="no progress bar")
-    lg.set_defaults(func=cmd_run_large)
-
-    lf = rsub.add_parser(
-        "leader-follower", help="a leader driving the swarm (thesis Ch. 5)", parents=[_outputs]
+    _system_parser(
+        rsub,
+        LeaderFollowerParams,
+        func=cmd_run_leader,
+        help="a leader driving the swarm (thesis Ch. 5)",
+        seed="seed of the start and of a random leader",
+        positions=True,
+        parents=[_outputs],
     )
-    _add_config(lf, LeaderFollowerParams, extra=("seed", "positions"))
-    _add_seed(lf, "seed of the start and of a random leader")
-    lf.add_argument("--positions", help=POSITIONS_HELP)
-    _add_params(lf, LeaderFollowerParams)
-    lf.set_defaults(func=cmd_run_leader)
-
-    loc = rsub.add_parser(
-        "localization",
+    _system_parser(
+        rsub,
+        LocalizationParams,
+        func=cmd_run_localization,
         help="self-localization from bumps on the circular track (thesis Ch. 6)",
+        seed="seed of everything random",
         parents=[_outputs],
     )
-    _add_config(loc, LocalizationParams, extra=("seed",))
-    _add_seed(loc, "seed of everything random")
-    _add_params(loc, LocalizationParams)
-    loc.set_defaults(func=cmd_run_localization)
-
-    pur = rsub.add_parser(
-        "pursuit",
+    _system_parser(
+        rsub,
+        HijackParams,
+        func=cmd_run_pursuit,
         help="the MPC pursuer hijacking an avoiding evader (thesis Ch. 3)",
+        seed="seed of the stochastic avoidance policies",
         parents=[_outputs],
     )
-    _add_config(pur, HijackParams, extra=("seed",))
-    _add_seed(pur, "seed of the stochastic avoidance policies")
-    _add_params(pur, HijackParams)
-    pur.set_defaults(func=cmd_run_pursuit)
-
-    avo = rsub.add_parser(
-        "avoidance",
+    avo = _system_parser(
+        rsub,
+        EncounterParams,
+        func=cmd_run_avoidance,
         help="the collision-cone safety filter in random encounters (Ch. 3)",
+        seed="seed of the first encounter",
+        config=False,
         parents=[_outputs],
     )
     avo.add_argument(
         "--encounters", type=int, default=1, help="how many, seeds seed, seed+1, ... (default: 1)"
     )
-    _add_seed(avo, "seed of the first encounter")
-    _add_params(avo, EncounterParams)
-    avo.set_defaults(func=cmd_run_avoidance)
 
     rep = sub.add_parser(
         "reproduce", help="run every registered thesis scenario and check its claims"
