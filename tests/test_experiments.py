@@ -113,9 +113,10 @@ def test_adding_replicas_or_points_keeps_existing_seeds():
     assert not set(old.values()) & {t.seed for t in other_root.tasks()}
 
 
-def test_task_replays_from_its_seed(serial_small, capsys):
+def test_task_replays_from_its_seed(serial_small, capsys, tmp_path):
     """A sweep row replays, from its seed and the task defaults (the dataclass's), both with
-    ``simulate`` and with ``distswarm run aggregation``."""
+    ``simulate`` and with ``distswarm run aggregation``; the replay's file loads with the
+    row's parameters and re-checks and redraws as at run time."""
     import json
 
     from distswarm.cli import main
@@ -137,11 +138,26 @@ def test_task_replays_from_its_seed(serial_small, capsys):
     assert bool(res.connected.all()) == row["connected_kept"]
     argv = ["run", "aggregation", "--seed", str(int(row["seed"])), "--n", str(int(row["n"]))]
     argv += ["--s-over-r", str(float(row["s_over_r"])), "--t-final", "60", "--json"]
-    main(argv)
+    main([*argv, "--out", str(tmp_path / "replay")])
     summary = json.loads(capsys.readouterr().out)
     m = summary["metrics"]
     assert m["final_potential"] == pytest.approx(row["final_potential"], rel=1e-12, abs=1e-15)
     assert m["edges"] == row["edges"] and m["min_distance"] == pytest.approx(row["min_distance"])
+    run = tmp_path / "replay" / "run.nc"
+    replay = ds.load(run)
+    assert replay.params == ds.AggregationParams(
+        n=int(row["n"]), s_over_r=float(row["s_over_r"]), t_final=60.0
+    )
+    assert replay.seed == int(row["seed"])
+    main(["check", str(run), "--json"])
+    assert json.loads(capsys.readouterr().out)["claims"] == summary["claims"]
+    main(["plot", str(run), "--out", str(tmp_path / "re.png")])
+    import matplotlib.image
+
+    np.testing.assert_array_equal(
+        matplotlib.image.imread(tmp_path / "replay" / "run.png"),
+        matplotlib.image.imread(tmp_path / "re.png"),
+    )
 
 
 @pytest.mark.parametrize(

@@ -200,43 +200,39 @@ def _saved(args) -> str:
     return "nothing saved: give --out DIR to write run.nc, summary.json and run.png"
 
 
-def _is_leader(behavior) -> bool:
-    from .behaviors import LeaderFollower
-
-    return isinstance(behavior, LeaderFollower)
-
-
-def _write_run(out: Path, res, behavior, summary: dict, title: str, figures: bool):
+def _write_run(out: Path, res, summary: dict, figures: bool, behavior=None, name="run"):
+    """``<name>.nc``, ``summary.json`` and (with figures) ``<name>.png`` of a run in ``out``."""
     from ._io import write_json
 
     out.mkdir(parents=True, exist_ok=True)
-    res.save(out / "run.nc")
+    res.save(out / f"{name}.nc")
     if figures:
-        from .viz import plot_leader_run, plot_run, save_figure
+        from .viz import plot_recorded, save_figure
 
-        if _is_leader(behavior):
-            fig = plot_leader_run(res, behavior, title=title)
-        else:
-            fig = plot_run(res, title=title)
-        save_figure(fig, out / "run.png")
+        save_figure(plot_recorded(res, behavior=behavior), out / f"{name}.png")
     write_json(out / "summary.json", summary)
 
 
-def _summary(res, claims, behavior, extra_params: dict | None = None) -> dict:
-    from .sim.metrics import leader_metrics, run_metrics
+def _summary(res, claims, behavior=None, extra: dict | None = None) -> dict:
+    """What ``summary.json`` holds: provenance, status, the system's metrics, the claims."""
+    from .scenarios.recorded import run_metrics_of
 
-    out = {
+    return {
         "version": __version__,
-        "parameters": {**res.parameters, **(extra_params or {})},
+        "system": res.system,
+        "parameters": res.parameters,
         "seed": res.seed,
         "status": res.status.value,
         "message": res.message,
-        "metrics": run_metrics(res),
+        **run_metrics_of(res, behavior),
+        **(extra or {}),
         "claims": [c.as_dict() for c in claims],
     }
-    if _is_leader(behavior):
-        out["leader_metrics"] = leader_metrics(res, behavior)
-    return out
+
+
+def _print_claims(claims) -> None:
+    for c in claims:
+        print(f"  [{'holds' if c.holds else 'FAILS'}] {c.reference}: {c.claim} -- {c.measured}")
 
 
 def cmd_run(args) -> int:
@@ -280,12 +276,12 @@ def cmd_run(args) -> int:
         )
 
     opts = dict(method=sc.method, parameters={"r": r, "s": sc.s, "s_over_r": q})
-    return _simulate_and_report(args, sc, behavior, x0, p.dt, opts, headline)
+    return _simulate_and_report(args, sc, behavior, x0, replace(p, n=x0.shape[0]), opts, headline)
 
 
-def _simulate_and_report(args, sc, behavior, x0, dt: float, opts: dict, headline) -> int:
+def _simulate_and_report(args, sc, behavior, x0, params, opts: dict, headline) -> int:
     """Run, check the scenario's claims, write the files and print (shared by ``run``)."""
-    from .scenarios import check_claims
+    from .scenarios.recorded import run_claims
     from .sim import simulate
 
     bar, update = _progress_bar(sc.t_final, "simulating")
@@ -294,25 +290,25 @@ def _simulate_and_report(args, sc, behavior, x0, dt: float, opts: dict, headline
             behavior,
             x0,
             t_final=sc.t_final,
-            dt=dt,
+            dt=params.dt,
             tol=sc.tol,
             seed=sc.seed,
             progress=update,
-            **opts,
+            **{**opts, "parameters": {**opts["parameters"], "scenario": sc.as_dict()}},
         )
     finally:
         bar.close()
-    claims = check_claims(res, sc, behavior)
+    res.params = params
+    claims = run_claims(res, behavior)
     summary = _summary(res, claims, behavior)
     if args.out:
-        _write_run(Path(args.out), res, behavior, summary, sc.title, not args.no_figures)
+        _write_run(Path(args.out), res, summary, not args.no_figures, behavior)
     if args.json:
         print(json_text(summary))
     else:
         print(f"{res.status.value}: {res.message}")
         print(headline(res, summary))
-        for c in claims:
-            print(f"  [{'holds' if c.holds else 'FAILS'}] {c.reference}: {c.claim} -- {c.measured}")
+        _print_claims(claims)
         print(_saved(args))
     return 0 if res.success else 1
 
@@ -401,7 +397,7 @@ def cmd_run_leader(args) -> int:
         )
 
     opts = dict(parameters={"r": r, "s": sc.s, "s_over_r": q, "reference": ref.as_dict()})
-    return _simulate_and_report(args, sc, behavior, x0, p.dt, opts, headline)
+    return _simulate_and_report(args, sc, behavior, x0, replace(p, n=x0.shape[0]), opts, headline)
 
 
 def _peak_rss_mib() -> float:
@@ -458,23 +454,21 @@ def cmd_run_large(args) -> int:
     )
     wall = time.perf_counter() - t0
     peak = _peak_rss_mib()
-    m = res.metrics
+    res.parameters = {**res.parameters, "mean_degree_start": p.mean_degree, "seed": seed}
+    res.seed, res.params = seed, p
     ran = int(res.steps[-1] - res.resumed_from)  # the steps this command ran
-    summary = {
-        "version": __version__,
-        "parameters": {**res.parameters, "mean_degree_start": p.mean_degree, "seed": seed},
-        "status": str(res.status),
-        "message": res.message,
-        "wall_seconds": wall,
-        "resumed_from_step": res.resumed_from,
-        "steps_run": ran,
-        # the rate of the steps this command ran; null when a resumed run had none left
-        "agent_steps_per_second": p.n * ran / wall if ran > 0 else None,
-        "peak_rss_mib": peak,
-        "first": {k: float(v[0]) for k, v in m.items()},
-        "last": {k: float(v[-1]) for k, v in m.items()},
-        "components": {"first": int(res.components[0]), "last": int(res.components[-1])},
-    }
+    summary = _summary(
+        res,
+        [],
+        extra={
+            "wall_seconds": wall,
+            "resumed_from_step": res.resumed_from,
+            "steps_run": ran,
+            # the rate of the steps this command ran; null when a resumed run had none left
+            "agent_steps_per_second": p.n * ran / wall if ran > 0 else None,
+            "peak_rss_mib": peak,
+        },
+    )
     if out is not None:
         res.save(out / "run.nc")
         write_json(out / "summary.json", summary)
@@ -502,28 +496,16 @@ def cmd_run_large(args) -> int:
 
 
 def cmd_run_localization(args) -> int:
-    from ._io import write_json
-    from .localization import localization_metrics, run_localization
+    from .localization import run_localization
+    from .scenarios.recorded import run_claims
 
     cfg, other = _gather(args)
     res = run_localization(LocalizationParams.from_dict(cfg), seed=other.get("seed", 0))
-    m = localization_metrics(res)
-    summary = {
-        "version": __version__,
-        "parameters": res.parameters,
-        "seed": res.seed,
-        "metrics": m,
-    }
+    claims = run_claims(res)
+    summary = _summary(res, claims)
+    m = summary["metrics"]
     if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        res.save(out / "run.nc")
-        if not args.no_figures:
-            from .viz import plot_localization, save_figure
-
-            title = f"{res.parameters['measurements']} bumps, N = {res.parameters['agents']}"
-            save_figure(plot_localization(res, title=title), out / "run.png")
-        write_json(out / "summary.json", summary)
+        _write_run(Path(args.out), res, summary, not args.no_figures)
     if args.json:
         print(json_text(summary))
     else:
@@ -534,6 +516,7 @@ def cmd_run_localization(args) -> int:
             f"Viterbi {m['viterbi_accuracy']:.3f}), prior alone {m['prior_accuracy']:.3f}, "
             f"chance {m['chance']:.3f}; mean circular error {m['circular_error']:.2f} cells"
         )
+        _print_claims(claims)
         print(_saved(args))
     return 0
 
@@ -558,50 +541,24 @@ def _claims_markdown(claims) -> str:
 
 def _reproduce_localization(sc, out: Path, figures: bool):
     """Run a Ch. 6 scenario; write run.nc, summary.json (and run.png)."""
-    from ._io import write_json
-    from .localization import localization_metrics
     from .scenarios import run_localization_scenario
 
     res, claims = run_localization_scenario(sc)
-    d = out / sc.name
-    d.mkdir(parents=True, exist_ok=True)
-    res.save(d / "run.nc")
-    if figures:
-        from .viz import plot_localization, save_figure
-
-        save_figure(plot_localization(res, title=sc.title), d / "run.png")
-    write_json(
-        d / "summary.json",
-        {
-            "version": __version__,
-            "parameters": {**res.parameters, "scenario": sc.as_dict()},
-            "seed": res.seed,
-            "metrics": localization_metrics(res),
-            "claims": [c.as_dict() for c in claims],
-        },
-    )
+    _write_run(out / sc.name, res, _summary(res, claims), figures)
     return res, claims
 
 
 def cmd_run_pursuit(args) -> int:
-    from ._io import write_json
-    from .pursuit import hijack_metrics, run_hijack
+    from .pursuit import run_hijack
+    from .scenarios.recorded import run_claims
 
     cfg, other = _gather(args)
     res = run_hijack(HijackParams.from_dict(cfg), seed=other.get("seed", 0))
-    m = hijack_metrics(res)
-    summary = {"version": __version__, "parameters": res.parameters, "metrics": m}
+    claims = run_claims(res)
+    summary = _summary(res, claims)
+    m = summary["metrics"]
     if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        res.save(out / "run.nc")
-        if not args.no_figures:
-            from .viz import plot_hijack, save_figure
-
-            save_figure(
-                plot_hijack(res, title=f"hijack, {res.parameters['method']} MPC"), out / "run.png"
-            )
-        write_json(out / "summary.json", summary)
+        _write_run(Path(args.out), res, summary, not args.no_figures)
     if args.json:
         print(json_text(summary))
     else:
@@ -614,6 +571,7 @@ def cmd_run_pursuit(args) -> int:
             f"{1e3 * m['mean_solve_time']:.1f} ms, max {1e3 * m['max_solve_time']:.1f} ms, "
             f"{m['failed_solves']} failed"
         )
+        _print_claims(claims)
         print(_saved(args))
     return 0
 
@@ -621,6 +579,7 @@ def cmd_run_pursuit(args) -> int:
 def cmd_run_avoidance(args) -> int:
     from ._io import write_json
     from .avoidance.encounters import encounter_metrics, run_encounter
+    from .scenarios.recorded import run_claims
 
     cfg, other = _gather(args)
     p = EncounterParams.from_dict(cfg)
@@ -631,24 +590,16 @@ def cmd_run_avoidance(args) -> int:
     for k in range(args.encounters):
         res = run_encounter(p, seed=seed + k)
         rows.append(encounter_metrics(res))
-        if k == 0 and args.out:
-            out = Path(args.out)
-            out.mkdir(parents=True, exist_ok=True)
-            res.save(out / "run.nc")
-            if not args.no_figures:
-                from matplotlib.figure import Figure
+        if k == 0:
+            first, claims = res, run_claims(res)
+            if args.out:
+                out = Path(args.out)
+                out.mkdir(parents=True, exist_ok=True)
+                res.save(out / "run.nc")
+                if not args.no_figures:
+                    from .viz import plot_recorded, save_figure
 
-                from .viz import plot_unicycle_paths, save_figure
-
-                fig = Figure(figsize=(7, 4), layout="constrained")
-                plot_unicycle_paths(
-                    fig.subplots(),
-                    res,
-                    labels=["evader"] + [f"intruder {i}" for i in range(1, res.n)],
-                    R_pz=p.R_pz,
-                    title=f"encounter, seed {seed}",
-                )
-                save_figure(fig, out / "run.png")
+                    save_figure(plot_recorded(res), out / "run.png")
     kept = sum(r["separation_kept"] for r in rows)
     summary = {
         "version": __version__,
@@ -657,6 +608,8 @@ def cmd_run_avoidance(args) -> int:
         "min_distance": min(r["min_distance"] for r in rows),
         "mean_time_avoiding": sum(r["time_avoiding"] for r in rows) / len(rows),
         "encounters": rows,
+        "system": first.system,
+        "claims": [c.as_dict() for c in claims],  # of the first encounter, the one in run.nc
     }
     if args.out:
         write_json(Path(args.out) / "summary.json", summary)
@@ -668,6 +621,7 @@ def cmd_run_avoidance(args) -> int:
             "separation kept in "
             f"{kept}, smallest distance {summary['min_distance']:.3f} (R_pz = {p.R_pz:g})"
         )
+        _print_claims(claims)
         print(_saved(args).replace(" run.nc", " the first run's run.nc", 1))
     return 0
 
@@ -675,44 +629,27 @@ def cmd_run_avoidance(args) -> int:
 def _reproduce_pursuit(sc, out: Path, figures: bool):
     """Run a Ch. 3 scenario; write run.nc (and alone.nc for §3.5), summary.json, run.png."""
     from ._io import write_json
-    from .pursuit import hijack_metrics
     from .scenarios import run_pursuit_scenario
 
     res, claims = run_pursuit_scenario(sc)
     d = out / sc.name
+    if sc.kind != "navigation":
+        _write_run(d, res, _summary(res, claims), figures)
+        return res, claims
+    herded, alone = res
     d.mkdir(parents=True, exist_ok=True)
-    if sc.kind == "navigation":
-        herded, alone = res
-        herded.save(d / "run.nc")
-        alone.save(d / "alone.nc")
-        metrics = {
-            "reached_target": herded.reached_target,
-            "time_in_target": herded.time_in_target,
-            "min_target_distance": herded.min_target_distance,
-            "baseline_min_target_distance": alone.min_target_distance,
-        }
-        parameters = herded.parameters
-    else:
-        res.save(d / "run.nc")
-        metrics, parameters = hijack_metrics(res), res.parameters
+    herded.save(d / "run.nc")
+    alone.save(d / "alone.nc")
     if figures:
-        from .viz import plot_hijack, plot_navigation, save_figure
+        from .viz import plot_navigation, save_figure
 
-        fig = (
-            plot_navigation(*res, title=sc.title)
-            if sc.kind == "navigation"
-            else plot_hijack(res, title=sc.title)
-        )
-        save_figure(fig, d / "run.png")
-    write_json(
-        d / "summary.json",
-        {
-            "version": __version__,
-            "parameters": {**parameters, "scenario": sc.as_dict()},
-            "metrics": metrics,
-            "claims": [c.as_dict() for c in claims],
-        },
+        save_figure(plot_navigation(herded, alone, title=sc.title), d / "run.png")
+    summary = _summary(
+        herded,
+        claims,
+        extra={"baseline_min_target_distance": alone.min_target_distance},
     )
+    write_json(d / "summary.json", summary)
     return res, claims
 
 
@@ -743,8 +680,9 @@ def cmd_reproduce(args) -> int:
         failed += not res.success
         groups.setdefault(sc.group, []).append((sc, behavior, res))
         all_claims.extend(claims)
-        summary = _summary(res, claims, behavior, {"scenario": sc.as_dict()})
-        _write_run(out / sc.name, res, behavior, summary, sc.title, not args.no_figures)
+        _write_run(
+            out / sc.name, res, _summary(res, claims, behavior), not args.no_figures, behavior
+        )
     for g, runs in groups.items():
         all_claims.extend(group_claims(g, runs))
         if not args.no_figures:
@@ -887,6 +825,34 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_plot(args) -> int:
+    from .records import load
+    from .viz import plot_recorded, save_figure
+
+    res = load(args.file)
+    out = Path(args.out) if args.out else Path(args.file).with_suffix(".png")
+    save_figure(plot_recorded(res), out)
+    print(f"wrote {out} ({res.system} run, {res.format.split('/')[0]}, distswarm {res.version})")
+    return 0
+
+
+def cmd_check(args) -> int:
+    from .records import load
+    from .scenarios.recorded import run_claims
+
+    res = load(args.file)
+    claims = run_claims(res)
+    summary = _summary(res, claims)
+    if args.json:
+        print(json_text(summary))
+    else:
+        print(f"{args.file}: {res.system} run, {res.status.value}: {res.message}")
+        if not claims:
+            print("  no claim a single run of this kind checks; metrics with --json")
+        _print_claims(claims)
+    return 0 if res.success else 1
+
+
 def cmd_scenarios(args) -> int:
     from .scenarios import all_scenarios
 
@@ -1007,6 +973,27 @@ def build_parser() -> argparse.ArgumentParser:
 
     ls = sub.add_parser("scenarios", help="list the registered scenarios")
     ls.set_defaults(func=cmd_scenarios)
+
+    pl = sub.add_parser(
+        "plot",
+        help="redraw a recorded run's figure from its file",
+        description="Draw the figure 'distswarm run' drew, from a run file alone "
+        "(any file distswarm writes: run.nc of every system, earlier versions too).",
+    )
+    pl.add_argument("file", help="a run file (.nc) written by distswarm")
+    pl.add_argument("--out", help="PNG to write (default: the file's name with .png)")
+    pl.set_defaults(func=cmd_plot)
+
+    ck = sub.add_parser(
+        "check",
+        help="re-evaluate a recorded run's claims and metrics from its file",
+        description="Evaluate, on a run file alone, the thesis claims and the metrics that "
+        "'distswarm run' reported for it. A claim that does not hold is a measured result: "
+        "the exit status is 0 either way (1 only if the run failed or the file is refused).",
+    )
+    ck.add_argument("file", help="a run file (.nc) written by distswarm")
+    ck.add_argument("--json", action="store_true", help="print claims and metrics as JSON")
+    ck.set_defaults(func=cmd_check)
     return p
 
 

@@ -17,6 +17,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from ._serial import Serialisable
 from ._validate import check_radii
 from .errors import CoincidentAgentsError
 from .graphs.rigidity import edge_lengths
@@ -32,11 +33,14 @@ __all__ = [
 ]
 
 
-class PairPotential(ABC):
+class PairPotential(ABC, Serialisable):
     """A pair potential ``φ(d)`` acting between agents within ``cutoff``.
 
     Subclasses define :meth:`energy` and :meth:`derivative` as vectorised
-    functions of the distance ``d``; everything else derives from them.
+    functions of the distance ``d``; everything else derives from them. Keep
+    each ``__init__`` argument as the attribute of the same name, and runs
+    with the potential record it so that it rebuilds from the file
+    (:meth:`to_dict`).
     """
 
     cutoff: float

@@ -17,16 +17,22 @@ __all__ = [
     "plot_beliefs",
     "plot_cells",
     "plot_configuration",
+    "plot_encounter",
+    "plot_hijack",
+    "plot_large",
     "plot_leader_run",
     "plot_leader_speeds",
     "plot_leader_trajectories",
     "plot_localization",
     "plot_localization_study",
+    "plot_navigation",
     "plot_potentials",
+    "plot_recorded",
     "plot_run",
     "plot_sweep_summary",
     "plot_track",
     "plot_trajectories",
+    "plot_unicycle_paths",
     "save_figure",
     "scenario_group_figure",
 ]
@@ -549,7 +555,7 @@ def plot_hijack(res, *, title: str = "") -> Figure:
     return fig
 
 
-def plot_navigation(herded, alone, *, title: str = "") -> Figure:
+def plot_navigation(herded, alone=None, *, title: str = "") -> Figure:
     """Fig. 3.11 style: the evader herded into T against its path without the pursuer."""
     from matplotlib.patches import Circle
 
@@ -561,9 +567,72 @@ def plot_navigation(herded, alone, *, title: str = "") -> Figure:
     )
     ax.plot(*herded.evader.T, color="C0", label="evader, herded")
     ax.plot(*herded.pursuer.T, color="C3", lw=0.9, label="pursuer (piecewise linear)")
-    ax.plot(*alone.evader.T, color="C0", ls=":", label="evader, no pursuer")
+    if alone is not None:
+        ax.plot(*alone.evader.T, color="C0", ls=":", label="evader, no pursuer")
     ax.plot(*p["q_G"], "k*", ms=10, label="goal q_G")
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(fontsize=8)
     ax.set_title(title or "navigation-function evader (eq. 3.31)")
     return fig
+
+
+def plot_encounter(res, *, title: str = "") -> Figure:
+    """An avoidance encounter: the evader's and the intruders' paths, R_pz drawn at the end."""
+    fig = Figure(figsize=(7, 4), layout="constrained")
+    plot_unicycle_paths(
+        fig.subplots(),
+        res,
+        labels=["evader"] + [f"intruder {i}" for i in range(1, res.n)],
+        R_pz=res.parameters.get("R_pz"),
+        title=title or "encounter",
+    )
+    return fig
+
+
+def plot_large(res, *, title: str = "") -> Figure:
+    """A large-swarm run: the last snapshot of positions; edges and speed over time."""
+    fig = Figure(figsize=(11, 4), layout="constrained")
+    a, b = fig.subplots(1, 2)
+    x = res.final_positions
+    a.plot(x[:, 0], x[:, 1], ",", color="C0")
+    a.set_aspect("equal", adjustable="datalim")
+    a.set_title(f"final positions (n = {x.shape[0]})")
+    b.plot(res.times, res.metrics["edge_count"], color="C0", label="edges")
+    b.set_xlabel("t")
+    b.set_ylabel("edges of the s-disk graph")
+    b2 = b.twinx()
+    b2.semilogy(res.times, np.maximum(res.metrics["max_speed"], 1e-300), color="C3")
+    b2.set_ylabel("max speed (log)", color="C3")
+    b.set_title("edges and max speed")
+    fig.suptitle(title or "large swarm")
+    return fig
+
+
+def plot_recorded(res, *, behavior=None, title: str | None = None) -> Figure:
+    """The figure ``distswarm run`` draws for a run, from the run (or its file) alone.
+
+    ``behavior``: a leader-follower run's behaviour where the caller has it
+    (default: rebuilt from the run's record); ``title`` defaults to
+    :func:`distswarm.scenarios.recorded.run_title`.
+    """
+    from .scenarios.recorded import run_title
+
+    title = run_title(res) if title is None else title
+    system = res.system
+    if system == "leader-follower":
+        return plot_leader_run(res, behavior or res.behavior(), title=title)
+    if system in ("aggregation", "swarm"):
+        return plot_run(res, title=title)
+    if system == "localization":
+        return plot_localization(res, title=title)
+    if system == "pursuit":
+        return plot_hijack(res, title=title)
+    if system == "avoidance":
+        return plot_encounter(res, title=title)
+    if system == "navigation":
+        return plot_navigation(res, title=title)
+    if system == "large":
+        return plot_large(res, title=title)
+    from .errors import ParameterError
+
+    raise ParameterError(f"no figure for a run of system {system!r}")

@@ -101,7 +101,7 @@ def run_encounter(params: EncounterParams | None = None, *, seed: int) -> Unicyc
     poses, ctrls, speeds = random_encounter(
         rng, intruders=params.intruders, R_pz=params.R_pz, policy=params.policy
     )
-    return simulate_unicycles(
+    res = simulate_unicycles(
         poses,
         ctrls,
         dt=params.dt,
@@ -113,6 +113,8 @@ def run_encounter(params: EncounterParams | None = None, *, seed: int) -> Unicyc
         stop_when_done=False,
         parameters={"kind": "encounter", **params.to_dict()},
     )
+    res.system, res.params = "avoidance", params
+    return res
 
 
 def encounter_metrics(res: UnicycleResult) -> dict:

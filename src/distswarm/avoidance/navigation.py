@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validate import check_int, check_positive, check_vector
+from ..records import RecordedRun, Status
 
 __all__ = ["NavigationRun", "herding_point", "navigation_velocity", "run_navigation"]
 
@@ -61,8 +62,17 @@ def herding_point(q_e, q_G, c_T, *, k_ca: float, k_g: float) -> np.ndarray:
 
 
 @dataclass
-class NavigationRun:
-    """A recorded §3.5 run: evader and pursuer paths (T, 2), times, where T was reached."""
+class NavigationRun(RecordedRun):
+    """A recorded §3.5 run: evader and pursuer paths (T, 2), times, where T was reached.
+
+    File (netCDF-4, format ``distswarm-navigation/2``): ``evader`` and
+    ``pursuer`` (time, coord), the attributes ``reached_target``,
+    ``time_in_target`` (NaN: never) and ``min_target_distance``, and those of
+    every run file (:mod:`distswarm.records`). Status ``arrived``: the evader
+    reached its goal q_G; ``final_time``: the steps ran out first.
+    """
+
+    FORMAT = "distswarm-navigation"
 
     times: np.ndarray
     evader: np.ndarray
@@ -70,31 +80,42 @@ class NavigationRun:
     reached_target: bool
     time_in_target: float  #: first time inside T (NaN if never)
     min_target_distance: float  #: closest approach of the evader to c_T
-    parameters: dict
 
-    def save(self, path):
-        """Write to netCDF-4 atomically (variables ``evader``, ``pursuer`` (time, coord))."""
-        import json
+    def _layout(self):
+        data = {
+            "evader": (("time", "coord"), self.evader),
+            "pursuer": (("time", "coord"), self.pursuer),
+        }
+        attrs = {
+            "reached_target": int(self.reached_target),
+            "time_in_target": self.time_in_target,
+            "min_target_distance": self.min_target_distance,
+        }
+        return data, {"time": self.times, "coord": ["x", "y"]}, attrs
 
-        import xarray as xr
+    @classmethod
+    def _system_v1(cls, parameters):
+        return "navigation"
 
-        from .._io import write_netcdf
-
-        ds = xr.Dataset(
-            {
-                "evader": (("time", "coord"), self.evader),
-                "pursuer": (("time", "coord"), self.pursuer),
-            },
-            coords={"time": self.times, "coord": ["x", "y"]},
-            attrs={
-                "format": "distswarm-navigation/1",
-                "reached_target": int(self.reached_target),
-                "time_in_target": self.time_in_target,
-                "min_target_distance": self.min_target_distance,
-                "parameters": json.dumps(self.parameters, sort_keys=True),
-            },
+    @classmethod
+    def _from_layout(cls, ds, version, common):
+        if version == 1:  # format 1 recorded no status: did the evader stop at its goal?
+            gap = ds["evader"].values[-1] - np.asarray(common["parameters"]["q_G"])
+            arrived = math.hypot(*gap) <= 0.1  # the stop_distance format 1 ran with
+            common = {
+                **common,
+                "status": Status.ARRIVED if arrived else Status.FINAL_TIME,
+                "message": f"{ds.sizes['time'] - 1} steps",
+            }
+        return cls(
+            times=ds["time"].values.astype(np.float64),
+            evader=ds["evader"].values,
+            pursuer=ds["pursuer"].values,
+            reached_target=bool(ds.attrs["reached_target"]),
+            time_in_target=float(ds.attrs["time_in_target"]),
+            min_target_distance=float(ds.attrs["min_target_distance"]),
+            **common,
         )
-        return write_netcdf(path, ds)
 
 
 def run_navigation(
@@ -121,8 +142,11 @@ def run_navigation(
     v_max, v_p = check_positive("v_max", v_max), check_positive("v_p", v_p)
     dt = check_positive("dt", dt)
     steps = check_int("steps", steps, minimum=1)
+    stop_distance = check_positive("stop_distance", stop_distance, allow_zero=True)
     E, P = [qe.copy()], [qp.copy()]
     t_in = math.nan
+    status, message = Status.FINAL_TIME, f"ran {steps} steps"
+    start = dict(q_e0=qe.tolist(), q_p0=qp.tolist())
     for k in range(steps):
         if herd and math.isnan(t_in):
             goal = herding_point(qe, qG, cT, k_ca=k_ca, k_g=k_g)
@@ -136,6 +160,7 @@ def run_navigation(
         if math.isnan(t_in) and math.hypot(*(qe - cT)) <= rT:
             t_in = (k + 1) * dt
         if math.hypot(*(qe - qG)) <= stop_distance:
+            status, message = Status.ARRIVED, f"the evader reached q_G at step {k + 1}"
             break
     E, P = np.array(E), np.array(P)
     dist = np.hypot(*(E - cT).T)
@@ -146,7 +171,12 @@ def run_navigation(
         reached_target=not math.isnan(t_in),
         time_in_target=t_in,
         min_target_distance=float(dist.min()),
+        status=status,
+        message=message,
+        system="navigation",
         parameters=dict(
+            **start,
+            stop_distance=float(stop_distance),
             k_ca=k_ca,
             k_g=k_g,
             v_max=v_max,

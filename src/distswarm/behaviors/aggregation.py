@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._serial import Serialisable
 from .._validate import check_positions
 from ..graphs.proximity import proximity_edges
 from ..graphs.rigidity import edge_lengths
@@ -19,7 +20,7 @@ from ..potentials import (
 __all__ = ["Aggregation", "Behavior"]
 
 
-class Behavior:
+class Behavior(Serialisable):
     """A pair-potential behaviour over the s-disk proximity graph.
 
     The runner (:func:`distswarm.simulate`) talks to a behaviour through
@@ -36,8 +37,13 @@ class Behavior:
         The pair potential; its ``cutoff`` is the sensing radius ``s``.
     """
 
+    system = "swarm"  #: what a recorded run of it says it is (distswarm.records)
+
     def __init__(self, potential: PairPotential):
         self.pair_potential = potential
+
+    def _init_args(self) -> dict:
+        return {"potential": self.pair_potential}
 
     @property
     def s(self) -> float:
@@ -127,6 +133,8 @@ class Aggregation(Behavior):
     array([[ 0.2,  0. ],
            [-0.2,  0. ]])
     """
+
+    system = "aggregation"
 
     def __init__(self, *, r: float, s: float):
         super().__init__(DistancePotential(r, s))

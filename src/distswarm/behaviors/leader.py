@@ -24,6 +24,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from .._serial import Serialisable
 from .._validate import check_positive, check_rng
 from ..errors import ParameterError
 from ..params import LEADER_MODES
@@ -63,7 +64,7 @@ def _time(name: str, value) -> float:
     return check_positive(name, value, allow_zero=True)
 
 
-class Reference(ABC):
+class Reference(ABC, Serialisable):
     """A reference velocity signal ``u_ref(t)`` in R² (a function of time only)."""
 
     @abstractmethod
@@ -105,6 +106,9 @@ class Step(Reference):
         self.v = _vector("velocity", velocity)
         self.t0 = _time("t0", t0)
         self._peak_speed = float(np.linalg.norm(self.v))
+
+    def _init_args(self) -> dict:
+        return {"velocity": self.v, "t0": self.t0}
 
     @classmethod
     def polar(cls, speed: float, heading: float = 0.0, *, t0: float = 0.0) -> Step:
@@ -154,6 +158,9 @@ class Ramp(Reference):
         self.t1 = t1
         a = float(np.linalg.norm(self.a))
         self._peak_speed = math.inf if t1 is None else a * (t1 - self.t0)
+
+    def _init_args(self) -> dict:
+        return {"acceleration": self.a, "t0": self.t0, "t1": self.t1}
 
     def _tau(self, t):
         tau = max(0.0, t - self.t0)
@@ -275,6 +282,8 @@ class LeaderFollower(Aggregation):
     isolated : {"stop", "reference"}
         Feedback mode only: what a leader with no neighbours does.
     """
+
+    system = "leader-follower"
 
     def __init__(
         self,

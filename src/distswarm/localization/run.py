@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import json
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
 from .._validate import check_int, check_positive, check_rng
-from .._version import __version__
 from ..errors import ParameterError
 from ..params import LocalizationParams
+from ..records import RecordedRun
 from .hmm import HMMFilter, forward_backward, forward_filter, pmap, viterbi
 from .model import THESIS_WIDTHS, CircularTrack, CollisionModel, simulate_microscopic
 
@@ -24,7 +22,6 @@ __all__ = [
     "run_localization",
 ]
 
-FORMAT = "distswarm-localization/1"
 MEASUREMENTS = LocalizationParams.info()["measurements"].choices
 STARTS = LocalizationParams.info()["start"].choices
 
@@ -70,8 +67,15 @@ def circular_error(estimate, truth, M: int) -> np.ndarray:
 
 
 @dataclass
-class LocalizationResult:
-    """One localization run (T steps, M cells)."""
+class LocalizationResult(RecordedRun):
+    """One localization run (T steps, M cells).
+
+    The fields of every :class:`~distswarm.records.RecordedRun` besides; a
+    localization run has no events and ends at its last step (status
+    ``final_time``).
+    """
+
+    FORMAT = "distswarm-localization"
 
     cells: np.ndarray  #: (T + 1,) the observed robot's true cell q[0..T]
     observations: np.ndarray  #: (T,) bumps γ[1..T]
@@ -81,9 +85,6 @@ class LocalizationResult:
     prior_only: np.ndarray  #: (T, M) P^k δ_0: the belief with no measurement
     occupancy: np.ndarray  #: (T + 1, M) the filter's μ[k] (eq. 6.5)
     collision_probability: np.ndarray  #: (T + 1, M) the filter's φ[k] (eq. 6.2)
-    parameters: dict = field(default_factory=dict)
-    seed: int | None = None
-    version: str = __version__
 
     @property
     def estimate(self) -> np.ndarray:
@@ -94,63 +95,54 @@ class LocalizationResult:
     def M(self) -> int:
         return self.beliefs.shape[1]
 
-    def to_dataset(self):
-        import xarray as xr
+    @property
+    def times(self) -> np.ndarray:
+        """The steps k = 1..T of the measurements, as floats."""
+        return np.arange(1, self.observations.size + 1, dtype=np.float64)
 
-        return xr.Dataset(
-            {
-                "cell": ("step", self.cells[1:]),
-                "observation": ("step", self.observations),
-                "belief": (("step", "cell_index"), self.beliefs),
-                "estimate": ("step", self.estimate),
-                "smoothed": (("step", "cell_index"), self.smoothed),
-                "viterbi": ("step", self.viterbi),
-                "prior_only": (("step", "cell_index"), self.prior_only),
-                "occupancy": (("step0", "cell_index"), self.occupancy),
-                "collision_probability": (("step0", "cell_index"), self.collision_probability),
-            },
-            coords={
-                "step": np.arange(1, self.observations.size + 1),
-                "step0": np.arange(self.observations.size + 1),
-                "cell_index": np.arange(self.M),
-            },
-            attrs={
-                "format": FORMAT,
-                "initial_cell": int(self.cells[0]),
-                "seed": -1 if self.seed is None else int(self.seed),
-                "version": self.version,
-                "parameters": json.dumps(self.parameters, sort_keys=True),
-            },
+    def _layout(self):
+        data = {
+            "cell": ("step", self.cells[1:]),
+            "observation": ("step", self.observations),
+            "belief": (("step", "cell_index"), self.beliefs),
+            "estimate": ("step", self.estimate),
+            "smoothed": (("step", "cell_index"), self.smoothed),
+            "viterbi": ("step", self.viterbi),
+            "prior_only": (("step", "cell_index"), self.prior_only),
+            "occupancy": (("step0", "cell_index"), self.occupancy),
+            "collision_probability": (("step0", "cell_index"), self.collision_probability),
+        }
+        coords = {
+            "step": np.arange(1, self.observations.size + 1),
+            "step0": np.arange(self.observations.size + 1),
+            "cell_index": np.arange(self.M),
+        }
+        return data, coords, {"initial_cell": int(self.cells[0])}
+
+    @classmethod
+    def _system_v1(cls, parameters):
+        return "localization"
+
+    @classmethod
+    def _from_layout(cls, ds, version, common):
+        if version == 1:  # format 1 recorded neither status nor message
+            common = {**common, "message": f"ran {ds.sizes['step']} steps"}
+        return cls(
+            cells=np.concatenate([[int(ds.attrs["initial_cell"])], ds["cell"].values]),
+            observations=ds["observation"].values,
+            beliefs=ds["belief"].values,
+            smoothed=ds["smoothed"].values,
+            viterbi=ds["viterbi"].values,
+            prior_only=ds["prior_only"].values,
+            occupancy=ds["occupancy"].values,
+            collision_probability=ds["collision_probability"].values,
+            **common,
         )
-
-    def save(self, path) -> Path:
-        """Write netCDF-4 (xarray/h5netcdf), atomically."""
-        from .._io import write_netcdf
-
-        return write_netcdf(path, self.to_dataset())
 
 
 def load_localization(path) -> LocalizationResult:
-    """Read a run written by :meth:`LocalizationResult.save`."""
-    from .._io import read_netcdf
-
-    ds = read_netcdf(path)
-    if ds.attrs.get("format") != FORMAT:
-        raise ParameterError(f"not a distswarm localization file: {path}")
-    seed = int(ds.attrs["seed"])
-    return LocalizationResult(
-        cells=np.concatenate([[int(ds.attrs["initial_cell"])], ds["cell"].values]),
-        observations=ds["observation"].values,
-        beliefs=ds["belief"].values,
-        smoothed=ds["smoothed"].values,
-        viterbi=ds["viterbi"].values,
-        prior_only=ds["prior_only"].values,
-        occupancy=ds["occupancy"].values,
-        collision_probability=ds["collision_probability"].values,
-        parameters=json.loads(ds.attrs["parameters"]),
-        seed=None if seed < 0 else seed,
-        version=str(ds.attrs["version"]),
-    )
+    """Read a run written by :meth:`LocalizationResult.save` (:func:`distswarm.load` reads any)."""
+    return LocalizationResult.read(path)
 
 
 def run_localization(
@@ -231,6 +223,9 @@ def run_localization(
             "filter_epsilon_used": float(epsilon if filter_epsilon is None else filter_epsilon),
         },
         seed=seed,
+        message=f"ran {steps} steps",
+        system="localization",
+        params=params,
     )
 
 

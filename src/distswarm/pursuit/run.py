@@ -124,7 +124,7 @@ def run_hijack(
         rel = np.array([p["start_x"], p["start_y"], p["start_heading"]])
     pursuer = HijackingPursuer(0, forcing, approach, u0=(p["v_p"], 0.0))
     poses0 = np.array([e0, to_global(e0, rel)])
-    return simulate_unicycles(
+    res = simulate_unicycles(
         poses0,
         [evader, pursuer],
         dt=p["dt"],
@@ -136,6 +136,8 @@ def run_hijack(
         stop_when_done=False,
         parameters=p,
     )
+    res.system, res.params = "pursuit", params
+    return res
 
 
 def hijack_metrics(res: UnicycleResult, *, tolerance: float = 0.02, hold: float = 5.0) -> dict:

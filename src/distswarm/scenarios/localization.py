@@ -10,7 +10,12 @@ from ..localization import localization_metrics, run_localization
 from ..params import LocalizationParams
 from .claims import Claim
 
-__all__ = ["LOCALIZATION_SCENARIOS", "LocalizationScenario", "run_localization_scenario"]
+__all__ = [
+    "LOCALIZATION_SCENARIOS",
+    "LocalizationScenario",
+    "run_localization_scenario",
+    "single_run_claim",
+]
 
 
 @dataclass(frozen=True)
@@ -124,14 +129,19 @@ def _seed_claims(sc: LocalizationScenario) -> list[Claim]:
 def run_localization_scenario(sc: LocalizationScenario):
     """The scenario's figure run (seed ``sc.seed``) and its claims over ``sc.seeds`` seeds."""
     res = sc.run()
+    res.parameters["scenario"] = sc.as_dict()
+    return res, [single_run_claim(res, sc.name, sc.seed), *_seed_claims(sc)]
+
+
+def single_run_claim(res, name: str, seed) -> Claim:
+    """The claim one run checks: its PMAP estimate is right more often than the prior alone."""
     m = localization_metrics(res)
-    one = Claim(
-        sc.name,
+    return Claim(
+        name,
         "§6.3.1, Fig. 6.3",
         "in the figure's run the PMAP estimate is right more often than the prior alone",
-        f"seed {sc.seed}: accuracy {m['accuracy']:.3f}, prior alone {m['prior_accuracy']:.3f}, "
+        f"seed {seed}: accuracy {m['accuracy']:.3f}, prior alone {m['prior_accuracy']:.3f}, "
         f"smoothed {m['smoothed_accuracy']:.3f}, Viterbi {m['viterbi_accuracy']:.3f}",
         m["accuracy"] > m["prior_accuracy"],
         m["accuracy"],
     )
-    return res, [one, *_seed_claims(sc)]

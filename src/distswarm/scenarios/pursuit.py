@@ -186,6 +186,8 @@ def run_pursuit_scenario(sc: PursuitScenario):
     """The scenario's run(s) and its claims."""
     if sc.kind == "navigation":
         herded, alone = sc.run()
+        herded.parameters["scenario"] = alone.parameters["scenario"] = sc.as_dict()
         return (herded, alone), _navigation_claims(sc, herded, alone)
     res = sc.run()
+    res.parameters["scenario"] = sc.as_dict()
     return res, _hijack_claims(sc, res)

@@ -329,7 +329,7 @@ def run_scenario(sc: Scenario, *, progress=None) -> tuple[SimulationResult, list
         t_final=sc.t_final,
         tol=sc.tol,
         seed=sc.seed,
-        parameters={"scenario": sc.name, "r": sc.r, "s": sc.s, "s_over_r": sc.s_over_r},
+        parameters={"scenario": sc.as_dict(), "r": sc.r, "s": sc.s, "s_over_r": sc.s_over_r},
         progress=progress,
     )
     return res, check_claims(res, sc, behavior), behavior

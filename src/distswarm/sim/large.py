@@ -24,22 +24,19 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .. import kernels
-from .._io import atomic_write, read_netcdf, write_netcdf
+from .._io import atomic_write
 from .._validate import check_int, check_positions, check_positive
-from .._version import __version__
 from ..errors import CoincidentAgentsError, ParameterError
 from ..graphs.proximity import proximity_edges
-from .result import Status
+from ..records import RecordedRun, Status
 
 __all__ = ["LargeRunResult", "load_large", "simulate_large", "uniform_start"]
-
-FORMAT = "distswarm-large/1"
 
 METRICS = (
     "edge_count",  # m, edges of the s-disk graph
@@ -69,13 +66,17 @@ def uniform_start(n: int, *, s: float, mean_degree: float = 6.0, rng=None) -> np
 
 
 @dataclass
-class LargeRunResult:
+class LargeRunResult(RecordedRun):
     """Summary records of a :func:`simulate_large` run.
 
     ``steps`` (records,), ``times``, one array per metric in ``metrics``,
     ``centroid`` (records, 2), ``components`` (records,; −1 where not computed),
-    ``positions`` (snapshots, n, 2) at ``position_steps``, and ``final_positions``.
+    ``positions`` (snapshots, n, 2) at ``position_steps``, and ``final_positions``;
+    the fields of every :class:`~distswarm.records.RecordedRun` (no events: this
+    runner records none).
     """
+
+    FORMAT = "distswarm-large"
 
     steps: np.ndarray
     times: np.ndarray
@@ -85,16 +86,10 @@ class LargeRunResult:
     position_steps: np.ndarray
     positions: np.ndarray
     final_positions: np.ndarray
-    status: Status
-    message: str
-    parameters: dict = field(default_factory=dict)
-    version: str = __version__
     resumed_from: int = 0  #: the step this run resumed from (0: a fresh start)
 
-    def to_dataset(self):
-        """An :class:`xarray.Dataset`: dimensions ``record``, ``snapshot``, ``agent``, ``coord``."""
-        import xarray as xr
-
+    def _layout(self):
+        """Dimensions ``record``, ``snapshot``, ``agent``, ``coord``."""
         data = {
             "step": ("record", self.steps),
             "time": ("record", self.times),
@@ -105,42 +100,31 @@ class LargeRunResult:
             "final_positions": (("agent", "coord"), self.final_positions),
             **{k: ("record", v) for k, v in self.metrics.items()},
         }
-        return xr.Dataset(
-            data,
-            coords={"coord": ["x", "y"]},
-            attrs={
-                "format": FORMAT,
-                "status": str(self.status),
-                "message": self.message,
-                "parameters": json.dumps(self.parameters),
-                "version": self.version,
-            },
-        )
+        return data, {"coord": ["x", "y"]}, {"resumed_from": int(self.resumed_from)}
 
-    def save(self, path) -> Path:
-        """Write netCDF-4 atomically."""
-        return write_netcdf(path, self.to_dataset())
+    @classmethod
+    def _system_v1(cls, parameters):
+        return "large"
+
+    @classmethod
+    def _from_layout(cls, ds, version, common):
+        return cls(
+            steps=ds["step"].values,
+            times=ds["time"].values,
+            metrics={k: ds[k].values for k in METRICS},
+            centroid=ds["centroid"].values,
+            components=ds["components"].values,
+            position_steps=ds["snapshot_step"].values,
+            positions=ds["positions"].values,
+            final_positions=ds["final_positions"].values,
+            resumed_from=int(ds.attrs.get("resumed_from", 0)),
+            **common,
+        )
 
 
 def load_large(path) -> LargeRunResult:
-    """Read a file written by :meth:`LargeRunResult.save`."""
-    ds = read_netcdf(path)
-    if ds.attrs.get("format") != FORMAT:
-        raise ParameterError(f"{path} is not a {FORMAT} file (format={ds.attrs.get('format')!r})")
-    return LargeRunResult(
-        steps=ds["step"].values,
-        times=ds["time"].values,
-        metrics={k: ds[k].values for k in METRICS},
-        centroid=ds["centroid"].values,
-        components=ds["components"].values,
-        position_steps=ds["snapshot_step"].values,
-        positions=ds["positions"].values,
-        final_positions=ds["final_positions"].values,
-        status=Status(ds.attrs["status"]),
-        message=ds.attrs["message"],
-        parameters=json.loads(ds.attrs["parameters"]),
-        version=ds.attrs["version"],
-    )
+    """Read a file written by :meth:`LargeRunResult.save` (:func:`distswarm.load` reads any)."""
+    return LargeRunResult.read(path)
 
 
 def _components(x: np.ndarray, s: float) -> int:
@@ -353,4 +337,5 @@ def simulate_large(
         message=message,
         parameters=params,
         resumed_from=k0,
+        system="large",
     )

@@ -29,6 +29,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.spatial import cKDTree
 
+from .._serial import spec_or_error
 from .._validate import check_int, check_positive
 from .._version import __version__
 from ..errors import CoincidentAgentsError, ParameterError
@@ -94,7 +95,9 @@ class _Recorder:
     def event(self, t, kind, i=-1, j=-1, message=""):
         self.events.append(Event(float(t), EventKind(kind), int(i), int(j), message))
 
-    def result(self, status, message, method, params, seed, final_edges) -> SimulationResult:
+    def result(
+        self, status, message, method, params, seed, final_edges, system
+    ) -> SimulationResult:
         pos = np.array(self.x).reshape(-1, self.n, 2)
         return SimulationResult(
             times=np.array(self.t),
@@ -114,6 +117,7 @@ class _Recorder:
             parameters=params,
             seed=seed,
             version=__version__,
+            system=system,
         )
 
 
@@ -237,7 +241,7 @@ def simulate(
     stop_on_disconnect = bool(stop_on_disconnect)
 
     params = {
-        "behavior": repr(behavior),
+        "behavior": spec_or_error(behavior),
         "method": method,
         "t_final": t_final,
         "dt": dt,
@@ -277,7 +281,8 @@ def simulate(
         progress=progress,
     )
     status, message, final_edges = run(behavior, x0, edges, connected, rec, **opts)
-    return rec.result(status, message, method, params, seed, final_edges)
+    system = getattr(behavior, "system", "swarm")
+    return rec.result(status, message, method, params, seed, final_edges, system)
 
 
 def _breakpoints(behavior, t_final: float) -> np.ndarray:

@@ -13,21 +13,19 @@ controllers.
 Separation (Definition 1) is checked at ``substeps`` points inside each
 period; entering ``R_pz`` is a ``collision`` event for the pair.
 
-File layout (netCDF-4, format ``distswarm-unicycle/1``): ``poses`` (time,
+File layout (netCDF-4, format ``distswarm-unicycle/2``): ``poses`` (time,
 agent, pose = x, y, heading), ``speed`` and ``turn_rate`` (time, agent; the
 input held from that record to the next, NaN at the last), ``min_distance``
 (time; the smallest pair distance over the period ending there), one
 variable ``info_<name>`` (time, agent) per controller info key (NaN where an
-agent does not report it), the events, and the attributes of
-:class:`~distswarm.sim.SimulationResult` files.
+agent does not report it), the events, and the attributes of every run file
+(:mod:`distswarm.records`).
 """
 
 from __future__ import annotations
 
-import json
 import math
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -35,16 +33,20 @@ from .._validate import check_int, check_positive, check_rng
 from .._version import __version__
 from ..dynamics import heading_vectors, unicycle_step
 from ..errors import ParameterError
-from .result import Event, EventKind, Status, events_from_dataset, events_to_variables
+from ..records import Event, EventKind, RecordedRun, Status
 
 __all__ = ["UnicycleResult", "load_unicycle", "simulate_unicycles"]
 
-FORMAT = "distswarm-unicycle/1"
-
 
 @dataclass
-class UnicycleResult:
-    """A recorded unicycle run (T records, n agents). See the module docstring."""
+class UnicycleResult(RecordedRun):
+    """A recorded unicycle run (T records, n agents). See the module docstring.
+
+    ``system`` is ``"pursuit"`` (a hijack, :func:`distswarm.pursuit.run_hijack`) or
+    ``"avoidance"`` (an encounter, :func:`distswarm.avoidance.run_encounter`).
+    """
+
+    FORMAT = "distswarm-unicycle"
 
     times: np.ndarray
     poses: np.ndarray
@@ -52,60 +54,33 @@ class UnicycleResult:
     turn_rate: np.ndarray
     min_distance: np.ndarray
     info: dict[str, np.ndarray]
-    events: list[Event]
-    status: Status
-    message: str
-    parameters: dict = field(default_factory=dict)
-    seed: int | None = None
-    version: str = ""
 
     @property
     def n(self) -> int:
         return int(self.poses.shape[1])
 
-    def events_of(self, kind) -> list[Event]:
-        kind = EventKind(kind)
-        return [e for e in self.events if e.kind is kind]
-
     @property
     def separation_kept(self) -> bool:
         return not self.events_of(EventKind.COLLISION)
 
-    def to_dataset(self):
-        import xarray as xr
-
-        ev = self.events
+    def _layout(self):
         data = {
             "poses": (("time", "agent", "pose"), self.poses),
             "speed": (("time", "agent"), self.speed),
             "turn_rate": (("time", "agent"), self.turn_rate),
             "min_distance": ("time", self.min_distance),
-            **events_to_variables(ev),
         }
         for k, v in self.info.items():
             data[f"info_{k}"] = (("time", "agent"), v)
-        return xr.Dataset(
-            data,
-            coords={"time": self.times, "agent": np.arange(self.n), "pose": ["x", "y", "heading"]},
-            attrs={
-                "format": FORMAT,
-                "status": self.status.value,
-                "message": self.message,
-                "seed": -1 if self.seed is None else int(self.seed),
-                "version": self.version,
-                "parameters": json.dumps(self.parameters, sort_keys=True),
-            },
-        )
+        coords = {"time": self.times, "agent": np.arange(self.n), "pose": ["x", "y", "heading"]}
+        return data, coords, {}
 
     @classmethod
-    def from_dataset(cls, ds) -> UnicycleResult:
-        if ds.attrs.get("format") != FORMAT:
-            raise ParameterError(
-                f"not a distswarm unicycle file: format={ds.attrs.get('format')!r}, "
-                f"expected {FORMAT!r}"
-            )
-        events = events_from_dataset(ds)
-        seed = int(ds.attrs["seed"])
+    def _system_v1(cls, parameters):
+        return "avoidance" if parameters.get("kind") == "encounter" else "pursuit"
+
+    @classmethod
+    def _from_layout(cls, ds, version, common):
         return cls(
             times=ds["time"].values.astype(np.float64),
             poses=ds["poses"].values,
@@ -113,26 +88,13 @@ class UnicycleResult:
             turn_rate=ds["turn_rate"].values,
             min_distance=ds["min_distance"].values,
             info={k[5:]: ds[k].values for k in ds.data_vars if k.startswith("info_")},
-            events=events,
-            status=Status(ds.attrs["status"]),
-            message=str(ds.attrs["message"]),
-            parameters=json.loads(ds.attrs["parameters"]),
-            seed=None if seed < 0 else seed,
-            version=str(ds.attrs["version"]),
+            **common,
         )
-
-    def save(self, path) -> Path:
-        """Write the run to netCDF-4, atomically."""
-        from .._io import write_netcdf
-
-        return write_netcdf(path, self.to_dataset())
 
 
 def load_unicycle(path) -> UnicycleResult:
-    """Read a run written by :meth:`UnicycleResult.save`."""
-    from .._io import read_netcdf
-
-    return UnicycleResult.from_dataset(read_netcdf(path))
+    """Read a run written by :meth:`UnicycleResult.save` (:func:`distswarm.load` reads any)."""
+    return UnicycleResult.read(path)
 
 
 def _pair_distances(poses_list) -> np.ndarray:

@@ -1,0 +1,335 @@
+"""What every recorded run shares, and the one loader for every file distswarm writes.
+
+Every run kind (:class:`~distswarm.sim.SimulationResult`,
+:class:`~distswarm.sim.UnicycleResult`, :class:`~distswarm.sim.LargeRunResult`,
+:class:`~distswarm.localization.LocalizationResult`,
+:class:`~distswarm.avoidance.NavigationRun`) is a :class:`RecordedRun`: its
+times and states as the system has them, plus the fields here (events,
+status, message, the parameters the run function used, the system's parameter
+dataclass, seed, version). Each saves to netCDF-4 with the attributes
+``format`` (``distswarm-<kind>/<version>``), ``system``, ``status``,
+``message``, ``seed`` (−1: none), ``version`` (of distswarm), ``parameters``
+and ``params`` (JSON strings; ``params`` is empty when the run was not made
+from a parameter dataclass).
+
+:func:`load` opens any of them, dispatching on ``format``, and reads the
+files of earlier format versions too.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+
+from ._version import __version__
+from .errors import ParameterError
+
+__all__ = [
+    "FORMATS",
+    "Event",
+    "EventKind",
+    "RecordedRun",
+    "Status",
+    "events_from_dataset",
+    "events_to_variables",
+    "load",
+]
+
+
+class Status(StrEnum):
+    """Why a run ended."""
+
+    CONVERGED = "converged"  #: the equilibrium speed fell below the tolerance
+    FINAL_TIME = "final_time"  #: reached t_final before converging
+    FAILED = "failed"  #: non-finite state, coincident agents or a solver failure
+    MAX_EVENTS = "max_events"  #: too many topology switches (chattering guard)
+    DISCONNECTED = "disconnected"  #: the graph split and the run was told to stop there
+    ARRIVED = "arrived"  #: every agent with a goal reached it (unicycle runs)
+    SEPARATION_LOST = "separation_lost"  #: two agents came within R_pz and the run was told to stop
+
+
+class EventKind(StrEnum):
+    """What happened at an event."""
+
+    EDGE_BORN = "edge_born"
+    EDGE_LOST = "edge_lost"
+    CONNECTIVITY_LOST = "connectivity_lost"
+    CONNECTIVITY_REGAINED = "connectivity_regained"
+    DISCONNECTED_START = "disconnected_start"
+    COLLISION = "collision"
+    FAILURE = "failure"
+    STEP_SIZE = "step_size"  #: discrete step above the stability bound (warning)
+    GOAL_REACHED = "goal_reached"  #: an agent reached its goal
+    SOLVE_FAILED = (
+        "solve_failed"  #: an optimal-control solve did not succeed (its input is still applied)
+    )
+    MODE_SWITCH = (
+        "mode_switch"  #: a controller changed mode (e.g. the pursuer: approach to forcing)
+    )
+
+
+@dataclass(frozen=True)
+class Event:
+    """One event of a run: a time, a kind, the pair involved (or −1) and a message."""
+
+    time: float
+    kind: EventKind
+    i: int = -1
+    j: int = -1
+    message: str = ""
+
+
+def events_to_variables(ev: list[Event]) -> dict:
+    """The events as netCDF variables along dimension ``event``."""
+    return {
+        "event_time": ("event", np.array([e.time for e in ev], dtype=np.float64)),
+        "event_kind": ("event", np.array([e.kind.value for e in ev], dtype=object)),
+        "event_i": ("event", np.array([e.i for e in ev], dtype=np.int64)),
+        "event_j": ("event", np.array([e.j for e in ev], dtype=np.int64)),
+        "event_message": ("event", np.array([e.message for e in ev], dtype=object)),
+    }
+
+
+def events_from_dataset(ds) -> list[Event]:
+    """The inverse of :func:`events_to_variables`."""
+    return [
+        Event(float(t), EventKind(str(k)), int(i), int(j), str(msg))
+        for t, k, i, j, msg in zip(
+            ds["event_time"].values,
+            ds["event_kind"].values,
+            ds["event_i"].values,
+            ds["event_j"].values,
+            ds["event_message"].values,
+            strict=True,
+        )
+    ]
+
+
+#: Every format distswarm writes: its name, the class that reads it.
+FORMATS = {
+    "distswarm-run": "distswarm.sim.result:SimulationResult",
+    "distswarm-unicycle": "distswarm.sim.unicycle:UnicycleResult",
+    "distswarm-large": "distswarm.sim.large:LargeRunResult",
+    "distswarm-localization": "distswarm.localization.run:LocalizationResult",
+    "distswarm-navigation": "distswarm.avoidance.navigation:NavigationRun",
+}
+
+
+def _reader(name: str) -> type[RecordedRun]:
+    module, _, cls = FORMATS[name].partition(":")
+    return getattr(importlib.import_module(module), cls)
+
+
+def _supported() -> str:
+    return ", ".join(
+        f"{name}/{'-'.join(map(str, (min(c.READS), max(c.READS))))}"
+        if len((c := _reader(name)).READS) > 1
+        else f"{name}/{c.READS[0]}"
+        for name in FORMATS
+    )
+
+
+def _parse_format(fmt, path) -> tuple[str, int]:
+    name, _, ver = str(fmt).rpartition("/")
+    if not isinstance(fmt, str) or name not in FORMATS or not ver.isdigit():
+        raise ParameterError(
+            f"{path} is not a distswarm run file (format={fmt!r}); distswarm "
+            f"{__version__} reads {_supported()}"
+        )
+    return name, int(ver)
+
+
+def _params_v1(system: str, parameters: dict):
+    """The parameter dataclass of a format-1 file, where its parameters hold every field."""
+    from .params import SYSTEMS
+
+    cls = SYSTEMS.get(system)
+    if cls is None or not set(cls.info()) <= set(parameters):
+        return None
+    return cls.from_dict({k: parameters[k] for k in cls.info()})
+
+
+@dataclass(kw_only=True)
+class RecordedRun:
+    """The fields every recorded run has (keyword-only, after the run's own arrays).
+
+    Attributes
+    ----------
+    events : list of Event
+    status : Status
+        Why the run ended.
+    message : str
+    parameters : dict
+        What the run function used, JSON-ready: enough to replay the run.
+    seed : int or None
+    version : str
+        The distswarm version that made the run.
+    system : str
+        ``"aggregation"``, ``"leader-follower"``, ``"localization"``,
+        ``"pursuit"``, ``"avoidance"``, ``"large"`` (the keys of
+        :data:`distswarm.params.SYSTEMS`), ``"navigation"`` or ``"swarm"`` (a
+        pair-potential behaviour of the user's).
+    params : Params or None
+        The system's parameter dataclass, where the run was made from one.
+    """
+
+    FORMAT: ClassVar[str]  #: format name, e.g. "distswarm-run"
+    FORMAT_VERSION: ClassVar[int] = 2  #: the version this release writes
+    READS: ClassVar[tuple[int, ...]] = (1, 2)  #: the versions it reads
+
+    events: list[Event] = field(default_factory=list)
+    status: Status = Status.FINAL_TIME
+    message: str = ""
+    parameters: dict = field(default_factory=dict)
+    seed: int | None = None
+    version: str = __version__
+    system: str = ""
+    params: object = None
+
+    @property
+    def format(self) -> str:
+        """``"<name>/<version>"`` as this release writes it."""
+        return f"{self.FORMAT}/{self.FORMAT_VERSION}"
+
+    @property
+    def success(self) -> bool:
+        """True unless the run failed."""
+        return self.status is not Status.FAILED
+
+    def events_of(self, kind: EventKind | str) -> list[Event]:
+        """The events of one kind."""
+        kind = EventKind(kind)
+        return [e for e in self.events if e.kind is kind]
+
+    # -- file format ----------------------------------------------------------------
+    def _layout(self) -> tuple[dict, dict, dict]:
+        """The run's own ``(data_vars, coords, attrs)``; the common attributes are added."""
+        raise NotImplementedError
+
+    def to_dataset(self):
+        """The run as an :class:`xarray.Dataset` (the kind's module docstring has the layout)."""
+        import xarray as xr
+
+        from ._io import strict_json
+
+        data, coords, attrs = self._layout()
+        data = {**data, **events_to_variables(self.events)}
+        params = "" if self.params is None else json.dumps(strict_json(self.params.to_dict()))
+        attrs = {
+            **attrs,
+            "format": self.format,
+            "system": self.system,
+            "status": Status(self.status).value,
+            "message": self.message,
+            "seed": -1 if self.seed is None else int(self.seed),
+            "version": self.version,
+            "parameters": json.dumps(strict_json(self.parameters), sort_keys=True),
+            "params": params,
+        }
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+
+    @classmethod
+    def _from_layout(cls, ds, version: int, common: dict) -> RecordedRun:
+        """Build the run from a dataset of format ``version``; ``common`` holds the base fields."""
+        raise NotImplementedError
+
+    @classmethod
+    def _system_v1(cls, parameters: dict) -> str:
+        """The system a format-1 file (which did not record it) holds."""
+        return ""
+
+    @classmethod
+    def from_dataset(cls, ds, *, source="dataset") -> RecordedRun:
+        """Rebuild a run from :meth:`to_dataset`'s layout (this or an earlier version)."""
+        name, version = _parse_format(ds.attrs.get("format"), source)
+        if name != cls.FORMAT:
+            raise ParameterError(
+                f"{source} holds a {name} file, not {cls.FORMAT}: open it with distswarm.load"
+            )
+        if version not in cls.READS:
+            raise ParameterError(
+                f"{source} is format {name}/{version}, newer than distswarm {__version__} "
+                f"reads ({', '.join(f'{name}/{v}' for v in cls.READS)}): upgrade distswarm"
+                if version > max(cls.READS)
+                else f"{source} is format {name}/{version}; distswarm {__version__} reads "
+                f"{', '.join(f'{name}/{v}' for v in cls.READS)}"
+            )
+        a = ds.attrs
+        parameters = json.loads(a.get("parameters", "{}"))
+        seed = int(a.get("seed", -1))
+        system = str(a.get("system", "")) if version >= 2 else cls._system_v1(parameters)
+        params = None
+        if a.get("params"):
+            from .params import SYSTEMS
+
+            params = SYSTEMS[system].from_dict(json.loads(a["params"]), source=str(source))
+        elif version == 1:
+            params = _params_v1(system, parameters)
+        common = dict(
+            events=events_from_dataset(ds) if "event_time" in ds else [],
+            status=Status(a.get("status", Status.FINAL_TIME.value)),
+            message=str(a.get("message", "")),
+            parameters=parameters,
+            seed=None if seed < 0 else seed,
+            version=str(a.get("version", "")),
+            system=system,
+            params=params,
+        )
+        return cls._from_layout(ds, version, common)
+
+    @classmethod
+    def read(cls, path) -> RecordedRun:
+        """Read a file of this kind (:func:`load` reads any kind)."""
+        from ._io import read_netcdf
+
+        return cls.from_dataset(read_netcdf(path), source=path)
+
+    def save(self, path) -> Path:
+        """Write the run to a netCDF-4 file, atomically (temporary file, then rename)."""
+        from ._io import write_netcdf
+
+        return write_netcdf(path, self.to_dataset())
+
+
+def load(path) -> RecordedRun:
+    """Open any run file distswarm writes, of this or an earlier format version.
+
+    Dispatches on the file's ``format`` attribute to the run kind that reads
+    it (:data:`FORMATS`).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    RecordedRun
+        A :class:`~distswarm.sim.SimulationResult`,
+        :class:`~distswarm.sim.UnicycleResult`, ... as the file holds.
+
+    Raises
+    ------
+    ParameterError
+        If the file is of another format or a newer version (the message names
+        what was found and what this release reads).
+    """
+    from ._io import read_netcdf
+
+    path = Path(path)
+    if not path.is_file():
+        raise ParameterError(f"no such file: {path}")
+    try:
+        ds = read_netcdf(path)
+    except (OSError, ValueError) as exc:
+        raise ParameterError(
+            f"{path} is not a netCDF-4 run file ({type(exc).__name__}: {exc}); distswarm "
+            f"{__version__} reads {_supported()}"
+        ) from None
+    name, _ = _parse_format(ds.attrs.get("format"), path)
+    return _reader(name).from_dataset(ds, source=path)
