@@ -20,7 +20,7 @@ import numpy as np
 
 from distswarm import __version__
 from distswarm.params import HijackParams
-from distswarm.pursuit import hijack_metrics, run_hijack
+from distswarm.sim.hijack import hijack_metrics, run_hijack
 
 
 def main() -> None:

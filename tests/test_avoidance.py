@@ -356,7 +356,7 @@ def test_blocked_evader_records_inside_at_both_radii():
 
 
 def test_recorded_inside_b_ep_against_brute_force():
-    from distswarm.avoidance.encounters import encounter_metrics, run_encounter
+    from distswarm.sim.encounters import encounter_metrics, run_encounter
 
     checked = inside = 0
     for seed in range(6):

@@ -62,7 +62,9 @@ def test_sparse_spread_uses_the_hash_table_and_little_memory():
 def test_too_spread_falls_back_to_the_kdtree():
     x = np.array([[0.0, 0.0], [0.5, 0.0], [1e12, 0.0], [1e12 + 0.5, 0.0]])
     assert kernels.build_grid(x, 1.0) is None
-    np.testing.assert_array_equal(kernels.cell_edges(x, 1.0), [[0, 1], [2, 3]])
+    with pytest.raises(kernels.GridSpanError, match="too spread for cells"):
+        kernels.cell_edges(x, 1.0)
+    np.testing.assert_array_equal(proximity_edges(x, 1.0), [[0, 1], [2, 3]])
 
 
 @pytest.mark.parametrize("name", list(SWARMS))
@@ -239,7 +241,12 @@ def test_backend_switch_and_bad_name():
 )
 def test_property_edges_equal(n, spread, s, seed):
     x = np.random.default_rng(seed).uniform(-spread, spread, (n, 2))
-    np.testing.assert_array_equal(kernels.cell_edges(x, s), _kdtree_edges(x, s))
+    ref = _kdtree_edges(x, s)
+    try:
+        np.testing.assert_array_equal(kernels.cell_edges(x, s), ref)
+    except kernels.GridSpanError:  # only where no grid fits, and then graphs falls back
+        assert kernels.build_grid(x, s) is None
+    np.testing.assert_array_equal(proximity_edges(x, s), ref)
 
 
 @settings(max_examples=40, deadline=None)

@@ -17,15 +17,13 @@ from distswarm.localization import (
     circular_error,
     forward_backward,
     forward_filter,
-    load_localization,
-    localization_metrics,
     pmap,
-    run_localization,
     simulate_microscopic,
     track_transition,
     viterbi,
 )
 from distswarm.params import LocalizationParams
+from distswarm.sim.localization import load_localization, localization_metrics, run_localization
 from tolerances import EXACT
 
 

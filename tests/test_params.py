@@ -162,9 +162,9 @@ def test_sweep_task_defaults_are_the_dataclass_defaults():
 
 
 def test_library_entry_points_default_to_the_dataclass():
-    from distswarm.avoidance.encounters import run_encounter
-    from distswarm.localization import run_localization
-    from distswarm.pursuit import HIJACK_DEFAULTS, run_hijack
+    from distswarm.sim.encounters import run_encounter
+    from distswarm.sim.hijack import HIJACK_DEFAULTS, run_hijack
+    from distswarm.sim.localization import run_localization
 
     for func in (run_encounter, run_localization, run_hijack):
         sig = inspect.signature(func)
@@ -274,6 +274,8 @@ HEAVY = ("casadi", "pandas", "dask", "distributed", "matplotlib", "numba", "xarr
         *(["run", name, "--help"] for name in SYSTEMS),
         ["sweep", "--help"],
         ["reproduce", "--help"],
+        ["plot", "--help"],
+        ["check", "--help"],
     ],
     ids=" ".join,
 )

@@ -10,14 +10,14 @@ from scipy.integrate import solve_ivp
 
 from distswarm import ParameterError
 from distswarm.avoidance import collision_headings, turn_crosses
-from distswarm.avoidance.encounters import encounter_metrics, random_encounter, run_encounter
+from distswarm.avoidance.encounters import random_encounter
 from distswarm.avoidance.evader import (
     AvoidingUnicycle,
     CollisionAvoidance,
     ConstantVelocity,
     Navigator,
 )
-from distswarm.avoidance.navigation import herding_point, navigation_velocity, run_navigation
+from distswarm.avoidance.navigation import herding_point, navigation_velocity
 from distswarm.dynamics import UnicycleLimits, unicycle_step
 from distswarm.geometry import arc_contains, wrap_angle
 from distswarm.params import EncounterParams, HijackParams
@@ -30,13 +30,14 @@ from distswarm.pursuit import (
     guard_residual,
     guard_set,
     heading_gap,
-    hijack_metrics,
-    run_hijack,
     to_global,
     to_relative,
 )
 from distswarm.pursuit.model import approach_step, boundary_heading, pair_step
 from distswarm.sim import EventKind
+from distswarm.sim.encounters import encounter_metrics, run_encounter
+from distswarm.sim.hijack import hijack_metrics, run_hijack
+from distswarm.sim.navigation import run_navigation
 from distswarm.sim.unicycle import load_unicycle, simulate_unicycles
 
 

@@ -14,7 +14,8 @@ from distswarm._serial import SerialisationError, from_repr, from_spec, to_spec
 from distswarm.cli import main
 from distswarm.params import SYSTEMS
 from distswarm.potentials import PairPotential
-from distswarm.records import FORMATS, RecordedRun, _reader
+from distswarm.records import RecordedRun
+from distswarm.sim.files import FORMATS, _reader
 
 DATA = Path(__file__).parent / "data"
 

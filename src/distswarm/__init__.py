@@ -48,7 +48,7 @@ _LAZY = {
     "HMMFilter": ".localization",
     "forward_backward": ".localization",
     "forward_filter": ".localization",
-    "run_localization": ".localization",
+    "run_localization": ".sim.localization",
     "viterbi": ".localization",
     "AggregationParams": ".params",
     "EncounterParams": ".params",
@@ -64,7 +64,7 @@ _LAZY = {
     "SimulationResult": ".sim",
     "Status": ".sim",
     "StepSizeWarning": ".sim",
-    "load": ".records",
+    "load": ".sim.files",
     "RecordedRun": ".records",
     "simulate": ".sim",
     "LargeRunResult": ".sim.large",
@@ -105,7 +105,6 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         HMMFilter,
         forward_backward,
         forward_filter,
-        run_localization,
         viterbi,
     )
     from .params import (
@@ -117,6 +116,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         LocalizationParams,
     )
     from .potentials import DistancePotential, PairPotential
+    from .records import RecordedRun
     from .sim import (
         DisconnectedStartWarning,
         Event,
@@ -124,10 +124,11 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         SimulationResult,
         Status,
         StepSizeWarning,
-        load,
         simulate,
     )
+    from .sim.files import load
     from .sim.large import LargeRunResult, load_large, simulate_large, uniform_start
+    from .sim.localization import run_localization
 
 
 def __getattr__(name: str):

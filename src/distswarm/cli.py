@@ -496,8 +496,8 @@ def cmd_run_large(args) -> int:
 
 
 def cmd_run_localization(args) -> int:
-    from .localization import run_localization
     from .scenarios.recorded import run_claims
+    from .sim.localization import run_localization
 
     cfg, other = _gather(args)
     res = run_localization(LocalizationParams.from_dict(cfg), seed=other.get("seed", 0))
@@ -549,8 +549,8 @@ def _reproduce_localization(sc, out: Path, figures: bool):
 
 
 def cmd_run_pursuit(args) -> int:
-    from .pursuit import run_hijack
     from .scenarios.recorded import run_claims
+    from .sim.hijack import run_hijack
 
     cfg, other = _gather(args)
     res = run_hijack(HijackParams.from_dict(cfg), seed=other.get("seed", 0))
@@ -578,8 +578,8 @@ def cmd_run_pursuit(args) -> int:
 
 def cmd_run_avoidance(args) -> int:
     from ._io import write_json
-    from .avoidance.encounters import encounter_metrics, run_encounter
     from .scenarios.recorded import run_claims
+    from .sim.encounters import encounter_metrics, run_encounter
 
     cfg, other = _gather(args)
     p = EncounterParams.from_dict(cfg)
@@ -826,7 +826,7 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from .records import load
+    from .sim.files import load
     from .viz import plot_recorded, save_figure
 
     res = load(args.file)
@@ -837,8 +837,8 @@ def cmd_plot(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from .records import load
     from .scenarios.recorded import run_claims
+    from .sim.files import load
 
     res = load(args.file)
     claims = run_claims(res)

@@ -31,6 +31,7 @@ to them. :func:`use_backend` switches every caller between the two.
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import math
 import os
 import types
@@ -65,6 +66,7 @@ __all__ = [
     "CellGrid",
     "CellSwarm",
     "DenseGraphError",
+    "GridSpanError",
     "backend",
     "build_grid",
     "cell_edges",
@@ -112,8 +114,16 @@ PARALLEL_MIN = {
 }
 PARALLEL_MODES = ("auto", "serial", "parallel")
 
-_backend = os.environ.get("DISTSWARM_BACKEND", "numba" if nb is not None else "reference")
-_parallel = "auto"
+# The switches are context variables, not module globals: a ``with`` block changes
+# them for its own thread (and the tasks of its context) only, and restores them
+# however it exits. A new thread starts from the defaults.
+_DEFAULT_BACKEND = os.environ.get("DISTSWARM_BACKEND", "numba" if nb is not None else "reference")
+_BACKEND = contextvars.ContextVar("distswarm_backend", default=_DEFAULT_BACKEND)
+_PARALLEL = contextvars.ContextVar("distswarm_parallel", default="auto")
+
+
+class GridSpanError(ParameterError):
+    """The coordinates span more than :data:`MAX_CELL_SPAN` cells: no cell list for them."""
 
 
 class DenseGraphError(ParameterError):
@@ -122,26 +132,29 @@ class DenseGraphError(ParameterError):
 
 def backend() -> str:
     """The neighbour backend in use: ``"numba"`` (default) or ``"reference"`` (NumPy/SciPy)."""
-    return _backend
+    return _BACKEND.get()
 
 
 @contextlib.contextmanager
 def use_backend(name: str):
-    """Use backend ``name`` inside a ``with`` block (``DISTSWARM_BACKEND`` sets the default)."""
-    global _backend
+    """Use backend ``name`` inside a ``with`` block (``DISTSWARM_BACKEND`` sets the default).
+
+    A context variable: the block's thread (and asyncio tasks started in it) see
+    the change; other threads keep theirs.
+    """
     if name not in BACKENDS:
         raise ParameterError(f"backend must be one of {', '.join(BACKENDS)}, got {name!r}")
     if name == "numba" and nb is None:  # pragma: no cover
         raise ParameterError("backend 'numba' needs the numba package")
-    old, _backend = _backend, name
+    token = _BACKEND.set(name)
     try:
         yield
     finally:
-        _backend = old
+        _BACKEND.reset(token)
 
 
 def _compiled() -> bool:
-    return _backend == "numba" and nb is not None
+    return nb is not None and _BACKEND.get() == "numba"
 
 
 @contextlib.contextmanager
@@ -158,14 +171,13 @@ def use_parallel(mode: str):
     differ in the last bits. (Of several coincident pairs, the error may name
     another one.)
     """
-    global _parallel
     if mode not in PARALLEL_MODES:
         raise ParameterError(f"mode must be one of {', '.join(PARALLEL_MODES)}, got {mode!r}")
-    old, _parallel = _parallel, mode
+    token = _PARALLEL.set(mode)
     try:
         yield
     finally:
-        _parallel = old
+        _PARALLEL.reset(token)
 
 
 class _Kernel:
@@ -193,8 +205,9 @@ class _Kernel:
 
     def runs_parallel(self, size: int) -> bool:
         """Whether a call of work size ``size`` runs the parallel build."""
-        if _parallel != "auto":
-            return _parallel == "parallel"
+        mode = _PARALLEL.get()
+        if mode != "auto":
+            return mode == "parallel"
         if size < PARALLEL_MIN[self.name]:
             return False
         return self.by_size or nb.get_num_threads() > 1
@@ -845,15 +858,16 @@ def cell_edges(x: np.ndarray, s: float, *, max_edges: int = DEFAULT_MAX_EDGES) -
     DenseGraphError
         If the graph has more than ``max_edges`` edges: the message gives the count
         and the memory the edge list would need (16 bytes an edge).
+    GridSpanError
+        If the coordinates are too spread for cells (:func:`distswarm.graphs.proximity_edges`
+        then uses its k-d tree).
     """
     n = x.shape[0]
     if n < 2:
         return np.zeros((0, 2), dtype=np.int64)
     g = build_grid(x, s)
-    if g is None:  # coordinates too spread for cells: the reference k-d tree
-        from .graphs.proximity import _kdtree_edges
-
-        return _kdtree_edges(x, s)
+    if g is None:  # the caller (distswarm.graphs) falls back to its k-d tree
+        raise GridSpanError(_spread_message(s))
     check_density(x, s, g, max_edges)
     s2 = s * s
     args = _grid_args(g)

@@ -2,8 +2,8 @@
 
 Every run kind (:class:`~distswarm.sim.SimulationResult`,
 :class:`~distswarm.sim.UnicycleResult`, :class:`~distswarm.sim.LargeRunResult`,
-:class:`~distswarm.localization.LocalizationResult`,
-:class:`~distswarm.avoidance.NavigationRun`) is a :class:`RecordedRun`: its
+:class:`~distswarm.sim.LocalizationResult`,
+:class:`~distswarm.sim.NavigationRun`) is a :class:`RecordedRun`: its
 times and states as the system has them, plus the fields here (events,
 status, message, the parameters the run function used, the system's parameter
 dataclass, seed, version). Each saves to netCDF-4 with the attributes
@@ -12,13 +12,12 @@ dataclass, seed, version). Each saves to netCDF-4 with the attributes
 and ``params`` (JSON strings; ``params`` is empty when the run was not made
 from a parameter dataclass).
 
-:func:`load` opens any of them, dispatching on ``format``, and reads the
-files of earlier format versions too.
+:func:`distswarm.load` (:mod:`distswarm.sim.files`) opens any of them,
+dispatching on ``format``, and reads the files of earlier format versions too.
 """
 
 from __future__ import annotations
 
-import importlib
 import json
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -31,14 +30,12 @@ from ._version import __version__
 from .errors import ParameterError
 
 __all__ = [
-    "FORMATS",
     "Event",
     "EventKind",
     "RecordedRun",
     "Status",
     "events_from_dataset",
     "events_to_variables",
-    "load",
 ]
 
 
@@ -111,36 +108,13 @@ def events_from_dataset(ds) -> list[Event]:
     ]
 
 
-#: Every format distswarm writes: its name, the class that reads it.
-FORMATS = {
-    "distswarm-run": "distswarm.sim.result:SimulationResult",
-    "distswarm-unicycle": "distswarm.sim.unicycle:UnicycleResult",
-    "distswarm-large": "distswarm.sim.large:LargeRunResult",
-    "distswarm-localization": "distswarm.localization.run:LocalizationResult",
-    "distswarm-navigation": "distswarm.avoidance.navigation:NavigationRun",
-}
-
-
-def _reader(name: str) -> type[RecordedRun]:
-    module, _, cls = FORMATS[name].partition(":")
-    return getattr(importlib.import_module(module), cls)
-
-
-def _supported() -> str:
-    return ", ".join(
-        f"{name}/{'-'.join(map(str, (min(c.READS), max(c.READS))))}"
-        if len((c := _reader(name)).READS) > 1
-        else f"{name}/{c.READS[0]}"
-        for name in FORMATS
-    )
-
-
-def _parse_format(fmt, path) -> tuple[str, int]:
+def _parse_format(fmt, path, supported: str) -> tuple[str, int]:
+    """``("distswarm-run", 2)`` from ``"distswarm-run/2"``; a clear error for anything else."""
     name, _, ver = str(fmt).rpartition("/")
-    if not isinstance(fmt, str) or name not in FORMATS or not ver.isdigit():
+    if not isinstance(fmt, str) or not name.startswith("distswarm-") or not ver.isdigit():
         raise ParameterError(
             f"{path} is not a distswarm run file (format={fmt!r}); distswarm "
-            f"{__version__} reads {_supported()}"
+            f"{__version__} reads {supported}"
         )
     return name, int(ver)
 
@@ -191,6 +165,12 @@ class RecordedRun:
     version: str = __version__
     system: str = ""
     params: object = None
+
+    @classmethod
+    def _reads(cls) -> str:
+        """The formats this kind reads, as an error message lists them."""
+        lo, hi = min(cls.READS), max(cls.READS)
+        return f"{cls.FORMAT}/{lo}" + (f"-{hi}" if hi > lo else "")
 
     @property
     def format(self) -> str:
@@ -247,7 +227,7 @@ class RecordedRun:
     @classmethod
     def from_dataset(cls, ds, *, source="dataset") -> RecordedRun:
         """Rebuild a run from :meth:`to_dataset`'s layout (this or an earlier version)."""
-        name, version = _parse_format(ds.attrs.get("format"), source)
+        name, version = _parse_format(ds.attrs.get("format"), source, cls._reads())
         if name != cls.FORMAT:
             raise ParameterError(
                 f"{source} holds a {name} file, not {cls.FORMAT}: open it with distswarm.load"
@@ -295,41 +275,3 @@ class RecordedRun:
         from ._io import write_netcdf
 
         return write_netcdf(path, self.to_dataset())
-
-
-def load(path) -> RecordedRun:
-    """Open any run file distswarm writes, of this or an earlier format version.
-
-    Dispatches on the file's ``format`` attribute to the run kind that reads
-    it (:data:`FORMATS`).
-
-    Parameters
-    ----------
-    path : str or Path
-
-    Returns
-    -------
-    RecordedRun
-        A :class:`~distswarm.sim.SimulationResult`,
-        :class:`~distswarm.sim.UnicycleResult`, ... as the file holds.
-
-    Raises
-    ------
-    ParameterError
-        If the file is of another format or a newer version (the message names
-        what was found and what this release reads).
-    """
-    from ._io import read_netcdf
-
-    path = Path(path)
-    if not path.is_file():
-        raise ParameterError(f"no such file: {path}")
-    try:
-        ds = read_netcdf(path)
-    except (OSError, ValueError) as exc:
-        raise ParameterError(
-            f"{path} is not a netCDF-4 run file ({type(exc).__name__}: {exc}); distswarm "
-            f"{__version__} reads {_supported()}"
-        ) from None
-    name, _ = _parse_format(ds.attrs.get("format"), path)
-    return _reader(name).from_dataset(ds, source=path)

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from distswarm.avoidance.cone import collision_headings
-from distswarm.avoidance.encounters import run_encounter
+from distswarm.sim.encounters import run_encounter
 from distswarm.geometry import arc_contains
 from distswarm.params import EncounterParams
 

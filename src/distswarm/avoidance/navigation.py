@@ -16,14 +16,10 @@ toward the target disc T, so its path is piecewise linear, one segment a step.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import check_int, check_positive, check_vector
-from ..records import RecordedRun, Status
-
-__all__ = ["NavigationRun", "herding_point", "navigation_velocity", "run_navigation"]
+__all__ = ["herding_point", "navigation_velocity"]
 
 
 def navigation_velocity(
@@ -61,131 +57,18 @@ def herding_point(q_e, q_G, c_T, *, k_ca: float, k_g: float) -> np.ndarray:
     return q_e - k_ca * a / na
 
 
-@dataclass
-class NavigationRun(RecordedRun):
-    """A recorded §3.5 run: evader and pursuer paths (T, 2), times, where T was reached.
+_MOVED = {"NavigationRun": "distswarm.sim.navigation", "run_navigation": "distswarm.sim.navigation"}
 
-    File (netCDF-4, format ``distswarm-navigation/2``): ``evader`` and
-    ``pursuer`` (time, coord), the attributes ``reached_target``,
-    ``time_in_target`` (NaN: never) and ``min_target_distance``, and those of
-    every run file (:mod:`distswarm.records`). Status ``arrived``: the evader
-    reached its goal q_G; ``final_time``: the steps ran out first.
-    """
 
-    FORMAT = "distswarm-navigation"
+def __getattr__(name):  # the run loops moved to distswarm.sim (layers run one way)
+    if name in _MOVED:
+        import importlib
+        import warnings
 
-    times: np.ndarray
-    evader: np.ndarray
-    pursuer: np.ndarray
-    reached_target: bool
-    time_in_target: float  #: first time inside T (NaN if never)
-    min_target_distance: float  #: closest approach of the evader to c_T
-
-    def _layout(self):
-        data = {
-            "evader": (("time", "coord"), self.evader),
-            "pursuer": (("time", "coord"), self.pursuer),
-        }
-        attrs = {
-            "reached_target": int(self.reached_target),
-            "time_in_target": self.time_in_target,
-            "min_target_distance": self.min_target_distance,
-        }
-        return data, {"time": self.times, "coord": ["x", "y"]}, attrs
-
-    @classmethod
-    def _system_v1(cls, parameters):
-        return "navigation"
-
-    @classmethod
-    def _from_layout(cls, ds, version, common):
-        if version == 1:  # format 1 recorded no status: did the evader stop at its goal?
-            gap = ds["evader"].values[-1] - np.asarray(common["parameters"]["q_G"])
-            arrived = math.hypot(*gap) <= 0.1  # the stop_distance format 1 ran with
-            common = {
-                **common,
-                "status": Status.ARRIVED if arrived else Status.FINAL_TIME,
-                "message": f"{ds.sizes['time'] - 1} steps",
-            }
-        return cls(
-            times=ds["time"].values.astype(np.float64),
-            evader=ds["evader"].values,
-            pursuer=ds["pursuer"].values,
-            reached_target=bool(ds.attrs["reached_target"]),
-            time_in_target=float(ds.attrs["time_in_target"]),
-            min_target_distance=float(ds.attrs["min_target_distance"]),
-            **common,
+        warnings.warn(
+            f"{__name__}.{name} moved to {_MOVED[name]}.{name}; the old name goes in 0.3",
+            DeprecationWarning,
+            stacklevel=2,
         )
-
-
-def run_navigation(
-    *,
-    q_e0,
-    q_p0,
-    q_G,
-    target_center,
-    target_radius: float,
-    k_ca: float = 1.0,
-    k_g: float = 1.0,
-    v_max: float = 2.0,
-    v_p: float = 1.5,
-    dt: float = 0.05,
-    steps: int = 400,
-    herd: bool = True,
-    stop_distance: float = 0.1,
-) -> NavigationRun:
-    """Run the §3.5 scenario; ``herd=False`` leaves the pursuer still (the baseline)."""
-    qe, qp = check_vector("q_e0", q_e0).copy(), check_vector("q_p0", q_p0).copy()
-    qG, cT = check_vector("q_G", q_G), check_vector("target_center", target_center)
-    rT = check_positive("target_radius", target_radius)
-    k_ca, k_g = check_positive("k_ca", k_ca, allow_zero=True), check_positive("k_g", k_g)
-    v_max, v_p = check_positive("v_max", v_max), check_positive("v_p", v_p)
-    dt = check_positive("dt", dt)
-    steps = check_int("steps", steps, minimum=1)
-    stop_distance = check_positive("stop_distance", stop_distance, allow_zero=True)
-    E, P = [qe.copy()], [qp.copy()]
-    t_in = math.nan
-    status, message = Status.FINAL_TIME, f"ran {steps} steps"
-    start = dict(q_e0=qe.tolist(), q_p0=qp.tolist())
-    for k in range(steps):
-        if herd and math.isnan(t_in):
-            goal = herding_point(qe, qG, cT, k_ca=k_ca, k_g=k_g)
-            step = goal - qp
-            n = math.hypot(step[0], step[1])
-            qp = goal.copy() if n <= v_p * dt else qp + step * (v_p * dt / n)
-        u = navigation_velocity(qe, qp, qG, k_ca=k_ca, k_g=k_g, v_max=v_max)
-        qe = qe + u * dt  # (3.30)
-        E.append(qe.copy())
-        P.append(qp.copy())
-        if math.isnan(t_in) and math.hypot(*(qe - cT)) <= rT:
-            t_in = (k + 1) * dt
-        if math.hypot(*(qe - qG)) <= stop_distance:
-            status, message = Status.ARRIVED, f"the evader reached q_G at step {k + 1}"
-            break
-    E, P = np.array(E), np.array(P)
-    dist = np.hypot(*(E - cT).T)
-    return NavigationRun(
-        times=np.arange(len(E)) * dt,
-        evader=E,
-        pursuer=P,
-        reached_target=not math.isnan(t_in),
-        time_in_target=t_in,
-        min_target_distance=float(dist.min()),
-        status=status,
-        message=message,
-        system="navigation",
-        parameters=dict(
-            **start,
-            stop_distance=float(stop_distance),
-            k_ca=k_ca,
-            k_g=k_g,
-            v_max=v_max,
-            v_p=v_p,
-            dt=dt,
-            steps=steps,
-            herd=herd,
-            target_radius=rT,
-            target_center=cT.tolist(),
-            q_G=qG.tolist(),
-        ),
-    )
+        return getattr(importlib.import_module(_MOVED[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -288,7 +288,7 @@ def localization_task(params: dict, seed: int) -> dict:
     Row: :func:`distswarm.localization.localization_metrics` and
     ``gain_over_prior`` (accuracy − prior-alone accuracy).
     """
-    from ..localization import localization_metrics, run_localization
+    from ..sim.localization import localization_metrics, run_localization
 
     res = run_localization(LocalizationParams.from_dict(dict(params)), seed=seed)
     m = localization_metrics(res)
@@ -326,8 +326,8 @@ def hijack_task(params: dict, seed: int) -> dict:
     they are measured by ``benchmarks/mpc_bench.py``.
     """
     from ..errors import ParameterError
-    from ..pursuit import hijack_metrics, run_hijack
     from ..pursuit.guard import guard_pose
+    from ..sim.hijack import hijack_metrics, run_hijack
 
     geo_ss, run_ss = np.random.SeedSequence(seed).spawn(2)
     geo = np.random.default_rng(geo_ss)
@@ -387,7 +387,7 @@ def encounter_task(params: dict, seed: int) -> dict:
     :func:`distswarm.avoidance.encounters.encounter_metrics` (separation, time
     avoiding, path added, time to goal).
     """
-    from ..avoidance.encounters import encounter_metrics, run_encounter
+    from ..sim.encounters import encounter_metrics, run_encounter
 
     res = run_encounter(EncounterParams.from_dict(dict(params)), seed=seed)
     m = encounter_metrics(res)

@@ -43,7 +43,10 @@ def proximity_edges(x: np.ndarray, s: float) -> np.ndarray:
     from .. import kernels
 
     if kernels._compiled():
-        return kernels.cell_edges(x, s)
+        try:
+            return kernels.cell_edges(x, s)
+        except kernels.GridSpanError:  # too spread for cells: the k-d tree has no such limit
+            pass
     return _kdtree_edges(x, s)
 
 

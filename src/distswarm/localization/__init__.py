@@ -1,6 +1,7 @@
 """Self-localization from collision measurements (thesis Ch. 6)."""
 
 from .hmm import HMMFilter, check_transition, forward_backward, forward_filter, pmap, viterbi
+from .localizer import CollisionLocalizer, circular_error
 from .model import (
     THESIS_WIDTHS,
     CircularTrack,
@@ -9,14 +10,6 @@ from .model import (
     simulate_microscopic,
     track_transition,
 )
-from .run import (
-    CollisionLocalizer,
-    LocalizationResult,
-    circular_error,
-    load_localization,
-    localization_metrics,
-    run_localization,
-)
 
 __all__ = [
     "THESIS_WIDTHS",
@@ -24,17 +17,35 @@ __all__ = [
     "CollisionLocalizer",
     "CollisionModel",
     "HMMFilter",
-    "LocalizationResult",
     "MicroscopicRun",
     "check_transition",
     "circular_error",
     "forward_backward",
     "forward_filter",
-    "load_localization",
-    "localization_metrics",
     "pmap",
-    "run_localization",
     "simulate_microscopic",
     "track_transition",
     "viterbi",
 ]
+
+
+_MOVED = {
+    "LocalizationResult": "distswarm.sim.localization",
+    "load_localization": "distswarm.sim.localization",
+    "localization_metrics": "distswarm.sim.localization",
+    "run_localization": "distswarm.sim.localization",
+}
+
+
+def __getattr__(name):  # the run loops moved to distswarm.sim (layers run one way)
+    if name in _MOVED:
+        import importlib
+        import warnings
+
+        warnings.warn(
+            f"{__name__}.{name} moved to {_MOVED[name]}.{name}; the old name goes in 0.3",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return getattr(importlib.import_module(_MOVED[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

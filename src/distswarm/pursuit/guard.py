@@ -126,3 +126,18 @@ def to_relative(evader_pose, pursuer_pose) -> np.ndarray:
     c, s = math.cos(e[2]), math.sin(e[2])
     dx, dy = p[0] - e[0], p[1] - e[1]
     return np.array([c * dx + s * dy, -s * dx + c * dy, wrap_angle(p[2] - e[2])])
+
+
+def approach_target(distance, R_evader, *, inside: float = 0.05, side: int = 1) -> np.ndarray:
+    """A pose of C the approaching MPC can hold: abreast (φ' = 0), the evader's heading
+    ``inside`` radians within the cone (so that closing in switches the evader to ν = 1).
+
+    With φ' = 0 the relative velocity is along the evader's heading for any v_p < v_e, so
+    the guard bearing is ``−s·asin(R/d)`` (eq. 3.16 with w' along the x axis). At v_p = v_e
+    there is no relative motion and no conflict, which is why the approach runs slightly
+    slower than the evader (``approach_speed``): the evader closes in and switches.
+    """
+    if not distance > R_evader:
+        raise ParameterError(f"approach_distance must be > R_evader={R_evader:g}, got {distance!r}")
+    b = -side * math.asin(R_evader / distance) + side * inside
+    return np.array([distance * math.cos(b), distance * math.sin(b), 0.0])

@@ -6,8 +6,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..localization import localization_metrics, run_localization
 from ..params import LocalizationParams
+from ..sim.localization import localization_metrics, run_localization
 from .claims import Claim
 
 __all__ = [

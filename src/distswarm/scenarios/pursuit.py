@@ -13,9 +13,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..avoidance.navigation import run_navigation
 from ..params import HijackParams
-from ..pursuit.run import hijack_metrics, run_hijack
+from ..sim.hijack import hijack_metrics, run_hijack
+from ..sim.navigation import run_navigation
 from .claims import Claim
 
 __all__ = ["PURSUIT_SCENARIOS", "PursuitScenario", "run_pursuit_scenario"]

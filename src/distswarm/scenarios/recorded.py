@@ -61,15 +61,15 @@ def run_metrics_of(res, behavior=None) -> dict:
             out["leader_metrics"] = leader_metrics(res, behavior or res.behavior())
         return out
     if system == "localization":
-        from ..localization import localization_metrics
+        from ..sim.localization import localization_metrics
 
         return {"metrics": localization_metrics(res)}
     if system == "pursuit":
-        from ..pursuit import hijack_metrics
+        from ..sim.hijack import hijack_metrics
 
         return {"metrics": hijack_metrics(res)}
     if system == "avoidance":
-        from ..avoidance.encounters import encounter_metrics
+        from ..sim.encounters import encounter_metrics
 
         return {"metrics": encounter_metrics(res)}
     if system == "navigation":

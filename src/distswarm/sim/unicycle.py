@@ -42,8 +42,8 @@ __all__ = ["UnicycleResult", "load_unicycle", "simulate_unicycles"]
 class UnicycleResult(RecordedRun):
     """A recorded unicycle run (T records, n agents). See the module docstring.
 
-    ``system`` is ``"pursuit"`` (a hijack, :func:`distswarm.pursuit.run_hijack`) or
-    ``"avoidance"`` (an encounter, :func:`distswarm.avoidance.run_encounter`).
+    ``system`` is ``"pursuit"`` (a hijack, :func:`distswarm.sim.run_hijack`) or
+    ``"avoidance"`` (an encounter, :func:`distswarm.sim.run_encounter`).
     """
 
     FORMAT = "distswarm-unicycle"

@@ -20,31 +20,16 @@ from ..avoidance.evader import AvoidingUnicycle, CollisionAvoidance, Navigator
 from ..errors import ParameterError
 from ..geometry import wrap_angle
 from ..params import HijackParams
-from ..sim.result import EventKind
-from ..sim.unicycle import UnicycleResult, simulate_unicycles
-from .guard import guard_pose, to_global
-from .mpc import ApproachMPC, ForcingMPC
-from .pursuer import HijackingPursuer
+from ..pursuit.guard import approach_target, guard_pose, to_global
+from ..pursuit.mpc import ApproachMPC, ForcingMPC
+from ..pursuit.pursuer import HijackingPursuer
+from ..records import EventKind
+from .unicycle import UnicycleResult, simulate_unicycles
 
-__all__ = ["HIJACK_DEFAULTS", "approach_target", "hijack_metrics", "run_hijack"]
+__all__ = ["HIJACK_DEFAULTS", "hijack_metrics", "run_hijack"]
 
 #: The hijack's defaults, by name (read-only view of :class:`distswarm.params.HijackParams`).
 HIJACK_DEFAULTS = MappingProxyType(HijackParams.defaults())
-
-
-def approach_target(distance, R_evader, *, inside: float = 0.05, side: int = 1) -> np.ndarray:
-    """A pose of C the approaching MPC can hold: abreast (φ' = 0), the evader's heading
-    ``inside`` radians within the cone (so that closing in switches the evader to ν = 1).
-
-    With φ' = 0 the relative velocity is along the evader's heading for any v_p < v_e, so
-    the guard bearing is ``−s·asin(R/d)`` (eq. 3.16 with w' along the x axis). At v_p = v_e
-    there is no relative motion and no conflict, which is why the approach runs slightly
-    slower than the evader (``approach_speed``): the evader closes in and switches.
-    """
-    if not distance > R_evader:
-        raise ParameterError(f"approach_distance must be > R_evader={R_evader:g}, got {distance!r}")
-    b = -side * math.asin(R_evader / distance) + side * inside
-    return np.array([distance * math.cos(b), distance * math.sin(b), 0.0])
 
 
 def run_hijack(

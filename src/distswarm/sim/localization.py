@@ -1,4 +1,4 @@
-"""Localization runs: generate measurements, filter them, score the estimate, save it."""
+"""Localization runs (thesis Ch. 6, §6.3): generate measurements, filter them, score, save."""
 
 from __future__ import annotations
 
@@ -8,62 +8,16 @@ import numpy as np
 
 from .._validate import check_int, check_positive, check_rng
 from ..errors import ParameterError
+from ..localization.hmm import forward_backward, forward_filter, pmap, viterbi
+from ..localization.localizer import circular_error
+from ..localization.model import THESIS_WIDTHS, CircularTrack, CollisionModel, simulate_microscopic
 from ..params import LocalizationParams
 from ..records import RecordedRun
-from .hmm import HMMFilter, forward_backward, forward_filter, pmap, viterbi
-from .model import THESIS_WIDTHS, CircularTrack, CollisionModel, simulate_microscopic
 
-__all__ = [
-    "CollisionLocalizer",
-    "LocalizationResult",
-    "circular_error",
-    "load_localization",
-    "localization_metrics",
-    "run_localization",
-]
+__all__ = ["LocalizationResult", "load_localization", "localization_metrics", "run_localization"]
 
 MEASUREMENTS = LocalizationParams.info()["measurements"].choices
 STARTS = LocalizationParams.info()["start"].choices
-
-
-class CollisionLocalizer:
-    """Streaming collision localizer: the forward filter of eq. (6.8) on the model.
-
-    ``step(bump)`` advances the model's occupancy ``μ`` one step (eq. 6.5),
-    forms ``G[k]`` (eq. 6.7), updates the belief and returns it with its PMAP
-    cell (eq. 6.9).
-
-    Parameters
-    ----------
-    model : CollisionModel
-        What the robot believes about the swarm (N, P, A, areas, μ[0]).
-    prior : array_like (M,)
-        Belief about its own cell at k = 0.
-    """
-
-    def __init__(self, model: CollisionModel, prior):
-        self.model = model
-        self.filter = HMMFilter(model.P, prior)
-        self.mu = model.mu0.copy()
-
-    @property
-    def belief(self) -> np.ndarray:
-        return self.filter.belief.copy()
-
-    def step(self, bump) -> tuple[np.ndarray, int]:
-        """One bump reading (0 or 1): the new belief and the PMAP estimate."""
-        if bump not in (0, 1, True, False):
-            raise ParameterError(f"a bump reading must be 0 or 1, got {bump!r}")
-        self.mu = self.model.P @ self.mu
-        m = self.model
-        phi = -np.expm1(-self.mu * m.agents / m.areas * m.collision_area)
-        return self.filter.step(int(bump), np.stack([1.0 - phi, phi]))
-
-
-def circular_error(estimate, truth, M: int) -> np.ndarray:
-    """Cell distance around a ring of M cells, ``min(|a − b|, M − |a − b|)``."""
-    d = np.abs(np.asarray(estimate) - np.asarray(truth)) % M
-    return np.minimum(d, M - d)
 
 
 @dataclass

@@ -1,0 +1,83 @@
+"""Layers that run one way (issue 13, item 3): the import-linter contracts hold, and
+the backend switches are context variables."""
+
+import shutil
+import subprocess
+import sys
+import threading
+import warnings
+from pathlib import Path
+
+import pytest
+
+from distswarm import kernels
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _lint(cwd: Path) -> subprocess.CompletedProcess:
+    exe = shutil.which("lint-imports", path=str(Path(sys.executable).parent))
+    assert exe, "import-linter is a test dependency ('.[test]')"
+    return subprocess.run([exe], cwd=cwd, capture_output=True, text=True, timeout=300)
+
+
+def test_the_layer_contracts_hold():
+    run = _lint(ROOT)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "Contracts: 2 kept, 0 broken." in run.stdout
+
+
+def test_the_contracts_can_fail(tmp_path):
+    """An upward import (a kernel importing the runner) is caught: the check can fail."""
+    copy = tmp_path / "repo"
+    shutil.copytree(ROOT / "src", copy / "src")
+    shutil.copy(ROOT / "pyproject.toml", copy / "pyproject.toml")
+    k = copy / "src" / "distswarm" / "kernels.py"
+    k.write_text(k.read_text() + "\n\ndef _upward():\n    from .sim import simulate  # noqa\n")
+    env_path = str(copy / "src")
+    exe = shutil.which("lint-imports", path=str(Path(sys.executable).parent))
+    run = subprocess.run(
+        [exe],
+        cwd=copy,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={"PYTHONPATH": env_path, "PATH": str(Path(sys.executable).parent)},
+    )
+    assert run.returncode != 0
+    assert "distswarm.kernels is not allowed to import distswarm.sim" in run.stdout
+
+
+def test_use_backend_is_per_thread():
+    seen = {}
+
+    def other():
+        seen["other"] = kernels.backend()
+
+    default = kernels.backend()
+    with kernels.use_backend("reference"):
+        t = threading.Thread(target=other)
+        t.start()
+        t.join()
+        assert kernels.backend() == "reference"
+    assert seen["other"] == default  # a thread the block did not run in keeps its own
+    assert kernels.backend() == default
+
+
+@pytest.mark.parametrize(
+    "old, name, new",
+    [
+        ("distswarm.pursuit", "run_hijack", "distswarm.sim.hijack"),
+        ("distswarm.localization", "run_localization", "distswarm.sim.localization"),
+        ("distswarm.avoidance.encounters", "run_encounter", "distswarm.sim.encounters"),
+        ("distswarm.avoidance.navigation", "run_navigation", "distswarm.sim.navigation"),
+    ],
+)
+def test_moved_run_loops_keep_their_old_names_with_a_warning(old, name, new):
+    import importlib
+
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        f = getattr(importlib.import_module(old), name)
+    assert f is getattr(importlib.import_module(new), name)
+    assert any(f"moved to {new}.{name}" in str(x.message) for x in w)
