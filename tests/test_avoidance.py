@@ -35,6 +35,7 @@ def test_arc_union_merges_across_the_wrap():
     assert list(arc_contains([(3.0, -3.0)], [3.1, -3.1, 0.0])) == [True, True, False]
 
 
+@pytest.mark.slow
 def test_theorem_1_against_straight_line_motion():
     """The cone test (Theorem 1) agrees with the closest approach and with sampled motion."""
     rng = np.random.default_rng(0)

@@ -101,6 +101,7 @@ def test_toml_unknown_key_and_wrong_type(tmp_path, capsys):
     assert "n must be int, got n='six'" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_reproduce_writes_figures_and_claims(tmp_path):
     out = tmp_path / "rep"
     proc = subprocess.run(

@@ -288,6 +288,7 @@ def _gate_env(gate: Path, hold_after: int) -> dict:
     }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
 def test_killed_client_then_resume(tmp_path, serial_small, sig):
     # The sweep runs 3 tasks, then holds the 4th at a gate the test never opens:
@@ -327,6 +328,7 @@ def test_killed_client_then_resume(tmp_path, serial_small, sig):
 # -- Dask ------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_local_cluster_equals_serial(tmp_path, serial_small):
     out = sweep(SweepSpec(**SMALL), tmp_path / "local", mode="local", workers=2, batch_size=4)
     assert out.ran == 12 and out.failed == 0
@@ -383,6 +385,7 @@ def gated_dask_cluster(tmp_path):
     yield from ((addr, workers, gate) for addr, workers in _dask_cluster(env, preload=GATE))
 
 
+@pytest.mark.slow
 def test_scheduler_mode_survives_a_killed_worker(tmp_path, serial_small, gated_dask_cluster):
     # Each worker holds its third task at the gate; the first worker is killed
     # while it holds one, so a task in flight is lost and must be run again.
@@ -413,6 +416,7 @@ def test_scheduler_mode_survives_a_killed_worker(tmp_path, serial_small, gated_d
     pd.testing.assert_frame_equal(table, serial_small)  # row for row
 
 
+@pytest.mark.slow
 def test_scheduler_mode_equals_serial(tmp_path, serial_small, dask_cluster):
     addr, _ = dask_cluster
     out = sweep(SweepSpec(**SMALL), tmp_path / "s2", scheduler=addr)
@@ -448,6 +452,7 @@ def test_cli_sweep_errors(tmp_path):
     assert not (tmp_path / "t" / "parts").exists()  # refused before anything ran
 
 
+@pytest.mark.slow
 def test_cli_sweep_writes_summary_and_figure(tmp_path, serial_small):
     out = tmp_path / "c"
     proc = cli("sweep", spec_file(tmp_path, SMALL), "--out", out, "--serial", "--csv")

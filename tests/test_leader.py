@@ -392,6 +392,7 @@ def test_stubborn_rank_is_two_plus_the_follower_pair():
 
 
 # -- sweep tasks and the command line ---------------------------------------------------
+@pytest.mark.slow
 def test_leader_tasks_return_their_schema_and_replay():
     from distswarm.experiments.tasks import TASKS
 

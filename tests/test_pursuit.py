@@ -207,6 +207,7 @@ def test_approach_model_is_the_relative_kinematics():
 
 
 # -- MPC ------------------------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["ltv", "nlp"])
 def test_forcing_holds_the_target_heading(method):
     res = run_hijack(HijackParams(method=method, t_final=12.0))
@@ -243,6 +244,7 @@ def test_ltv_qp_solvers_agree():
         ForcingMPC(qp_solver="gurobi", **kw)
 
 
+@pytest.mark.slow
 def test_approach_reaches_the_guard_and_switches():
     res = run_hijack(
         HijackParams(
@@ -307,6 +309,7 @@ def _encounter(rng, policy="deterministic"):
     return random_encounter(rng, intruders=int(rng.integers(1, 4)), policy=policy)
 
 
+@pytest.mark.slow
 def test_evader_never_crosses_B_ep_nor_loses_separation_in_1000_encounters():
     """1,000 random encounters with 1-3 straight-line intruders, each on a collision course."""
     rng = np.random.default_rng(5)
@@ -335,6 +338,7 @@ def test_evader_never_crosses_B_ep_nor_loses_separation_in_1000_encounters():
     assert crossings == 0 and checked > 10_000
 
 
+@pytest.mark.slow
 def test_stochastic_policies_draw_both_sides_and_keep_separation():
     rng = np.random.default_rng(6)
     sides, worst = set(), np.inf
@@ -441,6 +445,7 @@ def test_encounter_metrics_and_geometry():
     assert gap.min() < 1.0
 
 
+@pytest.mark.slow
 def test_cli_pursuit_avoidance_and_reproduce(tmp_path, capsys):
     import json
 
@@ -523,6 +528,7 @@ def test_orca_policy_avoids_a_cooperating_partner_and_is_recorded():
 
 
 # -- the Ch. 3 sweep tasks ------------------------------------------------------------------
+@pytest.mark.slow
 def test_hijack_and_encounter_tasks_and_their_studies():
     from distswarm.experiments import study_spec
     from distswarm.experiments.tasks import TASKS
