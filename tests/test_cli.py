@@ -249,3 +249,65 @@ def test_resumed_large_run_reports_the_steps_it_ran(tmp_path, capsys):
     again = _strict_load(tmp_path / "summary.json")
     assert again["resumed_from_step"] == 4 and again["steps_run"] == 0
     assert again["agent_steps_per_second"] is None
+
+
+# -- figures that tell what happened (issue 22, item 7) ---------------------------------
+
+
+def _texts(fig):
+    """The panels' titles (a twin axis has none of its own) and the figure's."""
+    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    assert len(titles) >= 2, titles  # every panel is named
+    return [*titles, fig._suptitle.get_text() if fig._suptitle else ""]
+
+
+def test_swarm_figure_titles_status_and_time_axis():
+    from distswarm.viz import plot_leader_run, plot_run
+
+    x0 = ds.random_connected(6, r=1.0, s=1.2, rng=np.random.default_rng(0))
+    long = ds.simulate(ds.Aggregation(r=1.0, s=1.2), x0, t_final=60.0)
+    short = ds.simulate(ds.Aggregation(r=1.0, s=1.2), x0, t_final=2.0)
+    for res in (long, short):
+        fig = plot_run(res, title="")
+        assert all(t and not t.startswith(":") for t in _texts(fig)), _texts(fig)
+        note = fig._suptitle.get_text()
+        assert res.status.value in note
+        assert f"at the end {res.min_distance[-1]:.3g}" in note
+        assert f"min distance over the run {res.min_distance.min():.3g}" in note
+    # time on a symlog axis where the record spans decades, linear where it does not
+    assert plot_run(long).axes[1].get_xscale() == "symlog"
+    assert plot_run(short).axes[1].get_xscale() == "linear"
+    ref = ds.behaviors.Step.polar(0.05)
+    lf = ds.behaviors.LeaderFollower(r=1.0, s=1.2, leader=0, mode="feedback", reference=ref)
+    fig = plot_leader_run(ds.simulate(lf, x0, t_final=1.0), lf, title="")
+    assert all(t and not t.startswith(":") for t in _texts(fig))
+
+
+def test_hijack_figure_marks_the_switch_only_after_an_approach():
+    from distswarm.params import HijackParams
+    from distswarm.sim.hijack import run_hijack
+    from distswarm.viz import plot_hijack
+
+    def switch_lines(res):
+        return [ln for ln in plot_hijack(res).axes[1].lines if ln.get_label() == "approach → force"]
+
+    plain = run_hijack(HijackParams(method="ltv", t_final=0.5, horizon=5))
+    assert not switch_lines(plain)  # no approach: nothing switched at t = 0
+    approach = run_hijack(HijackParams(method="ltv", t_final=12.0, horizon=8, approach=True))
+    mode = approach.info["mode"][:, 1]
+    assert np.any(mode == 1), "the approach switched to forcing"
+    (line,) = switch_lines(approach)
+    assert line.get_xdata()[0] == approach.times[int(np.argmax(mode == 1))] > 0
+
+
+def test_run_claim_lines_carry_the_caveat_and_name_the_mode(capsys):
+    argv = ["run", "aggregation", "--n", "6", "--t-final", "4"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "[FAILS]" in out and "a result, not a bug report: docs/claims.md" in out
+    assert "min distance over the run" in out
+    argv = ["run", "leader-follower", "--n", "6", "--t-final", "2", "--mode", "feedback"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "with a feedback leader (stubborn, with input u_ℓ = u_ref(1 − ψ))" in out
+    assert "stubborn leader the centroid" not in out

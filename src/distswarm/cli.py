@@ -233,6 +233,11 @@ def _summary(res, claims, behavior=None, extra: dict | None = None) -> dict:
 def _print_claims(claims) -> None:
     for c in claims:
         print(f"  [{'holds' if c.holds else 'FAILS'}] {c.reference}: {c.claim} -- {c.measured}")
+    if not all(c.holds for c in claims):
+        print(
+            "  (FAILS: the thesis' statement did not hold in this run, as measured; a result, "
+            "not a bug report: docs/claims.md)"
+        )
 
 
 def cmd_run(args) -> int:
@@ -271,7 +276,7 @@ def cmd_run(args) -> int:
         m = summary["metrics"]
         return (
             f"final potential {m['final_potential']:.6g}, edges {m['edges']} "
-            f"(2n-3 = {m['two_n_minus_3']}), min distance {m['min_distance']:.4g}, "
+            f"(2n-3 = {m['two_n_minus_3']}), min distance over the run {m['min_distance']:.4g}, "
             f"connected {m['connected']}"
         )
 
@@ -566,7 +571,7 @@ def cmd_run_pursuit(args) -> int:
         print(
             f"evader heading {res.poses[-1, 0, 2]:.4f} at t = {res.times[-1]:g} "
             f"(target {p['phi_T']:g}, {'held' if m['captured'] else 'NOT held'} within 0.02 "
-            f"over the last 5 s); min distance "
+            f"over the last 5 s); min distance over the run "
             f"{m['min_distance']:.3f}; {m['solves']} {p['method']} solves, mean "
             f"{1e3 * m['mean_solve_time']:.1f} ms, max {1e3 * m['max_solve_time']:.1f} ms, "
             f"{m['failed_solves']} failed"
@@ -666,7 +671,9 @@ def cmd_reproduce(args) -> int:
     groups: dict[str, list] = {}
     loc_groups: dict[str, list] = {}
     failed = 0
-    for sc in tqdm(scenarios, desc="reproduce", unit="scenario", disable=None):
+    bar = tqdm(scenarios, desc="reproduce", unit="scenario", disable=True if args.json else None)
+    for sc in bar:
+        bar.set_postfix_str(sc.name, refresh=False)
         if sc.behavior == "localization":
             res, claims = _reproduce_localization(sc, out, not args.no_figures)
             loc_groups.setdefault(sc.group, []).append((sc, res))
@@ -862,7 +869,14 @@ def cmd_scenarios(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="distswarm", description=__doc__)
+    p = argparse.ArgumentParser(
+        prog="distswarm",
+        description="Simulate, analyse and reproduce the distance-based swarm behaviours of "
+        "P. Pierpaoli's thesis (2017): 'distswarm run <system>' runs one system, 'distswarm "
+        "reproduce' every thesis scenario with its claims, 'distswarm sweep' a Monte Carlo "
+        "study on Dask; 'distswarm plot' and 'distswarm check' redraw and re-check a saved run.",
+        epilog="Each command has its own --help: distswarm run aggregation --help.",
+    )
     p.add_argument("--version", action="version", version=f"distswarm {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
@@ -932,19 +946,36 @@ def build_parser() -> argparse.ArgumentParser:
     )
 
     rep = sub.add_parser(
-        "reproduce", help="run every registered thesis scenario and check its claims"
+        "reproduce",
+        help="run every registered thesis scenario and check its claims",
+        description="Run every registered thesis scenario (Ch. 3-6) on its embedded defaults, "
+        "check each claim the thesis makes on the runs, and write claims.md, claims.json, the "
+        "figures and each run's run.nc and summary.json (about a minute on 2 cores). Progress "
+        "goes to stderr (on a terminal); with --json, stdout holds only the claims.",
     )
     rep.add_argument(
         "--out", default="distswarm-reproduce", help="output folder (default ./distswarm-reproduce)"
     )
-    rep.add_argument("--only", nargs="+", metavar="NAME", help="run only these scenarios")
+    rep.add_argument(
+        "--only",
+        nargs="+",
+        metavar="NAME",
+        help="run only these scenarios ('distswarm scenarios' lists them)",
+    )
     rep.add_argument("--json", action="store_true", help="print the claims as JSON")
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     rep.set_defaults(func=cmd_reproduce)
 
     sw = sub.add_parser("sweep", help="Monte Carlo sweep on Dask (resumable)")
     sw.add_argument("spec", nargs="?", help="TOML sweep spec")
-    sw.add_argument("--study", help="a built-in study instead of a spec file (aggregation)")
+    from .experiments.studies import STUDIES  # names only: no pandas, no Dask
+
+    sw.add_argument(
+        "--study",
+        choices=list(STUDIES),
+        metavar="NAME",
+        help="a built-in study instead of a spec file: " + ", ".join(STUDIES),
+    )
     sw.add_argument("--resume", metavar="DIR", help="resume the sweep in DIR with its stored spec")
     sw.add_argument(
         "--report",

@@ -79,8 +79,42 @@ def plot_trajectories(ax, result, *, title: str | None = None):
         ax.set_title(title, fontsize=9)
 
 
+def _panel(title: str, what: str) -> str:
+    """A panel's title: ``"<title>: <what>"``, or ``what`` alone (never ``": what"``)."""
+    return f"{title}: {what}" if title else what
+
+
+def _time_axis(ax, t) -> None:
+    """Symlog time where the record spans decades (most happens early), linear otherwise."""
+    if t.size > 2 and t[1] > t[0] and (t[-1] - t[0]) / (t[1] - t[0]) > 100:
+        lin = float(t[1] - t[0])
+        ax.set_xscale("symlog", linthresh=lin, linscale=0.5)
+        decades = 10.0 ** np.arange(np.ceil(np.log10(lin)), np.floor(np.log10(t[-1])) + 1)
+        ax.set_xticks([0.0, *decades])  # no decade labelled inside the linear part
+
+
+def _value_axis(ax, values) -> None:
+    """Symlog values where the positive ones span more than two decades."""
+    v = np.asarray(values, float)
+    pos = v[np.isfinite(v) & (v > 0)]
+    if pos.size and pos.max() > 100 * pos.min():
+        ax.set_yscale("symlog", linthresh=max(float(pos.min()), 1e-12 * float(pos.max())))
+
+
+def _run_note(result) -> str:
+    """Status and separation of a swarm run, for its figure."""
+    return (
+        f"{result.status.value} at t = {result.times[-1]:.4g}; min distance over the run "
+        f"{float(np.min(result.min_distance)):.3g}, at the end {float(result.min_distance[-1]):.3g}"
+    )
+
+
 def plot_potentials(ax, result, *, title: str | None = None):
-    """Both potentials over time, with the edge count on a second axis."""
+    """Both potentials over time, with the edge count on a second axis.
+
+    Time runs on a symlog axis where the record spans decades (the dynamics is
+    over early), and the potentials on a symlog axis where they span decades.
+    """
     t = result.times
     ax.plot(t, result.potential, label="over current edges (eq. 4.8)", color="C0")
     # The all-pairs potential differs from the edge one by φ(s) per non-edge pair;
@@ -95,6 +129,8 @@ def plot_potentials(ax, result, *, title: str | None = None):
     )
     ax.set_xlabel("time")
     ax.set_ylabel("total potential")
+    _time_axis(ax, t)
+    _value_axis(ax, np.concatenate([result.potential, result.continuous_potential + shift]))
     ax2 = ax.twinx()
     ax2.step(t, result.edge_count, where="post", color="0.5", lw=0.8, label="edges m")
     ax2.set_ylabel("edges m", color="0.4")
@@ -107,11 +143,12 @@ def plot_potentials(ax, result, *, title: str | None = None):
 
 
 def plot_run(result, *, title: str = "") -> Figure:
-    """Two panels: trajectories and potentials."""
-    fig = Figure(figsize=(10, 4.2), layout="constrained")
+    """Two panels: trajectories and potentials; the run's status and separation above."""
+    fig = Figure(figsize=(10, 4.4), layout="constrained")
     a, b = fig.subplots(1, 2)
-    plot_trajectories(a, result, title=f"{title}: trajectories")
-    plot_potentials(b, result, title=f"{title}: potentials")
+    plot_trajectories(a, result, title="trajectories")
+    plot_potentials(b, result, title="potentials")
+    fig.suptitle(f"{title}\n{_run_note(result)}" if title else _run_note(result), fontsize=9)
     return fig
 
 
@@ -169,13 +206,12 @@ def plot_leader_speeds(ax, result, behavior, *, title: str | None = None, psi: b
 
 
 def plot_leader_run(result, behavior, *, title: str = "") -> Figure:
-    """Two panels: trajectories and speeds of a leader-follower run."""
-    fig = Figure(figsize=(10, 4.2), layout="constrained")
+    """Two panels: trajectories and speeds of a leader-follower run; status above."""
+    fig = Figure(figsize=(10, 4.4), layout="constrained")
     a, b = fig.subplots(1, 2)
-    plot_leader_trajectories(a, result, behavior, title=f"{title}: trajectories")
-    plot_leader_speeds(
-        b, result, behavior, title=f"{title}: speeds", psi=behavior.mode == "feedback"
-    )
+    plot_leader_trajectories(a, result, behavior, title="trajectories")
+    plot_leader_speeds(b, result, behavior, title="speeds", psi=behavior.mode == "feedback")
+    fig.suptitle(f"{title}\n{_run_note(result)}" if title else _run_note(result), fontsize=9)
     return fig
 
 
@@ -303,8 +339,8 @@ def plot_localization(res, *, title: str = "") -> Figure:
     fig = Figure(figsize=(15, 3.8), layout="constrained")
     a, b, c = fig.subplots(1, 3, width_ratios=[1, 2, 2])
     plot_track(a, res.parameters["widths"], title="track (cell: width)")
-    plot_cells(b, res, title=f"{title}: true cell and estimate")
-    plot_beliefs(c, res, title=f"{title}: belief")
+    plot_cells(b, res, title=_panel(title, "true cell and estimate"))
+    plot_beliefs(c, res, title=_panel(title, "belief"))
     return fig
 
 
@@ -532,8 +568,8 @@ def plot_hijack(res, *, title: str = "") -> Figure:
     b.plot(t, res.info["target"][:, 0], color="C0", lw=0.9, label="steered-to heading (φ0 or β̂)")
     b.axhline(p["phi_T"], color="k", ls="--", lw=0.8, label="φ_T")
     b.axhline(p["phi_E"], color="0.5", ls=":", lw=0.8, label="φ0")
-    if "mode" in res.info and np.any(res.info["mode"][:, 1] == 1):
-        ts = t[int(np.argmax(res.info["mode"][:, 1] == 1))]
+    if p.get("approach") and "mode" in res.info and np.any(res.info["mode"][:, 1] == 1):
+        ts = t[int(np.argmax(res.info["mode"][:, 1] == 1))]  # an approach that switched
         b.axvline(ts, color="C2", lw=0.8, label="approach → force")
     b.set_xlabel("t")
     b.set_ylabel("heading (rad)")
@@ -550,8 +586,11 @@ def plot_hijack(res, *, title: str = "") -> Figure:
     c2.set_ylabel("MPC solve time (ms), Δt dotted")
     c.legend(fontsize=8)
     c.set_title("separation and solve time")
-    if title:
-        fig.suptitle(title)
+    note = (
+        f"{res.status.value} at t = {t[-1]:.4g}; min distance over the run "
+        f"{float(np.min(res.min_distance)):.3g} (R_pz = {p['R_pz']:g})"
+    )
+    fig.suptitle(f"{title}\n{note}" if title else note)
     return fig
 
 

@@ -203,7 +203,9 @@ def _centroid_leader(res, sc, agg):
     return Claim(
         sc.name,
         "eq. (5.7)",
-        "with a stubborn leader the centroid moves at (A_ℓ(x)ᵀδ + u_ℓ)/n",
+        f"with a {agg.mode} leader"
+        + (" (stubborn, with input u_ℓ = u_ref(1 − ψ))" if agg.mode == "feedback" else "")
+        + " the centroid moves at (A_ℓ(x)ᵀδ + u_ℓ)/n",
         f"max over {res.times.size} records of the difference {worst:.3g} (tolerance {tol:.1g})",
         worst <= tol,
         worst,
