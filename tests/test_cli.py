@@ -311,3 +311,61 @@ def test_run_claim_lines_carry_the_caveat_and_name_the_mode(capsys):
     out = capsys.readouterr().out
     assert "with a feedback leader (stubborn, with input u_ℓ = u_ref(1 − ψ))" in out
     assert "stubborn leader the centroid" not in out
+
+
+# -- progress while running (issue 22, item 1) --------------------------------------------
+
+
+def _stderr_on_a_terminal(argv, cwd):
+    """Run ``distswarm argv`` with stderr on a pseudo-terminal (as a user at a shell has it);
+    return (stdout, what reached the terminal)."""
+    import fcntl
+    import pty
+    import struct
+    import termios
+
+    master, slave = pty.openpty()
+    # a terminal 120 columns wide (a new pty is 0 x 0, where tqdm draws nothing)
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "distswarm", *argv],
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=slave,
+    )
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            data = os.read(master, 4096)
+        except OSError:  # EIO: the child closed the terminal
+            break
+        if not data:
+            break
+        chunks.append(data)
+    out = proc.stdout.read().decode()
+    assert proc.wait(timeout=600) == 0, b"".join(chunks).decode(errors="replace")[-2000:]
+    os.close(master)
+    return out, b"".join(chunks).decode(errors="replace")
+
+
+def test_reproduce_run_and_sweep_show_progress_on_a_terminal_and_not_under_json(tmp_path):
+    _, err = _stderr_on_a_terminal(
+        ["reproduce", "--only", "cor1-hexagon", "--no-figures", "--out", "rep"], tmp_path
+    )
+    assert "reproduce" in err and "1/1" in err and "scenario" in err
+    out, err = _stderr_on_a_terminal(
+        ["reproduce", "--only", "cor1-hexagon", "--no-figures", "--out", "rep2", "--json"],
+        tmp_path,
+    )
+    assert "scenario" not in err and json.loads(out)  # stdout: the claims, nothing else
+    _, err = _stderr_on_a_terminal(["run", "aggregation", "--n", "6", "--t-final", "30"], tmp_path)
+    assert "simulating" in err
+    out, err = _stderr_on_a_terminal(
+        ["run", "aggregation", "--n", "6", "--t-final", "30", "--json"], tmp_path
+    )
+    assert "simulating" not in err and json.loads(out)["system"] == "aggregation"
+    spec = tmp_path / "s.toml"
+    spec.write_text('task = "aggregation"\nreplicas = 2\nseed = 1\n[grid]\nn = [5, 6]\n')
+    _, err = _stderr_on_a_terminal(["sweep", str(spec), "--out", "sw", "--serial"], tmp_path)
+    assert "sweep sweep" in err and "4/4" in err and "task" in err

@@ -76,7 +76,8 @@ def _gather(args) -> tuple[dict, dict]:
     return cfg, other
 
 
-def _progress_bar(total: float, desc: str, unit: str = "time"):
+def _progress_bar(total: float, desc: str, unit: str = "time", *, quiet: bool = False):
+    """A tqdm bar on stderr, shown on a terminal only (and never when ``quiet``)."""
     from tqdm.auto import tqdm
 
     bar = tqdm(
@@ -84,7 +85,7 @@ def _progress_bar(total: float, desc: str, unit: str = "time"):
         desc=desc,
         unit=unit,
         leave=False,
-        disable=None,
+        disable=True if quiet else None,
         bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} [{elapsed}<{remaining}]",
     )
 
@@ -289,7 +290,7 @@ def _simulate_and_report(args, sc, behavior, x0, params, opts: dict, headline) -
     from .scenarios.recorded import run_claims
     from .sim import simulate
 
-    bar, update = _progress_bar(sc.t_final, "simulating")
+    bar, update = _progress_bar(sc.t_final, "simulating", quiet=args.json)
     try:
         res = simulate(
             behavior,
