@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import math
 import os
+import re
 
 import numpy as np
 import pytest
@@ -11,6 +13,7 @@ from hypothesis import strategies as st
 from scipy.sparse import csr_array
 from scipy.sparse.csgraph import connected_components
 
+import distswarm as ds
 from distswarm import Aggregation, kernels, simulate
 from distswarm.errors import CoincidentAgentsError, ParameterError
 from distswarm.graphs.proximity import _kdtree_edges, proximity_edges
@@ -590,3 +593,112 @@ def test_large_swarm_bits_do_not_depend_on_the_thread_count():
     (p1, u1), (p2, u2) = run(1), run(None)
     np.testing.assert_array_equal(p1, p2)
     np.testing.assert_array_equal(u1, u2)
+
+
+# -- one force law: the compiled field takes the potential's gain (issue 13, item 4) ------
+
+
+def _pairs_field_reference(pot, x, e):
+    from distswarm.potentials import _reference_field
+
+    return _reference_field(pot, x, e)
+
+
+def _swarm():
+    x = ds.random_connected(40, r=1.0, s=1.4, rng=np.random.default_rng(5))
+    return x, proximity_edges(x, 1.4)
+
+
+class _Tanh(ds.DistancePotential):
+    """A DistancePotential subclass with its own law and a compiled gain for it."""
+
+    @staticmethod
+    def compiled_gain(d, p):
+        return math.tanh(d - p[0]) / d
+
+    def energy(self, d):
+        return np.log(np.cosh(d - self.r))
+
+    def derivative(self, d):
+        return np.tanh(d - self.r)
+
+
+class _Inherits(ds.DistancePotential):
+    """Overrides the law but keeps the aggregation law's compiled gain: must not run it."""
+
+    def derivative(self, d):
+        return np.tanh(d - self.r)
+
+
+class _Uncompilable(ds.DistancePotential):
+    @staticmethod
+    def compiled_gain(d, p):
+        return d / object()  # Numba cannot type object()
+
+    def derivative(self, d):
+        return d - self.r
+
+
+class _NoGain(ds.PairPotential):
+    compiled_gain = None
+
+    def __init__(self, cutoff):
+        self.cutoff = cutoff
+
+    def energy(self, d):
+        return 0.5 * (d - 1.0) ** 2
+
+    def derivative(self, d):
+        return d - 1.0
+
+
+def test_a_compiling_gain_runs_compiled_and_equals_the_reference(recwarn):
+    from distswarm.potentials import _compiled_path, swarm_control
+
+    x, e = _swarm()
+    pot = _Tanh(1.0, 1.4)
+    assert _compiled_path(pot) is not None  # the compiled path, not the fallback
+    np.testing.assert_allclose(
+        swarm_control(pot, x, e), _pairs_field_reference(pot, x, e), rtol=1e-12, atol=1e-14
+    )
+    assert not [w for w in recwarn if "reference path" in str(w.message)]
+    # and the aggregation potential still takes the kernels' own (disk-cached) gain
+    agg = ds.DistancePotential(1.0, 1.4)
+    assert _compiled_path(agg) is not None
+    np.testing.assert_allclose(
+        swarm_control(agg, x, e), _pairs_field_reference(agg, x, e), rtol=1e-12, atol=1e-14
+    )
+
+
+@pytest.mark.parametrize(
+    "pot, why",
+    [
+        (_Inherits(1.0, 1.4), "its compiled gain disagrees with gain()"),
+        (_Uncompilable(1.0, 1.4), "its compiled_gain does not compile (TypingError"),
+        (_NoGain(1.4), "it has no compiled_gain"),
+    ],
+    ids=["inherits-the-wrong-gain", "does-not-compile", "no-compiled-gain"],
+)
+def test_a_gain_that_cannot_run_compiled_falls_back_with_a_warning(pot, why):
+    from distswarm.potentials import _PATHS, CompiledPathWarning, swarm_control
+
+    _PATHS.pop((type(pot), tuple(pot.gain_parameters())), None)
+    x, e = _swarm()
+    pattern = rf"{type(pot).__qualname__}: .*{re.escape(why)}"
+    with pytest.warns(CompiledPathWarning, match=pattern):
+        u = swarm_control(pot, x, e)
+    np.testing.assert_array_equal(u, _pairs_field_reference(pot, x, e))  # the reference
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # decided once: no second warning
+        swarm_control(pot, x, e)
+
+
+def test_simulate_with_a_compiled_user_gain_equals_the_reference_backend():
+    x0 = ds.random_connected(12, r=1.0, s=1.4, rng=np.random.default_rng(2))
+    beh = ds.Behavior(_Tanh(1.0, 1.4))
+    fast = simulate(beh, x0, t_final=5.0, method="discrete", dt=0.05)
+    with kernels.use_backend("reference"):
+        ref = simulate(beh, x0, t_final=5.0, method="discrete", dt=0.05)
+    np.testing.assert_allclose(fast.positions, ref.positions, rtol=1e-10, atol=1e-12)

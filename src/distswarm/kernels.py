@@ -72,6 +72,7 @@ __all__ = [
     "cell_edges",
     "cell_field",
     "check_density",
+    "custom_field",
     "fused_field",
     "kernel_threads",
     "limit_blas",
@@ -193,6 +194,7 @@ class _Kernel:
 
     def __init__(self, fn, size, *, by_size=False, **opts):
         self.name = fn.__name__
+        self.py = fn  #: the Python function, for builds with other globals (custom_field)
         self.size = size
         self.by_size = by_size
         twin = types.FunctionType(
@@ -384,6 +386,20 @@ def build_grid(x: np.ndarray, s: float, work: dict | None = None) -> CellGrid | 
 
 if nb is not None:
 
+    @njit(cache=True, inline="always")  # inlined in Numba IR: the caller's flags apply
+    def distance_gain(d, p):
+        """The aggregation law's radial gain ``k(d) = φ'(d)/d = (d − r)/d``, ``p = (r,)``
+        (thesis eqs. 4.5-4.6): the one place the kernels write it."""
+        return (d - p[0]) / d
+
+    @njit(cache=True, inline="always")
+    def distance_energy(d, p):
+        """The aggregation pair potential ``φ(d) = ½(d − r)²`` (eq. 4.5), ``p = (r,)``."""
+        e = d - p[0]
+        return 0.5 * e * e
+
+    _GAIN = distance_gain  # what _edge_field calls; custom_field builds it with another
+
     @_kernel(_agents)
     def _bounds(xs, ys):
         """Per-axis min and max of the finite points, and how many are not finite.
@@ -573,8 +589,9 @@ if nb is not None:
         return total
 
     @_kernel(lambda x, edges, *_: edges.shape[0])
-    def _edge_field(x, edges, r, u):
-        """u_i = −Σ_j k(d)(x_i − x_j) over edges; serial scatter (no races), parallel lengths."""
+    def _edge_field(x, edges, p, u):
+        """u_i = −Σ_j k(d)(x_i − x_j) over edges, ``k = _GAIN(d, p)``; serial scatter (no
+        races), parallel lengths."""
         m = edges.shape[0]
         f = np.empty((m, 2))
         bad = np.full(1, -1, np.int64)  # an array: a scalar assigned in prange is not kept
@@ -584,7 +601,7 @@ if nb is not None:
             zy = x[i, 1] - x[j, 1]
             d = math.sqrt(zx * zx + zy * zy)
             if d > 0.0:
-                g = (d - r) / d
+                g = _GAIN(d, p)
                 f[k, 0] = zx * g
                 f[k, 1] = zy * g
             else:
@@ -628,12 +645,12 @@ if nb is not None:
                         if d2 <= s2:
                             d = math.sqrt(d2)
                             if d > 0.0:
-                                g = (d - r) / d
+                                g = distance_gain(d, (r,))
                                 ux -= g * dx
                                 uy -= g * dy
                             else:
                                 bad[0] = i
-                            e += 0.25 * (d - r) * (d - r)
+                            e += 0.5 * distance_energy(d, (r,))
                             c += 1
                 u[i, 0] = ux
                 u[i, 1] = uy
@@ -653,7 +670,7 @@ if nb is not None:
         d2 = dx * dx + dy * dy
         d = math.sqrt(d2)
         near = d2 <= s2
-        g = (d - r) / max(d, 1e-300)
+        g = distance_gain(max(d, 1e-300), (r,))
         return (g if near else 0.0), d, d2, near
 
     @njit(cache=True, inline="always", fastmath=_FASTMATH)
@@ -681,7 +698,7 @@ if nb is not None:
             ux -= g * dx
             uy -= g * dy
             c += 1.0 if near else 0.0
-            e += 0.25 * (d - r) * (d - r) if near else 0.0
+            e += 0.5 * distance_energy(d, (r,)) if near else 0.0
             z += 1.0 if d2 == 0.0 else 0.0
         best = np.inf
         for j in range(j0, j1):
@@ -882,8 +899,12 @@ def cell_edges(x: np.ndarray, s: float, *, max_edges: int = DEFAULT_MAX_EDGES) -
     return out
 
 
-def cell_field(x: np.ndarray, edges: np.ndarray, r: float) -> np.ndarray:
-    """The aggregation field (thesis eq. 4.6) over trusted ``edges``, compiled.
+def cell_field(x: np.ndarray, edges: np.ndarray, r: float, *, gain=None) -> np.ndarray:
+    """The pair field ``u_i = −Σ_j k(d_ij)(x_i − x_j)`` (thesis eq. 4.6) over trusted
+    ``edges``, compiled.
+
+    ``gain``: None for the aggregation law ``k(d) = (d − r)/d``; or ``(kernel, p)`` with
+    ``kernel`` from :func:`custom_field` and ``p`` its tuple of parameters (``r`` unused).
 
     Raises
     ------
@@ -893,7 +914,11 @@ def cell_field(x: np.ndarray, edges: np.ndarray, r: float) -> np.ndarray:
     u = np.zeros_like(x)
     if edges.shape[0] == 0:
         return u
-    bad = _edge_field(x, edges, float(r), u)
+    if gain is None:
+        bad = _edge_field(x, edges, (float(r),), u)
+    else:
+        kernel, p = gain
+        bad = kernel(x, edges, p, u)
     if bad >= 0:
         i, j = (int(v) for v in edges[bad])
         raise CoincidentAgentsError(
@@ -1025,6 +1050,20 @@ class CellSwarm:
         self._spare = (self.px, self.py, self._spare[2])
         self.px, self.py = qx, qy
         self.sorted = False
+
+
+def custom_field(gain):
+    """The :func:`cell_field` kernel with radial gain ``gain(d, p) -> k(d)`` (a Numba
+    ``njit`` function of the distance and a tuple of floats) in place of
+    :func:`distance_gain`: the same loop, built with another global, serial, compiled on
+    its first call (not cached on disk). Raises what Numba raises if ``gain`` does not
+    compile, on that first call.
+    """
+    fn = _edge_field.py
+    twin = types.FunctionType(
+        fn.__code__, {**fn.__globals__, "_GAIN": gain}, fn.__name__ + "_custom", fn.__defaults__
+    )
+    return njit(twin)
 
 
 def _spread_message(s: float) -> str:

@@ -23,6 +23,7 @@ from .errors import CoincidentAgentsError
 from .graphs.rigidity import edge_lengths
 
 __all__ = [
+    "CompiledPathWarning",
     "DistancePotential",
     "PairPotential",
     "agent_control",
@@ -41,9 +42,22 @@ class PairPotential(ABC, Serialisable):
     each ``__init__`` argument as the attribute of the same name, and runs
     with the potential record it so that it rebuilds from the file
     (:meth:`to_dict`).
+
+    The field runs compiled (Numba) when the class gives its gain as a scalar
+    function: ``compiled_gain = staticmethod(f)`` with ``f(d, p) -> k(d)`` for a
+    float ``d`` and the tuple ``p = self.gain_parameters()``, written in what
+    Numba compiles (``math``, arithmetic). Before first use it is compiled and
+    checked against :meth:`gain` on distances across ``(0, cutoff]``; a gain
+    that does not compile or disagrees falls back to the NumPy path with a
+    warning that says why, as does a potential with no compiled gain.
     """
 
     cutoff: float
+    compiled_gain = None  #: scalar ``k(d, p)`` for the compiled field, or None
+
+    def gain_parameters(self) -> tuple:
+        """The tuple ``p`` passed to :attr:`compiled_gain` (floats)."""
+        return ()
 
     @abstractmethod
     def energy(self, d: np.ndarray) -> np.ndarray:
@@ -78,9 +92,14 @@ class DistancePotential(PairPotential):
     ``|d − r| <= r`` for ``d < r``: bounded repulsion (thesis eq. 4.12).
     """
 
+    compiled_gain = "aggregation"  #: the kernels' own distance_gain, cached on disk
+
     def __init__(self, r: float, s: float):
         self.r, self.s = check_radii(r, s)
         self.cutoff = self.s
+
+    def gain_parameters(self) -> tuple:
+        return (float(self.r),)
 
     def energy(self, d):
         return 0.5 * (d - self.r) ** 2
@@ -93,6 +112,95 @@ class DistancePotential(PairPotential):
 
     def __repr__(self) -> str:
         return f"DistancePotential(r={self.r!r}, s={self.s!r})"
+
+
+class CompiledPathWarning(UserWarning):
+    """A potential's field runs on the NumPy reference path (the message says why)."""
+
+
+_PATHS: dict = {}  # (class, gain parameters) -> field(x, edges) or None, decided once
+
+
+def _compiled_path(potential: PairPotential):
+    """The compiled ``field(x, edges)`` of ``potential``, or None (with a warning, once)."""
+    cls = type(potential)
+    p = tuple(float(v) for v in potential.gain_parameters())
+    key = (cls, p)
+    if key in _PATHS:
+        return _PATHS[key]
+    from . import kernels
+
+    fn, why, field = cls.compiled_gain, None, None
+    if fn is None:
+        why = "it has no compiled_gain (a scalar k(d, p) that Numba compiles)"
+    else:
+        try:
+            if isinstance(fn, str) and fn == "aggregation":  # the kernels' own, cached
+                r = p[0]
+
+                def field(x, edges):
+                    return kernels.cell_field(x, edges, r)
+
+            else:
+                import numba
+
+                kernel = kernels.custom_field(numba.njit(fn))
+
+                def field(x, edges):
+                    return kernels.cell_field(x, edges, 0.0, gain=(kernel, p))
+
+            why = _disagreement(potential, field)
+        except Exception as exc:  # whatever Numba raises: report it, run the reference
+            text = str(exc).strip().splitlines()
+            first = text[0][:300] if text else ""
+            why = f"its compiled_gain does not compile ({type(exc).__name__}: {first})"
+    if why is not None:
+        import warnings
+
+        warnings.warn(
+            f"{cls.__qualname__}: the NumPy reference path runs its field, since {why}",
+            CompiledPathWarning,
+            stacklevel=3,
+        )
+        field = None
+    _PATHS[key] = field
+    return field
+
+
+def _disagreement(potential: PairPotential, field) -> str | None:
+    """Why ``field`` is not the potential's own (None: it is), checked on 64 pairs."""
+    c = float(potential.cutoff)
+    d = np.linspace(c / 64, c, 64)
+    x = np.zeros((128, 2))
+    x[0::2, 1] = x[1::2, 1] = np.arange(64) * 10.0 * c  # 64 pairs, far apart
+    x[1::2, 0] = d
+    edges = np.column_stack([np.arange(0, 128, 2), np.arange(1, 128, 2)]).astype(np.int64)
+    ref = _reference_field(potential, x, edges)
+    got = field(x, edges)
+    scale = max(1.0, float(np.abs(ref).max()))
+    if np.allclose(got, ref, rtol=1e-9, atol=1e-12 * scale):
+        return None
+    k = int(np.argmax(np.abs(got - ref).max(axis=1))) // 2
+    return (
+        f"its compiled gain disagrees with gain() (k({d[k]:.6g}) = {-got[2 * k, 0] / d[k]:.6g}"
+        f" compiled, {-ref[2 * k, 0] / d[k]:.6g} by gain())"
+    )
+
+
+def _reference_field(potential: PairPotential, x: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """:func:`swarm_control` in NumPy: the reference every compiled field is checked against."""
+    n = x.shape[0]
+    u = np.zeros_like(x)
+    if edges.shape[0] == 0:
+        return u
+    z, d = edge_lengths(x, edges)
+    f = z * potential.gain(d)[:, None]  # force pulling the head towards the tail
+    i, j = edges[:, 0], edges[:, 1]
+    for c in range(2):
+        u[:, c] = np.bincount(j, weights=f[:, c], minlength=n) - np.bincount(
+            i, weights=f[:, c], minlength=n
+        )
+    return u
 
 
 def swarm_control(potential: PairPotential, x: np.ndarray, edges: np.ndarray) -> np.ndarray:
@@ -111,26 +219,19 @@ def swarm_control(potential: PairPotential, x: np.ndarray, edges: np.ndarray) ->
     ndarray, shape (n, 2)
         ``u_i = −Σ_{j∈N_i} k(‖x_i − x_j‖)(x_i − x_j)``; equals ``−A(x)ᵀ φ'(F(x))``,
         which for the aggregation potential is ``−A(x)ᵀδ`` (eq. 4.15). Cost O(n + m).
-        The aggregation potential runs compiled (:func:`distswarm.kernels.cell_field`)
-        unless the reference backend is selected.
+        Compiled (:func:`distswarm.kernels.cell_field`) where the potential has a
+        :attr:`~PairPotential.compiled_gain` that compiles and agrees with its
+        :meth:`~PairPotential.gain` (the aggregation potential's does), unless the
+        reference backend is selected; otherwise NumPy, with a
+        :class:`CompiledPathWarning` once per potential class and parameters.
     """
-    if type(potential) is DistancePotential:
-        from . import kernels
+    from . import kernels
 
-        if kernels._compiled():
-            return kernels.cell_field(x, edges, potential.r)
-    n = x.shape[0]
-    u = np.zeros_like(x)
-    if edges.shape[0] == 0:
-        return u
-    z, d = edge_lengths(x, edges)
-    f = z * potential.gain(d)[:, None]  # force pulling the head towards the tail
-    i, j = edges[:, 0], edges[:, 1]
-    for c in range(2):
-        u[:, c] = np.bincount(j, weights=f[:, c], minlength=n) - np.bincount(
-            i, weights=f[:, c], minlength=n
-        )
-    return u
+    if kernels._compiled():
+        field = _compiled_path(potential)
+        if field is not None:
+            return field(x, edges)
+    return _reference_field(potential, x, edges)
 
 
 def swarm_hessian(potential: PairPotential, x: np.ndarray, edges: np.ndarray) -> np.ndarray:
