@@ -3,6 +3,7 @@
 Subclass :class:`distswarm.PairPotential` with ``energy`` and ``derivative`` (vectorised in
 the distance d) and a ``cutoff`` (the sensing radius); keep each ``__init__`` argument under
 its own name, and a run with it records the potential so that it rebuilds from the file.
+Give its gain as a scalar ``compiled_gain`` and the field runs compiled.
 
 Run:  python examples/02_custom_potential.py   (writes ./lattice.nc and ./lattice.png)
 """
@@ -26,6 +27,18 @@ class SoftLennardJones(ds.PairPotential):
     def derivative(self, d):
         q = (self.sigma / d) ** 6
         return 12.0 * self.eps * (q - q * q) / d
+
+    # Optional: the gain k(d) = phi'(d)/d as a scalar function Numba compiles, with its
+    # parameters; the field then runs compiled (distswarm checks it against derivative()
+    # first, and says so with a CompiledPathWarning if it cannot use it).
+    @staticmethod
+    def compiled_gain(d, p):
+        sigma, eps = p
+        q = (sigma / d) ** 6
+        return 12.0 * eps * (q - q * q) / (d * d)
+
+    def gain_parameters(self):
+        return (self.sigma, self.eps)
 
 
 if __name__ == "__main__":

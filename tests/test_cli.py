@@ -134,6 +134,32 @@ def test_reproduce_writes_figures_and_claims(tmp_path):
     summary = json.loads((out / "fig4.4b" / "summary.json").read_text())
     assert summary["metrics"]["edges"] == len(res.final_edges)
     assert summary["parameters"]["scenario"]["s_over_r"] == 1.2
+    # every scenario's run.nc re-checks and redraws from the file alone, as the run did
+    import matplotlib.image
+
+    from distswarm.scenarios import all_scenarios
+
+    folders = sorted(p.parent for p in out.glob("*/run.nc"))
+    assert {d.name for d in folders} == set(all_scenarios())
+    for d in folders:
+        proc = subprocess.run(
+            [sys.executable, "-m", "distswarm", "check", str(d / "run.nc"), "--json"],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        checked = json.loads(proc.stdout)["claims"]
+        recorded = json.loads((d / "summary.json").read_text())["claims"]
+        if d.name.startswith("fig6.3"):  # the claims over 200 seeds need their 200 runs
+            assert checked == recorded[:1] and len(recorded) > 1, d.name
+        else:
+            assert checked == recorded, d.name
+        main(["plot", str(d / "run.nc")])
+        np.testing.assert_array_equal(
+            matplotlib.image.imread(d / "run.png"),
+            matplotlib.image.imread(d / "run.plot.png"),
+            err_msg=d.name,
+        )
 
 
 # -- what a newcomer trips over (issue 22) ---------------------------------------------------

@@ -18,6 +18,8 @@ from distswarm.records import RecordedRun
 from distswarm.sim.files import FORMATS, _reader
 
 DATA = Path(__file__).parent / "data"
+# the user potentials below run on the reference path, and say so: not what is tested here
+pytestmark = pytest.mark.filterwarnings("ignore::distswarm.potentials.CompiledPathWarning")
 
 # (system, flags given, the same settings as the parameter dataclass's keys)
 RUNS = [
@@ -134,19 +136,61 @@ def test_users_potential_records_and_rebuilds(tmp_path):
 @pytest.mark.parametrize(
     "spec, match",
     [
-        ({"type": "subprocess:Popen", "args": {"args": ["true"]}}, "not a distswarm behaviour"),
-        ({"type": "os:getcwd", "args": {}}, "not a distswarm behaviour"),
+        (
+            {"type": "subprocess:Popen", "args": {"args": ["true"]}},
+            "subprocess:Popen is not loaded",
+        ),
+        ({"type": "os:getcwd", "args": {}}, "os:getcwd is not loaded"),
+        ({"type": "this:X", "args": {}}, "distswarm does not import the modules a file names"),
+        ({"type": "unittest.__main__:X", "args": {}}, "is not loaded"),
+        ({"type": "distswarm.__main__:X", "args": {}}, "is not loaded"),
         ({"type": "__main__:Mine", "args": {}}, r"defined in a script \(__main__\)"),
-        ({"type": "no_such_module_x:Y", "args": {}}, "cannot import no_such_module_x:Y"),
+        ({"type": "no_such_module_x:Y", "args": {}}, "no_such_module_x:Y is not loaded"),
+        ({"type": "distswarm.errors:ParameterError", "args": {}}, "not a distswarm behaviour"),
         (
             {"type": "distswarm.behaviors.aggregation:Aggregation", "args": {"r": 1.0}},
             "refused its recorded arguments",
         ),
     ],
 )
-def test_a_file_cannot_make_distswarm_call_anything_else(spec, match):
+def test_a_file_cannot_make_distswarm_import_or_call_anything_else(spec, match, capsys):
+    import sys
+
+    before = set(sys.modules)
     with pytest.raises(SerialisationError, match=match):
         from_spec(spec)
+    module = spec["type"].partition(":")[0]
+    if not module.startswith("distswarm"):
+        assert module not in set(sys.modules) - before  # never imported on the file's word
+    assert capsys.readouterr().out == ""  # no import side effect ran (this: the Zen)
+
+
+class Variadic(SoftCore):
+    def __init__(self, *coeffs, cutoff):
+        super().__init__(1.0, cutoff)
+        self.coeffs = coeffs
+
+
+class PositionalOnly(SoftCore):
+    def __init__(self, cutoff, /):
+        super().__init__(1.0, cutoff)
+
+
+@pytest.mark.parametrize(
+    "pot, match",
+    [
+        (Variadic(0.0, -1.0, cutoff=1.5), r"Variadic takes \*coeffs, which cannot be read back"),
+        (PositionalOnly(1.5), r"takes cutoff \(positional-only\)"),
+    ],
+)
+def test_arguments_that_cannot_be_read_back_are_refused_not_dropped(pot, match, tmp_path):
+    with pytest.raises(SerialisationError, match=match):
+        to_spec(pot)
+    x0 = np.array([[0.0, 0.0], [1.2, 0.0], [0.5, 1.0]])
+    res = ds.simulate(ds.Behavior(pot), x0, t_final=0.1, method="discrete", dt=0.01)
+    res.save(tmp_path / "v.nc")  # the run saves, and its file says why it cannot rebuild
+    with pytest.raises(SerialisationError, match=match):
+        ds.load(tmp_path / "v.nc").behavior()
 
 
 def test_format_1_repr_is_evaluated_only_for_distswarm_classes():
@@ -262,3 +306,66 @@ def test_every_run_kind_is_in_the_format_table():
         kinds.add(c)
         todo.extend(c.__subclasses__())
     assert {c.FORMAT for c in kinds if hasattr(c, "FORMAT")} == set(FORMATS)
+
+
+def _damaged(tmp_path, name, **attrs):
+    """A copy of the format-1 aggregation file, its attributes changed."""
+    with xr.open_dataset(DATA / "v1" / "agg.nc", engine="h5netcdf") as f:
+        ds_ = f.load()
+    ds_.attrs.update(attrs)
+    path = tmp_path / f"{name}.nc"
+    ds_.to_netcdf(path, engine="h5netcdf")
+    return path
+
+
+@pytest.mark.parametrize(
+    "attrs, match",
+    [
+        ({"format": "distswarm-run/²"}, r"not a distswarm run file \(format='distswarm-run/²'\)"),
+        ({"format": "distswarm-run/2", "system": "nope", "params": "{}"}, "unknown system 'nope'"),
+        ({"status": "exploded"}, r"damaged distswarm-run/1 file: ValueError: 'exploded'"),
+        ({"seed": "abc"}, "damaged distswarm-run/1 file: ValueError"),
+        ({"parameters": "{bad"}, "damaged distswarm-run/1 file: JSONDecodeError"),
+    ],
+)
+def test_damaged_files_give_a_clear_error(attrs, match, tmp_path):
+    path = _damaged(tmp_path, "d", **attrs)
+    with pytest.raises(ds.ParameterError, match=match):
+        ds.load(path)
+
+
+def test_a_file_without_its_variables_and_a_folder_give_a_clear_error(tmp_path):
+    xr.Dataset({"x": ("t", np.zeros(2))}, attrs={"format": "distswarm-run/2"}).to_netcdf(
+        tmp_path / "empty.nc", engine="h5netcdf"
+    )
+    with pytest.raises(ds.ParameterError, match="damaged distswarm-run/2 file: KeyError"):
+        ds.load(tmp_path / "empty.nc")
+    with pytest.raises(ds.ParameterError, match="is a folder, not a run file"):
+        ds.load(tmp_path)
+
+
+def test_a_seed_beyond_int64_is_refused_before_the_run(capsys):
+    assert main(["run", "aggregation", "--seed", str(2**70), "--n", "5"]) == 2
+    assert f"seed must be <= {2**63 - 1}" in capsys.readouterr().err
+
+
+def test_a_large_run_does_not_resume_from_another_start(tmp_path, capsys):
+    argv = ["run", "large", "--n", "300", "--steps", "6", "--record-every", "2"]
+    argv += ["--no-progress", "--out", str(tmp_path / "L")]
+    assert main([*argv, "--seed", "0"]) == 0
+    assert main([*argv, "--seed", "0"]) == 0  # the same start: resumed
+    assert "resumed from the checkpoint" in capsys.readouterr().out
+    for other in (["--seed", "5"], ["--seed", "0", "--mean-degree", "3"]):
+        assert main([*argv, *other]) == 2
+        assert "was written with other parameters" in capsys.readouterr().err
+    res = ds.load(tmp_path / "L" / "run.nc")
+    assert res.seed == 0 and res.params.mean_degree == 6.0
+
+
+def test_plot_writes_beside_the_file_and_keeps_the_run_figure(tmp_path, capsys):
+    out = tmp_path / "a"
+    assert main(["run", "aggregation", "--n", "5", "--t-final", "2", "--out", str(out)]) == 0
+    before = (out / "run.png").read_bytes()
+    assert main(["plot", str(out / "run.nc")]) == 0
+    assert (out / "run.plot.png").stat().st_size > 10_000
+    assert (out / "run.png").read_bytes() == before

@@ -10,13 +10,17 @@ class's: a subclass with its own ``__init__`` is read by the convention).
 Values are JSON scalars, lists (from arrays and tuples) and nested
 serialisable objects.
 
-Rebuilding imports the named module and calls the class with those
-arguments, and only for subclasses of :class:`Serialisable` (distswarm's
-:class:`~distswarm.behaviors.Behavior`,
+Rebuilding calls the named class with those arguments, and only a subclass
+of :class:`Serialisable` (distswarm's :class:`~distswarm.behaviors.Behavior`,
 :class:`~distswarm.potentials.PairPotential` and
-:class:`~distswarm.behaviors.Reference`, and yours): a file cannot make
-distswarm call anything else. A class defined in a script (``__main__``)
-serialises but cannot be rebuilt in another process; the error says so.
+:class:`~distswarm.behaviors.Reference`, and yours) that is already loaded,
+or one of distswarm's own modules: a file never makes distswarm import a
+module it names, nor call anything else. Your class rebuilds once its module
+is imported (``import mypotentials`` before :func:`distswarm.load`); one
+defined in a script (``__main__``) rebuilds in that script only, and the
+error says so elsewhere. JSON turns tuples into lists, and the arguments
+are read back as the attributes hold them: a class that stores a transformed
+value under an argument's name defines ``_init_args()``.
 """
 
 from __future__ import annotations
@@ -103,8 +107,19 @@ def _init_args(obj) -> dict:
     owner = cls.__qualname__
     out = {}
     for p in list(inspect.signature(cls.__init__).parameters.values())[1:]:
-        if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
-            continue
+        if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD, p.POSITIONAL_ONLY):
+            kind = {p.VAR_POSITIONAL: "*", p.VAR_KEYWORD: "**", p.POSITIONAL_ONLY: ""}[p.kind]
+            raise SerialisationError(
+                f"{owner} takes {kind}{p.name}"
+                + (" (positional-only)" if p.kind is p.POSITIONAL_ONLY else "")
+                + ", which cannot be read back by name: define _init_args() returning "
+                "keyword arguments that rebuild it"
+            )
+        if inspect.ismethod(getattr(obj, p.name, None)):
+            raise SerialisationError(
+                f"{owner} takes {p.name!r}, but {p.name!r} is a method of it, not the value "
+                "given: define _init_args() returning the arguments"
+            )
         if not hasattr(obj, p.name):
             raise SerialisationError(
                 f"{owner} takes {p.name!r} but keeps no attribute {p.name!r}: store each "
@@ -155,26 +170,52 @@ def from_spec(spec: dict):
             f"{spec['type']} was recorded without its arguments: {spec['error']}"
         )
     module, _, qualname = spec["type"].partition(":")
-    if module == "__main__":
+    obj = _loaded_class(module, qualname)
+    if obj is None and _is_distswarm_module(module):
+        try:
+            importlib.import_module(module)  # distswarm's own: safe to import
+        except ImportError as exc:
+            raise SerialisationError(f"cannot import {spec['type']}: {exc}") from None
+        obj = _loaded_class(module, qualname)
+    if obj is None:
+        if module == "__main__":
+            raise SerialisationError(
+                f"{qualname} was defined in a script (__main__), so it rebuilds only in that "
+                "script: define it in an importable module and import it before loading"
+            )
+        if _is_distswarm_module(module):
+            raise SerialisationError(
+                f"{spec['type']} is not a distswarm behaviour, potential or reference"
+            )
         raise SerialisationError(
-            f"{qualname} was defined in a script (__main__), so it cannot be rebuilt from "
-            "the file: define it in an importable module"
-        )
-    try:
-        obj = importlib.import_module(module)
-        for part in qualname.split("."):
-            obj = getattr(obj, part)
-    except (ImportError, AttributeError) as exc:
-        raise SerialisationError(f"cannot import {spec['type']}: {exc}") from None
-    if not (isinstance(obj, type) and issubclass(obj, Serialisable)):
-        raise SerialisationError(
-            f"{spec['type']} is not a distswarm behaviour, potential or reference: not rebuilt"
+            f"{spec['type']} is not loaded, and distswarm does not import the modules a file "
+            f"names: import {module} first if you trust it (it must define a subclass of a "
+            "distswarm behaviour, potential or reference)"
         )
     args = {k: _decode(v) for k, v in spec.get("args", {}).items()}
     try:
         return obj(**args)
     except TypeError as exc:
         raise SerialisationError(f"{spec['type']} refused its recorded arguments: {exc}") from None
+
+
+def _is_distswarm_module(module: str) -> bool:
+    parts = module.split(".")
+    return parts[0] == "distswarm" and "__main__" not in parts
+
+
+def _loaded_class(module: str, qualname: str):
+    """The loaded :class:`Serialisable` subclass named ``module:qualname``, or None."""
+    todo, seen = [Serialisable], set()
+    while todo:
+        cls = todo.pop()
+        if cls in seen:
+            continue
+        seen.add(cls)
+        if cls.__module__ == module and cls.__qualname__ == qualname:
+            return cls
+        todo.extend(cls.__subclasses__())
+    return None
 
 
 def spec_or_error(obj) -> dict:

@@ -45,14 +45,25 @@ def check_vector(name: str, v) -> np.ndarray:
     return a
 
 
-def check_int(name: str, value, *, minimum: int | None = None) -> int:
-    """Return ``value`` as an int after checking its type and lower bound."""
+def check_int(name: str, value, *, minimum: int | None = None, maximum: int | None = None) -> int:
+    """Return ``value`` as an int after checking its type and bounds."""
     if isinstance(value, bool) or not isinstance(value, Integral):
         raise ParameterError(f"{name} must be an integer, got {name}={value!r}")
     v = int(value)
     if minimum is not None and v < minimum:
         raise ParameterError(f"{name} must be >= {minimum}, got {name}={v}")
+    if maximum is not None and v > maximum:
+        raise ParameterError(f"{name} must be <= {maximum}, got {name}={v}")
     return v
+
+
+#: A seed is a non-negative int64: what NumPy's generators take and a run file stores.
+SEED_MAX = 2**63 - 1
+
+
+def check_seed(seed) -> int | None:
+    """``seed`` (None, or an int in ``[0, 2**63 − 1]``), checked."""
+    return None if seed is None else check_int("seed", seed, minimum=0, maximum=SEED_MAX)
 
 
 def check_radii(r, s) -> tuple[float, float]:

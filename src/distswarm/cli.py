@@ -73,6 +73,10 @@ def _gather(args) -> tuple[dict, dict]:
         if v is not None:
             cfg[k] = v
     other = {k: cfg.pop(k) for k in extra if k in cfg}
+    if "seed" in other:
+        from ._validate import check_seed
+
+        check_seed(other["seed"])
     return cfg, other
 
 
@@ -650,12 +654,7 @@ def _reproduce_pursuit(sc, out: Path, figures: bool):
         from .viz import plot_navigation, save_figure
 
         save_figure(plot_navigation(herded, alone, title=sc.title), d / "run.png")
-    summary = _summary(
-        herded,
-        claims,
-        extra={"baseline_min_target_distance": alone.min_target_distance},
-    )
-    write_json(d / "summary.json", summary)
+    write_json(d / "summary.json", _summary(herded, claims))
     return res, claims
 
 
@@ -838,7 +837,8 @@ def cmd_plot(args) -> int:
     from .viz import plot_recorded, save_figure
 
     res = load(args.file)
-    out = Path(args.out) if args.out else Path(args.file).with_suffix(".png")
+    # beside the file, never over the figure the run drew (run.nc -> run.plot.png)
+    out = Path(args.out) if args.out else Path(args.file).with_suffix(".plot.png")
     save_figure(plot_recorded(res), out)
     print(f"wrote {out} ({res.system} run, {res.format.split('/')[0]}, distswarm {res.version})")
     return 0
@@ -1013,7 +1013,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(any file distswarm writes: run.nc of every system, earlier versions too).",
     )
     pl.add_argument("file", help="a run file (.nc) written by distswarm")
-    pl.add_argument("--out", help="PNG to write (default: the file's name with .png)")
+    pl.add_argument("--out", help="PNG to write (default: beside the file, run.nc -> run.plot.png)")
     pl.set_defaults(func=cmd_plot)
 
     ck = sub.add_parser(

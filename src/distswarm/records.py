@@ -111,7 +111,8 @@ def events_from_dataset(ds) -> list[Event]:
 def _parse_format(fmt, path, supported: str) -> tuple[str, int]:
     """``("distswarm-run", 2)`` from ``"distswarm-run/2"``; a clear error for anything else."""
     name, _, ver = str(fmt).rpartition("/")
-    if not isinstance(fmt, str) or not name.startswith("distswarm-") or not ver.isdigit():
+    digits = ver.isascii() and ver.isdigit()
+    if not isinstance(fmt, str) or not name.startswith("distswarm-") or not digits:
         raise ParameterError(
             f"{path} is not a distswarm run file (format={fmt!r}); distswarm "
             f"{__version__} reads {supported}"
@@ -240,6 +241,17 @@ class RecordedRun:
                 else f"{source} is format {name}/{version}; distswarm {__version__} reads "
                 f"{', '.join(f'{name}/{v}' for v in cls.READS)}"
             )
+        try:
+            return cls._from_dataset(ds, version, source)
+        except ParameterError:
+            raise
+        except (KeyError, ValueError, TypeError, AttributeError) as exc:  # JSONDecodeError too
+            raise ParameterError(
+                f"{source} is a damaged {name}/{version} file: {type(exc).__name__}: {exc}"
+            ) from None
+
+    @classmethod
+    def _from_dataset(cls, ds, version: int, source) -> RecordedRun:
         a = ds.attrs
         parameters = json.loads(a.get("parameters", "{}"))
         seed = int(a.get("seed", -1))
@@ -248,6 +260,11 @@ class RecordedRun:
         if a.get("params"):
             from .params import SYSTEMS
 
+            if system not in SYSTEMS:
+                raise ParameterError(
+                    f"{source} records parameters of an unknown system {system!r} "
+                    f"(known: {', '.join(SYSTEMS)})"
+                )
             params = SYSTEMS[system].from_dict(json.loads(a["params"]), source=str(source))
         elif version == 1:
             params = _params_v1(system, parameters)

@@ -606,6 +606,7 @@ def plot_navigation(herded, alone=None, *, title: str = "") -> Figure:
     )
     ax.plot(*herded.evader.T, color="C0", label="evader, herded")
     ax.plot(*herded.pursuer.T, color="C3", lw=0.9, label="pursuer (piecewise linear)")
+    alone = herded.baseline if alone is None else alone
     if alone is not None:
         ax.plot(*alone.evader.T, color="C0", ls=":", label="evader, no pursuer")
     ax.plot(*p["q_G"], "k*", ms=10, label="goal q_G")

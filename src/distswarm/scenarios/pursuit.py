@@ -187,6 +187,7 @@ def run_pursuit_scenario(sc: PursuitScenario):
     if sc.kind == "navigation":
         herded, alone = sc.run()
         herded.parameters["scenario"] = alone.parameters["scenario"] = sc.as_dict()
+        herded = herded.with_baseline(alone)  # its file holds what its claim compares
         return (herded, alone), _navigation_claims(sc, herded, alone)
     res = sc.run()
     res.parameters["scenario"] = sc.as_dict()

@@ -73,13 +73,14 @@ def run_metrics_of(res, behavior=None) -> dict:
 
         return {"metrics": encounter_metrics(res)}
     if system == "navigation":
-        return {
-            "metrics": {
-                "reached_target": res.reached_target,
-                "time_in_target": res.time_in_target,
-                "min_target_distance": res.min_target_distance,
-            }
+        m = {
+            "reached_target": res.reached_target,
+            "time_in_target": res.time_in_target,
+            "min_target_distance": res.min_target_distance,
         }
+        if res.baseline is not None:
+            m["baseline_min_target_distance"] = res.baseline.min_target_distance
+        return {"metrics": m}
     if system == "large":
         m = res.metrics
         return {
@@ -134,6 +135,10 @@ def run_claims(res, behavior=None) -> list[Claim]:
             )
         ]
     if system == "navigation":
+        if isinstance(recorded, dict) and res.baseline is not None:  # a reproduce scenario's
+            from .pursuit import PursuitScenario, _navigation_claims
+
+            return _navigation_claims(PursuitScenario(**recorded), res, res.baseline)
         t = res.time_in_target
         when = "never inside T" if math.isnan(t) else f"inside T at t = {t:.2f} s"
         return [

@@ -66,6 +66,8 @@ def load(path) -> RecordedRun:
     from .._io import read_netcdf
 
     path = Path(path)
+    if path.is_dir():
+        raise ParameterError(f"{path} is a folder, not a run file (a run file is its run.nc)")
     if not path.is_file():
         raise ParameterError(f"no such file: {path}")
     try:

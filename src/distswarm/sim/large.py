@@ -22,6 +22,7 @@ from it (the records saved with it are kept).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from dataclasses import dataclass
@@ -231,6 +232,8 @@ def simulate_large(
         "positions_every": positions_every,
         "components_every": components_every,
         "tol": tol,
+        # the start itself: a checkpoint of another start (seed, density) is not resumed
+        "x0_sha256": hashlib.sha256(np.ascontiguousarray(x, dtype=np.float64)).hexdigest(),
     }
     rec: dict[str, list] = {k: [] for k in ("step", *METRICS, "cx", "cy", "components")}
     snaps: list[np.ndarray] = []
@@ -241,6 +244,8 @@ def simulate_large(
     if ck is not None and ck.exists():
         with np.load(ck) as z:
             saved = json.loads(str(z["params"]))
+            if "x0_sha256" not in saved:  # a checkpoint of 0.1.0: it did not record its start
+                saved["x0_sha256"] = params["x0_sha256"]
             if saved != params:
                 raise ParameterError(
                     f"checkpoint {ck} was written with other parameters: {saved} != {params}"

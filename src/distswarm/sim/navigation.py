@@ -7,6 +7,7 @@ steps them in discrete time and records a :class:`NavigationRun`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -27,7 +28,12 @@ class NavigationRun(RecordedRun):
     ``pursuer`` (time, coord), the attributes ``reached_target``,
     ``time_in_target`` (NaN: never) and ``min_target_distance``, and those of
     every run file (:mod:`distswarm.records`). Status ``arrived``: the evader
-    reached its goal q_G; ``final_time``: the steps ran out first.
+    reached its goal q_G; ``final_time``: the steps ran out first. A herded run
+    may carry its baseline, the evader's path with the pursuer still
+    (:meth:`with_baseline`; variable ``baseline_evader`` (baseline_time, coord)
+    and attributes ``baseline_reached_target``, ``baseline_min_target_distance``),
+    so that its figure and its claim (herded into T, not alone) come from the
+    file alone.
     """
 
     FORMAT = "distswarm-navigation"
@@ -38,18 +44,31 @@ class NavigationRun(RecordedRun):
     reached_target: bool
     time_in_target: float  #: first time inside T (NaN if never)
     min_target_distance: float  #: closest approach of the evader to c_T
+    baseline: NavigationRun | None = None  #: the same start with the pursuer still
+
+    def with_baseline(self, alone: NavigationRun) -> NavigationRun:
+        """This run with ``alone`` (``herd=False``) as its baseline, kept in its file."""
+        return dataclasses.replace(self, baseline=alone)
 
     def _layout(self):
         data = {
             "evader": (("time", "coord"), self.evader),
             "pursuer": (("time", "coord"), self.pursuer),
         }
+        coords = {"time": self.times, "coord": ["x", "y"]}
         attrs = {
             "reached_target": int(self.reached_target),
             "time_in_target": self.time_in_target,
             "min_target_distance": self.min_target_distance,
         }
-        return data, {"time": self.times, "coord": ["x", "y"]}, attrs
+        b = self.baseline
+        if b is not None:
+            data["baseline_evader"] = (("baseline_time", "coord"), b.evader)
+            coords["baseline_time"] = b.times
+            attrs["baseline_reached_target"] = int(b.reached_target)
+            attrs["baseline_time_in_target"] = b.time_in_target
+            attrs["baseline_min_target_distance"] = b.min_target_distance
+        return data, coords, attrs
 
     @classmethod
     def _system_v1(cls, parameters):
@@ -65,6 +84,20 @@ class NavigationRun(RecordedRun):
                 "status": Status.ARRIVED if arrived else Status.FINAL_TIME,
                 "message": f"{ds.sizes['time'] - 1} steps",
             }
+        baseline = None
+        if "baseline_evader" in ds:
+            e = ds["baseline_evader"].values
+            p = {**common["parameters"], "herd": False}
+            baseline = cls(
+                times=ds["baseline_time"].values.astype(np.float64),
+                evader=e,
+                pursuer=np.repeat(np.asarray(p["q_p0"], float)[None], len(e), axis=0),
+                reached_target=bool(ds.attrs["baseline_reached_target"]),
+                time_in_target=float(ds.attrs["baseline_time_in_target"]),
+                min_target_distance=float(ds.attrs["baseline_min_target_distance"]),
+                parameters=p,
+                system="navigation",
+            )
         return cls(
             times=ds["time"].values.astype(np.float64),
             evader=ds["evader"].values,
@@ -72,6 +105,7 @@ class NavigationRun(RecordedRun):
             reached_target=bool(ds.attrs["reached_target"]),
             time_in_target=float(ds.attrs["time_in_target"]),
             min_target_distance=float(ds.attrs["min_target_distance"]),
+            baseline=baseline,
             **common,
         )
 

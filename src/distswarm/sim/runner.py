@@ -30,7 +30,7 @@ from scipy.integrate import solve_ivp
 from scipy.spatial import cKDTree
 
 from .._serial import spec_or_error
-from .._validate import check_int, check_positive
+from .._validate import check_int, check_positive, check_seed
 from .._version import __version__
 from ..errors import CoincidentAgentsError, ParameterError
 from ..graphs.connectivity import _component_count
@@ -236,8 +236,7 @@ def simulate(
     if collision_distance is None:
         collision_distance = 0.05 * getattr(behavior, "r", behavior.s)
     collision_distance = check_positive("collision_distance", collision_distance, allow_zero=True)
-    if seed is not None:
-        seed = check_int("seed", seed, minimum=0)
+    seed = check_seed(seed)
     stop_on_disconnect = bool(stop_on_disconnect)
 
     params = {
