@@ -419,7 +419,7 @@ def test_peak_rss_covers_the_current_resident_memory():
     import os
     import resource
 
-    from distswarm.cli import _peak_rss_mib
+    from distswarm.cli.run import _peak_rss_mib
 
     held = np.ones(64 * 2**20 // 8)  # 64 MiB, touched
     page = resource.getpagesize()

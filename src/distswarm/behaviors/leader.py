@@ -44,6 +44,7 @@ __all__ = [
     "controllable_subspace",
     "kalman_rank",
     "linearize",
+    "reference_from_params",
     "symmetric_controllable_rank",
 ]
 
@@ -609,3 +610,22 @@ def controllability(behavior: LeaderFollower, x, *, edges=None, rtol: float = 1e
         "equilibrium_residual": residual,
         "rotation_uncontrollable": bool(rot_fixed),
     }
+
+
+def reference_from_params(p) -> Reference:
+    """The reference signal a :class:`~distswarm.params.LeaderFollowerParams` describes.
+
+    ``reference="step"``: :meth:`Step.polar` of ``speed`` along ``heading`` from ``t0``;
+    ``"ramp"``: a ramp from ``t0`` reaching ``speed`` at ``ramp_end``; ``"waypoints"``:
+    the points of ``waypoints`` (``"x,y;x,y;..."``) at ``speed``, from ``t0``.
+    """
+    if p.reference == "step":
+        return Step.polar(p.speed, p.heading, t0=p.t0)
+    if p.reference == "ramp":  # LeaderFollowerParams checked ramp_end > t0
+        acc = p.speed / (p.ramp_end - p.t0)
+        return Ramp([acc * math.cos(p.heading), acc * math.sin(p.heading)], t0=p.t0, t1=p.ramp_end)
+    try:
+        pts = [[float(v) for v in q.split(",")] for q in p.waypoints.split(";") if q.strip()]
+    except ValueError:
+        raise ParameterError(f"waypoints must read 'x,y;x,y;...', got {p.waypoints!r}") from None
+    return Waypoints(pts, speed=p.speed, t0=p.t0)

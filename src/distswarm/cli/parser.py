@@ -1,0 +1,207 @@
+"""The ``distswarm`` parser and entry point."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .._version import __version__
+from ..errors import DistswarmError
+from ..params import (
+    AggregationParams,
+    EncounterParams,
+    HijackParams,
+    LargeSwarmParams,
+    LeaderFollowerParams,
+    LocalizationParams,
+)
+from ._common import _chosen_subparser, _show_warning, _system_parser, _unrecognized
+from .files import cmd_check, cmd_plot, cmd_scenarios
+from .reproduce import cmd_reproduce
+from .run import (
+    cmd_run,
+    cmd_run_avoidance,
+    cmd_run_large,
+    cmd_run_leader,
+    cmd_run_localization,
+    cmd_run_pursuit,
+)
+from .sweep import cmd_sweep
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="distswarm",
+        description="Simulate, analyse and reproduce the distance-based swarm behaviours of "
+        "P. Pierpaoli's thesis (2017): 'distswarm run <system>' runs one system, 'distswarm "
+        "reproduce' every thesis scenario with its claims, 'distswarm sweep' a Monte Carlo "
+        "study on Dask; 'distswarm plot' and 'distswarm check' redraw and re-check a saved run.",
+        epilog="Each command has its own --help: distswarm run aggregation --help.",
+    )
+    p.add_argument("--version", action="version", version=f"distswarm {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run one system and record it")
+    rsub = run.add_subparsers(dest="system", required=True)
+    _outputs = argparse.ArgumentParser(add_help=False)
+    _outputs.add_argument("--out", help="folder for run.nc, run.png and summary.json")
+    _outputs.add_argument("--json", action="store_true", help="print the summary as JSON")
+    _outputs.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+
+    _system_parser(
+        rsub,
+        AggregationParams,
+        func=cmd_run,
+        help="the aggregation protocol of thesis Ch. 4",
+        seed="seed of the random connected start",
+        positions=True,
+        parents=[_outputs],
+    )
+    lg = _system_parser(
+        rsub,
+        LargeSwarmParams,
+        func=cmd_run_large,
+        help="the aggregation protocol on a large swarm (10^6 agents), summary records only",
+        seed="seed of the uniform start",
+        config=False,
+    )
+    lg.add_argument("--out", help="folder for run.nc, summary.json and checkpoint.npz")
+    lg.add_argument("--json", action="store_true", help="print the summary as JSON")
+    lg.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _system_parser(
+        rsub,
+        LeaderFollowerParams,
+        func=cmd_run_leader,
+        help="a leader driving the swarm (thesis Ch. 5)",
+        seed="seed of the start and of a random leader",
+        positions=True,
+        parents=[_outputs],
+    )
+    _system_parser(
+        rsub,
+        LocalizationParams,
+        func=cmd_run_localization,
+        help="self-localization from bumps on the circular track (thesis Ch. 6)",
+        seed="seed of everything random",
+        parents=[_outputs],
+    )
+    _system_parser(
+        rsub,
+        HijackParams,
+        func=cmd_run_pursuit,
+        help="the MPC pursuer hijacking an avoiding evader (thesis Ch. 3)",
+        seed="seed of the stochastic avoidance policies",
+        parents=[_outputs],
+    )
+    avo = _system_parser(
+        rsub,
+        EncounterParams,
+        func=cmd_run_avoidance,
+        help="the collision-cone safety filter in random encounters (Ch. 3)",
+        seed="seed of the first encounter",
+        config=False,
+        parents=[_outputs],
+    )
+    avo.add_argument(
+        "--encounters", type=int, default=1, help="how many, seeds seed, seed+1, ... (default: 1)"
+    )
+
+    rep = sub.add_parser(
+        "reproduce",
+        help="run every registered thesis scenario and check its claims",
+        description="Run every registered thesis scenario (Ch. 3-6) on its embedded defaults, "
+        "check each claim the thesis makes on the runs, and write claims.md, claims.json, the "
+        "figures and each run's run.nc and summary.json (about a minute on 2 cores). Progress "
+        "goes to stderr (on a terminal); with --json, stdout holds only the claims.",
+    )
+    rep.add_argument(
+        "--out", default="distswarm-reproduce", help="output folder (default ./distswarm-reproduce)"
+    )
+    rep.add_argument(
+        "--only",
+        nargs="+",
+        metavar="NAME",
+        help="run only these scenarios ('distswarm scenarios' lists them)",
+    )
+    rep.add_argument("--json", action="store_true", help="print the claims as JSON")
+    rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    rep.set_defaults(func=cmd_reproduce)
+
+    sw = sub.add_parser("sweep", help="Monte Carlo sweep on Dask (resumable)")
+    sw.add_argument("spec", nargs="?", help="TOML sweep spec")
+    from ..experiments.studies import STUDIES  # names only: no pandas, no Dask
+
+    sw.add_argument(
+        "--study",
+        choices=list(STUDIES),
+        metavar="NAME",
+        help="a built-in study instead of a spec file: " + ", ".join(STUDIES),
+    )
+    sw.add_argument("--resume", metavar="DIR", help="resume the sweep in DIR with its stored spec")
+    sw.add_argument(
+        "--report",
+        metavar="DIR",
+        help="write the table and summary of what DIR holds so far, run nothing",
+    )
+    sw.add_argument("--out", help="sweep folder (results.parquet, parts/, spec.json)")
+    sw.add_argument("--scheduler", metavar="ADDR", help="a running Dask scheduler, tcp://HOST:PORT")
+    sw.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=5.0,
+        help="seconds to wait for the scheduler (default 5)",
+    )
+    sw.add_argument("--workers", type=int, help="LocalCluster worker processes (default: cores)")
+    sw.add_argument(
+        "--threads-per-worker",
+        type=int,
+        help="threads each task's compiled kernels and BLAS may use (workers: default 1)",
+    )
+    sw.add_argument("--serial", action="store_true", help="run in this process (debugging)")
+    sw.add_argument("--batch-size", type=int, default=50, help="rows per part file (default 50)")
+    sw.add_argument("--csv", action="store_true", help="also write results.csv")
+    sw.add_argument("--no-figures", action="store_true", help="skip summary.png")
+    sw.set_defaults(func=cmd_sweep)
+
+    ls = sub.add_parser("scenarios", help="list the registered scenarios")
+    ls.set_defaults(func=cmd_scenarios)
+
+    pl = sub.add_parser(
+        "plot",
+        help="redraw a recorded run's figure from its file",
+        description="Draw the figure 'distswarm run' drew, from a run file alone "
+        "(any file distswarm writes: run.nc of every system, earlier versions too).",
+    )
+    pl.add_argument("file", help="a run file (.nc) written by distswarm")
+    pl.add_argument("--out", help="PNG to write (default: beside the file, run.nc -> run.plot.png)")
+    pl.set_defaults(func=cmd_plot)
+
+    ck = sub.add_parser(
+        "check",
+        help="re-evaluate a recorded run's claims and metrics from its file",
+        description="Evaluate, on a run file alone, the thesis claims and the metrics that "
+        "'distswarm run' reported for it. A claim that does not hold is a measured result: "
+        "the exit status is 0 either way (1 only if the run failed or the file is refused).",
+    )
+    ck.add_argument("file", help="a run file (.nc) written by distswarm")
+    ck.add_argument("--json", action="store_true", help="print claims and metrics as JSON")
+    ck.set_defaults(func=cmd_check)
+    return p
+
+
+def main(argv=None) -> int:
+    import warnings
+
+    parser = build_parser()
+    args, extras = parser.parse_known_args(argv)
+    if extras:  # the subcommand's usage, with the closest flag, not the top-level usage
+        _chosen_subparser(parser, args).error(
+            _unrecognized(_chosen_subparser(parser, args), extras)
+        )
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        try:
+            return args.func(args)
+        except (DistswarmError, OSError) as err:
+            print(f"distswarm: error: {err}", file=sys.stderr)
+            return 2
