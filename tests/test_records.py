@@ -136,11 +136,12 @@ def test_users_potential_records_and_rebuilds(tmp_path):
 @pytest.mark.parametrize(
     "spec, match",
     [
+        # loaded modules: their objects are not rebuilt (not Serialisable subclasses)
         (
             {"type": "subprocess:Popen", "args": {"args": ["true"]}},
-            "subprocess:Popen is not loaded",
+            "not a distswarm behaviour",
         ),
-        ({"type": "os:getcwd", "args": {}}, "os:getcwd is not loaded"),
+        ({"type": "os:getcwd", "args": {}}, "os:getcwd is not a distswarm behaviour"),
         ({"type": "this:X", "args": {}}, "distswarm does not import the modules a file names"),
         ({"type": "unittest.__main__:X", "args": {}}, "is not loaded"),
         ({"type": "distswarm.__main__:X", "args": {}}, "is not loaded"),

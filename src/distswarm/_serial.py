@@ -29,6 +29,7 @@ import ast
 import importlib
 import inspect
 import math
+import sys
 
 from .errors import ParameterError
 
@@ -170,13 +171,23 @@ def from_spec(spec: dict):
             f"{spec['type']} was recorded without its arguments: {spec['error']}"
         )
     module, _, qualname = spec["type"].partition(":")
-    obj = _loaded_class(module, qualname)
-    if obj is None and _is_distswarm_module(module):
+    mod = sys.modules.get(module)
+    if mod is None and _is_distswarm_module(module):
         try:
-            importlib.import_module(module)  # distswarm's own: safe to import
+            mod = importlib.import_module(module)  # distswarm's own: safe to import
         except ImportError as exc:
             raise SerialisationError(f"cannot import {spec['type']}: {exc}") from None
-        obj = _loaded_class(module, qualname)
+    obj = mod
+    for part in qualname.split(".") if mod is not None else ():
+        obj = getattr(obj, part, None)
+    if (
+        mod is not None
+        and obj is not None
+        and not (isinstance(obj, type) and issubclass(obj, Serialisable))
+    ):
+        raise SerialisationError(
+            f"{spec['type']} is not a distswarm behaviour, potential or reference: not rebuilt"
+        )
     if obj is None:
         if module == "__main__":
             raise SerialisationError(
@@ -184,9 +195,7 @@ def from_spec(spec: dict):
                 "script: define it in an importable module and import it before loading"
             )
         if _is_distswarm_module(module):
-            raise SerialisationError(
-                f"{spec['type']} is not a distswarm behaviour, potential or reference"
-            )
+            raise SerialisationError(f"{spec['type']}: no such class in distswarm")
         raise SerialisationError(
             f"{spec['type']} is not loaded, and distswarm does not import the modules a file "
             f"names: import {module} first if you trust it (it must define a subclass of a "
@@ -202,20 +211,6 @@ def from_spec(spec: dict):
 def _is_distswarm_module(module: str) -> bool:
     parts = module.split(".")
     return parts[0] == "distswarm" and "__main__" not in parts
-
-
-def _loaded_class(module: str, qualname: str):
-    """The loaded :class:`Serialisable` subclass named ``module:qualname``, or None."""
-    todo, seen = [Serialisable], set()
-    while todo:
-        cls = todo.pop()
-        if cls in seen:
-            continue
-        seen.add(cls)
-        if cls.__module__ == module and cls.__qualname__ == qualname:
-            return cls
-        todo.extend(cls.__subclasses__())
-    return None
 
 
 def spec_or_error(obj) -> dict:

@@ -1,21 +1,15 @@
 """Distance-based behaviours built on :mod:`distswarm.potentials`."""
 
 from .aggregation import Aggregation, Behavior
-from .leader import (
-    LEADER_MODES,
-    LEADER_RULES,
-    LeaderFollower,
-    Ramp,
-    Reference,
-    Step,
-    Waypoints,
-    choose_leader,
+from .controllability import (
     controllability,
     controllable_subspace,
     kalman_rank,
     linearize,
     symmetric_controllable_rank,
 )
+from .leader import LEADER_MODES, LEADER_RULES, LeaderFollower, choose_leader
+from .references import Ramp, Reference, Step, Waypoints, reference_from_params
 
 __all__ = [
     "LEADER_MODES",
@@ -32,5 +26,6 @@ __all__ = [
     "controllable_subspace",
     "kalman_rank",
     "linearize",
+    "reference_from_params",
     "symmetric_controllable_rank",
 ]
