@@ -27,7 +27,7 @@ print(
     f"{ds.is_infinitesimally_rigid(x, res.final_edges)}, "
     f"min distance over the run {m['min_distance']:.3f}, connected throughout {m['connected']}"
 )
-lam2 = ds.algebraic_connectivity(x.shape[0], res.final_edges)
+lam2 = ds.graphs.algebraic_connectivity(x.shape[0], res.final_edges)
 print(f"algebraic connectivity of the final graph {lam2:.3f}")
 
 # 5. Save, load back (any file distswarm writes), redraw from the file alone.

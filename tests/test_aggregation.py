@@ -53,11 +53,11 @@ def test_control_equals_minus_A_transpose_delta_and_weighted_laplacian(rng):
     agg = ds.Aggregation(r=R, s=S)
     e = ds.proximity_graph(x, S).edges
     delta = agg.residuals(x)
-    A = ds.normalized_rigidity_matrix(x, e)
+    A = ds.graphs.normalized_rigidity_matrix(x, e)
     u = agg.control(x)
     np.testing.assert_allclose(u.ravel(), -(A.T @ delta), atol=EXACT)  # eq. (4.15)
     d = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1)
-    Lw = ds.weighted_laplacian(80, e, (d - R) / d)
+    Lw = ds.graphs.weighted_laplacian(80, e, (d - R) / d)
     np.testing.assert_allclose(u, -(Lw @ x), atol=1e-11)  # eq. (4.7)
 
 
@@ -107,9 +107,9 @@ def test_pair_force_is_bounded_repulsion_near_contact():
 
 def test_coincident_agents_raise():
     agg = ds.Aggregation(r=R, s=S)
-    with pytest.raises(ds.CoincidentAgentsError, match="agents 0 and 2 are coincident"):
+    with pytest.raises(ds.errors.CoincidentAgentsError, match="agents 0 and 2 are coincident"):
         agg.control(np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0]]))
-    with pytest.raises(ds.CoincidentAgentsError, match="distance 0"):
+    with pytest.raises(ds.errors.CoincidentAgentsError, match="distance 0"):
         agg.agent_control(np.zeros((1, 2)))
 
 
@@ -122,7 +122,7 @@ def test_hexagon_is_a_zero_potential_equilibrium_with_too_many_edges():
     assert len(e) == 12 > 2 * 7 - 3
     assert agg.potential(x) < 1e-28
     assert np.abs(agg.control(x)).max() < 1e-14
-    assert ds.rigidity_rank(x, e).rank == 11  # rigid, but over-braced
+    assert ds.graphs.rigidity_rank(x, e).rank == 11  # rigid, but over-braced
 
 
 @pytest.mark.parametrize(

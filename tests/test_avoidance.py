@@ -96,7 +96,7 @@ def test_collision_headings_against_sampled_headings(case):
     speed_ratio = [0.5, 1.0, 1.5, 3.0][case % 4]  # includes v_p > v_e
     th = rng.uniform(-math.pi, math.pi, size=k)
     v_p = speed_ratio * v_e * np.c_[np.cos(th), np.sin(th)]
-    arcs = ds.collision_headings(q_e, v_e, q_p, v_p, R)
+    arcs = ds.avoidance.collision_headings(q_e, v_e, q_p, v_p, R)
     for s, e in arcs:
         assert -math.pi < s <= math.pi or (s, e) == FULL_CIRCLE
     betas = np.linspace(-math.pi, math.pi, 10_000, endpoint=False)
@@ -112,12 +112,12 @@ def test_collision_headings_against_sampled_headings(case):
 
 def test_collision_headings_special_cases():
     # a fast neighbour coming straight at the evader: every heading collides
-    arcs = ds.collision_headings([0, 0], 1.0, [5.0, 0.0], [-10.0, 0.0], 1.0)
+    arcs = ds.avoidance.collision_headings([0, 0], 1.0, [5.0, 0.0], [-10.0, 0.0], 1.0)
     assert arcs == [FULL_CIRCLE]
     # a neighbour running away faster than the evader can go: no heading collides
-    assert ds.collision_headings([0, 0], 1.0, [5.0, 0.0], [3.0, 0.0], 1.0) == []
+    assert ds.avoidance.collision_headings([0, 0], 1.0, [5.0, 0.0], [3.0, 0.0], 1.0) == []
     # a still neighbour: one arc centred on its direction, half-width asin(R/d)
-    arcs = ds.collision_headings([0, 0], 1.0, [0.0, 4.0], [0.0, 0.0], 2.0)
+    arcs = ds.avoidance.collision_headings([0, 0], 1.0, [0.0, 4.0], [0.0, 0.0], 2.0)
     assert len(arcs) == 1
     s, e = arcs[0]
     assert s == pytest.approx(math.pi / 2 - math.pi / 6) and e == pytest.approx(
@@ -133,7 +133,7 @@ def test_collision_headings_special_cases():
         v_p = 2.0 * rng.normal(size=2)
         if np.linalg.norm(v_p) <= 1.0:
             continue
-        if len(ds.collision_headings([0, 0], 1.0, q_p, v_p, 1.0)) == 2:
+        if len(ds.avoidance.collision_headings([0, 0], 1.0, q_p, v_p, 1.0)) == 2:
             found_two = True
             break
     assert found_two
@@ -150,7 +150,7 @@ def test_collision_headings_special_cases():
 )
 def test_collision_headings_bad_input(args, match):
     with pytest.raises(ds.ParameterError, match=match):
-        ds.collision_headings(*args)
+        ds.avoidance.collision_headings(*args)
 
 
 # -- deconfliction -------------------------------------------------------------------------
@@ -194,7 +194,7 @@ def test_safe_heading_never_turns_through_b_ep():
         if np.any(np.linalg.norm(q_p, axis=1) < 1.3):
             continue
         v_p = rng.normal(scale=0.6, size=q_p.shape)
-        arcs = ds.collision_headings([0, 0], 1.0, q_p, v_p, 1.0)
+        arcs = ds.avoidance.collision_headings([0, 0], 1.0, q_p, v_p, 1.0)
         if arcs == [FULL_CIRCLE]:
             continue
         desired, current = rng.uniform(-math.pi, math.pi, size=2)

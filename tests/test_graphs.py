@@ -51,7 +51,7 @@ def test_proximity_graph_degrees_and_neighbors(rng):
 def test_incidence_matrix_fig_4_3_orientation():
     # edge k = (i, j): +1 at the head i, -1 at the tail j; z = D^T x = x_i - x_j
     edges = np.array([[0, 1], [1, 2], [2, 3], [0, 3], [0, 2], [1, 3]])
-    D = ds.incidence_matrix(4, edges).toarray()
+    D = ds.graphs.incidence_matrix(4, edges).toarray()
     expected = np.zeros((4, 6))
     for k, (i, j) in enumerate(edges):
         expected[i, k], expected[j, k] = 1, -1
@@ -65,20 +65,22 @@ def test_incidence_matrix_fig_4_3_orientation():
 def test_laplacian_closed_forms(n):
     # complete graph: eigenvalues 0 (once) and n (n-1 times)
     K = np.array(list(itertools.combinations(range(n), 2)))
-    ev = np.linalg.eigvalsh(ds.laplacian(n, K).toarray())
+    ev = np.linalg.eigvalsh(ds.graphs.laplacian(n, K).toarray())
     np.testing.assert_allclose(ev, [0] + [n] * (n - 1), atol=EXACT * n)
     # cycle: 2 - 2 cos(2 pi k / n)
     C = np.array([(k, (k + 1) % n) for k in range(n)])
-    ev = np.linalg.eigvalsh(ds.laplacian(n, C).toarray())
+    ev = np.linalg.eigvalsh(ds.graphs.laplacian(n, C).toarray())
     np.testing.assert_allclose(
         ev, np.sort(2 - 2 * np.cos(2 * np.pi * np.arange(n) / n)), atol=1e-12
     )
-    assert ds.algebraic_connectivity(n, C) == pytest.approx(
+    assert ds.graphs.algebraic_connectivity(n, C) == pytest.approx(
         2 - 2 * np.cos(2 * np.pi / n), abs=1e-12
     )
     # path graph: 2 - 2 cos(pi k / n)
     P = np.array([(k, k + 1) for k in range(n - 1)])
-    assert ds.algebraic_connectivity(n, P) == pytest.approx(2 - 2 * np.cos(np.pi / n), abs=1e-12)
+    assert ds.graphs.algebraic_connectivity(n, P) == pytest.approx(
+        2 - 2 * np.cos(np.pi / n), abs=1e-12
+    )
 
 
 def test_laplacian_edge_laplacian_weighted_against_networkx(rng):
@@ -87,14 +89,14 @@ def test_laplacian_edge_laplacian_weighted_against_networkx(rng):
     G = nx.Graph()
     G.add_nodes_from(range(30))
     G.add_edges_from(e.tolist())
-    L = ds.laplacian(30, e).toarray()
+    L = ds.graphs.laplacian(30, e).toarray()
     np.testing.assert_array_equal(L, nx.laplacian_matrix(G, nodelist=range(30)).toarray())
-    D = ds.incidence_matrix(30, e).toarray()
-    np.testing.assert_array_equal(ds.edge_laplacian(30, e).toarray(), D.T @ D)
+    D = ds.graphs.incidence_matrix(30, e).toarray()
+    np.testing.assert_array_equal(ds.graphs.edge_laplacian(30, e).toarray(), D.T @ D)
     w = rng.normal(size=len(e))
     for (i, j), wk in zip(e, w, strict=True):
         G[i][j]["weight"] = wk
-    Lw = ds.weighted_laplacian(30, e, w).toarray()
+    Lw = ds.graphs.weighted_laplacian(30, e, w).toarray()
     np.testing.assert_allclose(
         Lw, nx.laplacian_matrix(G, nodelist=range(30), weight="weight").toarray(), atol=EXACT
     )
@@ -106,12 +108,12 @@ def test_connected_components_against_networkx(rng):
     G = nx.Graph()
     G.add_nodes_from(range(200))
     G.add_edges_from(e.tolist())
-    count, labels = ds.connected_components(200, e)
+    count, labels = ds.graphs.connected_components(200, e)
     assert count == nx.number_connected_components(G)
     for comp in nx.connected_components(G):
         assert len({labels[i] for i in comp}) == 1
     assert ds.is_connected(200, e) == nx.is_connected(G)
-    lam = ds.algebraic_connectivity(200, e)
+    lam = ds.graphs.algebraic_connectivity(200, e)
     assert (lam > 1e-9) == nx.is_connected(G)
 
 
@@ -120,7 +122,7 @@ def test_algebraic_connectivity_against_networkx(rng):
     e = ds.proximity_graph(x, 1.5).edges
     G = nx.Graph(e.tolist())
     assert nx.is_connected(G)
-    assert ds.algebraic_connectivity(40, e) == pytest.approx(
+    assert ds.graphs.algebraic_connectivity(40, e) == pytest.approx(
         nx.algebraic_connectivity(G, method="tracemin_lu", tol=1e-12), rel=1e-8
     )
 
@@ -131,9 +133,12 @@ def test_algebraic_connectivity_against_networkx(rng):
         (lambda: ds.proximity_graph(np.zeros((2, 5)), 1.0), r"shape \(n, 2\).*agents must be rows"),
         (lambda: ds.proximity_graph([[0, 0], [np.nan, 1]], 1.0), r"x\[1, 0\]=nan"),
         (lambda: ds.proximity_graph([[0, 0], [1, 1]], 0.0), r"s must be > 0, got s=0.0"),
-        (lambda: ds.incidence_matrix(3, [[0, 3]]), r"\[0, 3\), got node 3"),
-        (lambda: ds.incidence_matrix(3, [[1, 1]]), r"self-loops"),
-        (lambda: ds.weighted_laplacian(3, [[0, 1]], [1.0, 2.0]), r"weights must have shape \(1,\)"),
+        (lambda: ds.graphs.incidence_matrix(3, [[0, 3]]), r"\[0, 3\), got node 3"),
+        (lambda: ds.graphs.incidence_matrix(3, [[1, 1]]), r"self-loops"),
+        (
+            lambda: ds.graphs.weighted_laplacian(3, [[0, 1]], [1.0, 2.0]),
+            r"weights must have shape \(1,\)",
+        ),
     ],
 )
 def test_graph_bad_input(call, match):

@@ -44,5 +44,5 @@ def test_initial_bad_input():
         ds.random_connected(5, r=1.0, s=1.5, rng=np.random.default_rng(0), max_link=2.0)
     with pytest.raises(ds.ParameterError, match="kind must be"):
         ds.lattice(5, spacing=1.0, kind="hex")
-    with pytest.raises(ds.CoincidentAgentsError, match="coincident agents 1 and 2"):
-        ds.as_positions([[0, 0], [1, 1], [1, 1]])
+    with pytest.raises(ds.errors.CoincidentAgentsError, match="coincident agents 1 and 2"):
+        ds.initial.as_positions([[0, 0], [1, 1], [1, 1]])

@@ -32,8 +32,8 @@ def test_the_contracts_can_fail(tmp_path):
     copy = tmp_path / "repo"
     shutil.copytree(ROOT / "src", copy / "src")
     shutil.copy(ROOT / "pyproject.toml", copy / "pyproject.toml")
-    k = copy / "src" / "distswarm" / "kernels.py"
-    k.write_text(k.read_text() + "\n\ndef _upward():\n    from .sim import simulate  # noqa\n")
+    k = copy / "src" / "distswarm" / "kernels" / "fields.py"
+    k.write_text(k.read_text() + "\n\ndef _upward():\n    from ..sim import simulate  # noqa\n")
     env_path = str(copy / "src")
     exe = shutil.which("lint-imports", path=str(Path(sys.executable).parent))
     run = subprocess.run(
@@ -46,6 +46,7 @@ def test_the_contracts_can_fail(tmp_path):
     )
     assert run.returncode != 0
     assert "distswarm.kernels is not allowed to import distswarm.sim" in run.stdout
+    assert "distswarm.kernels.fields -> distswarm.sim" in run.stdout
 
 
 def test_use_backend_is_per_thread():
@@ -81,3 +82,22 @@ def test_moved_run_loops_keep_their_old_names_with_a_warning(old, name, new):
         f = getattr(importlib.import_module(old), name)
     assert f is getattr(importlib.import_module(new), name)
     assert any(f"moved to {new}.{name}" in str(x.message) for x in w)
+
+
+def test_the_top_level_is_a_small_core_and_the_old_names_warn():
+    import importlib
+
+    import distswarm as ds
+
+    assert len(ds.__all__) <= 30
+    for name in ds.__all__:
+        assert getattr(ds, name) is not None, name
+    for name, home in ds._MOVED.items():
+        assert name not in ds.__all__
+        with warnings.catch_warnings(record=True) as w:
+            warnings.simplefilter("always")
+            obj = getattr(ds, name)
+        assert obj is getattr(importlib.import_module(home), name)
+        assert any(f"distswarm.{name} moved to {home}.{name}" in str(x.message) for x in w)
+    # the subpackages are namespaces on the top level
+    assert ds.graphs.laplacian is importlib.import_module("distswarm.graphs").laplacian

@@ -16,30 +16,34 @@ K4 = np.array(list(itertools.combinations(range(4), 2)))
 
 
 def rank(x, e):
-    return ds.rigidity_rank(x, e).rank
+    return ds.graphs.rigidity_rank(x, e).rank
 
 
 def test_closed_cases():
     assert rank(TRIANGLE, TRI_EDGES) == 3
-    assert ds.is_minimally_rigid(TRIANGLE, TRI_EDGES)
+    assert ds.graphs.is_minimally_rigid(TRIANGLE, TRI_EDGES)
     assert rank(SQUARE, SQ_EDGES) == 4
     assert not ds.is_infinitesimally_rigid(SQUARE, SQ_EDGES)
     diag = np.vstack([SQ_EDGES, [[0, 2]]])
     assert rank(SQUARE, diag) == 5
-    assert ds.is_minimally_rigid(SQUARE, diag)
+    assert ds.graphs.is_minimally_rigid(SQUARE, diag)
     assert rank(SQUARE, K4) == 5
     assert ds.is_infinitesimally_rigid(SQUARE, K4)
-    assert not ds.is_minimally_rigid(SQUARE, K4)
+    assert not ds.graphs.is_minimally_rigid(SQUARE, K4)
     # the combinatorial answers agree
-    assert ds.pebble_game(4, SQ_EDGES).rank == 4
-    assert ds.is_laman(4, diag) and not ds.is_laman(4, K4) and ds.is_generically_rigid(4, K4)
+    assert ds.graphs.pebble_game(4, SQ_EDGES).rank == 4
+    assert (
+        ds.graphs.is_laman(4, diag)
+        and not ds.graphs.is_laman(4, K4)
+        and ds.graphs.is_generically_rigid(4, K4)
+    )
 
 
 def test_rank_gap_reported():
-    r = ds.rigidity_rank(SQUARE, K4)
+    r = ds.graphs.rigidity_rank(SQUARE, K4)
     assert r.rank == 5 and r.singular_values.shape == (6,)
     assert r.gap > 1e10  # the sixth singular value is round-off
-    flat = ds.rigidity_rank(np.array([[0.0, 0], [1, 0], [2, 0]]), TRI_EDGES)
+    flat = ds.graphs.rigidity_rank(np.array([[0.0, 0], [1, 0], [2, 0]]), TRI_EDGES)
     assert flat.rank == 2  # collinear triangle: infinitesimally flexible
 
 
@@ -84,7 +88,9 @@ def test_rigidity_matrices_are_jacobians(rng):
         ds.rigidity_matrix(x, e, scaling="jacobian").toarray(), JE, atol=FINITE_DIFF
     )
     np.testing.assert_allclose(2 * ds.rigidity_matrix(x, e).toarray(), JE, atol=FINITE_DIFF)
-    np.testing.assert_allclose(ds.normalized_rigidity_matrix(x, e).toarray(), JF, atol=FINITE_DIFF)
+    np.testing.assert_allclose(
+        ds.graphs.normalized_rigidity_matrix(x, e).toarray(), JF, atol=FINITE_DIFF
+    )
 
 
 def test_fig_4_3_rows():
@@ -92,7 +98,7 @@ def test_fig_4_3_rows():
     x = SQUARE * np.array([2.0, 1.0])
     e = np.array([[0, 1], [1, 2], [2, 3], [0, 3], [0, 2], [1, 3]])
     R = ds.rigidity_matrix(x, e).toarray()
-    A = ds.normalized_rigidity_matrix(x, e).toarray()
+    A = ds.graphs.normalized_rigidity_matrix(x, e).toarray()
     for k, (i, j) in enumerate(e):
         z = x[i] - x[j]
         np.testing.assert_array_equal(R[k, 2 * i : 2 * i + 2], z)
@@ -113,11 +119,11 @@ def test_laman_pebble_game_agrees_with_generic_rank(trial):
     n = int(rng.integers(3, 14))
     e = random_graph(rng, n, rng.uniform(0.15, 0.7))
     x = rng.normal(size=(n, 2))  # generic with probability 1
-    pg = ds.pebble_game(n, e)
-    numeric = ds.rigidity_rank(x, e).rank if len(e) else 0
+    pg = ds.graphs.pebble_game(n, e)
+    numeric = ds.graphs.rigidity_rank(x, e).rank if len(e) else 0
     assert pg.rank == numeric
     assert pg.rigid == ds.is_infinitesimally_rigid(x, e)
-    assert pg.minimally_rigid == ds.is_minimally_rigid(x, e)
+    assert pg.minimally_rigid == ds.graphs.is_minimally_rigid(x, e)
 
 
 def test_laman_brute_force_count_condition():
@@ -132,20 +138,20 @@ def test_laman_brute_force_count_condition():
                 s = set(sub)
                 if sum(i in s and j in s for i, j in e) > 2 * k - 3:
                     ok = False
-        assert ds.is_laman(n, e) == ok
+        assert ds.graphs.is_laman(n, e) == ok
 
 
 @pytest.mark.parametrize("pattern", ["strip", "random"])
 def test_triangle_composition_minimally_rigid(pattern):
     rng = np.random.default_rng(3)
     for t in [*range(1, 51), 80]:
-        x, e = ds.triangle_composition(t, length=1.5, pattern=pattern, rng=rng)
+        x, e = ds.graphs.triangle_composition(t, length=1.5, pattern=pattern, rng=rng)
         assert x.shape == (t + 2, 2) and e.shape == (2 * t + 1, 2)
         d = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1)
         np.testing.assert_allclose(d, 1.5, rtol=1e-12)  # equilateral triangles
         assert len(e) == 2 * len(x) - 3  # Corollary 1
-        assert ds.is_minimally_rigid(x, e)
-        assert ds.is_laman(len(x), e)
+        assert ds.graphs.is_minimally_rigid(x, e)
+        assert ds.graphs.is_laman(len(x), e)
         # no two nodes coincide
         dist = np.linalg.norm(x[:, None] - x[None], axis=-1)
         assert dist[np.triu_indices(len(x), 1)].min() > 0.5
@@ -154,9 +160,9 @@ def test_triangle_composition_minimally_rigid(pattern):
 def test_rigidity_bad_input():
     with pytest.raises(ds.ParameterError, match="scaling must be one of"):
         ds.rigidity_matrix(SQUARE, SQ_EDGES, scaling="half")
-    with pytest.raises(ds.CoincidentAgentsError, match="agents 0 and 1 are coincident"):
-        ds.normalized_rigidity_matrix([[0, 0], [0, 0], [1, 1]], [[0, 1], [1, 2]])
+    with pytest.raises(ds.errors.CoincidentAgentsError, match="agents 0 and 1 are coincident"):
+        ds.graphs.normalized_rigidity_matrix([[0, 0], [0, 0], [1, 1]], [[0, 1], [1, 2]])
     with pytest.raises(ds.ParameterError, match="t must be >= 1"):
-        ds.triangle_composition(0)
+        ds.graphs.triangle_composition(0)
     with pytest.raises(ds.ParameterError, match=r"rng must be a numpy\.random\.Generator"):
-        ds.triangle_composition(3, pattern="random", rng=3)
+        ds.graphs.triangle_composition(3, pattern="random", rng=3)

@@ -32,7 +32,7 @@ def test_edge_birth_located_at_closed_form_time(agg):
     # Agent 2 sits still at x = 0.25 + s + 0.05 until agent 1 comes within s, when d(t*) = 0.6.
     s = agg.s
     x0 = np.array([[-0.25, 0.0], [0.25, 0.0], [0.25 + s + 0.05, 0.0]])
-    with pytest.warns(ds.DisconnectedStartWarning):
+    with pytest.warns(ds.sim.DisconnectedStartWarning):
         res = ds.simulate(agg, x0, t_final=3.0)
     born = res.events_of(EventKind.EDGE_BORN)
     assert [(e.i, e.j) for e in born][:1] == [(1, 2)]
@@ -219,7 +219,12 @@ def test_collision_event_at_closed_form_time(method):
         ([[0, 0, 1], [1, 0, 1]], {}, ds.ParameterError, r"shape \(n, 2\).*x\.T"),
         ([[0, 0]], {}, ds.ParameterError, r"at least 2 agents, got n=1"),
         ([[0, 0], [np.inf, 0]], {}, ds.ParameterError, r"x0\[1, 0\]=inf"),
-        ([[0, 0], [1, 0], [0, 0]], {}, ds.CoincidentAgentsError, r"coincident agents 0 and 2"),
+        (
+            [[0, 0], [1, 0], [0, 0]],
+            {},
+            ds.errors.CoincidentAgentsError,
+            r"coincident agents 0 and 2",
+        ),
     ],
 )
 def test_simulate_bad_input(agg, x0, kw, exc, match):
@@ -228,7 +233,7 @@ def test_simulate_bad_input(agg, x0, kw, exc, match):
 
 
 def test_disconnected_start_warns(agg):
-    with pytest.warns(ds.DisconnectedStartWarning, match="disconnected"):
+    with pytest.warns(ds.sim.DisconnectedStartWarning, match="disconnected"):
         res = ds.simulate(agg, [[0, 0], [5, 0]], t_final=1.0)
     assert res.events[0].kind is EventKind.DISCONNECTED_START
 
@@ -252,7 +257,7 @@ def test_discrete_step_size_warning():
     """Euler with dt >= 1/max degree: warned once, and recorded (found in the study)."""
     agg = ds.Aggregation(r=1.0, s=1.6)
     x0 = ds.random_connected(50, r=1.0, s=1.6, rng=np.random.default_rng(0))
-    with pytest.warns(ds.StepSizeWarning, match=r"dt=0.05 >= 1/max degree"):
+    with pytest.warns(ds.sim.StepSizeWarning, match=r"dt=0.05 >= 1/max degree"):
         res = ds.simulate(agg, x0, method="discrete", dt=0.05, t_final=2.0)
     assert len(res.events_of("step_size")) == 1
     deg = np.bincount(ds.proximity_graph(x0, 1.6).edges.ravel()).max()
@@ -260,6 +265,6 @@ def test_discrete_step_size_warning():
     import warnings
 
     with warnings.catch_warnings():
-        warnings.simplefilter("error", ds.StepSizeWarning)
+        warnings.simplefilter("error", ds.sim.StepSizeWarning)
         res = ds.simulate(agg, x0, method="discrete", dt=small, t_final=small * 3)
     assert not res.events_of("step_size")

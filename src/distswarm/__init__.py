@@ -10,103 +10,85 @@ from typing import TYPE_CHECKING
 
 from ._version import __version__
 
-# The names below load on first use (PEP 562), so that ``import distswarm`` and
-# ``distswarm --help`` do not pull in NumPy, SciPy, Numba or the rest.
+# The public core: the systems, their parameters, the runs, the files, the graph
+# essentials and the errors. They load on first use (PEP 562), so that ``import
+# distswarm`` and ``distswarm --help`` do not pull in NumPy, SciPy, Numba or the rest.
+# Everything else lives in the subpackages, as namespaces (``ds.graphs.laplacian``,
+# ``ds.localization.HMMFilter``, ``ds.viz.plot_recorded``), loaded on first use too.
 _LAZY = {
-    "collision_headings": ".avoidance",
     "Aggregation": ".behaviors",
     "Behavior": ".behaviors",
-    "CoincidentAgentsError": ".errors",
-    "DistswarmError": ".errors",
-    "ParameterError": ".errors",
-    "SimulationError": ".errors",
-    "ProximityGraph": ".graphs",
-    "algebraic_connectivity": ".graphs",
-    "connected_components": ".graphs",
-    "edge_laplacian": ".graphs",
-    "incidence_matrix": ".graphs",
-    "is_connected": ".graphs",
-    "is_generically_rigid": ".graphs",
-    "is_infinitesimally_rigid": ".graphs",
-    "is_laman": ".graphs",
-    "is_minimally_rigid": ".graphs",
-    "laplacian": ".graphs",
-    "normalized_rigidity_matrix": ".graphs",
-    "numerical_rank": ".graphs",
-    "pebble_game": ".graphs",
-    "proximity_graph": ".graphs",
-    "rigidity_matrix": ".graphs",
-    "rigidity_rank": ".graphs",
-    "triangle_composition": ".graphs",
-    "weighted_laplacian": ".graphs",
-    "as_positions": ".initial",
-    "lattice": ".initial",
-    "random_connected": ".initial",
-    "DenseGraphError": ".kernels",
-    "use_backend": ".kernels",
-    "CollisionModel": ".localization",
-    "HMMFilter": ".localization",
-    "forward_backward": ".localization",
-    "forward_filter": ".localization",
-    "run_localization": ".sim.localization",
-    "viterbi": ".localization",
-    "AggregationParams": ".params",
-    "EncounterParams": ".params",
-    "HijackParams": ".params",
-    "LargeSwarmParams": ".params",
-    "LeaderFollowerParams": ".params",
-    "LocalizationParams": ".params",
+    "LeaderFollower": ".behaviors",
     "DistancePotential": ".potentials",
     "PairPotential": ".potentials",
-    "DisconnectedStartWarning": ".sim",
-    "Event": ".sim",
-    "EventKind": ".sim",
-    "SimulationResult": ".sim",
-    "Status": ".sim",
-    "StepSizeWarning": ".sim",
+    "AggregationParams": ".params",
+    "LeaderFollowerParams": ".params",
+    "LocalizationParams": ".params",
+    "HijackParams": ".params",
+    "EncounterParams": ".params",
+    "LargeSwarmParams": ".params",
+    "simulate": ".sim",
+    "simulate_large": ".sim.large",
+    "run_localization": ".sim.localization",
+    "run_hijack": ".sim.hijack",
+    "run_encounter": ".sim.encounters",
     "load": ".sim.files",
     "RecordedRun": ".records",
-    "simulate": ".sim",
-    "LargeRunResult": ".sim.large",
-    "load_large": ".sim.large",
-    "simulate_large": ".sim.large",
-    "uniform_start": ".sim.large",
+    "SimulationResult": ".sim",
+    "Status": ".sim",
+    "proximity_graph": ".graphs",
+    "is_connected": ".graphs",
+    "is_infinitesimally_rigid": ".graphs",
+    "rigidity_matrix": ".graphs",
+    "random_connected": ".initial",
+    "lattice": ".initial",
+    "DistswarmError": ".errors",
+    "ParameterError": ".errors",
+}
+
+# Names the top level held in 0.1.0: still there, with a DeprecationWarning naming
+# their home (they go in 0.3).
+_MOVED = {
+    "collision_headings": "distswarm.avoidance",
+    "CoincidentAgentsError": "distswarm.errors",
+    "SimulationError": "distswarm.errors",
+    "ProximityGraph": "distswarm.graphs",
+    "algebraic_connectivity": "distswarm.graphs",
+    "connected_components": "distswarm.graphs",
+    "edge_laplacian": "distswarm.graphs",
+    "incidence_matrix": "distswarm.graphs",
+    "is_generically_rigid": "distswarm.graphs",
+    "is_laman": "distswarm.graphs",
+    "is_minimally_rigid": "distswarm.graphs",
+    "laplacian": "distswarm.graphs",
+    "normalized_rigidity_matrix": "distswarm.graphs",
+    "numerical_rank": "distswarm.graphs",
+    "pebble_game": "distswarm.graphs",
+    "rigidity_rank": "distswarm.graphs",
+    "triangle_composition": "distswarm.graphs",
+    "weighted_laplacian": "distswarm.graphs",
+    "as_positions": "distswarm.initial",
+    "DenseGraphError": "distswarm.kernels",
+    "use_backend": "distswarm.kernels",
+    "CollisionModel": "distswarm.localization",
+    "HMMFilter": "distswarm.localization",
+    "forward_backward": "distswarm.localization",
+    "forward_filter": "distswarm.localization",
+    "viterbi": "distswarm.localization",
+    "DisconnectedStartWarning": "distswarm.sim",
+    "StepSizeWarning": "distswarm.sim",
+    "Event": "distswarm.sim",
+    "EventKind": "distswarm.sim",
+    "LargeRunResult": "distswarm.sim",
+    "load_large": "distswarm.sim",
+    "uniform_start": "distswarm.sim.large",
 }
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
-    from .avoidance import collision_headings
-    from .behaviors import Aggregation, Behavior
-    from .errors import CoincidentAgentsError, DistswarmError, ParameterError, SimulationError
-    from .graphs import (
-        ProximityGraph,
-        algebraic_connectivity,
-        connected_components,
-        edge_laplacian,
-        incidence_matrix,
-        is_connected,
-        is_generically_rigid,
-        is_infinitesimally_rigid,
-        is_laman,
-        is_minimally_rigid,
-        laplacian,
-        normalized_rigidity_matrix,
-        numerical_rank,
-        pebble_game,
-        proximity_graph,
-        rigidity_matrix,
-        rigidity_rank,
-        triangle_composition,
-        weighted_laplacian,
-    )
-    from .initial import as_positions, lattice, random_connected
-    from .kernels import DenseGraphError, use_backend
-    from .localization import (
-        CollisionModel,
-        HMMFilter,
-        forward_backward,
-        forward_filter,
-        viterbi,
-    )
+    from .behaviors import Aggregation, Behavior, LeaderFollower
+    from .errors import DistswarmError, ParameterError
+    from .graphs import is_connected, is_infinitesimally_rigid, proximity_graph, rigidity_matrix
+    from .initial import lattice, random_connected
     from .params import (
         AggregationParams,
         EncounterParams,
@@ -117,17 +99,11 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     )
     from .potentials import DistancePotential, PairPotential
     from .records import RecordedRun
-    from .sim import (
-        DisconnectedStartWarning,
-        Event,
-        EventKind,
-        SimulationResult,
-        Status,
-        StepSizeWarning,
-        simulate,
-    )
+    from .sim import SimulationResult, Status, simulate
+    from .sim.encounters import run_encounter
     from .sim.files import load
-    from .sim.large import LargeRunResult, load_large, simulate_large, uniform_start
+    from .sim.hijack import run_hijack
+    from .sim.large import simulate_large
     from .sim.localization import run_localization
 
 
@@ -136,6 +112,16 @@ def __getattr__(name: str):
     from importlib.util import find_spec
 
     module = _LAZY.get(name)
+    if module is None and name in _MOVED:
+        import warnings
+
+        warnings.warn(
+            f"distswarm.{name} moved to {_MOVED[name]}.{name} (the top level keeps a small "
+            "core); the old name goes in 0.3",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return getattr(import_module(_MOVED[name]), name)
     if module is None:
         if name.startswith("_") or find_spec(f"{__name__}.{name}") is None:
             raise AttributeError(f"module 'distswarm' has no attribute {name!r}")
@@ -153,60 +139,30 @@ __all__ = [
     "Aggregation",
     "AggregationParams",
     "Behavior",
-    "CoincidentAgentsError",
-    "CollisionModel",
-    "DenseGraphError",
-    "DisconnectedStartWarning",
     "DistancePotential",
     "DistswarmError",
     "EncounterParams",
-    "Event",
-    "EventKind",
-    "HMMFilter",
     "HijackParams",
-    "LargeRunResult",
     "LargeSwarmParams",
+    "LeaderFollower",
     "LeaderFollowerParams",
     "LocalizationParams",
     "PairPotential",
     "ParameterError",
-    "ProximityGraph",
     "RecordedRun",
-    "SimulationError",
     "SimulationResult",
     "Status",
-    "StepSizeWarning",
     "__version__",
-    "algebraic_connectivity",
-    "as_positions",
-    "collision_headings",
-    "connected_components",
-    "edge_laplacian",
-    "forward_backward",
-    "forward_filter",
-    "incidence_matrix",
     "is_connected",
-    "is_generically_rigid",
     "is_infinitesimally_rigid",
-    "is_laman",
-    "is_minimally_rigid",
-    "laplacian",
     "lattice",
     "load",
-    "load_large",
-    "normalized_rigidity_matrix",
-    "numerical_rank",
-    "pebble_game",
     "proximity_graph",
     "random_connected",
     "rigidity_matrix",
-    "rigidity_rank",
+    "run_encounter",
+    "run_hijack",
     "run_localization",
     "simulate",
     "simulate_large",
-    "triangle_composition",
-    "uniform_start",
-    "use_backend",
-    "viterbi",
-    "weighted_laplacian",
 ]

@@ -1,6 +1,6 @@
 """The deconfliction policy (thesis §3.2.3-3.2.4, eq. 3.12 as read in the notes).
 
-Given the collision headings B_ep (:func:`distswarm.collision_headings`), a
+Given the collision headings B_ep (:func:`distswarm.avoidance.collision_headings`), a
 desired heading and the current heading, the evader steers to the desired
 heading when it is collision-free, and otherwise to the boundary point of
 B_ep closest to it that it can reach **without turning through** B_ep.

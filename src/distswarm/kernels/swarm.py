@@ -1,0 +1,170 @@
+"""The large-swarm state (:class:`CellSwarm`) and the kernel-call census of the benchmarks."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ParameterError
+from ._core import _Kernel
+from .fields import _advance, _cell_field, _cells, cell_field, fused_field
+from .grid import (
+    CellGrid,
+    _bounds,
+    _buffer,
+    _geometry,
+    _scatter_state,
+    _sort_keys,
+    _spread_message,
+    cell_edges,
+)
+
+
+class CellSwarm:
+    """A swarm kept sorted by cell, advanced by Euler steps of the aggregation (eqs. 1.2, 4.6).
+
+    The large-swarm runner's state (:func:`distswarm.sim.large.simulate_large`):
+    coordinates as two contiguous arrays in cell order, with ``ids`` (the original
+    index of each). Each :meth:`step` re-sorts the agents into cells (bucket keys
+    and histograms in one pass, the state moved in a second: no order array, no
+    gather; the agents mostly stay in their cells, so the moves are nearly
+    sequential) and runs one kernel: :func:`_cells` on a dense grid (which
+    also yields the next step's bounding box), :func:`fused_field` on a hashed one.
+    Every buffer is allocated once. Nothing per step in Python grows with n.
+
+    Parameters
+    ----------
+    x : ndarray (n, 2)
+        Trusted, finite positions (n >= 2).
+    s, r : float
+        The protocol's sensing radius and target distance.
+    ids : ndarray (n,), optional
+        Original indices of the rows of ``x`` (a resumed run); default ``arange(n)``.
+    """
+
+    def __init__(self, x: np.ndarray, s: float, r: float, ids: np.ndarray | None = None):
+        n = x.shape[0]
+        self.s, self.r, self.n = float(s), float(r), n
+        self.px, self.py = np.ascontiguousarray(x[:, 0]), np.ascontiguousarray(x[:, 1])
+        self.ids = np.arange(n) if ids is None else np.asarray(ids, np.int64).copy()
+        self._spare = (np.empty(n), np.empty(n), np.empty(n, np.int64))
+        self.lo, self.hi, bad = _bounds(self.px, self.py)
+        self.finite = bad == 0
+        self.grid: CellGrid | None = None  # valid while ``sorted``
+        self.sorted = False
+        self._work: dict = {}
+        self._identity = None
+
+    @property
+    def x(self) -> np.ndarray:
+        """Positions (n, 2) in the current (cell) order: row ``p`` is agent ``ids[p]``."""
+        return np.column_stack([self.px, self.py])
+
+    def positions(self) -> np.ndarray:
+        """Positions (n, 2) in the original order."""
+        out = np.empty((self.n, 2))
+        out[self.ids, 0] = self.px
+        out[self.ids, 1] = self.py
+        return out
+
+    def sort(self) -> CellGrid | None:
+        """Sort the agents into the cells of their current positions; the grid.
+
+        ``None`` (nothing moved) when the box spans more than :data:`MAX_CELL_SPAN`
+        cells of ``s``.
+        """
+        if self.sorted:
+            return self.grid
+        geo = _geometry(self.lo, self.hi, self.s, self.n)
+        if geo is None:
+            return None
+        keys, hist, start = _sort_keys(self.px, self.py, self.lo, geo, self._work)
+        qx, qy, qids = self._spare
+        _scatter_state(keys, hist, self.px, self.py, self.ids, qx, qy, qids)
+        self._spare = (self.px, self.py, self.ids)
+        self.px, self.py, self.ids = qx, qy, qids
+        cell, nx, ny, dense, _, mask = geo
+        order = None
+        if not dense:  # the general kernels read an order: the identity now
+            if self._identity is None:
+                self._identity = np.arange(self.n)
+            order = self._identity
+        self.grid = CellGrid(self.lo.copy(), cell, nx, ny, dense, mask, order, start)
+        self.sorted = True
+        return self.grid
+
+    def field(self):
+        """Sort, then :func:`fused_field` (field and per-agent statistics) in the cell order."""
+        g = self.sort()
+        if g is None:
+            raise ParameterError(_spread_message(self.s))
+        if g.dense:
+            return _cell_field(self.px, self.py, g, self.s, self.r, self._work)
+        return fused_field(self.x, self.s, self.r, g, in_cell_order=True)
+
+    def advance(self, u: np.ndarray, dt: float) -> None:
+        """``x += dt·u`` with a field ``u`` in the current order (from :meth:`field`)."""
+        qx, qy, _ = self._spare
+        _advance(self.px, self.py, u, float(dt), qx, qy)
+        self._moved(qx, qy)
+        self.lo, self.hi, bad = _bounds(self.px, self.py)
+        self.finite = bad == 0
+
+    def step(self, dt: float) -> None:
+        """One Euler step ``x += dt·u(x)`` (eqs. 1.2, 4.6); ``finite`` says if it stayed finite.
+
+        Raises
+        ------
+        ParameterError
+            If the agents span more than :data:`MAX_CELL_SPAN` cells of ``s``.
+        CoincidentAgentsError
+            On a hashed grid only, if two agents coincide (a dense grid's kernel
+            does not check: see :func:`_cells`).
+        """
+        g = self.sort()
+        if g is None:
+            raise ParameterError(_spread_message(self.s))
+        if not g.dense:
+            self.advance(self.field()[0], dt)
+            return
+        qx, qy, _ = self._spare
+        cb = _buffer(self._work, "cb", 5 * g.nx, np.float64).reshape(g.nx, 5)
+        none = self._work.setdefault("none", np.empty(0))
+        _cells(self.px, self.py, g.start, g.nx, g.ny, self.s**2, self.r, float(dt), False,
+               qx, qy, none, none, none, none, cb)  # fmt: skip
+        self._moved(qx, qy)
+        self.lo, self.hi = cb[:, :2].min(axis=0), cb[:, 2:4].max(axis=0)
+        self.finite = not cb[:, 4].any()
+
+    def _moved(self, qx, qy) -> None:
+        self._spare = (self.px, self.py, self._spare[2])
+        self.px, self.py = qx, qy
+        self.sorted = False
+
+
+def _every_kernel_call(x: np.ndarray, s: float, r: float) -> list:
+    """Every compiled kernel called once or more on ``x``, as ``(kernel, copied args)``.
+
+    Runs the pipelines that use them: :func:`cell_edges` and :func:`cell_field`
+    (what ``simulate`` calls), :func:`fused_field` on two clusters far apart (the
+    hashed grid), and a :class:`CellSwarm` step, record field and advance (what
+    ``simulate_large`` calls). For the build tests and ``benchmarks/threads_bench.py``.
+    """
+    calls = []
+    call = _Kernel.__call__
+
+    def spy(self, *args):
+        calls.append((self, [a.copy() if isinstance(a, np.ndarray) else a for a in args]))
+        return call(self, *args)
+
+    _Kernel.__call__ = spy
+    try:
+        cell_field(x, cell_edges(x, s), r)
+        far = x.copy()
+        far[: x.shape[0] // 2] += 1e6
+        fused_field(far, s, r)
+        sw = CellSwarm(x, s, r)
+        sw.step(0.01)
+        sw.advance(sw.field()[0], 0.01)
+    finally:
+        _Kernel.__call__ = call
+    return calls
