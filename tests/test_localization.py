@@ -109,7 +109,7 @@ def test_long_sequences_do_not_underflow():
         collision_area=np.pi * 0.02**2,
     )
     T = 100_000
-    q, obs = model.sample(T, np.random.default_rng(3))
+    q, obs = model.sample(T, rng=np.random.default_rng(3))
     beliefs, loglik = forward_filter(model.P, model.emission(T), obs, model.mu0, return_loglik=True)
     assert np.all(np.isfinite(beliefs)) and beliefs.min() >= 0
     np.testing.assert_allclose(beliefs.sum(axis=1), 1.0, atol=1e-12)
@@ -140,7 +140,7 @@ def test_collision_localizer_equals_batch_on_the_model():
     model = CollisionModel.for_radius(
         track.transition(0.07), track.areas, agents=45, robot_radius=0.01
     )
-    q, obs = model.sample(50, np.random.default_rng(5))
+    q, obs = model.sample(50, rng=np.random.default_rng(5))
     loc = CollisionLocalizer(model, np.eye(10)[q[0]])
     rows = [loc.step(int(o))[0] for o in obs]
     want = forward_filter(model.P, model.emission(50), obs, np.eye(10)[q[0]])
@@ -176,7 +176,7 @@ def test_model_sampling_matches_its_probabilities():
     bumps, expected, var = 0, 0.0, 0.0
     phi = model.collision_probability(60)
     for _ in range(300):
-        q, g = model.sample(60, rng)
+        q, g = model.sample(60, rng=rng)
         np.add.at(counts, q[60], 1)
         assert set(((q[1:] - q[:-1]) % 10).tolist()) <= {0, 1}  # stay or advance by one
         p = phi[np.arange(1, 61), q[1:]]

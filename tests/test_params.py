@@ -297,3 +297,37 @@ def test_help_loads_no_heavy_stack(argv):
     ).stdout
     assert "usage: distswarm" in out
     assert out.strip().splitlines()[-1] == "LOADED []", out[-500:]
+
+
+def test_every_public_rng_is_keyword_only():
+    """One randomness convention (issue 13, item 6): ``rng`` is keyword-only wherever a public
+    function or method takes it (the controllers' ``control(i, t, poses, velocities, dt, rng)``
+    is the runner's calling protocol, not an API, and is left out)."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    import distswarm
+
+    seen, bad = 0, []
+    for info in pkgutil.walk_packages(distswarm.__path__, "distswarm."):
+        if any(part.startswith("_") for part in info.name.split(".")[1:]):
+            continue  # private modules (check_rng takes what it checks)
+        mod = importlib.import_module(info.name)
+        for name in getattr(mod, "__all__", []):
+            obj = getattr(mod, name)
+            targets = [(name, obj)] if inspect.isfunction(obj) else []
+            if inspect.isclass(obj):
+                targets += [
+                    (f"{name}.{m}", f)
+                    for m, f in vars(obj).items()
+                    if inspect.isfunction(f) and not m.startswith("_") and m != "control"
+                ]
+            for qual, f in targets:
+                p = inspect.signature(f).parameters.get("rng")
+                if p is not None:
+                    seen += 1
+                    if p.kind is not p.KEYWORD_ONLY:
+                        bad.append(f"{info.name}.{qual}")
+    assert seen >= 8  # the walk found them
+    assert not bad, bad

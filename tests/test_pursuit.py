@@ -306,7 +306,7 @@ def test_mpc_bad_input():
 
 # -- the evader as a safety filter ----------------------------------------------------------
 def _encounter(rng, policy="deterministic"):
-    return random_encounter(rng, intruders=int(rng.integers(1, 4)), policy=policy)
+    return random_encounter(rng=rng, intruders=int(rng.integers(1, 4)), policy=policy)
 
 
 @pytest.mark.slow

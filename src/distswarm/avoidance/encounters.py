@@ -23,8 +23,8 @@ __all__ = ["random_encounter"]
 
 
 def random_encounter(
-    rng,
     *,
+    rng,
     intruders: int = 1,
     R_pz: float = 1.0,
     v_e: float = 1.0,

@@ -174,7 +174,7 @@ class CollisionModel:
         phi = self.collision_probability(steps)[1:]
         return np.stack([1.0 - phi, phi], axis=1)
 
-    def sample(self, steps: int, rng, *, q0: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def sample(self, steps: int, *, rng, q0: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """A cell path and bump readings drawn from the model itself.
 
         ``q[0]`` is ``q0`` or drawn from ``μ[0]``; ``q[k+1]`` from column

@@ -143,7 +143,7 @@ def run_localization(
     truth = CollisionModel(P, track.areas, agents=agents, collision_area=area)
     steps = check_int("steps", steps, minimum=1)
     if measurements == "model":
-        q, gamma = truth.sample(steps, rng)
+        q, gamma = truth.sample(steps, rng=rng)
     else:
         run = simulate_microscopic(track, P, agents=agents, robot_radius=r, steps=steps, rng=rng)
         q, gamma = run.cells[:, 0], run.observations
