@@ -153,7 +153,7 @@ def peak_rss_mib() -> float:
     """This process's peak resident memory in MiB (VmHWM: since its exec, unlike
     ``ru_maxrss``, which on Linux keeps the forking parent's peak).
 
-    As ``distswarm.cli._peak_rss_mib``: this script also runs in the peers'
+    As ``distswarm.cli.run._peak_rss_mib``: this script also runs in the peers'
     environment, which has no distswarm.
     """
     try:

@@ -18,8 +18,8 @@ spec = SweepSpec(
     seed=7,
     name="example",
 )
-mode = sys.argv[1] if len(sys.argv) > 1 else "local"
 if __name__ == "__main__":
+    mode = sys.argv[1] if len(sys.argv) > 1 else "local"
     out = sweep(spec, "sweep", mode=mode, workers=2 if mode == "local" else None)
     print(f"{out.ran} tasks ran, {out.failed} failed; table in {out.out}/results.parquet")
     table = out.table

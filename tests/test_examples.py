@@ -25,6 +25,8 @@ def _run(script: str, cwd: Path, *args: str) -> str:
         timeout=600,
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
+    for word in ("CompiledPathWarning", "DeprecationWarning"):  # the examples run clean
+        assert word not in proc.stderr, proc.stderr[-2000:]
     return proc.stdout
 
 
@@ -84,3 +86,26 @@ def test_the_notebook_runs_cell_by_cell(tmp_path, monkeypatch, capsys):
     assert "leader LeaderFollower" not in out  # printed as the loaded types below
     assert "SimulationResult leader-follower" in out and "LocalizationResult localization" in out
     assert "UnicycleResult avoidance EncounterParams(" in out
+
+
+def test_the_readme_python_blocks_run_without_deprecated_names(tmp_path):
+    """Each ```python block of README.md runs on its own, with no DeprecationWarning from
+    distswarm (the 10⁶-agent block is the benchmark's, left out)."""
+    import re
+
+    text = (EXAMPLES.parent / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    ran = 0
+    for k, block in enumerate(blocks):
+        if "1_000_000" in block or "1000000" in block:
+            continue
+        script = tmp_path / f"readme_{k}.py"
+        script.write_text(
+            "import warnings\nwarnings.simplefilter('error', DeprecationWarning)\n" + block
+        )
+        proc = subprocess.run(
+            [sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=600
+        )
+        assert proc.returncode == 0, f"README block {k}:\n{block}\n{proc.stderr[-1500:]}"
+        ran += 1
+    assert ran >= 5

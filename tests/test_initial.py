@@ -38,8 +38,15 @@ def test_lattice_spacing_and_interior_degree(kind, deg):
 def test_initial_bad_input():
     with pytest.raises(ds.ParameterError, match="n must be >= 2, got n=1"):
         ds.random_connected(1, r=1.0, s=1.5, rng=np.random.default_rng(0))
-    with pytest.raises(ds.ParameterError, match=r"rng must be a numpy\.random\.Generator"):
-        ds.random_connected(5, r=1.0, s=1.5, rng=0)
+    with pytest.raises(ds.ParameterError, match=r"rng must be a numpy\.random\.Generator, an int"):
+        ds.random_connected(5, r=1.0, s=1.5, rng=0.5)
+    with pytest.raises(ds.ParameterError, match=r"rng must be .* got RandomState"):
+        ds.random_connected(5, r=1.0, s=1.5, rng=np.random.RandomState(0))
+    # one convention: an int seed is default_rng(seed)
+    np.testing.assert_array_equal(
+        ds.random_connected(5, r=1.0, s=1.5, rng=7),
+        ds.random_connected(5, r=1.0, s=1.5, rng=np.random.default_rng(7)),
+    )
     with pytest.raises(ds.ParameterError, match="max_link must be <= s"):
         ds.random_connected(5, r=1.0, s=1.5, rng=np.random.default_rng(0), max_link=2.0)
     with pytest.raises(ds.ParameterError, match="kind must be"):

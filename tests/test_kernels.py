@@ -674,15 +674,15 @@ def test_a_compiling_gain_runs_compiled_and_equals_the_reference(recwarn):
     "pot, why",
     [
         (_Inherits(1.0, 1.4), "its compiled gain disagrees with gain()"),
-        (_Uncompilable(1.0, 1.4), "its compiled_gain does not compile (TypingError"),
+        (_Uncompilable(1.0, 1.4), "its compiled_gain does not compile or run (TypingError"),
         (_NoGain(1.4), "it has no compiled_gain"),
     ],
     ids=["inherits-the-wrong-gain", "does-not-compile", "no-compiled-gain"],
 )
 def test_a_gain_that_cannot_run_compiled_falls_back_with_a_warning(pot, why):
-    from distswarm.potentials import _PATHS, CompiledPathWarning, swarm_control
+    from distswarm.potentials import _WARNED, CompiledPathWarning, swarm_control
 
-    _PATHS.pop((type(pot), tuple(pot.gain_parameters())), None)
+    _WARNED.clear()
     x, e = _swarm()
     pattern = rf"{type(pot).__qualname__}: .*{re.escape(why)}"
     with pytest.warns(CompiledPathWarning, match=pattern):
@@ -702,3 +702,93 @@ def test_simulate_with_a_compiled_user_gain_equals_the_reference_backend():
     with kernels.use_backend("reference"):
         ref = simulate(beh, x0, t_final=5.0, method="discrete", dt=0.05)
     np.testing.assert_allclose(fast.positions, ref.positions, rtol=1e-10, atol=1e-12)
+
+
+class _Scaled(ds.DistancePotential):
+    """A gain that reads instance state it does not declare in gain_parameters()."""
+
+    def __init__(self, r, s, k):
+        super().__init__(r, s)
+        self.k = k
+
+    @staticmethod
+    def compiled_gain(d, p):
+        return (d - p[0]) / d  # k = 1 only: the compiled law ignores self.k
+
+    def derivative(self, d):
+        return self.k * (d - self.r)
+
+
+class _Tiny(ds.DistancePotential):
+    """Forces of 1e-13: a wrong sign must not hide under an absolute tolerance."""
+
+    @staticmethod
+    def compiled_gain(d, p):
+        return -1e-13 * (d - p[0]) / d
+
+    def derivative(self, d):
+        return 1e-13 * (d - self.r)
+
+
+class _ShortRange(ds.DistancePotential):
+    """Wrong only below cutoff/64, where repulsion lives."""
+
+    @staticmethod
+    def compiled_gain(d, p):
+        return 0.0 if d < 0.01 else (d - p[0]) / d
+
+
+class _BadParams(ds.DistancePotential):
+    def gain_parameters(self):
+        return None
+
+
+@pytest.mark.parametrize(
+    "pot, why",
+    [
+        (_Scaled(1.0, 1.4, 3.0), "disagrees with gain()"),
+        (_Tiny(1.0, 1.4), "disagrees with gain()"),
+        (_ShortRange(1.0, 1.4), "disagrees with gain()"),
+        (_BadParams(1.0, 1.4), "gain_parameters() is not a tuple of floats"),
+    ],
+    ids=["state-not-in-params", "tiny-wrong-sign", "wrong-at-short-range", "bad-params"],
+)
+def test_the_gain_check_catches_what_a_loose_one_would_not(pot, why):
+    from distswarm.potentials import _WARNED, CompiledPathWarning, swarm_control
+
+    _WARNED.clear()
+    x, e = _swarm()
+    with pytest.warns(CompiledPathWarning, match=re.escape(why)):
+        u = swarm_control(pot, x, e)
+    if not isinstance(pot, _BadParams):
+        np.testing.assert_array_equal(u, _pairs_field_reference(pot, x, e))
+
+
+def test_each_potential_is_checked_not_only_its_class():
+    """The first instance passes; a second with other state or cutoff is checked again."""
+    from distswarm.potentials import _WARNED, CompiledPathWarning, _compiled_path
+
+    _WARNED.clear()
+    assert _compiled_path(_Scaled(1.0, 1.4, 1.0)) is not None  # k = 1: the law agrees
+    with pytest.warns(CompiledPathWarning, match="disagrees"):
+        assert _compiled_path(_Scaled(1.0, 1.4, 3.0)) is None
+    pot = _Tanh(1.0, 1.4)
+    assert _compiled_path(pot) is not None
+    pot.s = pot.cutoff = 3.0  # changed after first use: checked again (and agrees)
+    assert _compiled_path(pot) is not None
+
+
+def test_an_already_jitted_gain_runs_compiled_and_a_compile_error_says_why():
+    import numba
+
+    from distswarm.potentials import _WARNED, CompiledPathWarning, _compiled_path
+
+    class Jitted(_Tanh):
+        compiled_gain = staticmethod(numba.njit(lambda d, p: math.tanh(d - p[0]) / d))
+
+    assert _compiled_path(Jitted(1.0, 1.4)) is not None
+    _WARNED.clear()
+    with pytest.warns(CompiledPathWarning) as rec:
+        _compiled_path(_Uncompilable(1.0, 1.4))
+    text = str(rec[0].message)
+    assert "Failed in nopython mode pipeline" not in text and "object" in text, text

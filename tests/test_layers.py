@@ -101,3 +101,33 @@ def test_the_top_level_is_a_small_core_and_the_old_names_warn():
         assert any(f"distswarm.{name} moved to {home}.{name}" in str(x.message) for x in w)
     # the subpackages are namespaces on the top level
     assert ds.graphs.laplacian is importlib.import_module("distswarm.graphs").laplacian
+
+
+def test_every_cached_kernel_lives_in_one_file():
+    """Numba's disk cache checks only the timestamp of the file holding a kernel: a kernel
+    that inlines another from a second file would load stale builds after an edit there.
+    So every compiled kernel of distswarm is defined in distswarm/kernels/_compiled.py."""
+    import importlib
+    import pkgutil
+
+    import numba
+
+    import distswarm
+
+    found, elsewhere = 0, []
+    for info in pkgutil.walk_packages(distswarm.__path__, "distswarm."):
+        if info.name.endswith("__main__"):
+            continue
+        mod = importlib.import_module(info.name)
+        for name, obj in vars(mod).items():
+            fn = None
+            if isinstance(obj, numba.core.dispatcher.Dispatcher):
+                fn = obj.py_func
+            elif isinstance(obj, kernels._Kernel):
+                fn = obj.py
+            if fn is not None and fn.__module__ == info.name:  # defined here, not imported
+                found += 1
+                if info.name != "distswarm.kernels._compiled":
+                    elsewhere.append(f"{info.name}.{name}")
+    assert found >= 15
+    assert not elsewhere, elsewhere

@@ -164,5 +164,5 @@ def test_rigidity_bad_input():
         ds.graphs.normalized_rigidity_matrix([[0, 0], [0, 0], [1, 1]], [[0, 1], [1, 2]])
     with pytest.raises(ds.ParameterError, match="t must be >= 1"):
         ds.graphs.triangle_composition(0)
-    with pytest.raises(ds.ParameterError, match=r"rng must be a numpy\.random\.Generator"):
-        ds.graphs.triangle_composition(3, pattern="random", rng=3)
+    with pytest.raises(ds.ParameterError, match=r"rng must be a numpy\.random\.Generator, an int"):
+        ds.graphs.triangle_composition(3, pattern="random", rng="3")

@@ -6,7 +6,7 @@ one row per agent. Plotting lives in :mod:`distswarm.viz` only, which this
 package does not import.
 """
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING as _TYPE_CHECKING
 
 from ._version import __version__
 
@@ -84,7 +84,7 @@ _MOVED = {
     "uniform_start": "distswarm.sim.large",
 }
 
-if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
+if _TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .behaviors import Aggregation, Behavior, LeaderFollower
     from .errors import DistswarmError, ParameterError
     from .graphs import is_connected, is_infinitesimally_rigid, proximity_graph, rigidity_matrix

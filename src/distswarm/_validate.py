@@ -125,13 +125,20 @@ def check_edges(edges, n: int, *, name: str = "edges") -> np.ndarray:
 
 
 def check_rng(rng) -> np.random.Generator:
-    """Return ``rng`` if it is a :class:`numpy.random.Generator`; seeds are not accepted here."""
-    if not isinstance(rng, np.random.Generator):
-        raise ParameterError(
-            f"rng must be a numpy.random.Generator (e.g. numpy.random.default_rng(seed)), "
-            f"got {type(rng).__name__}"
-        )
-    return rng
+    """The one randomness convention of distswarm: ``rng`` is a
+    :class:`numpy.random.Generator` (used as it is), an int seed in ``[0, 2**63 − 1]``
+    or a :class:`numpy.random.SeedSequence` (a fresh ``default_rng`` of it), or None
+    (fresh entropy: not reproducible). Anything else is refused."""
+    if isinstance(rng, np.random.Generator):
+        return rng
+    if rng is None or isinstance(rng, np.random.SeedSequence):
+        return np.random.default_rng(rng)
+    if isinstance(rng, Integral) and not isinstance(rng, bool):
+        return np.random.default_rng(check_seed(rng))
+    raise ParameterError(
+        "rng must be a numpy.random.Generator, an int seed or None, got "
+        f"{type(rng).__name__} {rng!r}"
+    )
 
 
 def check_type(name: str, value, want: type) -> None:

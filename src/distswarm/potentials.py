@@ -13,6 +13,7 @@ come
 
 from __future__ import annotations
 
+import weakref
 from abc import ABC, abstractmethod
 
 import numpy as np
@@ -118,72 +119,116 @@ class CompiledPathWarning(UserWarning):
     """A potential's field runs on the NumPy reference path (the message says why)."""
 
 
-_PATHS: dict = {}  # (class, gain parameters) -> field(x, edges) or None, decided once
+_KERNELS: dict = {}  # compiled_gain -> its field kernel: compiled once, p given at run time
+_CHECKED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # potential -> (state, field)
+_WARNED: set = set()  # (class, reason): each fallback is said once
 
 
 def _compiled_path(potential: PairPotential):
-    """The compiled ``field(x, edges)`` of ``potential``, or None (with a warning, once)."""
+    """The compiled ``field(x, edges)`` of ``potential``, or None (the reference, and a
+    :class:`CompiledPathWarning` once per class and reason).
+
+    Checked for each potential object, again whenever its gain parameters or cutoff
+    change; the kernel of a class's gain compiles once.
+    """
     cls = type(potential)
-    p = tuple(float(v) for v in potential.gain_parameters())
-    key = (cls, p)
-    if key in _PATHS:
-        return _PATHS[key]
-    from . import kernels
-
-    fn, why, field = cls.compiled_gain, None, None
-    if fn is None:
-        why = "it has no compiled_gain (a scalar k(d, p) that Numba compiles)"
-    else:
-        try:
-            if isinstance(fn, str) and fn == "aggregation":  # the kernels' own, cached
-                r = p[0]
-
-                def field(x, edges):
-                    return kernels.cell_field(x, edges, r)
-
-            else:
-                import numba
-
-                kernel = kernels.custom_field(numba.njit(fn))
-
-                def field(x, edges):
-                    return kernels.cell_field(x, edges, 0.0, gain=(kernel, p))
-
-            why = _disagreement(potential, field)
-        except Exception as exc:  # whatever Numba raises: report it, run the reference
-            text = str(exc).strip().splitlines()
-            first = text[0][:300] if text else ""
-            why = f"its compiled_gain does not compile ({type(exc).__name__}: {first})"
+    try:
+        p = tuple(float(v) for v in potential.gain_parameters())
+        state = (repr(p), float(potential.cutoff))
+    except Exception as exc:  # a user's gain_parameters(): report, never crash
+        return _fallback(cls, f"its gain_parameters() is not a tuple of floats ({exc})")
+    try:
+        cached = _CHECKED.get(potential)
+    except TypeError:  # not weakly referenceable: checked on each call
+        cached = None
+    if cached is not None and cached[0] == state:
+        return cached[1]
+    field, why = _build(potential, cls, p)
     if why is not None:
-        import warnings
-
-        warnings.warn(
-            f"{cls.__qualname__}: the NumPy reference path runs its field, since {why}",
-            CompiledPathWarning,
-            stacklevel=3,
-        )
-        field = None
-    _PATHS[key] = field
+        field = _fallback(cls, why)
+    try:
+        _CHECKED[potential] = (state, field)
+    except TypeError:
+        pass
     return field
 
 
+def _fallback(cls, why: str):
+    if (cls, why) not in _WARNED:
+        import warnings
+
+        _WARNED.add((cls, why))
+        warnings.warn(
+            f"{cls.__qualname__}: the NumPy reference path runs its field, since {why}",
+            CompiledPathWarning,
+            stacklevel=4,
+        )
+    return None
+
+
+def _build(potential: PairPotential, cls, p: tuple):
+    """``(field, None)`` for a compiled field that is the potential's own, else ``(None, why)``."""
+    from . import kernels
+
+    fn = cls.compiled_gain
+    if fn is None:
+        return None, "it has no compiled_gain (a scalar k(d, p) that Numba compiles)"
+    try:
+        if isinstance(fn, str) and fn == "aggregation":  # the kernels' own, cached on disk
+            r = p[0]
+
+            def field(x, edges):
+                return kernels.cell_field(x, edges, r)
+
+        else:
+            kernel = _KERNELS.get(fn)
+            if kernel is None:
+                import numba
+
+                jitted = fn if isinstance(fn, numba.core.dispatcher.Dispatcher) else numba.njit(fn)
+                kernel = _KERNELS[fn] = kernels.custom_field(jitted)
+
+            def field(x, edges):
+                return kernels.cell_field(x, edges, 0.0, gain=(kernel, p))
+
+        return field, _disagreement(potential, field)
+    except Exception as exc:  # whatever Numba raises: report it, run the reference
+        return None, f"its compiled_gain does not compile or run ({_reason(exc)})"
+
+
+def _reason(exc: Exception) -> str:
+    """The informative line of an exception (Numba's first lines name only the pipeline stage)."""
+    import re
+
+    text = re.sub(r"\x1b\[[0-9;]*m", "", str(exc))
+    skip = ("Failed in ", "During:", "File ", "^", "-", "Resolution failure")
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    useful = [ln for ln in lines if not ln.startswith(skip)]
+    return f"{type(exc).__name__}: {(useful or lines or [''])[0][:300]}"
+
+
 def _disagreement(potential: PairPotential, field) -> str | None:
-    """Why ``field`` is not the potential's own (None: it is), checked on 64 pairs."""
+    """Why ``field`` is not the potential's own (None: it is), on 112 pairs across
+    ``(0, cutoff]`` (geometric from 10⁻⁶·cutoff, where repulsion lives, and uniform)."""
     c = float(potential.cutoff)
-    d = np.linspace(c / 64, c, 64)
-    x = np.zeros((128, 2))
-    x[0::2, 1] = x[1::2, 1] = np.arange(64) * 10.0 * c  # 64 pairs, far apart
+    d = np.unique(np.concatenate([np.geomspace(1e-6 * c, c, 48), np.linspace(c / 64, c, 64)]))
+    k = d.size
+    x = np.zeros((2 * k, 2))
+    x[0::2, 1] = x[1::2, 1] = np.arange(k) * 10.0 * c  # pairs far apart
     x[1::2, 0] = d
-    edges = np.column_stack([np.arange(0, 128, 2), np.arange(1, 128, 2)]).astype(np.int64)
-    ref = _reference_field(potential, x, edges)
-    got = field(x, edges)
-    scale = max(1.0, float(np.abs(ref).max()))
-    if np.allclose(got, ref, rtol=1e-9, atol=1e-12 * scale):
+    edges = np.column_stack([np.arange(0, 2 * k, 2), np.arange(1, 2 * k, 2)]).astype(np.int64)
+    with np.errstate(all="ignore"):  # a steep law may overflow at 10⁻⁶·cutoff: both paths alike
+        ref = _reference_field(potential, x, edges)
+        got = field(x, edges)
+    finite = np.abs(ref[np.isfinite(ref)])
+    atol = 1e-15 * float(finite.max()) if finite.size else 0.0  # relative to the field's scale
+    bad = ~np.isclose(got, ref, rtol=1e-9, atol=atol, equal_nan=True).all(axis=1)
+    if not bad.any():
         return None
-    k = int(np.argmax(np.abs(got - ref).max(axis=1))) // 2
+    i = int(np.argmax(bad[0::2] | bad[1::2]))
     return (
-        f"its compiled gain disagrees with gain() (k({d[k]:.6g}) = {-got[2 * k, 0] / d[k]:.6g}"
-        f" compiled, {-ref[2 * k, 0] / d[k]:.6g} by gain())"
+        f"its compiled gain disagrees with gain() (k({d[i]:.6g}) = {-got[2 * i, 0] / d[i]:.10g}"
+        f" compiled, {-ref[2 * i, 0] / d[i]:.10g} by gain())"
     )
 
 

@@ -225,7 +225,7 @@ def cmd_run_large(args) -> int:
         tol=p.tol,
         checkpoint=ck,
         checkpoint_every=p.checkpoint_every if ck is not None else 0,
-        progress=not args.no_progress,
+        progress=not (args.no_progress or args.json),
     )
     wall = time.perf_counter() - t0
     peak = _peak_rss_mib()

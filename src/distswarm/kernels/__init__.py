@@ -28,16 +28,18 @@ The NumPy/SciPy implementations in :mod:`distswarm.graphs.proximity` and
 to them. :func:`use_backend` switches every caller between the two.
 
 The package: :mod:`._core` (the switches, the serial/parallel kernel wrapper,
-the constants), :mod:`.grid` (bounds, the counting sort by cell, the edges,
-the density check), :mod:`.fields` (the one radial gain and the fields over
-edges and over the grid, the Euler kernel), :mod:`.swarm` (:class:`CellSwarm`).
+the constants), :mod:`._compiled` (every Numba kernel, in one file so that
+Numba's disk cache never loads a stale build of a kernel that inlines
+another), :mod:`.grid` (the counting sort by cell, the edges, the density
+check), :mod:`.fields` (the fields over edges and over the grid, a custom
+gain's field), :mod:`.swarm` (:class:`CellSwarm`).
 It imports nothing of distswarm above :mod:`distswarm.errors` and
 :mod:`distswarm._validate`.
 """
 
+from ._compiled import _CAP, _bounds, _cells, _edge_field, distance_energy, distance_gain
 from ._core import (
     _BACKEND,
-    _CAP,
     _PARALLEL,
     BACKENDS,
     CELL_MARGIN,
@@ -56,16 +58,8 @@ from ._core import (
     use_backend,
     use_parallel,
 )
-from .fields import (
-    _cells,
-    _edge_field,
-    cell_field,
-    custom_field,
-    distance_energy,
-    distance_gain,
-    fused_field,
-)
-from .grid import CellGrid, _bounds, build_grid, cell_edges, check_density
+from .fields import cell_field, custom_field, fused_field
+from .grid import CellGrid, build_grid, cell_edges, check_density
 from .swarm import CellSwarm, _every_kernel_call
 
 __all__ = [

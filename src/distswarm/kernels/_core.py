@@ -8,8 +8,6 @@ import contextvars
 import os
 import types
 
-import numpy as np
-
 from .._validate import check_int
 from ..errors import ParameterError
 
@@ -36,12 +34,6 @@ CELL_MARGIN = 1e-7
 MAX_CELL_SPAN = 1e8
 #: default refusal threshold of :func:`cell_edges`: 2^28 edges, 4 GiB of int64 pairs
 DEFAULT_MAX_EDGES = 1 << 28
-_CHUNK = 256  # agents a parallel work item (each allocates its scratch once)
-#: the Euler step's kernel may reassociate sums and use a reciprocal (no approximate functions)
-_FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
-_MAX_FLOAT = float(np.finfo(np.float64).max)
-_BLOCK = 2  # cells up a column that the Euler kernel takes at once
-_CAP = 1024  # candidates it buffers for a block (a more crowded one reads them in place)
 
 #: the work size (agents, edges or buckets) from which each kernel runs its parallel
 #: build; below it, its serial build. Read off ``benchmarks/threads_bench.py`` on 2 cores

@@ -7,18 +7,21 @@ import math
 
 import numpy as np
 
+from ._compiled import (
+    _bounds,
+    _candidate_bound,
+    _edge_pass,
+    _key_hist,
+    _offsets,
+    _scatter_order,
+)
 from ._core import (
-    _CHUNK,
     CELL_MARGIN,
     DEFAULT_MAX_EDGES,
     MAX_CELL_SPAN,
     DenseGraphError,
     GridSpanError,
-    _agents,
-    _kernel,
     nb,
-    njit,
-    prange,
 )
 
 
@@ -108,201 +111,6 @@ def build_grid(x: np.ndarray, s: float, work: dict | None = None) -> CellGrid | 
     _scatter_order(keys, hist, order)
     cell, nx, ny, dense, _, mask = geo
     return CellGrid(lo, cell, nx, ny, dense, mask, order, start)
-
-
-if nb is not None:
-
-    @_kernel(_agents)
-    def _bounds(xs, ys):
-        """Per-axis min and max of the finite points, and how many are not finite.
-
-        (NumPy's strided ``min(axis=0)`` is many times slower.)
-        """
-        n = xs.shape[0]
-        lox, loy, hix, hiy = np.inf, np.inf, -np.inf, -np.inf
-        bad = 0
-        for i in prange(n):
-            a = xs[i]
-            b = ys[i]
-            if math.isfinite(a) and math.isfinite(b):
-                lox = min(lox, a)
-                loy = min(loy, b)
-                hix = max(hix, a)
-                hiy = max(hiy, b)
-            else:
-                bad += 1
-        return np.array([lox, loy]), np.array([hix, hiy]), bad
-
-    @njit(cache=True, inline="always")
-    def _hash(cx, cy, mask):
-        return ((cx * np.int64(73856093)) ^ (cy * np.int64(19349663))) & mask
-
-    @_kernel(_agents)
-    def _key_hist(xs, ys, lox, loy, inv, ny, dense, mask, keys, hist):
-        """Each agent's bucket, and each chunk's histogram of them (rows of ``hist``).
-
-        The parallel counting sort: a few contiguous chunks of agents each count
-        their own histogram; :func:`_offsets` turns the histograms into write
-        offsets (chunk 0's agents first in every bucket) and the chunks scatter
-        in parallel. The result is the serial, stable counting sort's: within a
-        bucket, agents keep increasing index.
-        """
-        n = keys.shape[0]
-        chunks = hist.shape[0]
-        size = (n + chunks - 1) // chunks
-        for c in prange(chunks):
-            hist[c, :] = 0
-            for i in range(c * size, min(n, (c + 1) * size)):
-                cx = np.int64((xs[i] - lox) * inv)
-                cy = np.int64((ys[i] - loy) * inv)
-                k = cx * ny + cy if dense else _hash(cx, cy, mask)
-                keys[i] = k
-                hist[c, k] += 1
-
-    @_kernel(lambda hist, start: start.shape[0] - 1)
-    def _offsets(hist, start):
-        """Histograms to write offsets (in place) and bucket starts ``start``.
-
-        An exclusive scan over (bucket, chunk) in that order, in parallel: each of a
-        few ranges of buckets sums its counts, a serial scan over the ranges gives
-        each its offset, and the ranges are scanned in parallel from it.
-        """
-        chunks, buckets = hist.shape
-        parts = max(1, min(64, buckets // 4096))
-        size = (buckets + parts - 1) // parts
-        base = np.zeros(parts + 1, np.int64)
-        for p in prange(parts):
-            t = 0
-            for b in range(p * size, min(buckets, (p + 1) * size)):
-                for c in range(chunks):
-                    t += hist[c, b]
-            base[p + 1] = t
-        for p in range(parts):
-            base[p + 1] += base[p]
-        for p in prange(parts):
-            running = base[p]
-            for b in range(p * size, min(buckets, (p + 1) * size)):
-                start[b] = running
-                for c in range(chunks):
-                    h = hist[c, b]
-                    hist[c, b] = running
-                    running += h
-        start[buckets] = base[parts]
-
-    @_kernel(_agents)
-    def _scatter_order(keys, hist, order):
-        """``order``: the agents by bucket, from the offsets :func:`_offsets` left."""
-        n = keys.shape[0]
-        chunks = hist.shape[0]
-        size = (n + chunks - 1) // chunks
-        for c in prange(chunks):
-            for i in range(c * size, min(n, (c + 1) * size)):
-                k = keys[i]
-                order[hist[c, k]] = i
-                hist[c, k] += 1
-
-    @_kernel(_agents)
-    def _scatter_state(keys, hist, xs, ys, ids, px, py, pids):
-        """The state itself moved into bucket order (no ``order`` array, no gather)."""
-        n = keys.shape[0]
-        chunks = hist.shape[0]
-        size = (n + chunks - 1) // chunks
-        for c in prange(chunks):
-            for i in range(c * size, min(n, (c + 1) * size)):
-                k = keys[i]
-                p = hist[c, k]
-                hist[c, k] = p + 1
-                px[p] = xs[i]
-                py[p] = ys[i]
-                pids[p] = ids[i]
-
-    @njit(cache=True, inline="always")
-    def _neighbour_buckets(px, py, lox, loy, inv, nx, ny, dense, mask, out):
-        """The distinct buckets of the 3 × 3 cells around (px, py), into ``out``; their count."""
-        cx = np.int64((px - lox) * inv)
-        cy = np.int64((py - loy) * inv)
-        k = 0
-        for dx in range(-1, 2):
-            for dy in range(-1, 2):
-                ax, ay = cx + dx, cy + dy
-                if dense:
-                    if ax < 0 or ay < 0 or ax >= nx or ay >= ny:
-                        continue
-                    out[k] = ax * ny + ay
-                    k += 1
-                else:
-                    b = _hash(ax, ay, mask)
-                    seen = False
-                    for q in range(k):
-                        if out[q] == b:
-                            seen = True
-                    if not seen:
-                        out[k] = b
-                        k += 1
-        return k
-
-    @_kernel(_agents)
-    def _edge_pass(x, order, start, lox, loy, inv, nx, ny, dense, mask, s2, off, out, fill):
-        """Count each agent's neighbours j > i (``fill`` False), or write them into ``out``
-        from row ``off[i]`` on, sorted by j (``fill`` True). Returns the counts."""
-        n = x.shape[0]
-        cnt = np.zeros(n, np.int64)
-        chunks = (n + _CHUNK - 1) // _CHUNK
-        for ch in prange(chunks):
-            nbr = np.empty(9, np.int64)  # one scratch array a chunk, not an agent
-            for i in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
-                nb_ = _neighbour_buckets(x[i, 0], x[i, 1], lox, loy, inv, nx, ny, dense, mask, nbr)
-                k = off[i] if fill else 0
-                for q in range(nb_):
-                    b = nbr[q]
-                    for p in range(start[b], start[b + 1]):
-                        j = order[p]
-                        if j > i:
-                            dx = x[i, 0] - x[j, 0]
-                            dy = x[i, 1] - x[j, 1]
-                            if dx * dx + dy * dy <= s2:
-                                if fill:
-                                    out[k, 0] = i
-                                    out[k, 1] = j
-                                k += 1
-                if not fill:
-                    cnt[i] = k
-                    continue
-                # insertion sort of i's row by j (a handful of entries)
-                for a in range(off[i] + 1, k):
-                    v = out[a, 1]
-                    b2 = a - 1
-                    while b2 >= off[i] and out[b2, 1] > v:
-                        out[b2 + 1, 1] = out[b2, 1]
-                        b2 -= 1
-                    out[b2 + 1, 1] = v
-        return cnt
-
-    @njit(cache=True)
-    def _candidate_bound(start, nx, ny, dense):
-        """Upper bound on the pairs within 3 × 3 blocks of cells (all candidate pairs)."""
-        total = 0.0
-        for b in range(start.shape[0] - 1):
-            c = start[b + 1] - start[b]
-            if c == 0:
-                continue
-            if dense:
-                cx, cy = b // ny, b % ny
-                tot = 0
-                for dx in range(-1, 2):
-                    for dy in range(-1, 2):
-                        ax, ay = cx + dx, cy + dy
-                        if 0 <= ax < nx and 0 <= ay < ny:
-                            bb = ax * ny + ay
-                            tot += start[bb + 1] - start[bb]
-                total += c * (tot - 1) / 2.0
-            else:  # a hashed bucket may merge cells: bound by 9 buckets as full as this one
-                total += 9.0 * c * c / 2.0
-        return total
-
-else:  # pragma: no cover - without Numba: the names exist, the reference path runs
-    _bounds = _hash = _key_hist = _offsets = _scatter_order = _scatter_state = None
-    _neighbour_buckets = _edge_pass = _candidate_bound = None
 
 
 def _grid_args(g: CellGrid):

@@ -5,14 +5,13 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ParameterError
+from ._compiled import _advance, _bounds, _cells, _scatter_state
 from ._core import _Kernel
-from .fields import _advance, _cell_field, _cells, cell_field, fused_field
+from .fields import _cell_field, cell_field, fused_field
 from .grid import (
     CellGrid,
-    _bounds,
     _buffer,
     _geometry,
-    _scatter_state,
     _sort_keys,
     _spread_message,
     cell_edges,
