@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from .._compat import moved
 from .._validate import check_int, check_positive, check_rng
 from ..errors import ParameterError
 from .evader import AvoidingUnicycle, CollisionAvoidance, ConstantVelocity, Navigator
@@ -82,16 +83,4 @@ _MOVED = {
     "run_encounter": "distswarm.sim.encounters",
 }
 
-
-def __getattr__(name):  # the run loops moved to distswarm.sim (layers run one way)
-    if name in _MOVED:
-        import importlib
-        import warnings
-
-        warnings.warn(
-            f"{__name__}.{name} moved to {_MOVED[name]}.{name}; the old name goes in 0.3",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return getattr(importlib.import_module(_MOVED[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = moved(__name__, _MOVED)  # the old names, with a DeprecationWarning

@@ -19,6 +19,8 @@ import math
 
 import numpy as np
 
+from .._compat import moved
+
 __all__ = ["herding_point", "navigation_velocity"]
 
 
@@ -59,16 +61,4 @@ def herding_point(q_e, q_G, c_T, *, k_ca: float, k_g: float) -> np.ndarray:
 
 _MOVED = {"NavigationRun": "distswarm.sim.navigation", "run_navigation": "distswarm.sim.navigation"}
 
-
-def __getattr__(name):  # the run loops moved to distswarm.sim (layers run one way)
-    if name in _MOVED:
-        import importlib
-        import warnings
-
-        warnings.warn(
-            f"{__name__}.{name} moved to {_MOVED[name]}.{name}; the old name goes in 0.3",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return getattr(importlib.import_module(_MOVED[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = moved(__name__, _MOVED)  # the old names, with a DeprecationWarning

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._compat import moved
 from .._validate import check_positive, check_rng
 from ..errors import ParameterError
 from ..params import LEADER_MODES
@@ -249,16 +250,4 @@ _MOVED = {
     )
 }
 
-
-def __getattr__(name):  # controllability has its own module now
-    if name in _MOVED:
-        import importlib
-        import warnings
-
-        warnings.warn(
-            f"{__name__}.{name} moved to {_MOVED[name]}.{name}; the old name goes in 0.3",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return getattr(importlib.import_module(_MOVED[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = moved(__name__, _MOVED)  # the old names, with a DeprecationWarning

@@ -73,7 +73,6 @@ def cmd_run(args) -> int:
 
 def _simulate_and_report(args, sc, behavior, x0, params, opts: dict, headline) -> int:
     """Run, check the scenario's claims, write the files and print (shared by ``run``)."""
-    from ..scenarios.recorded import run_claims
     from ..sim import simulate
 
     bar, update = _progress_bar(sc.t_final, "simulating", quiet=args.json)
@@ -91,6 +90,14 @@ def _simulate_and_report(args, sc, behavior, x0, params, opts: dict, headline) -
     finally:
         bar.close()
     res.params = params
+    return _report(args, res, lambda summary: headline(res, summary), behavior, status=True)
+
+
+def _report(args, res, headline, behavior=None, *, status: bool = False) -> int:
+    """The run's claims and summary, its files (with ``--out``), and what it prints: the
+    summary as JSON, or the headline ``headline(summary)``, the claims and what was saved."""
+    from ..scenarios.recorded import run_claims
+
     claims = run_claims(res, behavior)
     summary = _summary(res, claims, behavior)
     if args.out:
@@ -98,8 +105,9 @@ def _simulate_and_report(args, sc, behavior, x0, params, opts: dict, headline) -
     if args.json:
         print(json_text(summary))
     else:
-        print(f"{res.status.value}: {res.message}")
-        print(headline(res, summary))
+        if status:
+            print(f"{res.status.value}: {res.message}")
+        print(headline(summary))
         _print_claims(claims)
         print(_saved(args))
     return 0 if res.success else 1
@@ -271,47 +279,33 @@ def cmd_run_large(args) -> int:
 
 
 def cmd_run_localization(args) -> int:
-    from ..scenarios.recorded import run_claims
     from ..sim.localization import run_localization
 
     cfg, other = _gather(args)
     res = run_localization(LocalizationParams.from_dict(cfg), seed=other.get("seed", 0))
-    claims = run_claims(res)
-    summary = _summary(res, claims)
-    m = summary["metrics"]
-    if args.out:
-        _write_run(Path(args.out), res, summary, not args.no_figures)
-    if args.json:
-        print(json_text(summary))
-    else:
-        print(
+
+    def headline(summary):
+        m = summary["metrics"]
+        return (
             f"{res.observations.size} steps, {res.parameters['measurements']} bumps "
             f"(rate {m['bump_rate']:.3f}, the model expected {m['model_bump_rate']:.3f}): "
             f"PMAP accuracy {m['accuracy']:.3f} (smoothed {m['smoothed_accuracy']:.3f}, "
             f"Viterbi {m['viterbi_accuracy']:.3f}), prior alone {m['prior_accuracy']:.3f}, "
             f"chance {m['chance']:.3f}; mean circular error {m['circular_error']:.2f} cells"
         )
-        _print_claims(claims)
-        print(_saved(args))
-    return 0
+
+    return _report(args, res, headline)
 
 
 def cmd_run_pursuit(args) -> int:
-    from ..scenarios.recorded import run_claims
     from ..sim.hijack import run_hijack
 
     cfg, other = _gather(args)
     res = run_hijack(HijackParams.from_dict(cfg), seed=other.get("seed", 0))
-    claims = run_claims(res)
-    summary = _summary(res, claims)
-    m = summary["metrics"]
-    if args.out:
-        _write_run(Path(args.out), res, summary, not args.no_figures)
-    if args.json:
-        print(json_text(summary))
-    else:
-        p = res.parameters
-        print(
+
+    def headline(summary):
+        m, p = summary["metrics"], res.parameters
+        return (
             f"evader heading {res.poses[-1, 0, 2]:.4f} at t = {res.times[-1]:g} "
             f"(target {p['phi_T']:g}, {'held' if m['captured'] else 'NOT held'} within 0.02 "
             f"over the last 5 s); min distance over the run "
@@ -319,9 +313,8 @@ def cmd_run_pursuit(args) -> int:
             f"{1e3 * m['mean_solve_time']:.1f} ms, max {1e3 * m['max_solve_time']:.1f} ms, "
             f"{m['failed_solves']} failed"
         )
-        _print_claims(claims)
-        print(_saved(args))
-    return 0
+
+    return _report(args, res, headline)
 
 
 def cmd_run_avoidance(args) -> int:

@@ -1,5 +1,6 @@
 """Self-localization from collision measurements (thesis Ch. 6)."""
 
+from .._compat import moved
 from .hmm import HMMFilter, check_transition, forward_backward, forward_filter, pmap, viterbi
 from .localizer import CollisionLocalizer, circular_error
 from .model import (
@@ -36,16 +37,4 @@ _MOVED = {
     "run_localization": "distswarm.sim.localization",
 }
 
-
-def __getattr__(name):  # the run loops moved to distswarm.sim (layers run one way)
-    if name in _MOVED:
-        import importlib
-        import warnings
-
-        warnings.warn(
-            f"{__name__}.{name} moved to {_MOVED[name]}.{name}; the old name goes in 0.3",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return getattr(importlib.import_module(_MOVED[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = moved(__name__, _MOVED)  # the old names, with a DeprecationWarning

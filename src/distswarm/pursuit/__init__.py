@@ -1,5 +1,6 @@
 """The attack of thesis §3.3: the switching guard set, the approaching and forcing MPCs."""
 
+from .._compat import moved
 from .guard import (
     approach_target,
     guard_bearing,
@@ -35,16 +36,4 @@ _MOVED = {
     "run_hijack": "distswarm.sim.hijack",
 }
 
-
-def __getattr__(name):  # the run loops moved to distswarm.sim (layers run one way)
-    if name in _MOVED:
-        import importlib
-        import warnings
-
-        warnings.warn(
-            f"{__name__}.{name} moved to {_MOVED[name]}.{name}; the old name goes in 0.3",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return getattr(importlib.import_module(_MOVED[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = moved(__name__, _MOVED)  # the old names, with a DeprecationWarning
