@@ -131,3 +131,40 @@ def test_every_cached_kernel_lives_in_one_file():
                     elsewhere.append(f"{info.name}.{name}")
     assert found >= 15
     assert not elsewhere, elsewhere
+
+
+def test_every_public_function_documents_its_parameters_in_numpydoc():
+    """numpydoc sections on every public function (issue 13, item 8): a ``Parameters``
+    section naming each parameter of the signature, parsed by numpydoc itself."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    from numpydoc.docscrape import FunctionDoc
+
+    import distswarm
+
+    checked, bad = 0, []
+    for info in pkgutil.walk_packages(distswarm.__path__, "distswarm."):
+        if any(part.startswith("_") for part in info.name.split(".")[1:]):
+            continue
+        mod = importlib.import_module(info.name)
+        for name in getattr(mod, "__all__", []):
+            f = getattr(mod, name)
+            if not inspect.isfunction(f) or f.__module__ != mod.__name__:
+                continue
+            wanted = [p for p in inspect.signature(f).parameters if p != "self"]
+            if not wanted:
+                continue
+            checked += 1
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # numpydoc's own style remarks
+                doc = FunctionDoc(f)
+            documented = {
+                n.strip().lstrip("*") for p in doc["Parameters"] for n in p.name.split(",")
+            }
+            missing = [p for p in wanted if p not in documented]
+            if missing:
+                bad.append(f"{info.name}.{name}: {', '.join(missing)}")
+    assert checked >= 120
+    assert not bad, "\n".join(bad)

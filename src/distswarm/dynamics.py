@@ -50,7 +50,18 @@ class UnicycleLimits:
 
 
 def heading_vectors(headings) -> np.ndarray:
-    """Unit vectors ``(cos φ, sin φ)``, shape ``(..., 2)``."""
+    """Unit vectors ``(cos φ, sin φ)``, shape ``(..., 2)``.
+
+    Parameters
+    ----------
+    headings : float or array_like (...)
+        Headings φ in radians, any shape.
+
+    Returns
+    -------
+    ndarray (..., 2)
+        ``(cos φ, sin φ)`` along a new last axis (float64).
+    """
     h = np.asarray(headings, dtype=np.float64)
     return np.stack([np.cos(h), np.sin(h)], axis=-1)
 

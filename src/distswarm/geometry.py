@@ -19,7 +19,19 @@ FULL_CIRCLE = (-math.pi, math.pi)
 
 
 def wrap_angle(a):
-    """Wrap angles to (−π, π] (scalar or array)."""
+    """Wrap angles to (−π, π] (scalar or array).
+
+    Parameters
+    ----------
+    a : float, int or array_like
+        Angles in radians.
+
+    Returns
+    -------
+    float or ndarray
+        The angles wrapped to (−π, π] (−π itself becomes π): a float for a scalar
+        or 0-d input, else a float64 array of the input's shape.
+    """
     if isinstance(a, float | int):
         w = (a + math.pi) % TWO_PI - math.pi
         return math.pi if w == -math.pi else float(w)
@@ -39,6 +51,22 @@ def arc_contains(arcs, angle, *, closed: bool = False) -> np.ndarray | bool:
 
     Open arcs by default (a boundary heading is not inside); ``closed=True``
     counts the end points.
+
+    Parameters
+    ----------
+    arcs : list of (start, end)
+        Counter-clockwise arcs in radians (see the module docstring); ``[(−π, π)]``
+        is the full circle, ``[]`` the empty set.
+    angle : float or array_like
+        Angle(s) in radians, any value (compared on the circle).
+    closed : bool, optional
+        Count an arc's end points as inside (default False: open arcs).
+
+    Returns
+    -------
+    bool or ndarray of bool
+        A bool for a scalar ``angle``, else an array (at least 1-d) of the
+        input's shape.
     """
     a = np.atleast_1d(np.asarray(angle, dtype=np.float64))
     out = np.zeros(a.shape, dtype=bool)
@@ -70,6 +98,21 @@ def arc_union(arcs, *, tol: float = 0.0) -> list[tuple[float, float]]:
     is never split in two by rounding. Ends outside are wrapped, and where the
     wrapped ends disagree with the arc's length by rounding (a tiny or a nearly
     full arc) the length decides.
+
+    Parameters
+    ----------
+    arcs : iterable of (start, end)
+        Counter-clockwise arcs in radians; ends may lie outside (−π, π], and an arc
+        of length 0 (mod 2π) is dropped.
+    tol : float, optional
+        Arcs whose gap is at most ``tol`` radians are merged (default 0.0: only
+        touching or overlapping arcs).
+
+    Returns
+    -------
+    list of (float, float)
+        The merged arcs, sorted by start, ends in (−π, π]; ``[(−π, π)]`` if they
+        cover the circle, ``[]`` if there are none.
     """
     pieces = []
     for a in arcs:

@@ -122,6 +122,27 @@ def as_positions(x, *, name: str = "x0", min_agents: int = 2) -> np.ndarray:
     Returns a fresh ``(n, 2)`` float64 array; raises :class:`ParameterError`
     for a wrong shape (e.g. agents as columns), too few agents or a non-finite
     value, and :class:`CoincidentAgentsError` when two agents share a position.
+
+    Parameters
+    ----------
+    x : array_like, shape (n, 2)
+        Positions, one row per agent.
+    name : str, keyword-only
+        The name the error messages give ``x``; default ``"x0"``.
+    min_agents : int, keyword-only
+        Fewest agents accepted; default 2.
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        A C-contiguous float64 copy of ``x``.
+
+    Raises
+    ------
+    ParameterError
+        For a wrong shape, fewer than ``min_agents`` rows or a non-finite value.
+    CoincidentAgentsError
+        When two agents share a position.
     """
     x = check_positions(x, name=name, min_agents=min_agents).copy()
     same = cKDTree(x).query_pairs(0.0, output_type="ndarray")

@@ -71,6 +71,28 @@ def param(
     ``minimum``/``maximum`` bound the value (strictly when ``exclusive``);
     ``flag`` overrides the CLI flag derived from the name (``t_final`` →
     ``--t-final``).
+
+    Parameters
+    ----------
+    default : object
+        The field's default value.
+    help : str
+        What the parameter means (the CLI help line, the error messages).
+    unit : str, optional, keyword-only
+        Its unit, e.g. ``"length"`` or ``"time"`` (default none).
+    choices : tuple, optional, keyword-only
+        The only values allowed (default any).
+    minimum, maximum : float, optional, keyword-only
+        Lower and upper bounds (default unbounded).
+    exclusive : bool, keyword-only
+        Whether the bounds are strict (default False).
+    flag : str, optional, keyword-only
+        The CLI flag (default derived from the field's name).
+
+    Returns
+    -------
+    dataclasses.Field
+        ``field(default=default)`` with the rest in its ``metadata``.
     """
     meta = dict(
         help=help,

@@ -288,6 +288,28 @@ def swarm_hessian(potential: PairPotential, x: np.ndarray, edges: np.ndarray) ->
     (i, j) and (j, i). The Jacobian of :func:`swarm_control` is ``−H``; at a
     zero-potential equilibrium of the aggregation potential ``H = A(x)ᵀA(x)``
     (the normalized rigidity matrix of eq. 4.15). Meant for small n (dense).
+
+    Parameters
+    ----------
+    potential : PairPotential
+        The pair potential ``φ``.
+    x : ndarray, shape (n, 2)
+        Positions (trusted: not validated).
+    edges : ndarray, shape (m, 2)
+        The fixed edge list (trusted).
+
+    Returns
+    -------
+    ndarray, shape (2n, 2n)
+        The symmetric Hessian ``H``.
+
+    Raises
+    ------
+    CoincidentAgentsError
+        If an edge has zero length.
+    NotImplementedError
+        If the potential does not define :meth:`~PairPotential.second_derivative`
+        (and there is at least one edge).
     """
     n = x.shape[0]
     H = np.zeros((n, 2, n, 2))
@@ -335,7 +357,22 @@ def agent_control(potential: PairPotential, relative_positions) -> np.ndarray:
 
 
 def edge_energy(potential: PairPotential, x: np.ndarray, edges: np.ndarray) -> float:
-    """Total potential over the given edges, ``Σ_k φ(‖z_k‖)`` (thesis eq. 4.8)."""
+    """Total potential over the given edges, ``Σ_k φ(‖z_k‖)`` (thesis eq. 4.8).
+
+    Parameters
+    ----------
+    potential : PairPotential
+        The pair potential ``φ``.
+    x : ndarray, shape (n, 2)
+        Positions (trusted: not validated).
+    edges : ndarray, shape (m, 2)
+        Edge list (trusted); each edge counts once per row.
+
+    Returns
+    -------
+    float
+        The sum; 0.0 with no edges.
+    """
     if edges.shape[0] == 0:
         return 0.0
     z = x[edges[:, 0]] - x[edges[:, 1]]
@@ -349,6 +386,21 @@ def saturated_energy(potential: PairPotential, x: np.ndarray, edges: np.ndarray)
     beyond, so the sum is continuous when edges switch and the protocol is its
     (almost everywhere) gradient flow. ``edges`` must be the pairs within the
     cutoff; the far pairs are counted, not enumerated: O(m).
+
+    Parameters
+    ----------
+    potential : PairPotential
+        The pair potential ``φ``.
+    x : ndarray, shape (n, 2)
+        Positions (trusted: not validated).
+    edges : ndarray, shape (m, 2)
+        Every pair within the cutoff, each once (trusted); the other
+        ``n(n − 1)/2 − m`` pairs count ``φ(cutoff)`` each.
+
+    Returns
+    -------
+    float
+        :func:`edge_energy` over ``edges`` plus ``φ(cutoff)`` per far pair.
     """
     n = x.shape[0]
     far = n * (n - 1) // 2 - edges.shape[0]

@@ -83,7 +83,20 @@ class Event:
 
 
 def events_to_variables(ev: list[Event]) -> dict:
-    """The events as netCDF variables along dimension ``event``."""
+    """The events as netCDF variables along dimension ``event``.
+
+    Parameters
+    ----------
+    ev : list of Event
+        The run's events.
+
+    Returns
+    -------
+    dict
+        Variable name to ``("event", array)``: ``event_time`` (float64),
+        ``event_kind`` (the kind's value, object), ``event_i`` and ``event_j``
+        (int64) and ``event_message`` (object).
+    """
     return {
         "event_time": ("event", np.array([e.time for e in ev], dtype=np.float64)),
         "event_kind": ("event", np.array([e.kind.value for e in ev], dtype=object)),
@@ -94,7 +107,25 @@ def events_to_variables(ev: list[Event]) -> dict:
 
 
 def events_from_dataset(ds) -> list[Event]:
-    """The inverse of :func:`events_to_variables`."""
+    """The inverse of :func:`events_to_variables`.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A dataset holding the variables ``event_time``, ``event_kind``,
+        ``event_i``, ``event_j`` and ``event_message`` along ``event``.
+
+    Returns
+    -------
+    list of Event
+        One event per entry, in order.
+
+    Raises
+    ------
+    ValueError
+        If an ``event_kind`` is not an :class:`EventKind` or the variables
+        differ in length.
+    """
     return [
         Event(float(t), EventKind(str(k)), int(i), int(j), str(msg))
         for t, k, i, j, msg in zip(

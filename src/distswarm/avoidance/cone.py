@@ -41,6 +41,23 @@ def closest_approach(r, w) -> ClosestApproach:
 
     ``t* = max(0, r·w / ‖w‖²)`` (eq. 3.6) and ``d* = ‖−r + w t*‖`` (eq. 3.7);
     ``w = 0`` keeps the distance ‖r‖ forever (t* = 0).
+
+    Parameters
+    ----------
+    r : array_like (2,)
+        Relative position ``q_p − q_e`` (finite 2-vector).
+    w : array_like (2,)
+        Relative velocity ``v_e (cos β, sin β) − v_p`` (finite 2-vector).
+
+    Returns
+    -------
+    ClosestApproach
+        ``time`` t* >= 0 (eq. 3.6) and ``distance`` d* (eq. 3.7).
+
+    Raises
+    ------
+    ParameterError
+        If ``r`` or ``w`` is not a finite 2-vector.
     """
     r = check_vector("r", r)
     w = check_vector("w", w)
@@ -57,10 +74,25 @@ def collision_cone(q_e, q_p, R_pz: float) -> tuple[float, float, float]:
     ``w`` leads to a collision iff its direction lies strictly between them
     (Theorem 1).
 
+    Parameters
+    ----------
+    q_e : array_like (2,)
+        Evader position.
+    q_p : array_like (2,)
+        Neighbour (pursuer) position.
+    R_pz : float
+        Protected-zone radius, > 0.
+
+    Returns
+    -------
+    tuple of float
+        ``(axis, lambda_r, lambda_f)`` in radians, each wrapped to (−π, π].
+
     Raises
     ------
     ParameterError
-        If ``‖r‖ <= R_pz``: the two are already inside each other's protected zone.
+        If ``‖r‖ <= R_pz``: the two are already inside each other's protected zone;
+        also for a non-positive ``R_pz`` or a position that is not a finite 2-vector.
     """
     R = check_positive("R_pz", R_pz)
     r = check_vector("q_p", q_p) - check_vector("q_e", q_e)
@@ -76,7 +108,29 @@ def collision_cone(q_e, q_p, R_pz: float) -> tuple[float, float, float]:
 
 
 def in_collision_cone(r, w, R_pz: float) -> bool:
-    """Theorem 1: ``w`` points strictly inside the cone of ``r`` (``‖r‖ > R_pz``)."""
+    """Theorem 1: ``w`` points strictly inside the cone of ``r`` (``‖r‖ > R_pz``).
+
+    Parameters
+    ----------
+    r : array_like (2,)
+        Relative position ``q_p − q_e``; ``‖r‖ > R_pz``.
+    w : array_like (2,)
+        Relative velocity ``v_e (cos β, sin β) − v_p``; ``w = 0`` is never inside.
+    R_pz : float
+        Protected-zone radius, > 0.
+
+    Returns
+    -------
+    bool
+        True iff the angle between ``w`` and ``r`` is below ``asin(R_pz/‖r‖)``
+        (closing, strictly inside the cone).
+
+    Raises
+    ------
+    ParameterError
+        If ``‖r‖ <= R_pz``, ``R_pz`` is not positive, or ``r`` or ``w`` is not a
+        finite 2-vector.
+    """
     r = check_vector("r", r)
     w = check_vector("w", w)
     R = check_positive("R_pz", R_pz)
@@ -193,5 +247,32 @@ def collision_headings(q_e, v_e, q_p, v_p, R_pz) -> list[tuple[float, float]]:
 
 
 def heading_collides(q_e, v_e, q_p, v_p, R_pz, beta) -> bool:
-    """Whether heading ``beta`` is in B_ep (open arcs), by :func:`collision_headings`."""
+    """Whether heading ``beta`` is in B_ep (open arcs), by :func:`collision_headings`.
+
+    Parameters
+    ----------
+    q_e : array_like (2,)
+        Evader position.
+    v_e : float
+        Evader speed, > 0.
+    q_p : array_like (k, 2) or (2,)
+        Neighbour positions.
+    v_p : array_like (k, 2) or (2,)
+        Neighbour velocities.
+    R_pz : float
+        Protected-zone radius, > 0.
+    beta : float
+        The heading to test, in radians (any value; compared on the circle).
+
+    Returns
+    -------
+    bool
+        True iff ``beta`` lies strictly inside an arc of B_ep (eqs. 3.10-3.11); a
+        boundary heading does not collide.
+
+    Raises
+    ------
+    ParameterError
+        As :func:`collision_headings`.
+    """
     return bool(arc_contains(collision_headings(q_e, v_e, q_p, v_p, R_pz), beta))

@@ -37,6 +37,32 @@ def turn_crosses(arcs, start: float, end: float, direction: int, *, tol: float =
     interval ``[lo, lo + sweep]`` (CCW) and an arc ``(s, s + L)`` written as
     offsets from ``lo``, they meet iff the arc starts before the sweep ends or
     wraps past ``lo``.
+
+    Parameters
+    ----------
+    arcs : list of (start, end)
+        Open arcs on the circle, in radians (as :func:`~distswarm.geometry.arc_union`
+        returns them); ``[(−π, π)]`` is the full circle.
+    start : float
+        Heading the turn starts from, in radians.
+    end : float
+        Heading the turn ends at, in radians.
+    direction : int
+        +1 for a counter-clockwise turn, −1 for a clockwise one.
+    tol : float, optional
+        Angular tolerance in radians (default 1e-12): an arc that starts within
+        ``tol`` of the sweep's end, or ends within ``tol`` of its start, is touched,
+        not entered.
+
+    Returns
+    -------
+    bool
+        True iff the swept interval meets an arc (always for the full circle).
+
+    Raises
+    ------
+    ParameterError
+        If ``direction`` is not +1 or −1.
     """
     if direction not in (1, -1):
         raise ParameterError(f"direction must be +1 or -1, got direction={direction!r}")
@@ -68,6 +94,22 @@ def gap_turn(arcs, current: float, target: float) -> float:
     way round (more than π). Otherwise (no arcs, every heading blocked, the
     current heading inside B_ep, or a target outside this gap) it is the short
     way, ``wrap(target − current)``. Positive is counter-clockwise.
+
+    Parameters
+    ----------
+    arcs : list of (start, end)
+        The open arcs of B_ep, in radians (as
+        :func:`~distswarm.avoidance.collision_headings` returns them).
+    current : float
+        The current heading φe, in radians.
+    target : float
+        The heading to turn to, in radians.
+
+    Returns
+    -------
+    float
+        The signed turn in radians (positive counter-clockwise): within the gap it
+        may exceed π in magnitude; otherwise in (−π, π].
     """
     current, target = _exact_wrap(current), _exact_wrap(target)
     short = wrap_angle(target - current)
@@ -119,6 +161,38 @@ def safe_heading(
     (default) the desired heading, ``"current"`` the current heading (eq. 3.12
     as the reading notes read it). Either way, turn by :func:`gap_turn`, never
     the short way: the end may be more than π away along the gap.
+
+    Parameters
+    ----------
+    arcs : list of (start, end)
+        The open arcs of B_ep, in radians (as
+        :func:`~distswarm.avoidance.collision_headings` returns them); ``[]``
+        when no heading collides.
+    desired : float
+        The desired heading φ0, in radians.
+    current : float
+        The current heading φe, in radians.
+    side : {None, "cw", "ccw"}, optional
+        Which gap end to steer to when the desired heading is blocked (default
+        None: the one eq. 3.12 picks, by ``boundary``).
+    boundary : {"desired", "current"}, optional
+        One of :data:`BOUNDARY_RULES` (default ``"desired"``): the gap end closest
+        to the desired heading, or to the current heading along the gap. Ignored
+        when ``side`` is given. Neither applies when ``current`` is inside B_ep.
+
+    Returns
+    -------
+    heading : float
+        The heading to steer to, in radians, wrapped to (−π, π].
+    active : bool
+        Whether avoidance is active (ν = 1 of eq. 3.13): False iff ``desired`` is
+        returned (``arcs`` empty, or ``desired`` in the current gap).
+
+    Raises
+    ------
+    ParameterError
+        If ``side`` or ``boundary`` is not one of the choices above, or every
+        heading collides (``arcs == [(−π, π)]``).
     """
     if side not in (None, "cw", "ccw"):
         raise ParameterError(f"side must be None, 'cw' or 'ccw', got side={side!r}")
@@ -156,6 +230,26 @@ def least_bad_heading(q_e, v_e, q_p, v_p, *, samples: int = 720) -> float:
     Maximises ``min_k d*_k(β)`` (eq. 3.7 over the neighbours) on a grid of
     ``samples`` headings. The thesis does not say what the evader does then;
     this is distswarm's choice, named so a user can replace it.
+
+    Parameters
+    ----------
+    q_e : array_like (2,)
+        Evader position.
+    v_e : float
+        Evader speed.
+    q_p : array_like (k, 2) or (2,)
+        Neighbour positions.
+    v_p : array_like (k, 2) or (2,)
+        Neighbour velocities, one row per position.
+    samples : int, optional
+        Number of headings tried, evenly spaced on [−π, π) (default 720, a step
+        of 0.5°).
+
+    Returns
+    -------
+    float
+        The grid heading, in radians in [−π, π), whose smallest closest-approach
+        distance over the neighbours is largest (the first such on ties).
     """
     q_e = np.asarray(q_e, dtype=np.float64)
     qp = np.asarray(q_p, dtype=np.float64).reshape(-1, 2)

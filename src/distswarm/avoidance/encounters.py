@@ -40,7 +40,68 @@ def random_encounter(
     goal_distance: float = 40.0,
     goal_tolerance: float = 1.0,
 ):
-    """``(poses0 (k+1, 3), controllers, speeds0)``: the evader (index 0), then the intruders."""
+    """``(poses0 (k+1, 3), controllers, speeds0)``: the evader (index 0), then the intruders.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator, int, numpy.random.SeedSequence or None
+        Randomness of the draws (keyword-only, required; see the module docstring):
+        a Generator is used as it is, an int seed or a SeedSequence seeds a fresh
+        one, None is fresh entropy (not reproducible).
+    intruders : int, optional
+        Number k of intruders, >= 1 (default 1).
+    R_pz : float, optional
+        Protected-zone radius, > 0 (default 1.0): the length unit of ``offset``,
+        ``min_start``, ``goal_distance`` and ``goal_tolerance``.
+    v_e : float, optional
+        The evader's cruise speed, > 0 (default 1.0): the unit of ``speed_range``.
+    policy : str, optional
+        The evader's avoidance policy, one of
+        :data:`~distswarm.avoidance.evader.POLICIES` (default ``"deterministic"``).
+    margin : float, optional
+        The evader's cone is computed for ``R_pz·(1 + margin)``, >= 0 (default 0.05).
+    gain : float, optional
+        γ of the evader's heading law (eq. 3.13), > 0 (default 2.0).
+    omega_max : float, optional
+        The evader's turn-rate limit in rad/s, > 0 (default 1.0).
+    speed_range : (float, float), optional
+        ``(lo, hi)``, ``0 <= lo <= hi``: each intruder's speed is drawn uniformly
+        in ``[lo, hi]·v_e`` (default ``(0.1, 1.0)``).
+    meet_time : (float, float), optional
+        ``(lo, hi)`` in seconds: each intruder's meeting time with the evader's
+        nominal path is drawn uniformly in it (default ``(6.0, 14.0)``).
+    offset : float, optional
+        The meeting point lies a uniform ``[−offset, offset]·R_pz`` off the
+        evader's nominal position at the meeting time (default 0.5).
+    min_start : float, optional
+        Each intruder starts at least ``min_start·R_pz`` from the evader's start
+        (the origin) and at least ``2·R_pz`` from the other intruders (default 4.0).
+    goal_distance : float, optional
+        The evader's goal is at ``(goal_distance·R_pz, 0)``, straight ahead of its
+        start heading 0 (default 40.0).
+    goal_tolerance : float, optional
+        The goal counts as reached within ``goal_tolerance·R_pz`` (default 1.0).
+
+    Returns
+    -------
+    poses0 : ndarray (k+1, 3)
+        Initial ``[x, y, heading]``: the evader at the origin with heading 0,
+        then the intruders.
+    controllers : list
+        An :class:`~distswarm.avoidance.evader.AvoidingUnicycle` for the evader,
+        then one :class:`~distswarm.avoidance.evader.ConstantVelocity` (straight
+        line) per intruder.
+    speeds0 : ndarray (k+1,)
+        The initial speeds: ``v_e``, then the intruders' drawn speeds.
+
+    Raises
+    ------
+    ParameterError
+        For an invalid ``rng``, ``intruders``, ``R_pz``, ``v_e`` or ``speed_range``
+        (and, from the evader's controller, ``policy``, ``margin``, ``gain`` or
+        ``omega_max``), or when the intruders cannot be placed within
+        ``10 000·k`` draws.
+    """
     rng = check_rng(rng)
     k = check_int("intruders", intruders, minimum=1)
     R, ve = check_positive("R_pz", R_pz), check_positive("v_e", v_e)

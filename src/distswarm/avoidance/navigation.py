@@ -27,7 +27,30 @@ __all__ = ["herding_point", "navigation_velocity"]
 def navigation_velocity(
     q_e, q_p, q_G, *, k_ca: float, k_g: float, v_max: float = math.inf
 ) -> np.ndarray:
-    """Eq. (3.31) as read in the notes, saturated at ``v_max``; zero once at the goal."""
+    """Eq. (3.31) as read in the notes, saturated at ``v_max``; zero once at the goal.
+
+    Parameters
+    ----------
+    q_e : ndarray (2,)
+        Evader position (an array: the code subtracts, without conversion).
+    q_p : ndarray (2,)
+        Pursuer position; the repulsion term is dropped when ``q_p == q_e``.
+    q_G : ndarray (2,)
+        The evader's goal; the attraction term is dropped when ``q_e == q_G``.
+    k_ca : float
+        Gain k_ca of the repulsion ``k_ca (q_e − q_p)/‖q_e − q_p‖²`` (keyword-only).
+    k_g : float
+        Gain k_g of the attraction ``−k_g (q_e − q_G)/‖q_e − q_G‖``, a speed
+        (keyword-only).
+    v_max : float, optional
+        Speed limit: a velocity faster than it is scaled down to it, direction
+        kept (default ``inf``: no limit).
+
+    Returns
+    -------
+    ndarray (2,)
+        The evader's velocity u_e of eq. (3.31), of norm at most ``v_max``.
+    """
     d_p = q_e - q_p
     d_g = q_e - q_G
     n_p, n_g = float(d_p @ d_p), math.hypot(d_g[0], d_g[1])
@@ -46,6 +69,25 @@ def herding_point(q_e, q_G, c_T, *, k_ca: float, k_g: float) -> np.ndarray:
     The repulsion must equal ``a = k_g ê(c_T − q_e) + k_g ê(q_e − q_G)`` (the wanted
     velocity minus the goal term), and ``k_ca (q_e − q_p)/‖q_e − q_p‖² = a`` gives
     ``q_p = q_e − k_ca a / ‖a‖²``.
+
+    Parameters
+    ----------
+    q_e : ndarray (2,)
+        Evader position (an array: the code subtracts, without conversion).
+    q_G : ndarray (2,)
+        The evader's goal.
+    c_T : ndarray (2,)
+        Centre of the target disc T the evader is to be herded to.
+    k_ca : float
+        The evader's repulsion gain k_ca of eq. (3.31) (keyword-only).
+    k_g : float
+        The evader's attraction gain k_g of eq. (3.31) (keyword-only).
+
+    Returns
+    -------
+    ndarray (2,)
+        The pursuer position ``q_p``; when no repulsion is wanted (``‖a‖² < 1e-24``)
+        a point 1e6 to the +x side of ``q_e`` ("stand far away").
     """
     to_t = c_T - q_e
     nt = math.hypot(to_t[0], to_t[1])

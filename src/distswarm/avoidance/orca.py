@@ -37,6 +37,35 @@ def orca_halfplane(
     """A's ORCA line ``(point, direction)``: permitted velocities lie to its left.
 
     ``dt`` is the step used when the pair already overlaps (RVO2's time step).
+
+    Parameters
+    ----------
+    q_a : array_like (2,)
+        A's position.
+    v_a : array_like (2,)
+        A's current velocity.
+    q_b : array_like (2,)
+        B's position.
+    v_b : array_like (2,)
+        B's current velocity.
+    R : float
+        The separation radius: the pair collides when closer than ``R`` (RVO2's
+        combined radius), > 0.
+    tau : float
+        Time horizon τ of the truncated velocity obstacle VO^τ, > 0 (same time
+        unit as the velocities).
+    dt : float, optional
+        Time step used instead of ``tau`` when ``‖q_b − q_a‖ <= R`` (default 0.1).
+    share : float, optional
+        The fraction of the avoidance change ``u`` that A takes (default 0.5, ORCA's
+        reciprocal half).
+
+    Returns
+    -------
+    point : ndarray (2,)
+        A point of the line, ``v_a + share·u``.
+    direction : ndarray (2,)
+        Unit direction of the line; permitted velocities lie to its left.
     """
     rel_pos = np.asarray(q_b, float) - np.asarray(q_a, float)
     rel_vel = np.asarray(v_a, float) - np.asarray(v_b, float)
@@ -75,7 +104,36 @@ def orca_halfplane(
 def orca_blocked_headings(
     q_e, v_e: float, heading: float, q_p, v_p, R: float, tau: float, *, dt: float = 0.1
 ):
-    """Headings β whose velocity ``v_e (cos β, sin β)`` leaves an ORCA half-plane, as arcs."""
+    """Headings β whose velocity ``v_e (cos β, sin β)`` leaves an ORCA half-plane, as arcs.
+
+    Parameters
+    ----------
+    q_e : array_like (2,)
+        Evader position.
+    v_e : float
+        Evader speed, > 0 (constant: only the heading changes).
+    heading : float
+        The evader's current heading in radians: its current velocity
+        ``v_e (cos heading, sin heading)`` is ORCA's ``v_A``.
+    q_p : array_like (k, 2) or (2,)
+        Neighbour positions.
+    v_p : array_like (k, 2) or (2,)
+        Neighbour velocities, one row per position.
+    R : float
+        Separation radius, > 0 (see :func:`orca_halfplane`).
+    tau : float
+        Time horizon τ, > 0.
+    dt : float, optional
+        Step used for a pair that already overlaps (default 0.1).
+
+    Returns
+    -------
+    list of (start, end)
+        The blocked headings as counter-clockwise open arcs (merged by
+        :func:`~distswarm.geometry.arc_union`, each neighbour with ``share = 0.5``);
+        ``[(−π, π)]`` when a half-plane misses the circle of radius ``v_e``
+        entirely, ``[]`` when nothing is blocked.
+    """
     v_a = v_e * np.array([math.cos(heading), math.sin(heading)])
     blocked = []
     for qb, vb in zip(

@@ -35,10 +35,31 @@ def linearize(behavior: LeaderFollower, x, *, edges=None) -> tuple[np.ndarray, n
     selector (eq. 5.2). ``x`` should be an equilibrium of the protocol
     (``A(x)ᵀδ = 0``), e.g. the end of an aggregation run.
 
+    Parameters
+    ----------
+    behavior : LeaderFollower
+        The swarm: its ``mode`` (mixed, stubborn or feedback), ``leader`` index
+        and pair potential.
+    x : array_like, shape (n, 2)
+        Positions to linearise about, one row per agent, n >= 2, finite; the
+        leader index must be < n.
+    edges : array_like, shape (m, 2), optional, keyword-only
+        The fixed edges; default ``behavior.edges(x)``, the s-disk graph at ``x``.
+
     Returns
     -------
     F : ndarray (2n, 2n)
+        State matrix (``−H``, the leader's rows zeroed unless mixed).
     G : ndarray (2n, 2)
+        Input matrix: the leader's selector ``B`` (times ``1 − ψ(x)`` in
+        feedback mode).
+
+    Raises
+    ------
+    ParameterError
+        If ``x`` or ``edges`` is malformed, or the leader index is >= n.
+    CoincidentAgentsError
+        If an edge has zero length.
     """
     from .._validate import check_edges, check_positions
     from ..potentials import swarm_hessian
@@ -66,9 +87,21 @@ def controllable_subspace(F, G, *, rtol: float = 1e-9) -> np.ndarray:
     Better conditioned than the rank of the Kalman matrix, whose columns
     ``FᵏG`` grow or shrink like the k-th power of F's spectrum.
 
+    Parameters
+    ----------
+    F : array_like, shape (N, N)
+        State matrix.
+    G : array_like, shape (N, p)
+        Input matrix.
+    rtol : float, keyword-only
+        Relative threshold on the singular values of each new block, scaled
+        by ``max(‖F‖₂, ‖G‖₂)``; default 1e-9.
+
     Returns
     -------
     ndarray, shape (N, rank)
+        Orthonormal columns; ``rank`` is the dimension of the controllable
+        subspace (0 columns if ``G`` is numerically zero).
     """
     F = np.asarray(F, dtype=np.float64)
     G = np.asarray(G, dtype=np.float64)
@@ -96,6 +129,20 @@ def kalman_rank(F, G) -> int:
 
     The textbook test, kept as a cross-check of :func:`controllable_subspace`;
     it loses accuracy as N grows.
+
+    Parameters
+    ----------
+    F : array_like, shape (N, N)
+        State matrix.
+    G : array_like, shape (N, p)
+        Input matrix.
+
+    Returns
+    -------
+    int
+        Rank by :func:`distswarm.graphs.rigidity.numerical_rank` (default
+        tolerance) after dropping zero columns and scaling each to unit norm;
+        0 if every column is zero.
     """
     from ..graphs.rigidity import numerical_rank
 
@@ -118,6 +165,21 @@ def symmetric_controllable_rank(K, B, *, rtol: float = 1e-8) -> int:
     ``rtol · ‖K‖`` are merged into one eigenspace and ``rank`` counts singular
     values above ``rtol · max(‖B‖, 1)``: robust where Krylov bases are not
     (a nearly uncontrollable soft mode stays uncontrollable).
+
+    Parameters
+    ----------
+    K : array_like, shape (N, N)
+        Symmetric matrix (e.g. the Hessian ``H``); only its symmetric part
+        ``(K + Kᵀ)/2`` is used.
+    B : array_like, shape (N, p)
+        Input matrix.
+    rtol : float, keyword-only
+        Relative tolerance for merging eigenvalues and for the ranks; default 1e-8.
+
+    Returns
+    -------
+    int
+        Dimension of the controllable subspace of ``(−K, B)``, in ``[0, N]``.
     """
     K = np.asarray(K, dtype=np.float64)
     B = np.asarray(B, dtype=np.float64)
@@ -154,6 +216,31 @@ def controllability(behavior: LeaderFollower, x, *, edges=None, rtol: float = 1e
     swarm about the leader is uncontrollable in every mode: it leaves every
     distance and the leader in place, so ``wᵀF = 0`` and ``wᵀG = 0``; hence
     rank <= 2n − 1.
+
+    Parameters
+    ----------
+    behavior : LeaderFollower
+        The swarm: its ``mode``, ``leader`` index and pair potential.
+    x : array_like, shape (n, 2)
+        Configuration to linearise about (should be an equilibrium, see
+        :func:`linearize`), n >= 2.
+    edges : array_like, shape (m, 2), optional, keyword-only
+        The fixed edges; default ``behavior.edges(x)``, the s-disk graph at ``x``.
+    rtol : float, keyword-only
+        Tolerance of :func:`symmetric_controllable_rank` for ``rank``; default
+        1e-8 (``krylov_rank`` uses :func:`controllable_subspace`'s default).
+
+    Returns
+    -------
+    dict
+        The keys above, plus ``mode`` (``behavior.mode``) and ``leader`` (its index).
+
+    Raises
+    ------
+    ParameterError
+        If ``x`` or ``edges`` is malformed, or the leader index is >= n.
+    CoincidentAgentsError
+        If an edge has zero length.
     """
     from .._validate import check_positions
     from ..potentials import swarm_hessian

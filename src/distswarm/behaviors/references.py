@@ -222,6 +222,26 @@ def reference_from_params(p) -> Reference:
     ``reference="step"``: :meth:`Step.polar` of ``speed`` along ``heading`` from ``t0``;
     ``"ramp"``: a ramp from ``t0`` reaching ``speed`` at ``ramp_end``; ``"waypoints"``:
     the points of ``waypoints`` (``"x,y;x,y;..."``) at ``speed``, from ``t0``.
+
+    Parameters
+    ----------
+    p : LeaderFollowerParams
+        Its ``reference`` (``"step"``, ``"ramp"``, or anything else for
+        ``"waypoints"``), ``speed`` (length/time, > 0), ``heading`` (radians;
+        step and ramp only), ``t0`` (time, >= 0), ``ramp_end`` (time, > ``t0``;
+        ramp only: the acceleration is ``speed / (ramp_end − t0)`` along
+        ``heading``) and ``waypoints`` (waypoints only).
+
+    Returns
+    -------
+    Reference
+        A :class:`Step`, :class:`Ramp` or :class:`Waypoints`.
+
+    Raises
+    ------
+    ParameterError
+        If ``waypoints`` does not read as ``"x,y;x,y;..."``, or the signal's
+        own checks refuse the values.
     """
     if p.reference == "step":
         return Step.polar(p.speed, p.heading, t0=p.t0)
@@ -231,5 +251,7 @@ def reference_from_params(p) -> Reference:
     try:
         pts = [[float(v) for v in q.split(",")] for q in p.waypoints.split(";") if q.strip()]
     except ValueError:
-        raise ParameterError(f"waypoints must read 'x,y;x,y;...', got {p.waypoints!r}") from None
+        pts = None
+    if pts is None or any(len(q) != 2 for q in pts):
+        raise ParameterError(f"waypoints must read 'x,y;x,y;...', got {p.waypoints!r}")
     return Waypoints(pts, speed=p.speed, t0=p.t0)

@@ -76,6 +76,29 @@ def execute_task(kind: str, task: Task, swept: list[str], threads: int | None = 
     ``threads``: at most this many threads for its compiled kernels
     (:func:`distswarm.kernels.kernel_threads`) and, for the rest of the process,
     BLAS (:func:`distswarm.kernels.limit_blas`); ``None``: as the process has them.
+
+    Parameters
+    ----------
+    kind : str
+        Task kind, a key of :data:`distswarm.experiments.tasks.TASKS`; its function
+        is called as ``func(task.params, task.seed)``.
+    task : Task
+        The task to run: its identity (``task_id``, ``point``, ``replica``,
+        ``seed``) and its full parameter set ``params``.
+    swept : list of str
+        Names of the swept parameters, whose values the row carries beside the
+        task's identity (the spec's :attr:`SweepSpec.swept`).
+    threads : int, optional
+        Thread limit, >= 1, as above (default None: no limit is set).
+
+    Returns
+    -------
+    dict
+        The table row: ``task_id``, ``point``, ``replica``, ``seed``, the swept
+        values, ``error`` (None) and the kind's metric columns. If anything raised
+        (an invalid ``threads`` or ``kind`` included), the row holds the identity
+        and swept values only, with ``status='error'`` and ``error`` set to
+        ``"ErrorType: message (file:line)"``; no :class:`Exception` escapes.
     """
     from ..kernels import kernel_threads, limit_blas
 
@@ -319,6 +342,46 @@ def resume(
     """Resume the sweep in folder ``out`` with the spec stored there.
 
     The options are :func:`sweep`'s; one left at None takes :func:`sweep`'s default.
+
+    Parameters
+    ----------
+    out : path
+        Sweep folder written by :func:`sweep` (it must hold ``spec.json``); only
+        the tasks it does not hold yet run.
+    mode : {"local", "serial", "scheduler"}, optional, keyword-only
+        How to run the tasks (default ``"local"``; ``"scheduler"`` when
+        ``scheduler`` is given).
+    scheduler : str, optional, keyword-only
+        Address of a running Dask scheduler (``tcp://HOST:PORT``).
+    workers : int, optional, keyword-only
+        LocalCluster size, >= 1 (default one worker a core,
+        :func:`default_workers`).
+    batch_size : int, optional, keyword-only
+        Rows per part file, >= 1 (default 50).
+    flush_seconds : float, optional, keyword-only
+        Seconds after which buffered rows are written anyway, > 0 (default 10.0).
+    csv : bool, optional, keyword-only
+        Also write ``results.csv`` (default False).
+    connect_timeout : float, optional, keyword-only
+        Seconds to wait for a scheduler, > 0 (default 10.0).
+    threads_per_worker : int, optional, keyword-only
+        Threads each task's compiled kernels and BLAS may use, >= 1 (default 1 on
+        workers; in ``"serial"`` mode the process is left as it is).
+    progress : callable, optional, keyword-only
+        ``progress(done, failed, total)`` after each task.
+
+    Returns
+    -------
+    SweepOutcome
+        As :func:`sweep`'s: the final table, or ``interrupted=True`` after Ctrl-C.
+
+    Raises
+    ------
+    ParameterError
+        If ``out`` holds no ``spec.json``, the stored spec is invalid, the task
+        defaults changed since the sweep started, or an option is out of bounds.
+    EngineError
+        If the Dask scheduler cannot be reached within ``connect_timeout``.
     """
     given = dict(
         mode=mode,

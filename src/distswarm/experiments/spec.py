@@ -54,13 +54,48 @@ def _canonical(value):
 
 
 def point_key(values: dict) -> int:
-    """Stable 63-bit hash of a grid point's values (names sorted, JSON-canonical)."""
+    """Stable 63-bit hash of a grid point's values (names sorted, JSON-canonical).
+
+    Parameters
+    ----------
+    values : dict
+        Parameter name to value: numbers, strings, booleans or None. An integral
+        number hashes as an int and another real number as a float.
+
+    Returns
+    -------
+    int
+        The first 8 bytes of the SHA-256 of the canonical JSON, shifted right by
+        one bit: in ``[0, 2**63)``.
+
+    Raises
+    ------
+    ParameterError
+        If a value is not a number, string, boolean or None.
+    """
     text = json.dumps({k: _canonical(v) for k, v in sorted(values.items())}, sort_keys=True)
     return int.from_bytes(hashlib.sha256(text.encode()).digest()[:8], "big") >> 1
 
 
 def task_seed(root: int, key: int, replica: int) -> int:
-    """The integer seed of task ``(key, replica)`` under ``root`` (63 bits)."""
+    """The integer seed of task ``(key, replica)`` under ``root`` (63 bits).
+
+    Parameters
+    ----------
+    root : int
+        The spec's root seed (:attr:`SweepSpec.seed`, >= 0).
+    key : int
+        The grid point's :func:`point_key`.
+    replica : int
+        The replica index at that point, from 0.
+
+    Returns
+    -------
+    int
+        The first 64-bit word of ``SeedSequence(root, spawn_key=(key, replica))``,
+        shifted right by one bit: in ``[0, 2**63)``, a seed for
+        ``numpy.random.default_rng``.
+    """
     ss = np.random.SeedSequence(root, spawn_key=(key, replica))
     return int(ss.generate_state(1, np.uint64)[0] >> np.uint64(1))
 
@@ -212,6 +247,23 @@ class SweepSpec:
 
 
 def load_spec(path) -> SweepSpec:
-    """Read a TOML sweep spec (see :class:`SweepSpec` for the keys)."""
+    """Read a TOML sweep spec (see :class:`SweepSpec` for the keys).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The TOML file.
+
+    Returns
+    -------
+    SweepSpec
+        The validated spec.
+
+    Raises
+    ------
+    ParameterError
+        If the file is missing or not valid TOML, has an unknown top-level key or
+        no ``task``, or the spec is invalid (the message starts with ``path``).
+    """
     d = read_toml(path, what="spec file")
     return SweepSpec.from_dict(d, source=str(path))

@@ -34,7 +34,21 @@ _PANDAS_TYPES = {int: "Int64", float: "Float64", str: "string", bool: "boolean"}
 
 
 def table_schema(spec: SweepSpec) -> dict[str, str]:
-    """Column name to pandas (nullable) dtype of a sweep's table."""
+    """Column name to pandas (nullable) dtype of a sweep's table.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep; its task kind gives the metric columns.
+
+    Returns
+    -------
+    dict of str to str
+        In column order: ``task_id``, ``point``, ``replica``, ``seed``, the swept
+        parameters (dtype from their type: ``"Int64"``, ``"Float64"``,
+        ``"string"`` or ``"boolean"``), ``error``, then the kind's metric columns
+        with their schema's dtypes.
+    """
     kind = TASKS[spec.task]
     cols = {"task_id": "string", "point": "Int64", "replica": "Int64", "seed": "Int64"}
     for name in spec.swept:

@@ -33,13 +33,45 @@ LOCALIZATION_BASE = {
 
 
 def study_path(name: str):
-    """Path of a built-in study's TOML spec."""
+    """Path of a built-in study's TOML spec.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`STUDIES` (``"aggregation"``, ``"critical-speed"``, ...).
+
+    Returns
+    -------
+    importlib.resources.abc.Traversable
+        The spec file inside the package's ``studies`` folder.
+
+    Raises
+    ------
+    ParameterError
+        If ``name`` is not a built-in study.
+    """
     if name not in STUDIES:
         raise ParameterError(f"unknown study {name!r}; known: {', '.join(STUDIES)}")
     return resources.files("distswarm").joinpath("studies", STUDIES[name][0])
 
 
 def study_spec(name: str) -> SweepSpec:
-    """The :class:`SweepSpec` of a built-in study."""
+    """The :class:`SweepSpec` of a built-in study.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`STUDIES`.
+
+    Returns
+    -------
+    SweepSpec
+        The study's spec, read with :func:`load_spec`.
+
+    Raises
+    ------
+    ParameterError
+        If ``name`` is not a built-in study (or its spec file is invalid).
+    """
     with resources.as_file(study_path(name)) as p:
         return load_spec(p)

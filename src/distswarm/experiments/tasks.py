@@ -89,6 +89,32 @@ def aggregation_task(params: dict, seed: int) -> dict:
     ``edges`` (m*), ``edges_minus_2n3``, ``min_distance`` (over the run),
     ``time_to_converge`` (NaN if it did not), ``final_time``,
     ``edge_switches``, ``rigid`` (rank R(x*) = 2n − 3).
+
+    Parameters
+    ----------
+    params : dict
+        All of the keys (checked by :class:`distswarm.params.AggregationParams`;
+        sweep defaults in brackets): ``n``, number of agents, int >= 2 [12];
+        ``r``, desired inter-agent distance, length > 0 [1.0]; ``s_over_r``,
+        sensing radius over r, > 1, ``s = s_over_r * r`` [1.2]; ``method``,
+        ``"continuous"`` (eq. 4.4) or ``"discrete"`` (eq. 4.6) [``"continuous"``];
+        ``dt``, the discrete step, in continuous time the recording interval,
+        time > 0 [0.05]; ``t_final``, final time > 0 [300.0]; ``tol``, stop when
+        ``max_i |u_i|`` falls below it, > 0 [1e-6].
+    seed : int
+        Seeds ``numpy.random.default_rng`` for the start and is passed to
+        :func:`distswarm.simulate`.
+
+    Returns
+    -------
+    dict
+        The row above (the columns of ``AGGREGATION_SCHEMA``); ``rigid`` is None
+        where the rank was not computed (n > 2000).
+
+    Raises
+    ------
+    ParameterError
+        If a parameter is of the wrong type, out of bounds or not a valid choice.
     """
     from ..behaviors import Aggregation
     from ..initial import random_connected
@@ -165,6 +191,33 @@ def critical_speed_task(params: dict, seed: int) -> dict:
     ``compare_centrality``, ``critical_speed_<rule>`` for the most central
     leader by degree, closeness and eigenvector centrality on the same start
     (§7.2), else missing.
+
+    Parameters
+    ----------
+    params : dict
+        All of the keys (checked by :class:`distswarm.params.CriticalSpeedParams`;
+        sweep defaults in brackets): ``n``, number of agents, the leader included,
+        int >= 2 [12]; ``r``, desired inter-agent distance, length > 0 [1.0];
+        ``s_over_r``, sensing radius over r, > 1 [1.5]; ``t_final``, each trial's
+        final time > 0 [200.0]; ``tol``, stop a trial below this
+        ``max |u_i − u_leader|``, > 0 [1e-5]; ``rel_tol``, relative width of the
+        bisection, in (0, 1) [0.05]; ``compare_centrality``, bool [False].
+    seed : int
+        Seeds the one ``numpy.random.default_rng`` that draws the start, then the
+        leader.
+
+    Returns
+    -------
+    dict
+        The row above (the columns of ``CRITICAL_SCHEMA``), with ``status``,
+        ``start_connected``, ``leader`` and ``leader_degree`` (and
+        ``leader_degree_<rule>``) besides; ``feedback_kept_kx`` (k = 1, 2, 4) is
+        None when ``upper`` is not finite.
+
+    Raises
+    ------
+    ParameterError
+        If a parameter is of the wrong type or out of bounds.
     """
     from ..behaviors import choose_leader
     from ..graphs.proximity import proximity_edges
@@ -232,6 +285,32 @@ def leader_step_task(params: dict, seed: int) -> dict:
     ``followers_with_leader_<mode>`` (fraction of followers in the leader's
     component at the end); ``feedback_speed_ratio``: the feedback leader's
     final speed over ``speed``.
+
+    Parameters
+    ----------
+    params : dict
+        All of the keys (checked by :class:`distswarm.params.LeaderFollowerParams`;
+        sweep defaults in brackets): ``n``, number of agents, the leader included,
+        int >= 2 [12]; ``r``, desired inter-agent distance, length > 0 [1.0];
+        ``s_over_r``, sensing radius over r, > 1 [1.5]; ``speed``, the step's
+        speed, length/time > 0 [0.05]; ``t_final``, final time > 0 [100.0];
+        ``tol``, the convergence tolerance on ``max_i |u_i − u_leader|`` passed to
+        :func:`distswarm.simulate`, > 0 [1e-6].
+    seed : int
+        Seeds the one ``numpy.random.default_rng`` that draws the start, then the
+        leader.
+
+    Returns
+    -------
+    dict
+        The row above (the columns of ``LEADER_STEP_SCHEMA``), with ``status``,
+        ``start_connected`` and ``leader`` besides; ``time_to_disconnect_<mode>``
+        is NaN where connectivity was kept.
+
+    Raises
+    ------
+    ParameterError
+        If a parameter is of the wrong type or out of bounds.
     """
     from ..behaviors import LeaderFollower, Step, choose_leader
     from ..sim import simulate
@@ -287,6 +366,32 @@ def localization_task(params: dict, seed: int) -> dict:
 
     Row: :func:`distswarm.localization.localization_metrics` and
     ``gain_over_prior`` (accuracy − prior-alone accuracy).
+
+    Parameters
+    ----------
+    params : dict
+        All of the keys (checked by :class:`distswarm.params.LocalizationParams`;
+        sweep defaults in brackets): ``agents``, robots N, int >= 1 [45];
+        ``epsilon``, ``P(i, i) = ε / w_i``, > 0 and <= the narrowest cell's width
+        [0.07]; ``steps``, iterations T, int >= 1 [300]; ``robot_radius``, length
+        > 0 [0.01]; ``thickness``, the band's, length > 0 [0.1];
+        ``measurements`` [``"model"``]; ``start`` [``"known"``];
+        ``filter_agents``, int >= 0 [0]; ``filter_epsilon``, >= 0 [0.0].
+    seed : int
+        Passed to :func:`distswarm.sim.localization.run_localization`, >= 0:
+        ``numpy.random.default_rng(seed)`` draws everything.
+
+    Returns
+    -------
+    dict
+        ``status`` (``"ok"``), the metrics and ``gain_over_prior``: the columns of
+        ``LOCALIZATION_SCHEMA``.
+
+    Raises
+    ------
+    ParameterError
+        If a parameter is of the wrong type, out of bounds or not a valid choice,
+        or ``epsilon`` (or ``filter_epsilon``) exceeds the narrowest width.
     """
     from ..sim.localization import localization_metrics, run_localization
 
@@ -324,6 +429,34 @@ def hijack_task(params: dict, seed: int) -> dict:
     deterministic policy with the 5 % margin: it attacks the policy it expects.
     Solve times are not in the row (a row depends only on parameters and seed);
     they are measured by ``benchmarks/mpc_bench.py``.
+
+    Parameters
+    ----------
+    params : dict
+        All of the keys (sweep defaults in brackets): ``policy`` [``"deterministic"``];
+        ``v_p_max``, speed > 0 [1.0]; ``method``, ``"nlp"`` or ``"ltv"``
+        [``"nlp"``]; ``qp_solver``, ``"osqp"`` or ``"qpoases"`` [``"osqp"``];
+        ``horizon``, MPC steps, int >= 1 [20]; ``t_final``, final time > 0 [30.0]
+        (these checked by :class:`distswarm.params.HijackParams`); ``tolerance``,
+        heading tolerance in rad [0.05]; ``hold``, seconds [5.0]; ``d_min`` and
+        ``d_max``, the guard distance range [2.0, 5.0] (these four unchecked).
+        The pursuer's speed for the run is ``0.8 * min(1, v_p_max)``.
+    seed : int
+        Spawns two ``numpy.random.SeedSequence`` children: one draws the guard
+        pose, the other the run's randomness; also recorded as the run's seed.
+
+    Returns
+    -------
+    dict
+        ``status`` (``"ok"``), ``guard_distance`` and ``guard_heading`` (the
+        drawn start) and the metrics of ``HIJACK_SCHEMA`` that
+        :func:`distswarm.sim.hijack.hijack_metrics` returns.
+
+    Raises
+    ------
+    ParameterError
+        If no closing guard pose is drawn in 1000 tries, or a parameter of
+        :class:`distswarm.params.HijackParams` is invalid.
     """
     from ..errors import ParameterError
     from ..pursuit.guard import guard_pose
@@ -386,6 +519,30 @@ def encounter_task(params: dict, seed: int) -> dict:
     course), ``t_final`` (long enough to reach the goal 40 ahead), ``dt``. Row:
     :func:`distswarm.avoidance.encounters.encounter_metrics` (separation, time
     avoiding, path added, time to goal).
+
+    Parameters
+    ----------
+    params : dict
+        All of the keys (checked by :class:`distswarm.params.EncounterParams`;
+        sweep defaults in brackets): ``policy``, the evader's avoidance policy,
+        one of ``"deterministic"``, ``"random-side"``, ``"random-margin"``,
+        ``"random"``, ``"orca"`` [``"deterministic"``]; ``intruders``, int >= 1
+        [1]; ``t_final``, final time > 0 [60.0]; ``dt``, control period > 0 [0.1].
+    seed : int
+        Passed to :func:`distswarm.sim.encounters.run_encounter`: it seeds the
+        ``numpy.random.default_rng`` that draws the encounter and the policy's
+        randomness.
+
+    Returns
+    -------
+    dict
+        ``status`` (``"ok"``) and the metrics of ``ENCOUNTER_SCHEMA`` that the
+        run's metrics hold.
+
+    Raises
+    ------
+    ParameterError
+        If a parameter is of the wrong type, out of bounds or not a valid choice.
     """
     from ..sim.encounters import encounter_metrics, run_encounter
 

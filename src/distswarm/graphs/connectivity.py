@@ -26,12 +26,25 @@ def _component_count(n: int, edges: np.ndarray) -> int:
 def connected_components(n, edges) -> tuple[int, np.ndarray]:
     """Connected components of an undirected graph.
 
+    Parameters
+    ----------
+    n : int
+        Number of nodes, >= 1.
+    edges : array_like, shape (m, 2)
+        Edge list of integer node indices in ``[0, n)``, no self-loops;
+        orientation is ignored.
+
     Returns
     -------
     count : int
         Number of components.
     labels : ndarray, shape (n,), int
         Component label of each node, in ``[0, count)``.
+
+    Raises
+    ------
+    ParameterError
+        If ``n`` or ``edges`` is invalid.
     """
     n = check_int("n", n, minimum=1)
     edges = check_edges(edges, n)
@@ -40,7 +53,26 @@ def connected_components(n, edges) -> tuple[int, np.ndarray]:
 
 
 def is_connected(n, edges) -> bool:
-    """Whether the graph is connected (thesis Definition 3); a single node is."""
+    """Whether the graph is connected (thesis Definition 3); a single node is.
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes, >= 1.
+    edges : array_like, shape (m, 2)
+        Edge list of integer node indices in ``[0, n)``, no self-loops;
+        orientation is ignored.
+
+    Returns
+    -------
+    bool
+        True if the graph has exactly one connected component.
+
+    Raises
+    ------
+    ParameterError
+        If ``n`` or ``edges`` is invalid.
+    """
     n = check_int("n", n, minimum=1)
     return _component_count(n, check_edges(edges, n)) == 1
 
@@ -51,6 +83,24 @@ def algebraic_connectivity(n, edges) -> float:
     Positive iff the graph is connected (Fiedler). Computed with a dense
     symmetric eigensolver, so meant for graphs up to a few thousand nodes;
     ``n = 1`` returns 0.
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes, >= 1.
+    edges : array_like, shape (m, 2)
+        Edge list of integer node indices in ``[0, n)``, no self-loops.
+
+    Returns
+    -------
+    float
+        λ₂ of :func:`distswarm.graphs.matrices.laplacian`, clipped below at 0
+        (round-off); 0.0 for ``n = 1``.
+
+    Raises
+    ------
+    ParameterError
+        If ``n`` or ``edges`` is invalid.
     """
     n = check_int("n", n, minimum=1)
     if n == 1:

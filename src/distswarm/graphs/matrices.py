@@ -43,13 +43,42 @@ def incidence_matrix(n, edges) -> sp.csr_array:
 
 
 def laplacian(n, edges) -> sp.csr_array:
-    """Graph Laplacian ``L = D Dᵀ``, shape (n, n) (thesis §4.1.1)."""
+    """Graph Laplacian ``L = D Dᵀ``, shape (n, n) (thesis §4.1.1).
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes, >= 1.
+    edges : array_like, shape (m, 2)
+        Edge list of integer node indices in ``[0, n)``, no self-loops
+        (the orientation does not change ``L``).
+
+    Returns
+    -------
+    scipy.sparse.csr_array, shape (n, n)
+        ``L = D Dᵀ`` with ``D`` of :func:`incidence_matrix`: node degrees on the
+        diagonal, −1 per edge off it.
+    """
     D = incidence_matrix(n, edges)
     return (D @ D.T).tocsr()
 
 
 def edge_laplacian(n, edges) -> sp.csr_array:
-    """Edge Laplacian ``L_e = Dᵀ D``, shape (m, m) (thesis §4.1.1)."""
+    """Edge Laplacian ``L_e = Dᵀ D``, shape (m, m) (thesis §4.1.1).
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes, >= 1.
+    edges : array_like, shape (m, 2)
+        Oriented edge list ``(head, tail)`` of integer node indices in
+        ``[0, n)``, no self-loops.
+
+    Returns
+    -------
+    scipy.sparse.csr_array, shape (m, m)
+        ``L_e = Dᵀ D`` with ``D`` of :func:`incidence_matrix`.
+    """
     D = incidence_matrix(n, edges)
     return (D.T @ D).tocsr()
 

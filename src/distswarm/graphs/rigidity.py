@@ -36,12 +36,39 @@ _SCALINGS = ("thesis", "jacobian")
 
 
 def edge_vectors(x: np.ndarray, edges: np.ndarray) -> np.ndarray:
-    """Edge vectors ``z_k = x_i − x_j`` of trusted input, shape (m, 2) (``z = Dᵀx``)."""
+    """Edge vectors ``z_k = x_i − x_j`` of trusted input, shape (m, 2) (``z = Dᵀx``).
+
+    Parameters
+    ----------
+    x : ndarray, shape (n, 2)
+        Positions (trusted: not validated).
+    edges : ndarray, shape (m, 2)
+        Integer edge list ``(i, j)``, head ``i`` and tail ``j`` (trusted).
+
+    Returns
+    -------
+    ndarray, shape (m, 2)
+        Row k is ``x_i − x_j`` for edge ``k = (i, j)``.
+    """
     return x[edges[:, 0]] - x[edges[:, 1]]
 
 
 def edge_lengths(x: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Edge vectors ``z_k = x_i − x_j`` (m, 2) and lengths ``‖z_k‖`` (m,) of trusted input.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n, 2)
+        Positions (trusted: not validated).
+    edges : ndarray, shape (m, 2)
+        Integer edge list ``(i, j)``, head ``i`` and tail ``j`` (trusted).
+
+    Returns
+    -------
+    z : ndarray, shape (m, 2)
+        Edge vectors, as :func:`edge_vectors`.
+    d : ndarray, shape (m,)
+        Edge lengths ``‖z_k‖``, all > 0.
 
     Raises
     ------
@@ -108,6 +135,13 @@ def normalized_rigidity_matrix(x, edges) -> sp.csr_array:
     ``A(x) = ∂F/∂x`` for ``F(x) = (‖z_1‖, …, ‖z_m‖)``; row k holds the unit edge
     vector ``b_k = z_k/‖z_k‖`` at the head and ``−b_k`` at the tail (eq. 4.17).
 
+    Parameters
+    ----------
+    x : array_like, shape (n, 2)
+        Node positions, finite.
+    edges : array_like, shape (m, 2)
+        Oriented edge list (head, tail) of integer node indices in ``[0, n)``.
+
     Returns
     -------
     scipy.sparse.csr_array, shape (m, 2n)
@@ -116,6 +150,8 @@ def normalized_rigidity_matrix(x, edges) -> sp.csr_array:
     ------
     CoincidentAgentsError
         If an edge has zero length (``b_k`` undefined).
+    ParameterError
+        If ``x`` or ``edges`` is malformed.
     """
     x = check_positions(x)
     edges = check_edges(edges, x.shape[0])
@@ -180,7 +216,29 @@ def numerical_rank(M, *, tol: float | None = None) -> RankResult:
 
 
 def rigidity_rank(x, edges, *, tol: float | None = None) -> RankResult:
-    """Numerical rank of ``R(x)`` (thesis eq. 4.2) with its singular-value gap."""
+    """Numerical rank of ``R(x)`` (thesis eq. 4.2) with its singular-value gap.
+
+    Parameters
+    ----------
+    x : array_like, shape (n, 2)
+        Node positions, finite.
+    edges : array_like, shape (m, 2)
+        Oriented edge list (head, tail) of integer node indices in ``[0, n)``.
+    tol : float, optional, keyword-only
+        Singular-value threshold of :func:`numerical_rank`; default
+        ``σ_max · max(m, 2n) · eps``.
+
+    Returns
+    -------
+    RankResult
+        The rank of :func:`rigidity_matrix` (``scaling="thesis"``), its singular
+        values, the threshold used and the gap across it.
+
+    Raises
+    ------
+    ParameterError
+        If ``x``, ``edges`` or ``tol`` is invalid.
+    """
     return numerical_rank(rigidity_matrix(x, edges), tol=tol)
 
 
@@ -190,7 +248,28 @@ def _target_rank(n: int) -> int:
 
 
 def is_infinitesimally_rigid(x, edges, *, tol: float | None = None) -> bool:
-    """Infinitesimal rigidity: ``rank R(x) = 2n − 3`` (thesis Definition 7)."""
+    """Infinitesimal rigidity: ``rank R(x) = 2n − 3`` (thesis Definition 7).
+
+    Parameters
+    ----------
+    x : array_like, shape (n, 2)
+        Node positions, finite.
+    edges : array_like, shape (m, 2)
+        Oriented edge list (head, tail) of integer node indices in ``[0, n)``.
+    tol : float, optional, keyword-only
+        Singular-value threshold of :func:`numerical_rank`; default
+        ``σ_max · max(m, 2n) · eps``.
+
+    Returns
+    -------
+    bool
+        Whether :func:`rigidity_rank` equals ``2n − 3`` (0 for a single node).
+
+    Raises
+    ------
+    ParameterError
+        If ``x``, ``edges`` or ``tol`` is invalid.
+    """
     x = check_positions(x)
     return rigidity_rank(x, edges, tol=tol).rank == _target_rank(x.shape[0])
 
@@ -200,6 +279,26 @@ def is_minimally_rigid(x, edges, *, tol: float | None = None) -> bool:
 
     Rigid, and removing any edge makes it flexible. Equivalent to
     ``rank R(x) = m = 2n − 3`` (every row of R independent and rigid).
+
+    Parameters
+    ----------
+    x : array_like, shape (n, 2)
+        Node positions, finite.
+    edges : array_like, shape (m, 2)
+        Oriented edge list (head, tail) of integer node indices in ``[0, n)``.
+    tol : float, optional, keyword-only
+        Singular-value threshold of :func:`numerical_rank`; default
+        ``σ_max · max(m, 2n) · eps``.
+
+    Returns
+    -------
+    bool
+        Whether ``m = 2n − 3`` and :func:`rigidity_rank` equals it.
+
+    Raises
+    ------
+    ParameterError
+        If ``x``, ``edges`` or ``tol`` is invalid.
     """
     x = check_positions(x)
     edges = check_edges(edges, x.shape[0])
@@ -297,12 +396,52 @@ def pebble_game(n, edges) -> PebbleGameResult:
 
 
 def is_generically_rigid(n, edges) -> bool:
-    """Generic rigidity of a graph in the plane by Laman's condition (pebble game)."""
+    """Generic rigidity of a graph in the plane by Laman's condition (pebble game).
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes, >= 1.
+    edges : array_like, shape (m, 2)
+        Edge list of integer node indices in ``[0, n)``, no self-loops
+        (undirected; parallel edges count once).
+
+    Returns
+    -------
+    bool
+        Whether :func:`pebble_game` finds ``2n − 3`` independent edges (a single
+        node is rigid).
+
+    Raises
+    ------
+    ParameterError
+        If ``n`` or ``edges`` is invalid.
+    """
     return pebble_game(n, edges).rigid
 
 
 def is_laman(n, edges) -> bool:
-    """Whether the graph is a Laman graph: m = 2n − 3 edges, all independent (minimally rigid)."""
+    """Whether the graph is a Laman graph: m = 2n − 3 edges, all independent (minimally rigid).
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes, >= 1.
+    edges : array_like, shape (m, 2)
+        Edge list of integer node indices in ``[0, n)``, no self-loops
+        (undirected; parallel edges count once).
+
+    Returns
+    -------
+    bool
+        Whether the graph is generically rigid and every edge is independent
+        in :func:`pebble_game`.
+
+    Raises
+    ------
+    ParameterError
+        If ``n`` or ``edges`` is invalid.
+    """
     return pebble_game(n, edges).minimally_rigid
 
 

@@ -29,7 +29,27 @@ _STOCH_TOL = 1e-9
 
 
 def check_transition(transition, *, name: str = "transition") -> np.ndarray:
-    """Validate a column-stochastic M × M matrix (M >= 2); returns float64."""
+    """Validate a column-stochastic M × M matrix (M >= 2); returns float64.
+
+    Parameters
+    ----------
+    transition : array_like (M, M)
+        ``P[i, j] = Prob(q[k+1] = i | q[k] = j)`` (eq. 6.4): finite, non-negative,
+        each column summing to 1 (within 1e-9).
+    name : str, keyword-only
+        What the error messages call the matrix (default ``"transition"``).
+
+    Returns
+    -------
+    ndarray (M, M) float64
+        The matrix, as given.
+
+    Raises
+    ------
+    ParameterError
+        If it is not square, has M < 2, a non-finite or negative entry, or a
+        column that does not sum to 1.
+    """
     P = np.asarray(transition, dtype=np.float64)
     if P.ndim != 2 or P.shape[0] != P.shape[1]:
         raise ParameterError(f"{name} must be a square M x M matrix, got shape {P.shape}")
@@ -137,6 +157,30 @@ def forward_backward(transition, emission, observations, prior) -> np.ndarray:
 
     Scaled backward pass: ``β_k = Pᵀ(e_{k+1} ∘ β_{k+1}) / c_{k+1}`` with the
     forward normalisers ``c``, so that ``δ_k ∘ β_k`` is the posterior.
+
+    Parameters
+    ----------
+    transition : array_like (M, M)
+        Column-stochastic, ``P[i, j] = Prob(q[k+1] = i | q[k] = j)`` (eq. 6.4), M >= 2.
+    emission : array_like (T, O, M)
+        Time-varying observation probabilities in [0, 1],
+        ``emission[k, o, j] = Prob(γ[k] = o | q[k] = j)`` (eqs. 6.6-6.7).
+    observations : array_like (T,)
+        Integers in ``[0, O)``, one per emission row.
+    prior : array_like (M,)
+        Distribution of ``q[0]``, one transition before the first observation.
+
+    Returns
+    -------
+    ndarray (T, M)
+        Row k is the posterior of the cell at the k-th observation; every row
+        sums to 1.
+
+    Raises
+    ------
+    ParameterError
+        If an input has the wrong shape or values, or an observation has
+        probability 0 under the model.
     """
     P, E, obs, p0 = _check_inputs(transition, emission, observations, prior)
     beliefs, log_norm = _forward(P, E, obs, p0)
@@ -155,6 +199,28 @@ def viterbi(transition, emission, observations, prior) -> np.ndarray:
     """Most probable cell path ``argmax Prob(q[1..T] | γ[1..T])``, shape (T,), in log space.
 
     Ties go to the lowest cell index.
+
+    Parameters
+    ----------
+    transition : array_like (M, M)
+        Column-stochastic, ``P[i, j] = Prob(q[k+1] = i | q[k] = j)`` (eq. 6.4), M >= 2.
+    emission : array_like (T, O, M)
+        Time-varying observation probabilities in [0, 1],
+        ``emission[k, o, j] = Prob(γ[k] = o | q[k] = j)`` (eqs. 6.6-6.7).
+    observations : array_like (T,)
+        Integers in ``[0, O)``, one per emission row.
+    prior : array_like (M,)
+        Distribution of ``q[0]``, one transition before the first observation.
+
+    Returns
+    -------
+    ndarray (T,) int64
+        The cell at each observation (empty when T = 0).
+
+    Raises
+    ------
+    ParameterError
+        If an input has the wrong shape or values.
     """
     P, E, obs, p0 = _check_inputs(transition, emission, observations, prior)
     T, M = obs.size, P.shape[0]
@@ -176,7 +242,19 @@ def viterbi(transition, emission, observations, prior) -> np.ndarray:
 
 
 def pmap(beliefs) -> np.ndarray:
-    """PMAP estimate (thesis eq. 6.9): each belief row's most probable cell (ties: the lowest)."""
+    """PMAP estimate (thesis eq. 6.9): each belief row's most probable cell (ties: the lowest).
+
+    Parameters
+    ----------
+    beliefs : array_like (..., M)
+        Distributions over the M cells along the last axis, e.g. (T, M) filtered
+        beliefs or smoothed posteriors.
+
+    Returns
+    -------
+    ndarray (...,) int
+        The arg-max cell of each row.
+    """
     return np.argmax(np.asarray(beliefs), axis=-1)
 
 

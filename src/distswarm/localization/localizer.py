@@ -49,6 +49,21 @@ class CollisionLocalizer:
 
 
 def circular_error(estimate, truth, M: int) -> np.ndarray:
-    """Cell distance around a ring of M cells, ``min(|a − b|, M − |a − b|)``."""
+    """Cell distance around a ring of M cells, ``min(|a − b|, M − |a − b|)``.
+
+    Parameters
+    ----------
+    estimate : array_like of int
+        Estimated cells, in ``[0, M)``.
+    truth : array_like of int
+        True cells, broadcastable against ``estimate``.
+    M : int
+        Number of cells on the ring.
+
+    Returns
+    -------
+    ndarray of int
+        The distance of each pair, in ``[0, M // 2]``.
+    """
     d = np.abs(np.asarray(estimate) - np.asarray(truth)) % M
     return np.minimum(d, M - d)

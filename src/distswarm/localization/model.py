@@ -55,6 +55,24 @@ def track_transition(widths, epsilon: float) -> np.ndarray:
     ``P(i + 1, i) = 1 − P(i, i)``, cell M wrapping to cell 1; column-stochastic.
 
     Raises :class:`ParameterError` if some ``ε / w_i`` falls outside [0, 1].
+
+    Parameters
+    ----------
+    widths : array_like (M,)
+        Cell widths ``w_i``, M >= 2, finite and > 0.
+    epsilon : float
+        ε, >= 0 and <= ``min(widths)``.
+
+    Returns
+    -------
+    ndarray (M, M)
+        P, ``P[i, j] = Prob(q[k+1] = i | q[k] = j)`` (eq. 6.4).
+
+    Raises
+    ------
+    ParameterError
+        If ``widths`` is invalid, ``epsilon`` is negative or not finite, or
+        ``epsilon > min(widths)``.
     """
     w = _check_widths(widths)
     eps = check_positive("epsilon", epsilon, allow_zero=True)
@@ -244,6 +262,39 @@ def simulate_microscopic(
     across cell borders too). Initial cells are drawn from ``μ[0]`` (default
     uniform), robot 0's is ``q0`` if given. Nothing here assumes the Poisson
     or mean-field approximation of eqs. (6.1)-(6.2).
+
+    Parameters
+    ----------
+    track : CircularTrack
+        The ring of M cells (widths and band thickness).
+    transition : array_like (M, M)
+        Column-stochastic P (eq. 6.4), of the track's M.
+    agents : int, keyword-only
+        Number of robots N, >= 1, robot 0 (the observed one) included.
+    robot_radius : float, keyword-only
+        Footprint radius r, > 0 (a bump: centres within 2r), in the track's length
+        unit.
+    steps : int, keyword-only
+        Number of steps T, >= 1.
+    rng : numpy.random.Generator, int, SeedSequence or None, keyword-only
+        Randomness (:func:`distswarm._validate.check_rng`'s convention).
+    mu0 : array_like (M,), optional, keyword-only
+        Initial occupancy ``μ[0]`` the start cells are drawn from (default
+        uniform).
+    q0 : int, optional, keyword-only
+        Robot 0's start cell, in ``[0, M)`` (default drawn from ``μ[0]``).
+
+    Returns
+    -------
+    MicroscopicRun
+        Every robot's cells (T + 1, N), robot 0's bumps (T,) and contact counts
+        (T,) for k = 1..T, and all positions (T + 1, N, 2).
+
+    Raises
+    ------
+    ParameterError
+        If ``transition`` is not column-stochastic or not M × M, or ``agents``,
+        ``robot_radius``, ``steps``, ``mu0``, ``q0`` or ``rng`` is invalid.
     """
     rng = check_rng(rng)
     P = check_transition(transition)

@@ -44,6 +44,29 @@ def guard_residual(rel_pose, v_e: float, v_p: float, R_pz: float, *, side: int =
 
     ``rel_pose`` is ``(..., 3)`` pursuer poses in the evader's frame, with
     ``‖q'‖ > R_pz``.
+
+    Parameters
+    ----------
+    rel_pose : array_like (..., 3)
+        Pursuer poses ``(x', y', φ')`` in the evader's frame, ``‖(x', y')‖ > R_pz``.
+    v_e : float
+        Evader speed.
+    v_p : float
+        Pursuer speed.
+    R_pz : float
+        Protected-zone radius (the cone's radius).
+    side : {1, -1}, optional
+        The tangent: +1 (default) λ_f, −1 λ_r (the sign ``s`` of eq. 3.16).
+
+    Returns
+    -------
+    float or ndarray (...)
+        The residual in radians, wrapped to (−π, π]: one per pose.
+
+    Raises
+    ------
+    ParameterError
+        If a pose is within ``R_pz`` of the evader, or ``side`` is not ±1.
     """
     p = np.asarray(rel_pose, dtype=np.float64)
     s = _side(side)
@@ -61,6 +84,33 @@ def guard_bearing(distance, rel_heading, v_e: float, v_p: float, R_pz: float, *,
     """The pursuer's bearing in the evader's frame that puts it on C (closed form).
 
     Undefined (raises) when ``w' = 0``: equal speeds and equal headings.
+
+    Parameters
+    ----------
+    distance : float or array_like
+        Distance ``‖q'‖`` of the pursuer from the evader, > ``R_pz``.
+    rel_heading : float or array_like
+        Relative heading ``φ' = φ_p − φ_e`` in radians (broadcast with ``distance``).
+    v_e : float
+        Evader speed, > 0.
+    v_p : float
+        Pursuer speed, >= 0.
+    R_pz : float
+        Protected-zone radius, > 0.
+    side : {1, -1}, optional
+        The tangent: +1 (default) λ_f, −1 λ_r (the sign ``s`` of eq. 3.16).
+
+    Returns
+    -------
+    float or ndarray
+        The bearing ``atan2(y', x') = angle(w') − s·asin(R_pz/d)`` in radians,
+        wrapped to (−π, π], of the broadcast shape.
+
+    Raises
+    ------
+    ParameterError
+        For invalid speeds or ``R_pz``, a distance ``<= R_pz``, ``w' = 0``, or a
+        ``side`` that is not ±1.
     """
     R = check_positive("R_pz", R_pz)
     check_positive("v_e", v_e)
@@ -79,7 +129,34 @@ def guard_bearing(distance, rel_heading, v_e: float, v_p: float, R_pz: float, *,
 def guard_pose(
     distance: float, rel_heading: float, v_e: float, v_p: float, R_pz: float, *, side: int = 1
 ):
-    """A pose ``(x', y', φ')`` of C at the given distance and relative heading."""
+    """A pose ``(x', y', φ')`` of C at the given distance and relative heading.
+
+    Parameters
+    ----------
+    distance : float
+        Distance of the pursuer from the evader, > ``R_pz``.
+    rel_heading : float
+        Relative heading ``φ' = φ_p − φ_e`` in radians.
+    v_e : float
+        Evader speed, > 0.
+    v_p : float
+        Pursuer speed, >= 0.
+    R_pz : float
+        Protected-zone radius, > 0.
+    side : {1, -1}, optional
+        The tangent: +1 (default) λ_f, −1 λ_r (the sign ``s`` of eq. 3.16).
+
+    Returns
+    -------
+    ndarray (3,)
+        ``(x', y', φ')`` in the evader's frame, with the bearing of
+        :func:`guard_bearing` and ``φ'`` wrapped to (−π, π].
+
+    Raises
+    ------
+    ParameterError
+        As :func:`guard_bearing`.
+    """
     b = float(guard_bearing(distance, rel_heading, v_e, v_p, R_pz, side=side))
     return np.array([distance * math.cos(b), distance * math.sin(b), wrap_angle(rel_heading)])
 
@@ -99,6 +176,35 @@ def guard_set(
     With ``ahead`` only the poses where the pursuer is closing in (``w'``
     points toward it, so the boundary is in the future) are kept: on the other
     branch the tangent is behind the evader and B_ep does not touch its heading.
+
+    Parameters
+    ----------
+    distances : array_like (m,)
+        Distances of the pursuer from the evader, each > ``R_pz``.
+    rel_headings : array_like (h,)
+        Relative headings ``φ'`` in radians.
+    v_e : float
+        Evader speed, > 0.
+    v_p : float
+        Pursuer speed, >= 0.
+    R_pz : float
+        Protected-zone radius, > 0.
+    side : {1, -1}, optional
+        The tangent: +1 (default) λ_f, −1 λ_r (the sign ``s`` of eq. 3.16).
+    ahead : bool, optional
+        Keep only the poses where ``w'`` points toward the pursuer (default True);
+        False keeps all ``m·h``.
+
+    Returns
+    -------
+    ndarray (k, 3)
+        Poses ``(x', y', φ')`` in the evader's frame, distance-major,
+        ``k <= m·h``.
+
+    Raises
+    ------
+    ParameterError
+        As :func:`guard_bearing`.
     """
     D, H = np.meshgrid(np.asarray(distances, float), np.asarray(rel_headings, float), indexing="ij")
     b = guard_bearing(D, H, v_e, v_p, R_pz, side=side)
@@ -110,7 +216,20 @@ def guard_set(
 
 
 def to_global(evader_pose, rel_pose) -> np.ndarray:
-    """Eq. (3.21) with the translation: a pursuer pose in the evader's frame to the world."""
+    """Eq. (3.21) with the translation: a pursuer pose in the evader's frame to the world.
+
+    Parameters
+    ----------
+    evader_pose : array_like (3,)
+        The evader's world pose ``(x_e, y_e, φ_e)``.
+    rel_pose : array_like (3,)
+        The pursuer's pose ``(x', y', φ')`` in the evader's frame.
+
+    Returns
+    -------
+    ndarray (3,)
+        The pursuer's world pose ``(x_p, y_p, φ_p)``, ``φ_p`` wrapped to (−π, π].
+    """
     e = np.asarray(evader_pose, dtype=np.float64)
     p = np.asarray(rel_pose, dtype=np.float64)
     c, s = math.cos(e[2]), math.sin(e[2])
@@ -120,7 +239,21 @@ def to_global(evader_pose, rel_pose) -> np.ndarray:
 
 
 def to_relative(evader_pose, pursuer_pose) -> np.ndarray:
-    """The inverse of :func:`to_global`."""
+    """The inverse of :func:`to_global`.
+
+    Parameters
+    ----------
+    evader_pose : array_like (3,)
+        The evader's world pose ``(x_e, y_e, φ_e)``.
+    pursuer_pose : array_like (3,)
+        The pursuer's world pose ``(x_p, y_p, φ_p)``.
+
+    Returns
+    -------
+    ndarray (3,)
+        The pursuer's pose ``(x', y', φ')`` in the evader's frame, ``φ'`` wrapped
+        to (−π, π].
+    """
     e = np.asarray(evader_pose, dtype=np.float64)
     p = np.asarray(pursuer_pose, dtype=np.float64)
     c, s = math.cos(e[2]), math.sin(e[2])

@@ -50,14 +50,58 @@ def _sinc(x):
 
 
 def unicycle_step_sym(x, y, phi, v, w, dt):
-    """Exact zero-order-hold unicycle step (same formula as the numeric one)."""
+    """Exact zero-order-hold unicycle step (same formula as the numeric one).
+
+    Parameters
+    ----------
+    x : casadi.SX, casadi.MX or float
+        Position x.
+    y : casadi.SX, casadi.MX or float
+        Position y.
+    phi : casadi.SX, casadi.MX or float
+        Heading in radians.
+    v : casadi.SX, casadi.MX or float
+        Speed, held over the step.
+    w : casadi.SX, casadi.MX or float
+        Turn rate in rad per time unit, held over the step.
+    dt : casadi.SX, casadi.MX or float
+        Step length.
+
+    Returns
+    -------
+    tuple of 3 CasADi expressions
+        ``(x, y, phi)`` after the step (thesis eq. 3.1, exact); unlike
+        :func:`distswarm.dynamics.unicycle_step` the heading is not wrapped.
+    """
     half = 0.5 * w * dt
     chord = v * dt * _sinc(half)
     return x + chord * ca.cos(phi + half), y + chord * ca.sin(phi + half), phi + w * dt
 
 
 def boundary_heading(qe, qp, vp_vec, v_e, R, side):
-    """β on side ``side`` of B_ep: ``v_e e(β) = v_p + ρ e(λ)``, ρ the positive root (eq. 3.9)."""
+    """β on side ``side`` of B_ep: ``v_e e(β) = v_p + ρ e(λ)``, ρ the positive root (eq. 3.9).
+
+    Parameters
+    ----------
+    qe : CasADi or array_like (2,)
+        Evader position.
+    qp : CasADi or array_like (2,)
+        Pursuer position.
+    vp_vec : CasADi or array_like (2,)
+        Pursuer velocity (as the evader measures it).
+    v_e : float
+        Evader speed.
+    R : float
+        Radius of the cone (the zone inflated by the evader's margin); ``R/‖r‖`` is
+        capped at ``1 − 1e-9`` inside the asin.
+    side : {1, -1}
+        The sign ``s`` of the tangent ``λ = atan2(r) + s·asin(R/‖r‖)`` (eq. 3.3).
+
+    Returns
+    -------
+    CasADi expression
+        The heading β̂ in radians, in (−π, π] (``atan2``).
+    """
     rx, ry = qp[0] - qe[0], qp[1] - qe[1]
     d = ca.sqrt(rx**2 + ry**2)
     lam = ca.atan2(ry, rx) + side * ca.asin(ca.fmin(R / d, 1.0 - 1e-9))
@@ -69,7 +113,35 @@ def boundary_heading(qe, qp, vp_vec, v_e, R, side):
 
 
 def pair_step(X, U, *, dt, v_e, gain, omega_max, R, side):
-    """One control period of the pair in collision state (see the module docstring)."""
+    """One control period of the pair in collision state (see the module docstring).
+
+    Parameters
+    ----------
+    X : CasADi (7,)
+        State ``(x_e, y_e, φ_e, x_p, y_p, φ_p, v_held)``: both poses and the pursuer
+        speed held from the last period (what the evader measures now).
+    U : CasADi (2,)
+        Pursuer input ``(v_p, ω_p)``, held over the period.
+    dt : float
+        Control period (keyword-only).
+    v_e : float
+        Evader speed (keyword-only).
+    gain : float
+        γ of the evader's heading law (eq. 3.13) (keyword-only).
+    omega_max : float
+        The evader's turn-rate limit: ``ω_e`` is saturated to ``±omega_max``
+        (keyword-only).
+    R : float
+        Radius of the evader's cone, the zone inflated by its margin (keyword-only).
+    side : {1, -1}
+        The side of B_ep the evader avoids on (:func:`boundary_heading`)
+        (keyword-only).
+
+    Returns
+    -------
+    CasADi (7,)
+        The state one period later; its ``v_held`` is the applied ``v_p``.
+    """
     xe, ye, pe, xp, yp, pp, vh = (X[k] for k in range(7))
     vp, wp = U[0], U[1]
     vp_vec = ca.vertcat(vh * ca.cos(pp), vh * ca.sin(pp))
@@ -85,6 +157,24 @@ def approach_step(Z, U, *, dt, v_e, omega_e):
 
     ``x' += (ω_e y' + v_p cos φ' − v_e) Δt``, ``y' += (−ω_e x' + v_p sin φ') Δt``,
     ``φ' += (ω_p − ω_e) Δt`` (forward Euler, right-hand side at step k).
+
+    Parameters
+    ----------
+    Z : CasADi (3,)
+        The pursuer's pose ``(x', y', φ')`` in the evader's frame.
+    U : CasADi (2,)
+        Pursuer input ``(v_p, ω_p)``.
+    dt : float
+        Step Δt (keyword-only).
+    v_e : float
+        Evader speed (keyword-only).
+    omega_e : float or CasADi
+        Evader turn rate ω_e, held over the step (keyword-only).
+
+    Returns
+    -------
+    CasADi (3,)
+        ``(x', y', φ')`` at step k + 1 (``φ'`` not wrapped).
     """
     x, y, ph = Z[0], Z[1], Z[2]
     vp, wp = U[0], U[1]

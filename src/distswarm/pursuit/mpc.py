@@ -44,7 +44,28 @@ __all__ = ["QP_SOLVERS", "ApproachMPC", "ForcingMPC", "MPCStep", "check_weight"]
 
 
 def check_weight(name: str, W, size: int) -> np.ndarray:
-    """A symmetric positive semi-definite ``size × size`` weight, or a clear error."""
+    """A symmetric positive semi-definite ``size × size`` weight, or a clear error.
+
+    Parameters
+    ----------
+    name : str
+        The weight's name, used in the error messages.
+    W : array_like (size, size) or (size,)
+        The weight matrix, or its ``size`` diagonal entries.
+    size : int
+        The matrix dimension wanted.
+
+    Returns
+    -------
+    ndarray (size, size)
+        ``W`` as a float64 matrix (diagonal entries expanded by ``numpy.diag``).
+
+    Raises
+    ------
+    ParameterError
+        If ``W`` is not a finite ``size × size`` matrix (or ``size`` entries), not
+        symmetric, or has an eigenvalue below ``−1e-12·max(1, max|W|)``.
+    """
     W = np.atleast_2d(np.asarray(W, dtype=np.float64))
     if W.shape == (1, size):
         W = np.diag(W[0])

@@ -30,6 +30,33 @@ def heading_gap(evader_pose, v_e, desired, pursuer_pose, pursuer_speed, R) -> fl
     """Signed angle from φ0 to B_ep's nearest boundary: > 0 outside, < 0 inside, π if B_ep is empty.
 
     Zero exactly on the guard set C (the switching surface, eq. 3.20).
+
+    Parameters
+    ----------
+    evader_pose : array_like (3,)
+        The evader's world pose ``(x, y, heading)``.
+    v_e : float
+        Evader speed, > 0.
+    desired : float
+        The evader's desired heading φ0, in radians.
+    pursuer_pose : array_like (3,)
+        The pursuer's world pose ``(x, y, heading)``.
+    pursuer_speed : float
+        The pursuer's speed, along its heading (what the evader measures).
+    R : float
+        Radius of the evader's cone (the zone inflated by its margin), > 0.
+
+    Returns
+    -------
+    float
+        The signed angle in radians, in [−π, π]; −π when the pursuer is already
+        within ``R`` of the evader.
+
+    Raises
+    ------
+    ParameterError
+        As :func:`~distswarm.avoidance.collision_headings`, for a non-positive
+        ``v_e`` or ``R``.
     """
     vp = pursuer_speed * np.array([math.cos(pursuer_pose[2]), math.sin(pursuer_pose[2])])
     if math.hypot(pursuer_pose[0] - evader_pose[0], pursuer_pose[1] - evader_pose[1]) <= R:

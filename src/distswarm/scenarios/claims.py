@@ -321,7 +321,24 @@ CHECKS = {
 
 
 def check_claims(result: SimulationResult, scenario, behavior) -> list[Claim]:
-    """Run every check a scenario names on its result."""
+    """Run every check a scenario names on its result.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The scenario's run.
+    scenario : Scenario
+        Its ``claims`` name the checks (keys of ``CHECKS``), in order; its
+        ``name`` labels each :class:`Claim`.
+    behavior : Aggregation or LeaderFollower
+        The behaviour the run used; the checks read its ``r`` and ``s`` (and,
+        for leader checks, ``leader``, ``mode`` and ``reference``).
+
+    Returns
+    -------
+    list of Claim
+        One per name in ``scenario.claims``, in that order.
+    """
     try:
         return [CHECKS[name](result, scenario, behavior) for name in scenario.claims]
     finally:
@@ -338,6 +355,21 @@ def group_claims(group: str, runs: list) -> list[Claim]:
     """Claims that compare several runs of one figure.
 
     ``runs`` holds ``(scenario, behavior, result)`` triples in registry order.
+
+    Parameters
+    ----------
+    group : str
+        The figure group (:attr:`Scenario.group`); only ``"fig4.4"`` has group
+        claims, any other gives an empty list.
+    runs : list of tuple
+        ``(scenario, behavior, result)`` triples of the group's runs; for
+        ``"fig4.4"`` the first two runs at each ``s_over_r`` are compared, with
+        the tolerance scaled by the first run's ``behavior.r``.
+
+    Returns
+    -------
+    list of Claim
+        For ``"fig4.4"``: the degree claim, then one per ``s/r`` with at least two runs.
     """
     out: list[Claim] = []
     if group == "fig4.4":

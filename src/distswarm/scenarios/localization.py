@@ -127,14 +127,46 @@ def _seed_claims(sc: LocalizationScenario) -> list[Claim]:
 
 
 def run_localization_scenario(sc: LocalizationScenario):
-    """The scenario's figure run (seed ``sc.seed``) and its claims over ``sc.seeds`` seeds."""
+    """The scenario's figure run (seed ``sc.seed``) and its claims over ``sc.seeds`` seeds.
+
+    Parameters
+    ----------
+    sc : LocalizationScenario
+        The scenario to run.
+
+    Returns
+    -------
+    res : LocalizationResult
+        The figure's run, with the scenario recorded in ``res.parameters["scenario"]``.
+    claims : list of Claim
+        :func:`single_run_claim` of ``res``, then the claims over seeds
+        ``0 .. sc.seeds − 1`` (and, with microscopic measurements, the check of
+        the bump rate against eqs. 6.1-6.2).
+    """
     res = sc.run()
     res.parameters["scenario"] = sc.as_dict()
     return res, [single_run_claim(res, sc.name, sc.seed), *_seed_claims(sc)]
 
 
 def single_run_claim(res, name: str, seed) -> Claim:
-    """The claim one run checks: its PMAP estimate is right more often than the prior alone."""
+    """The claim one run checks: its PMAP estimate is right more often than the prior alone.
+
+    Parameters
+    ----------
+    res : LocalizationResult
+        The run.
+    name : str
+        The scenario name the claim carries.
+    seed
+        The run's seed, as shown in the claim's text.
+
+    Returns
+    -------
+    Claim
+        Holds when ``accuracy > prior_accuracy``
+        (:func:`distswarm.sim.localization.localization_metrics`); its value is
+        the accuracy.
+    """
     m = localization_metrics(res)
     return Claim(
         name,

@@ -183,7 +183,23 @@ def _navigation_claims(sc: PursuitScenario, herded, alone) -> list[Claim]:
 
 
 def run_pursuit_scenario(sc: PursuitScenario):
-    """The scenario's run(s) and its claims."""
+    """The scenario's run(s) and its claims.
+
+    Parameters
+    ----------
+    sc : PursuitScenario
+        The scenario, e.g. one of :data:`PURSUIT_SCENARIOS`.
+
+    Returns
+    -------
+    runs : UnicycleResult or tuple of NavigationRun
+        For ``kind="hijack"`` the :func:`~distswarm.sim.hijack.run_hijack` result;
+        for ``kind="navigation"`` ``(herded, alone)``, the herded run carrying the
+        pursuer-still run as its baseline. Each records ``sc.as_dict()`` under
+        ``parameters["scenario"]``.
+    claims : list of Claim
+        The scenario's claims, checked against the run(s).
+    """
     if sc.kind == "navigation":
         herded, alone = sc.run()
         herded.parameters["scenario"] = alone.parameters["scenario"] = sc.as_dict()

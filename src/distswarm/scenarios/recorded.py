@@ -17,7 +17,19 @@ __all__ = ["run_claims", "run_metrics_of", "run_title", "scenario_of"]
 
 
 def scenario_of(res):
-    """The :class:`~distswarm.scenarios.Scenario` a swarm run recorded, or None."""
+    """The :class:`~distswarm.scenarios.Scenario` a swarm run recorded, or None.
+
+    Parameters
+    ----------
+    res : RecordedRun
+        A swarm run; its ``parameters["scenario"]`` is read.
+
+    Returns
+    -------
+    Scenario or None
+        None when the run recorded no scenario table (none, or a bare name as in
+        format 1).
+    """
     from .registry import Scenario
 
     d = res.parameters.get("scenario")
@@ -27,7 +39,24 @@ def scenario_of(res):
 
 
 def run_title(res) -> str:
-    """The one-line title of a run's figure."""
+    """The one-line title of a run's figure.
+
+    Parameters
+    ----------
+    res : RecordedRun
+        A run, or one loaded from its file; dispatched on ``res.system``.
+
+    Returns
+    -------
+    str
+        The recorded scenario's title, or one made from the system and its
+        parameters.
+
+    Raises
+    ------
+    ParameterError
+        If ``res.system`` is none of the known systems (and no scenario is recorded).
+    """
     p, system = res.parameters, res.system
     if isinstance(p.get("scenario"), dict):  # a registered scenario's run
         return str(p["scenario"]["title"])
@@ -51,6 +80,24 @@ def run_metrics_of(res, behavior=None) -> dict:
 
     ``behavior``: the behaviour of a swarm run, where the caller has it (the
     default rebuilds it from the run's record, :meth:`SimulationResult.behavior`).
+
+    Parameters
+    ----------
+    res : RecordedRun
+        A run, or one loaded from its file; dispatched on ``res.system``.
+    behavior : optional
+        As above; used only for a leader-follower run's ``leader_metrics``.
+
+    Returns
+    -------
+    dict
+        ``{"metrics": ...}`` (and ``"leader_metrics"`` for a leader-follower
+        run); for a large run ``"first"``, ``"last"`` and ``"components"``.
+
+    Raises
+    ------
+    ParameterError
+        If ``res.system`` is none of the known systems.
     """
     system = res.system
     if system in ("aggregation", "leader-follower", "swarm"):
@@ -102,6 +149,24 @@ def run_claims(res, behavior=None) -> list[Claim]:
     Definition 1; a localization run that the PMAP estimate beats the prior
     alone (the claims over 200 seeds need their 200 runs: ``distswarm
     reproduce``); a navigation run that the evader entered T; a large run none.
+
+    Parameters
+    ----------
+    res : RecordedRun
+        A run, or one loaded from its file; dispatched on ``res.system``.
+    behavior : optional
+        The behaviour of a swarm run, where the caller has it (default rebuilt
+        from the run's record, :meth:`SimulationResult.behavior`).
+
+    Returns
+    -------
+    list of Claim
+        The claims, each with whether it holds on this run.
+
+    Raises
+    ------
+    ParameterError
+        If ``res.system`` is none of the known systems.
     """
     system = res.system
     if system in ("aggregation", "leader-follower", "swarm"):

@@ -260,7 +260,23 @@ def all_scenarios() -> dict:
 
 
 def get_scenario(name: str):
-    """The registered scenario ``name``; a clear error lists the known ones."""
+    """The registered scenario ``name``; a clear error lists the known ones.
+
+    Parameters
+    ----------
+    name : str
+        A key of :func:`all_scenarios`, e.g. ``"fig4.4a"``.
+
+    Returns
+    -------
+    Scenario
+        The registered scenario (the Ch. 6 and Ch. 3 registries' own kinds too).
+
+    Raises
+    ------
+    ParameterError
+        If ``name`` is not registered.
+    """
     known = all_scenarios()
     try:
         return known[name]
@@ -269,7 +285,26 @@ def get_scenario(name: str):
 
 
 def make_behavior(sc: Scenario, *, leader: int | None = None):
-    """The behaviour object a scenario describes (``leader`` for leader-follower)."""
+    """The behaviour object a scenario describes (``leader`` for leader-follower).
+
+    Parameters
+    ----------
+    sc : Scenario
+        Its ``behavior``, ``r`` and ``s`` (and for leader-follower ``mode``,
+        ``speed`` and ``heading``, a step reference from t = 0).
+    leader : int, optional, keyword-only
+        The leader's agent index; required for ``"leader-follower"``, ignored
+        for ``"aggregation"``. Default None.
+
+    Returns
+    -------
+    Aggregation or LeaderFollower
+
+    Raises
+    ------
+    ParameterError
+        If a leader-follower scenario gets no ``leader``, or ``sc.behavior`` is unknown.
+    """
     if sc.behavior == "aggregation":
         return Aggregation(r=sc.r, s=sc.s)
     if sc.behavior == "leader-follower":
@@ -281,7 +316,21 @@ def make_behavior(sc: Scenario, *, leader: int | None = None):
 
 
 def scenario_setup(sc: Scenario):
-    """The behaviour and initial positions of a scenario (seeded, reproducible)."""
+    """The behaviour and initial positions of a scenario (seeded, reproducible).
+
+    Parameters
+    ----------
+    sc : Scenario
+        One generator, ``numpy.random.default_rng(sc.seed)``, draws the initial
+        condition and then, for leader-follower, the leader (``sc.leader_rule``).
+
+    Returns
+    -------
+    behavior : Aggregation or LeaderFollower
+        As :func:`make_behavior`.
+    x0 : ndarray, shape (n, 2)
+        The initial positions.
+    """
     rng = np.random.default_rng(sc.seed)
     x0 = initial_positions(sc, rng=rng)
     leader = None
@@ -314,6 +363,15 @@ def initial_positions(sc: Scenario, *, rng=None) -> np.ndarray:
 
 def run_scenario(sc: Scenario, *, progress=None) -> tuple[SimulationResult, list[Claim], object]:
     """Run a scenario and check its claims.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Run with :func:`distswarm.simulate` using its ``method``, ``t_final``,
+        ``tol`` and ``seed``, from :func:`scenario_setup`.
+    progress : callable, optional, keyword-only
+        Passed to :func:`distswarm.simulate`: called with the simulated time
+        now and then. Default None.
 
     Returns
     -------

@@ -67,6 +67,23 @@ def encounter_metrics(res: UnicycleResult) -> dict:
     ``inside_pz_fraction``: the share of its avoiding control periods that began
     with its heading inside B_ep, of the inflated radius it avoids and of R_pz
     itself (NaN if it never avoided; the thesis assumes "φe ∉ B_ep at all times").
+
+    Parameters
+    ----------
+    res : UnicycleResult
+        A run of :func:`run_encounter` (the evader is agent 0, its goal along +x);
+        ``res.parameters`` must hold ``dt``.
+
+    Returns
+    -------
+    dict
+        ``min_distance`` (smallest evader-intruder distance at the records),
+        ``separation_kept`` (no collision event of the evader while under way),
+        ``time_avoiding`` (s with ν = 1), ``max_heading_excursion`` (rad, largest
+        ``|heading|``), ``cross_track_end`` (final y), ``path_length``,
+        ``path_added``, ``time_to_goal`` (s), ``blocked_steps`` (control periods
+        in which every heading collided), ``inside_fraction`` and
+        ``inside_pz_fraction``.
     """
     t_goal = next(
         (e.time for e in res.events if e.kind.value == "goal_reached" and e.i == 0), math.nan

@@ -134,6 +134,28 @@ def hijack_metrics(res: UnicycleResult, *, tolerance: float = 0.02, hold: float 
     that final window; the smallest separation; the pursuer's solve times
     (mean, max, real-time factor = mean / dt) and failed solves; the evader's
     lateral offset from its nominal straight path at the end.
+
+    Parameters
+    ----------
+    res : UnicycleResult
+        A run of :func:`run_hijack` (evader agent 0, pursuer agent 1);
+        ``res.parameters`` must hold ``phi_T``, ``phi_E`` and ``dt``.
+    tolerance : float, optional
+        Heading tolerance in radians around φ_T (default 0.02).
+    hold : float, optional
+        Length in seconds of the final window over which the heading must stay
+        within ``tolerance`` (default 5.0; a window longer than the run is all of it).
+
+    Returns
+    -------
+    dict
+        ``captured``, ``capture_time`` (s), ``final_heading_error``,
+        ``max_heading_error_hold`` and ``mean_heading_error_hold`` (rad),
+        ``min_distance``, ``separation_kept``, ``solves``, ``failed_solves``,
+        ``mean_solve_time`` and ``max_solve_time`` (wall s), ``real_time_factor``,
+        ``switch_time`` (s of the first ``mode_switch`` event, NaN if none),
+        ``forcing_fraction`` (share of the records in ``"force"`` mode) and
+        ``lateral_offset`` (signed, positive to the left of the nominal path).
     """
     p = res.parameters
     phi_T, dt = p["phi_T"], p["dt"]

@@ -32,7 +32,7 @@ import numpy as np
 
 from .. import kernels
 from .._io import atomic_write
-from .._validate import check_int, check_positions, check_positive
+from .._validate import check_int, check_positions, check_positive, check_rng
 from ..errors import CoincidentAgentsError, ParameterError
 from ..graphs.proximity import proximity_edges
 from ..records import RecordedRun, Status
@@ -57,11 +57,33 @@ def uniform_start(n: int, *, s: float, mean_degree: float = 6.0, rng=None) -> np
     """``n`` agents uniform in a square sized for about ``mean_degree`` neighbours within ``s``.
 
     Density ``ρ = mean_degree / (π s²)``, side ``√(n / ρ)``.
+
+    Parameters
+    ----------
+    n : int
+        Number of agents, >= 0.
+    s : float, keyword-only
+        Sensing radius, > 0.
+    mean_degree : float, keyword-only
+        Expected number of neighbours within ``s``, > 0; default 6.0.
+    rng : optional, keyword-only
+        Anything :func:`numpy.random.default_rng` takes (a Generator, a seed,
+        or None for fresh entropy).
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        Positions uniform in ``[0, side)²`` (not centred).
+
+    Raises
+    ------
+    ParameterError
+        If ``n``, ``s`` or ``mean_degree`` is invalid.
     """
     n = check_int("n", n, minimum=0)
     s = check_positive("s", s)
     mean_degree = check_positive("mean_degree", mean_degree)
-    rng = np.random.default_rng(rng)
+    rng = check_rng(rng)
     side = math.sqrt(n * math.pi * s * s / mean_degree)
     return rng.uniform(0.0, side, size=(n, 2))
 
@@ -124,7 +146,22 @@ class LargeRunResult(RecordedRun):
 
 
 def load_large(path) -> LargeRunResult:
-    """Read a file written by :meth:`LargeRunResult.save` (:func:`distswarm.load` reads any)."""
+    """Read a file written by :meth:`LargeRunResult.save` (:func:`distswarm.load` reads any).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The netCDF file.
+
+    Returns
+    -------
+    LargeRunResult
+
+    Raises
+    ------
+    ParameterError
+        If the file is of another kind or format version, or is damaged.
+    """
     return LargeRunResult.read(path)
 
 
@@ -196,6 +233,8 @@ def simulate_large(
     checkpoint : path, optional
         Checkpoint file (``.npz``): resumed from if it exists, written every
         ``checkpoint_every`` steps and at the end.
+    checkpoint_every : int
+        Steps between checkpoints, >= 0 (0: only at the end).
     progress : bool
         Show a progress bar (tqdm) over the steps.
 

@@ -19,6 +19,29 @@ def aggregated_start(n: int, *, r: float, s: float, rng, tol: float = 1e-6, t_fi
     The leader experiments of thesis §5.3 start from an aggregated swarm, so
     that what happens next is the leader's doing. Returns the final positions
     and the aggregation run's result (check its ``status`` and ``connected``).
+
+    Parameters
+    ----------
+    n : int
+        Number of agents, >= 2.
+    r : float, keyword-only
+        Desired distance, > 0.
+    s : float, keyword-only
+        Sensing radius, > r.
+    rng : numpy.random.Generator, int or None, keyword-only
+        For :func:`distswarm.random_connected` (an int seeds a fresh generator;
+        None: not reproducible).
+    tol : float, keyword-only
+        Convergence tolerance of the aggregation run on ``max_i ‖u_i‖``; default 1e-6.
+    t_final : float, keyword-only
+        Final time of the aggregation run (also its recording interval); default 300.0.
+
+    Returns
+    -------
+    x : ndarray, shape (n, 2)
+        The final positions (a copy).
+    result : SimulationResult
+        The aggregation run, whatever its ``status``.
     """
     from ..initial import random_connected
 
@@ -44,6 +67,39 @@ def keeps_connectivity(
     Runs the continuous runner to ``t_final`` or until the swarm translates
     rigidly with its leader (equilibrium speed < ``tol``), stopping at the
     first connectivity loss. Returns ``(kept, result)``.
+
+    Parameters
+    ----------
+    x0 : array_like, shape (n, 2)
+        Initial positions.
+    r : float, keyword-only
+        Desired distance, > 0.
+    s : float, keyword-only
+        Sensing radius, > r.
+    leader : int, keyword-only
+        The leader's agent index, in ``[0, n)``.
+    mode : {"mixed", "stubborn", "feedback"}, keyword-only
+        Leader architecture (thesis eqs. 5.2, 5.6, 5.12).
+    speed : float, keyword-only
+        Step speed of the reference (length/time), > 0; the step starts at t = 0.
+    heading : float, keyword-only
+        Heading of the step (radians); default 0.0.
+    t_final : float, keyword-only
+        Horizon of the run (also its recording interval); default 200.0.
+    tol : float, keyword-only
+        Stop when ``max_i ‖u_i − u_ℓ‖`` falls below it; default 1e-5.
+
+    Returns
+    -------
+    kept : bool
+        False if the run stopped at a connectivity loss.
+    result : SimulationResult
+        The run (``stop_on_disconnect=True``).
+
+    Raises
+    ------
+    ParameterError
+        If the parameters are invalid, or the run's status is ``failed``.
     """
     b = LeaderFollower(r=r, s=s, leader=leader, mode=mode, reference=Step.polar(speed, heading))
     res = simulate(b, x0, t_final=t_final, tol=tol, record_dt=t_final, stop_on_disconnect=True)
@@ -80,6 +136,31 @@ def critical_speed(
     either settle or split, and a longer horizon can only shrink the set of
     speeds that keep connectivity.
 
+    Parameters
+    ----------
+    x0 : array_like, shape (n, 2)
+        Initial positions of every trial.
+    r : float, keyword-only
+        Desired distance, > 0; also the unit of the speed defaults.
+    s : float, keyword-only
+        Sensing radius, > r.
+    leader : int, keyword-only
+        The leader's agent index, in ``[0, n)``.
+    mode : {"mixed", "stubborn", "feedback"}, keyword-only
+        Leader architecture (thesis eqs. 5.2, 5.6, 5.12); default ``"stubborn"``.
+    heading : float, keyword-only
+        Heading of the step (radians); default 0.0.
+    t_final : float, keyword-only
+        Horizon of each trial; default 200.0.
+    tol : float, keyword-only
+        Each trial stops when ``max_i ‖u_i − u_ℓ‖`` falls below it; default 1e-5.
+    rel_tol : float, keyword-only
+        Relative width the bracket is bisected to, in ``(0, 1)``; default 0.02.
+    v_start : float, optional, keyword-only
+        First speed tried, > 0; default ``0.05 r``.
+    v_max : float, optional, keyword-only
+        Stop doubling once a kept speed reaches it, > 0; default ``10 r``.
+
     Returns
     -------
     dict
@@ -88,6 +169,12 @@ def critical_speed(
         ``runs``, ``steady`` (the run at lo ended translating rigidly, not at
         ``t_final``), ``time_to_disconnect`` and ``broken_at_leader`` for the
         run at hi (NaN / None if none).
+
+    Raises
+    ------
+    ParameterError
+        If ``r``, ``rel_tol``, ``v_start`` or ``v_max`` is invalid, or a trial fails
+        (see :func:`keeps_connectivity`).
     """
     r = check_positive("r", r)
     rel_tol = check_positive("rel_tol", rel_tol)

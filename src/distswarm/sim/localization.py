@@ -95,7 +95,24 @@ class LocalizationResult(RecordedRun):
 
 
 def load_localization(path) -> LocalizationResult:
-    """Read a run written by :meth:`LocalizationResult.save` (:func:`distswarm.load` reads any)."""
+    """Read a run written by :meth:`LocalizationResult.save` (:func:`distswarm.load` reads any).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The netCDF-4 file.
+
+    Returns
+    -------
+    LocalizationResult
+        The run, from this or an earlier format version.
+
+    Raises
+    ------
+    ParameterError
+        If the file holds another kind of run, a format this version does not
+        read, or is damaged.
+    """
     return LocalizationResult.read(path)
 
 
@@ -193,6 +210,16 @@ def localization_metrics(res: LocalizationResult) -> dict:
     (``prior_accuracy``, ``prior_circular_error``); ``chance`` = 1/M;
     ``bump_rate`` (observed) and ``model_bump_rate`` (mean φ along the true
     path, what the filter expected).
+
+    Parameters
+    ----------
+    res : LocalizationResult
+        The run.
+
+    Returns
+    -------
+    dict of str to float
+        The scores above.
     """
     q = res.cells[1:]
     M = res.M

@@ -23,6 +23,20 @@ def run_metrics(result: SimulationResult, *, rigidity: bool = True) -> dict:
     ``algebraic_connectivity`` (final λ₂), ``rigidity_rank`` (final rank R(x)),
     ``final_time``, ``final_max_speed``, ``records``, ``events`` (count per kind),
     ``edge_switches`` (edges born + lost), ``connectivity_losses``.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    rigidity : bool, keyword-only
+        Add ``algebraic_connectivity`` and ``rigidity_rank`` (dense: computed
+        only when n <= 2000; otherwise, or if False, these keys are absent);
+        default True.
+
+    Returns
+    -------
+    dict
+        The keys above and ``n``, JSON-ready.
     """
     x = result.final_positions
     e = result.final_edges
@@ -108,6 +122,19 @@ def leader_metrics(result: SimulationResult, behavior) -> dict:
     (the edges lost at that instant, ``[[i, j], …]``), ``broken_at_leader``
     (one of them touches the leader), ``followers_with_leader`` (fraction of
     followers in the leader's component at the end).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of ``behavior``.
+    behavior : distswarm.behaviors.LeaderFollower
+        The behaviour the run used (its ``leader``, ``mode``, ``reference``).
+
+    Returns
+    -------
+    dict
+        The keys above, plus ``reference`` (``behavior.reference.as_dict()``) and
+        ``displacement_error_max``; JSON-ready.
     """
     from ..graphs.connectivity import connected_components
     from .result import EventKind

@@ -126,7 +126,52 @@ def run_navigation(
     herd: bool = True,
     stop_distance: float = 0.1,
 ) -> NavigationRun:
-    """Run the §3.5 scenario; ``herd=False`` leaves the pursuer still (the baseline)."""
+    """Run the §3.5 scenario; ``herd=False`` leaves the pursuer still (the baseline).
+
+    Parameters
+    ----------
+    q_e0 : array_like (2,)
+        The evader's start.
+    q_p0 : array_like (2,)
+        The pursuer's start.
+    q_G : array_like (2,)
+        The evader's goal q_G (eq. 3.31).
+    target_center : array_like (2,)
+        Centre c_T of the target disc T.
+    target_radius : float
+        Radius of T, > 0.
+    k_ca : float, optional
+        Repulsion gain k_ca of eq. (3.31), >= 0 (default 1.0).
+    k_g : float, optional
+        Attraction gain k_g of eq. (3.31), > 0 (default 1.0).
+    v_max : float, optional
+        The evader's speed limit, finite and > 0 (default 2.0).
+    v_p : float, optional
+        The pursuer's top speed, > 0 (default 1.5): it moves at most ``v_p·dt`` a
+        step toward :func:`~distswarm.avoidance.navigation.herding_point`.
+    dt : float, optional
+        Time step Δt of eq. (3.30), > 0 (default 0.05).
+    steps : int, optional
+        Most steps to run, >= 1 (default 400).
+    herd : bool, optional
+        Whether the pursuer herds (default True); it stops once the evader has
+        entered T. False keeps it at ``q_p0``.
+    stop_distance : float, optional
+        The run ends (status ``arrived``) once the evader is within it of q_G,
+        >= 0 (default 0.1).
+
+    Returns
+    -------
+    NavigationRun
+        The paths (one record per step, times ``k·dt``), whether and when the
+        evader entered T, its closest approach to c_T, and the parameters.
+
+    Raises
+    ------
+    ParameterError
+        For a position that is not a finite 2-vector, or a parameter out of the
+        bounds above.
+    """
     qe, qp = check_vector("q_e0", q_e0).copy(), check_vector("q_p0", q_p0).copy()
     qG, cT = check_vector("q_G", q_G), check_vector("target_center", target_center)
     rT = check_positive("target_radius", target_radius)

@@ -148,5 +148,20 @@ class SimulationResult(RecordedRun):
 
 
 def load(path) -> SimulationResult:
-    """Read a run written by :meth:`SimulationResult.save` (:func:`distswarm.load` reads any)."""
+    """Read a run written by :meth:`SimulationResult.save` (:func:`distswarm.load` reads any).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The netCDF file.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ParameterError
+        If the file is of another kind or format version, or is damaged.
+    """
     return SimulationResult.read(path)

@@ -93,7 +93,24 @@ class UnicycleResult(RecordedRun):
 
 
 def load_unicycle(path) -> UnicycleResult:
-    """Read a run written by :meth:`UnicycleResult.save` (:func:`distswarm.load` reads any)."""
+    """Read a run written by :meth:`UnicycleResult.save` (:func:`distswarm.load` reads any).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The netCDF-4 file (format ``distswarm-unicycle``).
+
+    Returns
+    -------
+    UnicycleResult
+        The recorded run.
+
+    Raises
+    ------
+    ParameterError
+        If the file holds another kind of run, a format version this distswarm does
+        not read, or is damaged.
+    """
     return UnicycleResult.read(path)
 
 
@@ -139,6 +156,8 @@ def simulate_unicycles(
         t = 0); default the first command's speeds are measured as zero.
     rng : numpy.random.Generator, optional
         For stochastic controllers; default ``default_rng(seed)``.
+    seed : int, optional
+        Recorded as the run's seed (and the default ``rng``'s).
     substeps : int
         Separation samples inside each period.
     stop_on_collision : bool
