@@ -124,7 +124,7 @@ class GPUSwarm:
 
 def reference(x: np.ndarray, steps: int) -> np.ndarray:
     try:
-        from distswarm import kernels
+        from distswarm import _kernels as kernels
         from distswarm.graphs.proximity import proximity_edges
         from distswarm.potentials import DistancePotential, swarm_control
 

@@ -12,7 +12,7 @@ by tens of per cent for seconds at a time); the mean is reported beside it.
 Implementations:
 
 * ``distswarm-fused``: :func:`distswarm.sim.large.simulate_large`'s step
-  between records (:meth:`distswarm.kernels.CellSwarm.step`: the state re-sorted
+  between records (:meth:`distswarm._kernels.CellSwarm.step`: the state re-sorted
   into cells, one vectorised Numba kernel with the Euler update);
 * ``distswarm-edges``: the default path of :func:`distswarm.simulate` (compiled
   cell-list edge list, then the compiled field over it);
@@ -62,7 +62,7 @@ def make_step(method: str, x):
     import numpy as np
 
     if method == "distswarm-fused":
-        from distswarm import kernels
+        from distswarm import _kernels as kernels
 
         sw = kernels.CellSwarm(x, S, R)
 
@@ -73,7 +73,7 @@ def make_step(method: str, x):
         step.original_order = sw.positions
         return step
     if method in ("distswarm-edges", "scipy-ckdtree"):
-        from distswarm import kernels
+        from distswarm import _kernels as kernels
         from distswarm.graphs.proximity import proximity_edges
         from distswarm.potentials import DistancePotential, swarm_control
 

@@ -14,7 +14,7 @@ mean, not the median: a thread preempted now and then is what a busy machine
 costs, and the median hides it).
 ``--busy`` keeps one core busy with another process throughout (a CPU-bound
 loop), as a sweep worker or any other program would. The thresholds in
-``distswarm.kernels.PARALLEL_MIN`` are read off these tables: the size from
+``distswarm._kernels.PARALLEL_MIN`` are read off these tables: the size from
 which the parallel build is faster on a quiet machine.
 """
 
@@ -31,7 +31,7 @@ import numpy as np
 from contention_bench import Busy  # the same busy core (this folder is on sys.path)
 
 import distswarm
-from distswarm import kernels as K
+from distswarm import _kernels as K
 
 
 def capture(n: int, rng) -> dict:

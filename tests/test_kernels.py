@@ -14,7 +14,8 @@ from scipy.sparse import csr_array
 from scipy.sparse.csgraph import connected_components
 
 import distswarm as ds
-from distswarm import Aggregation, kernels, simulate
+from distswarm import Aggregation, simulate
+from distswarm import _kernels as kernels
 from distswarm.errors import CoincidentAgentsError, ParameterError
 from distswarm.graphs.proximity import _kdtree_edges, proximity_edges
 from distswarm.initial import lattice

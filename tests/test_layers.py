@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from distswarm import kernels
+from distswarm import _kernels as kernels
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -32,7 +32,7 @@ def test_the_contracts_can_fail(tmp_path):
     copy = tmp_path / "repo"
     shutil.copytree(ROOT / "src", copy / "src")
     shutil.copy(ROOT / "pyproject.toml", copy / "pyproject.toml")
-    k = copy / "src" / "distswarm" / "kernels" / "fields.py"
+    k = copy / "src" / "distswarm" / "_kernels" / "fields.py"
     k.write_text(k.read_text() + "\n\ndef _upward():\n    from ..sim import simulate  # noqa\n")
     env_path = str(copy / "src")
     exe = shutil.which("lint-imports", path=str(Path(sys.executable).parent))
@@ -45,8 +45,8 @@ def test_the_contracts_can_fail(tmp_path):
         env={"PYTHONPATH": env_path, "PATH": str(Path(sys.executable).parent)},
     )
     assert run.returncode != 0
-    assert "distswarm.kernels is not allowed to import distswarm.sim" in run.stdout
-    assert "distswarm.kernels.fields -> distswarm.sim" in run.stdout
+    assert "distswarm._kernels is not allowed to import distswarm.sim" in run.stdout
+    assert "distswarm._kernels.fields -> distswarm.sim" in run.stdout
 
 
 def test_use_backend_is_per_thread():
@@ -72,6 +72,8 @@ def test_use_backend_is_per_thread():
         ("distswarm.localization", "run_localization", "distswarm.sim.localization"),
         ("distswarm.avoidance.encounters", "run_encounter", "distswarm.sim.encounters"),
         ("distswarm.avoidance.navigation", "run_navigation", "distswarm.sim.navigation"),
+        ("distswarm.kernels", "cell_edges", "distswarm._kernels"),  # the kernels are private
+        ("distswarm.behaviors.leader", "kalman_rank", "distswarm.behaviors.controllability"),
     ],
 )
 def test_moved_run_loops_keep_their_old_names_with_a_warning(old, name, new):
@@ -106,7 +108,7 @@ def test_the_top_level_is_a_small_core_and_the_old_names_warn():
 def test_every_cached_kernel_lives_in_one_file():
     """Numba's disk cache checks only the timestamp of the file holding a kernel: a kernel
     that inlines another from a second file would load stale builds after an edit there.
-    So every compiled kernel of distswarm is defined in distswarm/kernels/_compiled.py."""
+    So every compiled kernel of distswarm is defined in distswarm/_kernels/_compiled.py."""
     import importlib
     import pkgutil
 
@@ -127,7 +129,7 @@ def test_every_cached_kernel_lives_in_one_file():
                 fn = obj.py
             if fn is not None and fn.__module__ == info.name:  # defined here, not imported
                 found += 1
-                if info.name != "distswarm.kernels._compiled":
+                if info.name != "distswarm._kernels._compiled":
                     elsewhere.append(f"{info.name}.{name}")
     assert found >= 15
     assert not elsewhere, elsewhere

@@ -168,7 +168,7 @@ def _fallback(cls, why: str):
 
 def _build(potential: PairPotential, cls, p: tuple):
     """``(field, None)`` for a compiled field that is the potential's own, else ``(None, why)``."""
-    from . import kernels
+    from . import _kernels as kernels
 
     fn = cls.compiled_gain
     if fn is None:
@@ -264,13 +264,13 @@ def swarm_control(potential: PairPotential, x: np.ndarray, edges: np.ndarray) ->
     ndarray, shape (n, 2)
         ``u_i = −Σ_{j∈N_i} k(‖x_i − x_j‖)(x_i − x_j)``; equals ``−A(x)ᵀ φ'(F(x))``,
         which for the aggregation potential is ``−A(x)ᵀδ`` (eq. 4.15). Cost O(n + m).
-        Compiled (:func:`distswarm.kernels.cell_field`) where the potential has a
+        Compiled (:func:`distswarm._kernels.cell_field`) where the potential has a
         :attr:`~PairPotential.compiled_gain` that compiles and agrees with its
         :meth:`~PairPotential.gain` (the aggregation potential's does), unless the
         reference backend is selected; otherwise NumPy, with a
         :class:`CompiledPathWarning` once per potential class and parameters.
     """
-    from . import kernels
+    from . import _kernels as kernels
 
     if kernels._compiled():
         field = _compiled_path(potential)

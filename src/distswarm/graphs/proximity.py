@@ -23,7 +23,7 @@ __all__ = ["ProximityGraph", "proximity_edges", "proximity_graph"]
 def proximity_edges(x: np.ndarray, s: float) -> np.ndarray:
     """Edges of the s-disk graph of trusted positions.
 
-    By the compiled cell list (:func:`distswarm.kernels.cell_edges`) unless the
+    By the compiled cell list (:func:`distswarm._kernels.cell_edges`) unless the
     ``reference`` backend is selected (:func:`distswarm.kernels.use_backend`), then
     by the k-d tree (:func:`_kdtree_edges`); both give the same edges.
 
@@ -40,7 +40,7 @@ def proximity_edges(x: np.ndarray, s: float) -> np.ndarray:
         Pairs ``i < j`` with ``‖x_i − x_j‖ <= s``, sorted lexicographically.
         Cost O(n + m) (cell list) or O(n log n + m) (k-d tree), memory O(n + m).
     """
-    from .. import kernels
+    from .. import _kernels as kernels
 
     if kernels._compiled():
         try:

@@ -2,11 +2,11 @@
 
 :func:`simulate_large` is the discrete-time runner (the Euler step of eq. 1.2,
 ``x(k+1) = x(k) + dt·u(x(k))`` with ``u`` of eq. 4.6) stripped of everything that
-grows with n in Python. Its state is a :class:`distswarm.kernels.CellSwarm`:
+grows with n in Python. Its state is a :class:`distswarm._kernels.CellSwarm`:
 coordinates kept in cell order (memory locality), re-sorted into cells in two
 passes over reused buffers each step, then one kernel call: the vectorised Euler
 step between records, the field with per-agent statistics
-(:func:`distswarm.kernels.fused_field`, which also catches coincident agents) on
+(:func:`distswarm._kernels.fused_field`, which also catches coincident agents) on
 record steps. It records summary metrics every ``record_every`` steps
 (edge count, potential, speeds, degrees, closest pair, centroid), the number of
 connected components every ``components_every`` records (an edge list and a
@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import kernels
+from .. import _kernels as kernels
 from .._io import atomic_write
 from .._validate import check_int, check_positions, check_positive, check_rng
 from ..errors import CoincidentAgentsError, ParameterError
