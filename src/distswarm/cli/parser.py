@@ -41,12 +41,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"distswarm {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
+    # the options several commands share, declared once
+    _json = argparse.ArgumentParser(add_help=False)
+    _json.add_argument(
+        "--json", action="store_true", help="print the result as JSON on stdout (no progress bar)"
+    )
+    _figures = argparse.ArgumentParser(add_help=False)
+    _figures.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    _outputs = argparse.ArgumentParser(add_help=False, parents=[_json, _figures])
+    _outputs.add_argument("--out", help="folder for run.nc, run.png and summary.json")
+
     run = sub.add_parser("run", help="run one system and record it")
     rsub = run.add_subparsers(dest="system", required=True)
-    _outputs = argparse.ArgumentParser(add_help=False)
-    _outputs.add_argument("--out", help="folder for run.nc, run.png and summary.json")
-    _outputs.add_argument("--json", action="store_true", help="print the summary as JSON")
-    _outputs.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
 
     _system_parser(
         rsub,
@@ -64,9 +70,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="the aggregation protocol on a large swarm (10^6 agents), summary records only",
         seed="seed of the uniform start",
         config=False,
+        parents=[_json],
     )
     lg.add_argument("--out", help="folder for run.nc, summary.json and checkpoint.npz")
-    lg.add_argument("--json", action="store_true", help="print the summary as JSON")
     lg.add_argument("--no-progress", action="store_true", help="no progress bar")
     _system_parser(
         rsub,
@@ -113,6 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
         "check each claim the thesis makes on the runs, and write claims.md, claims.json, the "
         "figures and each run's run.nc and summary.json (about a minute on 2 cores). Progress "
         "goes to stderr (on a terminal); with --json, stdout holds only the claims.",
+        parents=[_json, _figures],
     )
     rep.add_argument(
         "--out", default="distswarm-reproduce", help="output folder (default ./distswarm-reproduce)"
@@ -123,11 +130,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME",
         help="run only these scenarios ('distswarm scenarios' lists them)",
     )
-    rep.add_argument("--json", action="store_true", help="print the claims as JSON")
-    rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     rep.set_defaults(func=cmd_reproduce)
 
-    sw = sub.add_parser("sweep", help="Monte Carlo sweep on Dask (resumable)")
+    sw = sub.add_parser("sweep", help="Monte Carlo sweep on Dask (resumable)", parents=[_figures])
     sw.add_argument("spec", nargs="?", help="TOML sweep spec")
     from ..experiments.studies import STUDIES  # names only: no pandas, no Dask
 
@@ -160,7 +165,6 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--serial", action="store_true", help="run in this process (debugging)")
     sw.add_argument("--batch-size", type=int, default=50, help="rows per part file (default 50)")
     sw.add_argument("--csv", action="store_true", help="also write results.csv")
-    sw.add_argument("--no-figures", action="store_true", help="skip summary.png")
     sw.set_defaults(func=cmd_sweep)
 
     ls = sub.add_parser("scenarios", help="list the registered scenarios")
@@ -182,9 +186,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Evaluate, on a run file alone, the thesis claims and the metrics that "
         "'distswarm run' reported for it. A claim that does not hold is a measured result: "
         "the exit status is 0 either way (1 only if the run failed or the file is refused).",
+        parents=[_json],
     )
     ck.add_argument("file", help="a run file (.nc) written by distswarm")
-    ck.add_argument("--json", action="store_true", help="print claims and metrics as JSON")
     ck.set_defaults(func=cmd_check)
     return p
 
