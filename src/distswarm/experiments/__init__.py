@@ -5,7 +5,7 @@ The names load on first use (PEP 562): the built-in study names
 can list them.
 """
 
-import importlib
+from .._compat import lazy
 
 _LAZY = {
     "summarize": ".analysis",
@@ -24,10 +24,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name):
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name], __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy(__name__, _LAZY)
 
 
 __all__ = [

@@ -93,14 +93,10 @@ def aggregation_task(params: dict, seed: int) -> dict:
     Parameters
     ----------
     params : dict
-        All of the keys (checked by :class:`distswarm.params.AggregationParams`;
-        sweep defaults in brackets): ``n``, number of agents, int >= 2 [12];
-        ``r``, desired inter-agent distance, length > 0 [1.0]; ``s_over_r``,
-        sensing radius over r, > 1, ``s = s_over_r * r`` [1.2]; ``method``,
-        ``"continuous"`` (eq. 4.4) or ``"discrete"`` (eq. 4.6) [``"continuous"``];
-        ``dt``, the discrete step, in continuous time the recording interval,
-        time > 0 [0.05]; ``t_final``, final time > 0 [300.0]; ``tol``, stop when
-        ``max_i |u_i|`` falls below it, > 0 [1e-6].
+        Every key of ``TASKS["aggregation"].defaults``, the sweep's defaults; each that is
+        a field of :class:`distswarm.params.AggregationParams` is checked by it, and its
+        meaning, unit, bounds and default are that field's (``AggregationParams.info()``,
+        or ``distswarm run ... --help``).
     seed : int
         Seeds ``numpy.random.default_rng`` for the start and is passed to
         :func:`distswarm.simulate`.
@@ -195,13 +191,10 @@ def critical_speed_task(params: dict, seed: int) -> dict:
     Parameters
     ----------
     params : dict
-        All of the keys (checked by :class:`distswarm.params.CriticalSpeedParams`;
-        sweep defaults in brackets): ``n``, number of agents, the leader included,
-        int >= 2 [12]; ``r``, desired inter-agent distance, length > 0 [1.0];
-        ``s_over_r``, sensing radius over r, > 1 [1.5]; ``t_final``, each trial's
-        final time > 0 [200.0]; ``tol``, stop a trial below this
-        ``max |u_i − u_leader|``, > 0 [1e-5]; ``rel_tol``, relative width of the
-        bisection, in (0, 1) [0.05]; ``compare_centrality``, bool [False].
+        Every key of ``TASKS["critical_speed"].defaults``, the sweep's defaults; each that is
+        a field of :class:`distswarm.params.CriticalSpeedParams` is checked by it, and its
+        meaning, unit, bounds and default are that field's (``CriticalSpeedParams.info()``,
+        or ``distswarm run ... --help``).
     seed : int
         Seeds the one ``numpy.random.default_rng`` that draws the start, then the
         leader.
@@ -289,13 +282,10 @@ def leader_step_task(params: dict, seed: int) -> dict:
     Parameters
     ----------
     params : dict
-        All of the keys (checked by :class:`distswarm.params.LeaderFollowerParams`;
-        sweep defaults in brackets): ``n``, number of agents, the leader included,
-        int >= 2 [12]; ``r``, desired inter-agent distance, length > 0 [1.0];
-        ``s_over_r``, sensing radius over r, > 1 [1.5]; ``speed``, the step's
-        speed, length/time > 0 [0.05]; ``t_final``, final time > 0 [100.0];
-        ``tol``, the convergence tolerance on ``max_i |u_i − u_leader|`` passed to
-        :func:`distswarm.simulate`, > 0 [1e-6].
+        Every key of ``TASKS["leader_step"].defaults``, the sweep's defaults; each that is
+        a field of :class:`distswarm.params.LeaderFollowerParams` is checked by it, and its
+        meaning, unit, bounds and default are that field's (``LeaderFollowerParams.info()``,
+        or ``distswarm run ... --help``).
     seed : int
         Seeds the one ``numpy.random.default_rng`` that draws the start, then the
         leader.
@@ -370,13 +360,10 @@ def localization_task(params: dict, seed: int) -> dict:
     Parameters
     ----------
     params : dict
-        All of the keys (checked by :class:`distswarm.params.LocalizationParams`;
-        sweep defaults in brackets): ``agents``, robots N, int >= 1 [45];
-        ``epsilon``, ``P(i, i) = ε / w_i``, > 0 and <= the narrowest cell's width
-        [0.07]; ``steps``, iterations T, int >= 1 [300]; ``robot_radius``, length
-        > 0 [0.01]; ``thickness``, the band's, length > 0 [0.1];
-        ``measurements`` [``"model"``]; ``start`` [``"known"``];
-        ``filter_agents``, int >= 0 [0]; ``filter_epsilon``, >= 0 [0.0].
+        Every key of ``TASKS["localization"].defaults``, the sweep's defaults; each that is
+        a field of :class:`distswarm.params.LocalizationParams` is checked by it, and its
+        meaning, unit, bounds and default are that field's (``LocalizationParams.info()``,
+        or ``distswarm run ... --help``).
     seed : int
         Passed to :func:`distswarm.sim.localization.run_localization`, >= 0:
         ``numpy.random.default_rng(seed)`` draws everything.
@@ -433,14 +420,14 @@ def hijack_task(params: dict, seed: int) -> dict:
     Parameters
     ----------
     params : dict
-        All of the keys (sweep defaults in brackets): ``policy`` [``"deterministic"``];
-        ``v_p_max``, speed > 0 [1.0]; ``method``, ``"nlp"`` or ``"ltv"``
-        [``"nlp"``]; ``qp_solver``, ``"osqp"`` or ``"qpoases"`` [``"osqp"``];
-        ``horizon``, MPC steps, int >= 1 [20]; ``t_final``, final time > 0 [30.0]
-        (these checked by :class:`distswarm.params.HijackParams`); ``tolerance``,
-        heading tolerance in rad [0.05]; ``hold``, seconds [5.0]; ``d_min`` and
-        ``d_max``, the guard distance range [2.0, 5.0] (these four unchecked).
-        The pursuer's speed for the run is ``0.8 * min(1, v_p_max)``.
+        Every key of ``TASKS["hijack"].defaults``, the sweep's defaults; each that is
+        a field of :class:`distswarm.params.HijackParams` is checked by it, and its
+        meaning, unit, bounds and default are that field's (``HijackParams.info()``,
+        or ``distswarm run ... --help``).
+        Besides, four keys of the task's own, unchecked: ``tolerance`` (heading
+        tolerance, rad) and ``hold`` (seconds) of "held at φ_T", and ``d_min``,
+        ``d_max``, the range the guard distance is drawn from. The pursuer's
+        speed for the run is ``0.8 * min(1, v_p_max)``.
     seed : int
         Spawns two ``numpy.random.SeedSequence`` children: one draws the guard
         pose, the other the run's randomness; also recorded as the run's seed.
@@ -523,11 +510,10 @@ def encounter_task(params: dict, seed: int) -> dict:
     Parameters
     ----------
     params : dict
-        All of the keys (checked by :class:`distswarm.params.EncounterParams`;
-        sweep defaults in brackets): ``policy``, the evader's avoidance policy,
-        one of ``"deterministic"``, ``"random-side"``, ``"random-margin"``,
-        ``"random"``, ``"orca"`` [``"deterministic"``]; ``intruders``, int >= 1
-        [1]; ``t_final``, final time > 0 [60.0]; ``dt``, control period > 0 [0.1].
+        Every key of ``TASKS["encounter"].defaults``, the sweep's defaults; each that is
+        a field of :class:`distswarm.params.EncounterParams` is checked by it, and its
+        meaning, unit, bounds and default are that field's (``EncounterParams.info()``,
+        or ``distswarm run ... --help``).
     seed : int
         Passed to :func:`distswarm.sim.encounters.run_encounter`: it seeds the
         ``numpy.random.default_rng`` that draws the encounter and the policy's

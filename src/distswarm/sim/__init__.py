@@ -7,9 +7,7 @@ first use (the hijack brings in CasADi): :func:`run_hijack` (§3.3-3.4),
 :func:`simulate_large`.
 """
 
-import importlib
-import importlib.util
-
+from .._compat import lazy
 from .result import Event, EventKind, SimulationResult, Status, load
 from .runner import DisconnectedStartWarning, StepSizeWarning, simulate
 
@@ -34,12 +32,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name):
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name], __name__), name)
-    if not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
-        return importlib.import_module(f".{name}", __name__)  # a module: distswarm.sim.large
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy(__name__, _LAZY)
 
 
 __all__ = [
