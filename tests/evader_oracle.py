@@ -74,3 +74,92 @@ def one_step_turns(seed: int, trials: int, **avoidance) -> tuple[int, int, int]:
         through += sweeps_through(blocked, phi, omega * dt)
         short_way += sweeps_through(blocked, phi, wrap_angle(ev.info["target"] - phi))
     return turns, through, short_way
+
+
+def heading_blocked(q_e, v_e, q_p, v_p, R, beta) -> bool:
+    """Whether one heading is in B_ep: its straight-line closest approach (eqs. 3.5-3.7, by
+    hand) comes within ``R`` of a neighbour."""
+    w = v_e * np.array([math.cos(beta), math.sin(beta)]) - v_p  # (k, 2)
+    r = q_p - q_e
+    ww = np.einsum("ij,ij->i", w, w)
+    t = np.maximum(np.where(ww > 0, np.einsum("ij,ij->i", w, r) / np.where(ww > 0, ww, 1.0), 0), 0)
+    return bool(np.any(np.linalg.norm(r - w * t[:, None], axis=1) < R))
+
+
+def _blocked_at(q_e, v_e, q_p, v_p, R, idx):
+    """:func:`blocked_brute_force` on the sampled headings ``BETAS[idx]`` only."""
+    b = BETAS[idx]
+    blocked = np.zeros(b.shape, dtype=bool)
+    for p, v in zip(q_p, v_p, strict=True):
+        r = p - q_e
+        w = v_e * np.column_stack([np.cos(b), np.sin(b)]) - v
+        ww = np.einsum("ij,ij->i", w, w)
+        t = np.maximum(np.where(ww > 0, (w @ r) / np.where(ww > 0, ww, 1.0), 0.0), 0.0)
+        blocked |= np.linalg.norm(r[None, :] - w * t[:, None], axis=1) < R
+    return blocked
+
+
+def turn_through(q_e, v_e, q_p, v_p, R, start, turn, inside) -> bool:
+    """Whether turning by ``turn`` from ``start`` passes a sampled heading clearly inside B_ep
+    (it and both sampled neighbours blocked, as :func:`sweeps_through`); for a heading that
+    starts ``inside`` B_ep, after its path is first clearly out of it (an escape that crosses
+    B_ep again). B_ep by brute force on the headings the path passes only."""
+    path = start + turn * np.linspace(0.0, 1.0, 600)[1:-1]
+    j = np.round((wrap_angle(path) + math.pi) / (2 * math.pi) * BETAS.size).astype(int)
+    j %= BETAS.size
+    need, inv = np.unique(np.concatenate([j, (j + 1) % BETAS.size, (j - 1) % BETAS.size]), return_inverse=True)
+    got = _blocked_at(q_e, v_e, q_p, v_p, R, need)[inv].reshape(3, -1)
+    clear = got[0] & got[1] & got[2]
+    if not inside:
+        return bool(np.any(clear))
+    out = np.flatnonzero(~(got[0] | got[1] | got[2]))  # clearly out
+    return bool(out.size and np.any(clear[out[0] :]))
+
+
+class Wandering:
+    """Test traffic that turns and changes speed: every ``every`` periods it draws a turn
+    rate in ``[−omega, omega]`` and a speed in ``[lo, hi]`` (non-reactive, like an intruder
+    that does not see the evader)."""
+
+    def __init__(self, speed, *, rng, omega=0.4, lo=0.3, hi=1.0, every=10):
+        self.rng, self.omega_max, self.lo, self.hi, self.every = rng, omega, lo, hi, every
+        self.speed, self.omega, self.k = float(speed), 0.0, 0
+        self.info, self.events, self.done, self.limits = {}, [], True, None
+
+    def control(self, i, t, poses, velocities, dt, rng):
+        self.k += 1
+        if self.k % self.every == 0:
+            self.omega = float(self.rng.uniform(-self.omega_max, self.omega_max))
+            self.speed = float(self.rng.uniform(self.lo, self.hi))
+        return self.speed, self.omega
+
+
+def encounter_steps(res, R, *, v_e=1.0, dt=0.1) -> dict:
+    """Every period of an encounter run (evader agent 0) against brute-force B_ep at ``R``.
+
+    ``turns``: periods in which the evader turned; ``through``: those whose turn swept a
+    heading clearly inside B_ep (for a heading already inside, after leaving its arc);
+    ``avoiding``: records with ν = 1; ``inside``: those with the heading inside B_ep (or
+    within ``R`` of someone); ``inside_late``: the same after the first period of each
+    avoiding stretch; ``avoiding_late`` the records they are counted over.
+    """
+    P, V, nu = res.poses, res.speed, res.info["nu"][:, 0]
+    out = dict(turns=0, through=0, avoiding=0, inside=0, inside_late=0, avoiding_late=0)
+    for k in range(len(res.times) - 1):
+        q, phi, qp = P[k, 0, :2], float(P[k, 0, 2]), P[k, 1:, :2]
+        # what the evader measures at k: the speeds held over the last period
+        vp = V[max(k - 1, 0), 1:, None] * np.column_stack([np.cos(P[k, 1:, 2]), np.sin(P[k, 1:, 2])])
+        near = bool(np.any(np.hypot(*(qp - q).T) <= R))
+        inside = near or heading_blocked(q, v_e, qp, vp, R, phi)
+        if nu[k] > 0:
+            out["avoiding"] += 1
+            out["inside"] += inside
+            if k > 0 and nu[k - 1] > 0:
+                out["avoiding_late"] += 1
+                out["inside_late"] += inside
+        turn = float(res.turn_rate[k, 0]) * dt
+        if turn == 0.0 or near:
+            continue
+        out["turns"] += 1
+        out["through"] += turn_through(q, v_e, qp, vp, R, phi, turn, inside)
+    return out

@@ -186,7 +186,8 @@ def test_turn_crosses_against_sampling():
             assert got == _sweep_enters(arcs, a, b, d)
 
 
-def test_safe_heading_never_turns_through_b_ep():
+@pytest.mark.parametrize("rule", ["current", "desired"])
+def test_safe_heading_never_turns_through_b_ep(rule):
     rng = np.random.default_rng(9)
     checked = 0
     for _ in range(1000):
@@ -200,7 +201,7 @@ def test_safe_heading_never_turns_through_b_ep():
         desired, current = rng.uniform(-math.pi, math.pi, size=2)
         if arcs and arc_contains(arcs, current):
             continue  # already on a collision course: crossing cannot be avoided
-        target, active = safe_heading(arcs, desired, current)
+        target, active = safe_heading(arcs, desired, current, boundary=rule)
         assert active == (target != wrap_angle(desired))
         if arcs and arc_contains(arcs, desired):
             assert active
@@ -208,15 +209,23 @@ def test_safe_heading_never_turns_through_b_ep():
         assert not (
             turn_crosses(arcs, current, target, 1) and turn_crosses(arcs, current, target, -1)
         )
-        if active:  # no reachable boundary point is closer to the desired heading
+        if active:  # no reachable boundary point is closer (to φ0, or along the way from φe)
             ends = [x for arc in arcs for x in arc]
-            reach = [
-                x
-                for x in ends
-                if not (turn_crosses(arcs, current, x, 1) and turn_crosses(arcs, current, x, -1))
-            ]
-            offs = [abs(wrap_angle(x - desired)) for x in reach]
-            assert abs(wrap_angle(target - desired)) <= min(offs) + 1e-12
+
+            def way(x):  # the turn to x that crosses no arc, or None
+                for d in (1, -1):
+                    if not turn_crosses(arcs, current, x, d):
+                        return (x - current) % (2 * math.pi) if d == 1 else (current - x) % (
+                            2 * math.pi
+                        )
+                return None
+
+            reach = [x for x in ends if way(x) is not None]
+            if rule == "desired":
+                offs = [abs(wrap_angle(x - desired)) for x in reach]
+                assert abs(wrap_angle(target - desired)) <= min(offs) + 1e-12
+            else:
+                assert way(target) <= min(way(x) for x in reach) + 1e-12
         checked += 1
     assert checked > 500
 
@@ -226,7 +235,8 @@ def test_safe_heading_special_cases():
     assert safe_heading(arcs, 0.0, 0.0) == (0.0, False)
     assert safe_heading([], 1.0, 0.0) == (1.0, False)
     assert safe_heading(arcs, 0.7, 0.0) == (0.5, True)  # closest reachable boundary
-    assert safe_heading(arcs, 1.4, 0.0) == (1.5, True)  # reachable the other way round
+    assert safe_heading(arcs, 1.4, 0.0, boundary="desired") == (1.5, True)  # the long way
+    assert safe_heading(arcs, 1.4, 0.0) == (0.5, True)  # the default rule: nearest along the gap
     target, active = safe_heading(arcs, 1.0, 1.2)  # already inside: nearest way out
     assert active and target == 1.5
     with pytest.raises(ds.ParameterError, match="every heading collides"):
@@ -297,8 +307,10 @@ def test_safe_heading_boundary_rules():
     arcs = [(0.5, 1.5)]
     # φ0 = 1.4 is blocked; closest to it is 1.5 (reached the long way round), closest to the
     # current heading 0 along the gap is 0.5
-    assert safe_heading(arcs, 1.4, 0.0) == (1.5, True)
+    assert safe_heading(arcs, 1.4, 0.0, boundary="desired") == (1.5, True)
     assert safe_heading(arcs, 1.4, 0.0, boundary="current") == (0.5, True)
+    assert safe_heading(arcs, 1.4, 0.0) == (0.5, True)  # "current" is the default (eq. 3.12)
+    assert CollisionAvoidance(R_pz=1.0).boundary == "current"
     assert safe_heading(arcs, 1.4, 2.0, boundary="current") == (1.5, True)
     assert safe_heading(arcs, -1.0, 0.0, boundary="current") == (-1.0, False)
     with pytest.raises(ds.ParameterError, match="boundary must be one of"):

@@ -51,6 +51,12 @@ __all__ = [
 
 #: The evader's avoidance policies (thesis §3.3 and the countermeasures of §3.6).
 ENCOUNTER_POLICIES = ("deterministic", "random-side", "random-margin", "random", "orca")
+#: Which end of the evader's current gap eq. (3.12) steers to when its desired heading is
+#: blocked: ``"current"``, the end closest to the current heading φe along the gap (eq. 3.12
+#: as the reading notes read it, the default); ``"desired"``, the end closest to φ0 (a named
+#: variant). Either way the turn stays in the gap (Definition 2).
+BOUNDARY_RULES = ("current", "desired")
+BOUNDARY_DEFAULT = "current"  #: the evader's default rule, :data:`BOUNDARY_RULES`
 #: The leader's control laws: eq. (5.2), eq. (5.6), eqs. (5.10)-(5.12).
 LEADER_MODES = ("mixed", "stubborn", "feedback")
 
@@ -482,6 +488,11 @@ class HijackParams(Params):
         "deterministic", "the evader's avoidance policy", choices=ENCOUNTER_POLICIES
     )
     margin_spread: float = param(0.5, "the random-margin policy's spread", minimum=0)
+    boundary: str = param(
+        BOUNDARY_DEFAULT,
+        "which gap end eq. (3.12) steers to: closest to the current or the desired heading",
+        choices=BOUNDARY_RULES,
+    )
     v_p: float = param(0.8, "the pursuer's starting speed", unit="length/time", minimum=0)
     v_p_max: float = param(
         1.0, "the pursuer's top speed", unit="length/time", minimum=0, exclusive=True
@@ -532,6 +543,11 @@ class EncounterParams(Params):
     intruders: int = param(1, "straight-line intruders, each on a collision course", minimum=1)
     policy: str = param(
         "deterministic", "the evader's avoidance policy", choices=ENCOUNTER_POLICIES
+    )
+    boundary: str = param(
+        BOUNDARY_DEFAULT,
+        "which gap end eq. (3.12) steers to: closest to the current or the desired heading",
+        choices=BOUNDARY_RULES,
     )
     R_pz: float = param(
         1.0, "protected-zone radius R_pz", unit="length", minimum=0, exclusive=True, flag="--R-pz"

@@ -69,6 +69,7 @@ class EventKind(StrEnum):
     MODE_SWITCH = (
         "mode_switch"  #: a controller changed mode (e.g. the pursuer: approach to forcing)
     )
+    BACKUP = "backup"  #: a controller applied its backup manoeuvre (no safe input otherwise)
 
 
 @dataclass(frozen=True)

@@ -14,14 +14,11 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..geometry import FULL_CIRCLE, TWO_PI, _exact_wrap, arc_contains, wrap_angle
+from ..params import BOUNDARY_DEFAULT, BOUNDARY_RULES
 from .cone import closest_approach
 
 __all__ = ["BOUNDARY_RULES", "gap_turn", "least_bad_heading", "safe_heading", "turn_crosses"]
 
-#: which end of the current gap eq. (3.12) steers to when the desired heading is blocked:
-#: ``"desired"``, the end closest to φ0 (distswarm's choice so far); ``"current"``, the
-#: end closest to the current heading φe (eq. 3.12 as the reading notes read it)
-BOUNDARY_RULES = ("desired", "current")
 _END_TOL = 1e-12  # a target this close to a gap end is that end (rounding of wrap_angle)
 
 
@@ -108,12 +105,19 @@ def gap_turn(arcs, current: float, target: float) -> float:
     Returns
     -------
     float
-        The signed turn in radians (positive counter-clockwise): within the gap it
-        may exceed π in magnitude; otherwise in (−π, π].
+        The signed turn in radians (positive counter-clockwise): within the gap or
+        the arc it may exceed π in magnitude; otherwise in (−π, π].
     """
     current, target = _exact_wrap(current), _exact_wrap(target)
     short = wrap_angle(target - current)
-    if not arcs or arcs == [FULL_CIRCLE] or arc_contains(arcs, current):
+    if not arcs or arcs == [FULL_CIRCLE]:
+        return short
+    if arc_contains(arcs, current):  # escaping: to an end of the arc it is in, within the arc
+        s, e = next(a for a in arcs if arc_contains([a], current))
+        if abs(wrap_angle(target - s)) <= _END_TOL:
+            return -_ccw(s, current)
+        if abs(wrap_angle(target - e)) <= _END_TOL:
+            return _ccw(current, e)
         return short
     left, right = _gap(arcs, current)
     width = _ccw(left, right)
@@ -141,7 +145,7 @@ def safe_heading(
     current: float,
     *,
     side: str | None = None,
-    boundary: str = "desired",
+    boundary: str = BOUNDARY_DEFAULT,
 ) -> tuple[float, bool]:
     """The heading to steer to, and whether avoidance is active (ν = 1 of eq. 3.13).
 
@@ -157,9 +161,9 @@ def safe_heading(
     ``side`` picks the gap end instead of the closest: ``"cw"`` the end
     clockwise of the current heading, ``"ccw"`` the other (the stochastic
     countermeasure of thesis §7.1 draws it at random). ``None`` is eq. 3.12.
-    ``boundary`` (:data:`BOUNDARY_RULES`) says closest to what: ``"desired"``
-    (default) the desired heading, ``"current"`` the current heading (eq. 3.12
-    as the reading notes read it). Either way, turn by :func:`gap_turn`, never
+    ``boundary`` (:data:`~distswarm.params.BOUNDARY_RULES`) says closest to what:
+    ``"current"`` (default) the current heading along the gap (eq. 3.12 as the
+    reading notes read it), ``"desired"`` the desired heading. Either way, turn by :func:`gap_turn`, never
     the short way: the end may be more than π away along the gap.
 
     Parameters
@@ -175,9 +179,10 @@ def safe_heading(
     side : {None, "cw", "ccw"}, optional
         Which gap end to steer to when the desired heading is blocked (default
         None: the one eq. 3.12 picks, by ``boundary``).
-    boundary : {"desired", "current"}, optional
-        One of :data:`BOUNDARY_RULES` (default ``"desired"``): the gap end closest
-        to the desired heading, or to the current heading along the gap. Ignored
+    boundary : {"current", "desired"}, optional
+        One of :data:`~distswarm.params.BOUNDARY_RULES` (default ``"current"``): the
+        gap end closest to the current heading along the gap, or to the desired
+        heading. Ignored
         when ``side`` is given. Neither applies when ``current`` is inside B_ep.
 
     Returns

@@ -18,6 +18,7 @@ import numpy as np
 from .._compat import moved
 from .._validate import check_int, check_positive, check_rng
 from ..errors import ParameterError
+from ..params import BOUNDARY_DEFAULT
 from .evader import AvoidingUnicycle, CollisionAvoidance, ConstantVelocity, Navigator
 
 __all__ = ["random_encounter"]
@@ -30,6 +31,7 @@ def random_encounter(
     R_pz: float = 1.0,
     v_e: float = 1.0,
     policy: str = "deterministic",
+    boundary: str = BOUNDARY_DEFAULT,
     margin: float = 0.05,
     gain: float = 2.0,
     omega_max: float = 1.0,
@@ -58,6 +60,10 @@ def random_encounter(
     policy : str, optional
         The evader's avoidance policy, one of
         :data:`~distswarm.avoidance.evader.POLICIES` (default ``"deterministic"``).
+    boundary : str, optional
+        The gap end eq. (3.12) steers to, one of
+        :data:`~distswarm.params.BOUNDARY_RULES` (default
+        :data:`~distswarm.params.BOUNDARY_DEFAULT`).
     margin : float, optional
         The evader's cone is computed for ``R_pz·(1 + margin)``, >= 0 (default 0.05).
     gain : float, optional
@@ -112,7 +118,7 @@ def random_encounter(
     ev = AvoidingUnicycle(
         ve,
         Navigator.to_goal([goal_distance * R, 0.0], tolerance=goal_tolerance * R),
-        CollisionAvoidance(R_pz=R, margin=margin, policy=policy),
+        CollisionAvoidance(R_pz=R, margin=margin, policy=policy, boundary=boundary),
         gain=gain,
         omega_max=omega_max,
     )
@@ -134,8 +140,10 @@ def random_encounter(
         poses.append([start[0], start[1], psi])
         speeds.append(vp)
         ctrls.append(ConstantVelocity(vp))
-    else:
-        raise ParameterError("could not place the intruders; loosen min_start or meet_time")
+    if len(poses) < k + 1:  # (checked after the loop: the last draw may place the last one)
+        raise ParameterError(
+            f"could not place the {k} intruders in {10_000 * k} draws; loosen min_start or meet_time"
+        )
     return np.array(poses), ctrls, np.array(speeds)
 
 

@@ -31,14 +31,15 @@ from .._validate import check_positive
 from ..dynamics import UnicycleLimits
 from ..errors import ParameterError
 from ..geometry import FULL_CIRCLE, arc_contains, arc_union, wrap_angle
-from ..params import ENCOUNTER_POLICIES
+from ..params import BOUNDARY_DEFAULT, BOUNDARY_RULES, ENCOUNTER_POLICIES
 from .cone import collision_headings
-from .deconfliction import BOUNDARY_RULES, gap_turn, least_bad_heading, safe_heading
+from .deconfliction import _ccw, _gap, gap_turn, least_bad_heading, safe_heading, turn_crosses
 from .orca import orca_blocked_headings
 
 __all__ = ["POLICIES", "AvoidingUnicycle", "CollisionAvoidance", "ConstantVelocity", "Navigator"]
 
 POLICIES = ENCOUNTER_POLICIES  #: the avoidance policies (defined in distswarm.params)
+_FF_JUMP = 0.2  # rad: β̂ moving more than this in one period is another boundary, not a rate
 
 
 @dataclass(frozen=True)
@@ -62,10 +63,15 @@ class CollisionAvoidance:
         τ of the ``"orca"`` policy.
     boundary : str
         Which end of the current gap eq. (3.12) steers to when the desired
-        heading is blocked (:data:`~distswarm.avoidance.deconfliction.BOUNDARY_RULES`):
-        ``"desired"`` (default) the end closest to φ0, ``"current"`` the end
-        closest to the current heading along the gap. Either way the turn stays
-        in the gap.
+        heading is blocked (:data:`~distswarm.params.BOUNDARY_RULES`):
+        ``"current"`` (default, eq. 3.12 as the reading notes read it) the end
+        closest to the current heading along the gap, ``"desired"`` the end
+        closest to φ0. Either way the turn stays in the gap.
+    feedforward : bool
+        Add the boundary's rate (β̂'s change over the last period) to the heading
+        law while tracking a boundary, saturated at the turn-rate limit and kept
+        within the current gap (default False: eq. 3.13 as read, the law the
+        pursuer's model predicts).
     """
 
     R_pz: float
@@ -74,7 +80,8 @@ class CollisionAvoidance:
     policy: str = "deterministic"
     margin_spread: float = 0.5
     orca_horizon: float = 5.0
-    boundary: str = "desired"
+    boundary: str = BOUNDARY_DEFAULT
+    feedforward: bool = False
 
     def __post_init__(self):
         check_positive("R_pz", self.R_pz)
@@ -223,6 +230,7 @@ class AvoidingUnicycle:
         self._extra = 0.0
         self._active = False
         self._arcs: list | None = None  # B_ep of this period (None: not the cone policy)
+        self._prev_target: float | None = None  # β̂ of the last period, while tracking it
 
     def _orca_target(self, i, poses, velocities, desired, dt):
         """ORCA: ``(target, active, blocked)``, the permitted heading closest to ``desired``."""
@@ -270,11 +278,15 @@ class AvoidingUnicycle:
         inside = d <= R
         if np.any(inside):
             # already within the (inflated) zone of someone: the cone is undefined;
-            # escape straight away from the nearest such neighbour (its arc is half the circle)
+            # escape straight away from the nearest such neighbour (its arc is half the circle),
+            # and keep out of B_ep at R_pz itself of those it is not yet within R_pz of
             k = int(np.argmin(np.where(inside, d, np.inf)))
             away = math.atan2(-(qp[k, 1] - q[1]), -(qp[k, 0] - q[0]))
             toward = wrap_angle(away + math.pi)
             arcs = [(wrap_angle(toward - 0.5 * math.pi), wrap_angle(toward + 0.5 * math.pi))]
+            band = inside & (d > av.R_pz)
+            if np.any(band):
+                arcs += collision_headings(q, self.speed, qp[band], vp[band], av.R_pz)
             rest = (
                 collision_headings(q, self.speed, qp[~inside], vp[~inside], R)
                 if np.any(~inside)
@@ -310,6 +322,10 @@ class AvoidingUnicycle:
         err = gap_turn(arcs, phi, target)  # within the gap: never through B_ep
         # proportional, saturated, and never past the target in one period
         omega = math.copysign(min(self.gain * abs(err), self.limits.omega_max, abs(err) / dt), err)
+        tracking = self._arcs is not None and active and not blocked
+        if self.avoidance.feedforward and tracking and self._prev_target is not None:
+            omega = self._feedforward(omega, arcs, phi, target, dt)
+        self._prev_target = target if tracking else None
         side = {None: 0.0, "cw": -1.0, "ccw": 1.0}[self._side]
         cone = self._arcs is not None
         inside = cone and (blocked or (bool(arcs) and bool(arc_contains(arcs, phi))))
@@ -324,19 +340,38 @@ class AvoidingUnicycle:
         }
         return self.speed, omega
 
+    def _feedforward(self, omega, arcs, phi, target, dt):
+        """Add the boundary's rate (β̂ over the last period) to the turn, saturated at the
+        turn-rate limit and kept within the current gap of free headings: a heading on a
+        boundary that advances into the gap moves with it instead of lagging into B_ep. Not
+        while the heading is inside B_ep (the escape turns as the law says)."""
+        rate = wrap_angle(target - self._prev_target) / dt
+        if abs(rate) * dt > _FF_JUMP or not arcs:
+            return omega  # another boundary than last period's: no rate to follow
+        lim = self.limits.omega_max
+        if not arc_contains(arcs, phi):  # on the boundary, in the gap: follow it, in the gap
+            omega = min(max(omega + rate, -lim), lim)
+            left, right = _gap(arcs, phi)
+            return min(max(omega, -_ccw(left, phi) / dt), _ccw(phi, right) / dt)
+        # lagging inside B_ep: turn toward where the boundary will be, never past it, and only
+        # the way out (the escape's direction)
+        err = gap_turn(arcs, phi, target)
+        ahead = err + rate * dt
+        if ahead * err <= 0.0:
+            return omega
+        omega_ff = math.copysign(min(self.gain * abs(err) + abs(rate), lim, abs(ahead) / dt), err)
+        past = omega_ff * dt - err  # beyond the arc's end, into the gap there
+        if past * err > 0.0 and turn_crosses(arcs, target, target + past, 1 if err > 0 else -1):
+            return math.copysign(min(abs(omega_ff), abs(err) / dt), err)  # the gap is narrower
+        return omega_ff
+
     def _inside_pz(self, i, poses, velocities, phi) -> bool:
         """Whether the heading is inside B_ep at R_pz (not inflated), for the record."""
         if not self._arcs:
             return False  # nothing blocked at the inflated radius: nothing at R_pz either
-        av = self.avoidance
-        q = poses[i, :2]
-        others = np.arange(len(poses)) != i
-        dist = np.hypot(*(poses[others, :2] - q).T)
-        near = dist <= av.sensing_range
-        if np.any(dist[near] <= av.R_pz):
+        arcs = self._arcs_pz(i, poses, velocities)
+        if arcs is None:
             return True  # within a protected zone: every heading counts
-        qp, vp = poses[others, :2][near], velocities[others][near]
-        arcs = collision_headings(q, self.speed, qp, vp, av.R_pz)
         return bool(arcs) and bool(arc_contains(arcs, phi))
 
     def _cone_target(self, i, poses, velocities, desired, rng):
@@ -360,7 +395,37 @@ class AvoidingUnicycle:
                 target, _ = safe_heading(arcs, desired, phi, side=self._side, boundary=rule)
         elif not active and self._active:
             self._side, self._extra = None, 0.0
+        if arc_contains(arcs, phi):
+            target = self._escape(i, poses, velocities, arcs, phi, target)
         return target, active, False
+
+    def _escape(self, i, poses, velocities, arcs, phi, target):
+        """The end of the (inflated) arc holding the heading to escape to: the nearer one,
+        unless turning there crosses B_ep at R_pz itself while the other end's turn does not
+        (the heading is in the margin band: the inner arc may lie between it and the nearer
+        end). If both turns would cross it, the heading is held: it is free at R_pz."""
+        inner = self._arcs_pz(i, poses, velocities)
+        if inner is None or not inner or arc_contains(inner, phi):
+            return target  # inside B_ep at R_pz too (or within R_pz): the nearer end
+        s, e = next(a for a in arcs if arc_contains([a], phi))
+        ok = {end: not turn_crosses(inner, phi, end, d) for end, d in ((s, -1), (e, 1))}
+        if not (ok[s] or ok[e]):
+            return phi
+        near = s if abs(wrap_angle(target - s)) <= abs(wrap_angle(target - e)) else e
+        far = e if near == s else s
+        return far if ok[far] and not ok[near] else near
+
+    def _arcs_pz(self, i, poses, velocities):
+        """B_ep at R_pz itself (not inflated) from the neighbours sensed; None when within
+        R_pz of one of them."""
+        av = self.avoidance
+        q = poses[i, :2]
+        others = np.arange(len(poses)) != i
+        dist = np.hypot(*(poses[others, :2] - q).T)
+        near = dist <= av.sensing_range
+        if np.any(dist[near] <= av.R_pz):
+            return None
+        return collision_headings(q, self.speed, poses[others, :2][near], velocities[others][near], av.R_pz)
 
     def _activate(self, rng):
         av = self.avoidance

@@ -38,7 +38,8 @@ import numpy as np
 
 from .._validate import check_int, check_positive
 from ..errors import ParameterError
-from .model import _wrap, approach_step, boundary_heading, pair_step
+from ..params import BOUNDARY_DEFAULT, BOUNDARY_RULES
+from .model import _wrap, approach_step, boundary_terms, pair_step
 
 __all__ = ["QP_SOLVERS", "ApproachMPC", "ForcingMPC", "MPCStep", "check_weight"]
 
@@ -237,9 +238,17 @@ class ForcingMPC(_Base):
         The evader's speed, heading gain γ, turn-rate limit and the radius
         its cone uses (``R_pz·(1 + margin)``).
     side : int
-        +1 or −1: the boundary of B_ep the evader is held on.
+        +1 or −1: the boundary of B_ep the evader is held on when its mode cannot
+        be read from the state (:meth:`solve`'s ``mode`` is None).
+    boundary : str
+        The evader's rule (:data:`~distswarm.params.BOUNDARY_RULES`): with
+        ``"desired"`` the MPC also keeps the boundary it holds the evader on the
+        gap end closer to φ0, so that the evader keeps choosing it.
     R_pz : float
-        Separation the pursuer keeps: ``‖q_p − q_e‖ >= max(R_pz, R_evader)·(1 + separation)``.
+        Separation the pursuer keeps: ``‖q_p − q_e‖ >= max(R_pz, R_evader)·(1 + separation)``
+        on every predicted step (soft), and ``>= R_evader`` after the first step, hard
+        (the evader's next position does not depend on the pursuer's input, so this is
+        exact for the evader the MPC models).
     horizon, dt : int, float
         N and the control period.
     v_bounds, omega_max : the pursuer's input bounds.
@@ -254,7 +263,31 @@ class ForcingMPC(_Base):
         it is not real-time (benchmarks/README.md).
     inside_margin : float
         How far inside the cone (radians) φ0 is held, so the evader stays in ν = 1.
+    slack_weight : float
+        Weight of the L1 slack on the soft constraints; each constraint is scaled
+        to be dimensionless first (the separation by the radius it keeps).
+    heading_lag : float
+        How far (radians) the evader's heading may lag behind the held boundary.
+    v_linearise : float
+        The LTV method linearises along the previous solution shifted by one period,
+        with the pursuer's speed there bounded below by this fraction of its top
+        speed: at v = 0 the pursuer's position does not depend on its turn input, and
+        a model linearised there can only move along one ray.
+
+    Notes
+    -----
+    The evader's mode (the labelled boundary of B_ep it steers to, the other end of
+    its gap and its turn; :func:`~distswarm.pursuit.modes.evader_mode`) is read from
+    the measured state at each solve and held over the horizon, with constraints that
+    keep both boundaries in existence (their ray meets the velocity circle ahead of
+    ``v_p``, eq. 3.9): valid at any speed ratio. The soft constraints, per predicted
+    step: separation, φ0 inside the cone by ``inside_margin``, the evader's heading
+    within ``heading_lag`` of the held boundary (deep inside B_ep it turns to the
+    arc's nearer end, which may be the other one), existence of the held boundary, and (``boundary="desired"``) existence of the
+    gap's other end and the held boundary the closer to φ0.
     """
+
+    _EXIST = 1e-3  # the boundaries' existence margin (disc and rho in units of v_e)
 
     def __init__(
         self,
@@ -267,6 +300,7 @@ class ForcingMPC(_Base):
         R_evader: float,
         R_pz: float,
         side: int = 1,
+        boundary: str = BOUNDARY_DEFAULT,
         target_position=None,
         horizon: int = 20,
         dt: float = 0.1,
@@ -279,6 +313,8 @@ class ForcingMPC(_Base):
         separation: float = 0.05,
         inside_margin: float = 0.05,
         slack_weight: float = 1e3,
+        v_linearise: float = 0.2,
+        heading_lag: float = 0.5,
         max_iter: int = 100,
     ):
         super().__init__(horizon, dt, v_bounds, omega_max, R, Q)
@@ -288,7 +324,11 @@ class ForcingMPC(_Base):
             raise ParameterError(
                 f"qp_solver must be one of {', '.join(QP_SOLVERS)}, got qp_solver={qp_solver!r}"
             )
-        self.qp_solver = qp_solver
+        if boundary not in BOUNDARY_RULES:
+            raise ParameterError(
+                f"boundary must be one of {BOUNDARY_RULES}, got boundary={boundary!r}"
+            )
+        self.qp_solver, self.boundary = qp_solver, boundary
         if side not in (1, -1):
             raise ParameterError(f"side must be +1 or -1, got side={side!r}")
         self.method, self.side = method, side
@@ -310,51 +350,67 @@ class ForcingMPC(_Base):
         self.R_sep = max(R_pz, self.R_ev) * (
             1.0 + check_positive("separation", separation, allow_zero=True)
         )
+        self.R_hard = max(R_pz, self.R_ev)
         self.inside_margin = check_positive("inside_margin", inside_margin, allow_zero=True)
         self.slack_weight = check_positive("slack_weight", slack_weight)
+        self.heading_lag = check_positive("heading_lag", heading_lag)
+        self.v_lin = self.v_bounds[1] * check_positive("v_linearise", v_linearise, allow_zero=True)
+        if self.v_lin > self.v_bounds[1]:
+            raise ParameterError(f"v_linearise must be <= 1, got v_linearise={v_linearise!r}")
         self.max_iter = check_int("max_iter", max_iter, minimum=1)
         om = self.omega_e_max if math.isfinite(self.omega_e_max) else 1e6
         X, U = ca.SX.sym("X", 7), ca.SX.sym("U", 2)
-        self.F = ca.Function(
-            "F",
-            [X, U],
-            [
-                pair_step(
-                    X,
-                    U,
-                    dt=self.dt,
-                    v_e=self.v_e,
-                    gain=self.gain,
-                    omega_max=om,
-                    R=self.R_ev,
-                    side=side,
-                )
-            ],
+        m = ca.SX.sym("m", 3)  # the held boundary: side, root, turn
+        mm = ca.SX.sym("mm", 5)  # side, root, other side, other root, has other
+        step = pair_step(
+            X,
+            U,
+            dt=self.dt,
+            v_e=self.v_e,
+            gain=self.gain,
+            omega_max=om,
+            R=self.R_ev,
+            side=m[0],
+            root=m[1],
+            turn=m[2],
         )
-        self.JF = ca.Function(
-            "JF", [X, U], [ca.jacobian(self.F(X, U), X), ca.jacobian(self.F(X, U), U)]
-        )
-        self.G = ca.Function("G", [X], [self._path(X)])
-        self.JG = ca.Function("JG", [X], [ca.jacobian(self._path(X), X)])
+        self.F = ca.Function("F", [X, U, m], [step])
+        self.JF = ca.Function("JF", [X, U, m], [ca.jacobian(step, X), ca.jacobian(step, U)])
+        path = self._path(X, mm)
+        self._rows = path.shape[0]
+        self.G = ca.Function("G", [X, mm], [path])
+        self.JG = ca.Function("JG", [X, mm], [ca.jacobian(path, X)])
+        self.mode = None  #: the :class:`~distswarm.pursuit.modes.EvaderMode` of the last solve
 
-    def _path(self, X):
-        """Path constraints g(X) >= 0: separation, φ0 inside the cone, β̂ the closest boundary."""
+    def _path(self, X, mm):
+        """Path constraints g(X) >= 0, each dimensionless (see the class notes)."""
         qe, qp = X[0:2], X[3:5]
         vp_vec = ca.vertcat(X[6] * ca.cos(X[5]), X[6] * ca.sin(X[5]))
         rx, ry = qp[0] - qe[0], qp[1] - qe[1]
         d = ca.sqrt(rx**2 + ry**2)
         half = ca.asin(ca.fmin(self.R_ev / d, 1.0 - 1e-9))
-        w0x = self.v_e * math.cos(self.phi0) - vp_vec[0]
-        w0y = self.v_e * math.sin(self.phi0) - vp_vec[1]
-        # φ0 strictly inside the cone (Theorem 1) by inside_margin: the angle between w0 and r
-        # below half − margin, as a cosine inequality (no atan2 of a vanishing w0)
-        nw0 = ca.sqrt(w0x**2 + w0y**2 + 1e-12)
-        inside = (rx * w0x + ry * w0y) / (d * nw0) - ca.cos(ca.fmax(half - self.inside_margin, 0.0))
-        b_side = boundary_heading(qe, qp, vp_vec, self.v_e, self.R_ev, self.side)
-        b_other = boundary_heading(qe, qp, vp_vec, self.v_e, self.R_ev, -self.side)
-        d_side = ca.fabs(_wrap(b_side - self.phi0))
-        d_other = ca.fabs(_wrap(b_other - self.phi0))
-        return ca.vertcat(d - self.R_sep, inside, d_other - d_side - self.inside_margin)
+
+        def cos_to_r(heading):  # cos of the angle between w(heading) and r (Theorem 1)
+            wx = self.v_e * ca.cos(heading) - vp_vec[0]
+            wy = self.v_e * ca.sin(heading) - vp_vec[1]
+            return (rx * wx + ry * wy) / (d * ca.sqrt(wx**2 + wy**2 + 1e-12))
+
+        # φ0 strictly inside the cone by inside_margin (a cosine inequality: no atan2 of a
+        # vanishing w)
+        m = self.inside_margin
+        inside = cos_to_r(self.phi0) - ca.cos(ca.fmax(half - m, 0.0))
+        b, disc_b, rho_b = boundary_terms(qe, qp, vp_vec, self.v_e, self.R_ev, mm[0], mm[1])
+        # the evader's heading within heading_lag of the held boundary (squared: smooth where
+        # it holds, at zero lag): a heading that lags deep into B_ep turns to the arc's
+        # nearer end, which may be the other one
+        lag = (self.heading_lag**2 - _wrap(b - X[2]) ** 2) / self.heading_lag**2
+        ex = self._EXIST
+        rows = [(d - self.R_sep) / self.R_sep, inside, lag, disc_b - ex, rho_b - ex]
+        if self.boundary == "desired":  # the held boundary stays the gap end closer to φ0
+            o, disc_o, rho_o = boundary_terms(qe, qp, vp_vec, self.v_e, self.R_ev, mm[2], mm[3])
+            closer = ca.fabs(_wrap(o - self.phi0)) - ca.fabs(_wrap(b - self.phi0)) - m
+            rows += [mm[4] * (disc_o - ex), mm[4] * (rho_o - ex), mm[4] * closer]
+        return ca.vertcat(*rows)
 
     def _cost_terms(self, X, k_phi_ref):
         R = self.R
@@ -369,26 +425,44 @@ class ForcingMPC(_Base):
 
     def _build(self):
         """Build the problem once; a solve only sets its parameters (§3.3.3.2)."""
-        nlp = self.method == "nlp"
+        nlp, N, nr = self.method == "nlp", self.N, self._rows
         opti = ca.Opti() if nlp else ca.Opti("conic")
-        X, U, S = opti.variable(7, self.N + 1), opti.variable(2, self.N), opti.variable(3, self.N)
-        P = {"x0": opti.parameter(7), "u_prev": opti.parameter(2), "phi_ref": opti.parameter()}
+        X, U, S = opti.variable(7, N + 1), opti.variable(2, N), opti.variable(nr, N)
+        P = {
+            "x0": opti.parameter(7),
+            "u_prev": opti.parameter(2),
+            "phi_ref": opti.parameter(),
+            "m": opti.parameter(3),
+            "mm": opti.parameter(5),
+        }
         if not nlp:
             P.update(
-                A=opti.parameter(7, 7),
-                B=opti.parameter(7, 2),
-                c0=opti.parameter(7),
-                g0=opti.parameter(3),
-                Gx=opti.parameter(3, 7),
+                A=opti.parameter(7, 7 * N),
+                B=opti.parameter(7, 2 * N),
+                c=opti.parameter(7, N),
+                g0=opti.parameter(nr, N),
+                Gx=opti.parameter(nr, 7 * N),
+                Xbar=opti.parameter(7, N + 1),
+                n1=opti.parameter(2),
             )
         opti.subject_to(X[:, 0] == P["x0"])
-        for k in range(self.N):
+        for k in range(N):
             if nlp:
-                opti.subject_to(X[:, k + 1] == self.F(X[:, k], U[:, k]))
-                opti.subject_to(self.G(X[:, k + 1]) + S[:, k] >= 0)
-            else:  # (3.28): one linearisation at (x0, u_prev) for the whole horizon
-                opti.subject_to(X[:, k + 1] == P["A"] @ X[:, k] + P["B"] @ U[:, k] + P["c0"])
-                opti.subject_to(P["g0"] + P["Gx"] @ (X[:, k + 1] - P["x0"]) + S[:, k] >= 0)
+                opti.subject_to(X[:, k + 1] == self.F(X[:, k], U[:, k], P["m"]))
+                opti.subject_to(self.G(X[:, k + 1], P["mm"]) + S[:, k] >= 0)
+            else:  # (3.28), linearised along the shifted previous solution, step by step
+                A, B = P["A"][:, 7 * k : 7 * k + 7], P["B"][:, 2 * k : 2 * k + 2]
+                opti.subject_to(X[:, k + 1] == A @ X[:, k] + B @ U[:, k] + P["c"][:, k])
+                Gx = P["Gx"][:, 7 * k : 7 * k + 7]
+                g = P["g0"][:, k] + Gx @ (X[:, k + 1] - P["Xbar"][:, k + 1])
+                opti.subject_to(g + S[:, k] >= 0)
+        # the first step's separation, hard: exact for the evader the MPC models, whose next
+        # position does not depend on the pursuer's input
+        rel1 = X[3:5, 1] - X[0:2, 1]
+        if nlp:
+            opti.subject_to(ca.sumsqr(rel1) >= self.R_hard**2)
+        else:  # the half-plane beyond the disc, facing the linearisation's predicted pursuer
+            opti.subject_to(ca.dot(P["n1"], rel1) >= self.R_hard)
         opti.subject_to(ca.vec(S) >= 0)
         self._bounds(opti, U)
         opti.minimize(
@@ -418,42 +492,79 @@ class ForcingMPC(_Base):
             )
         self._problem = (opti, X, U, P)
 
-    def solve(self, state, u_prev) -> MPCStep:
-        """Solve from ``state`` (7,): evader pose, pursuer pose, held speed; ``u_prev`` (2,)."""
+    def _mode_values(self, mode):
+        """The parameters ``m`` (3,) and ``mm`` (5,) of a mode (None: the configured side)."""
+        if mode is None:
+            return [self.side, 1.0, 0.0], [self.side, 1.0, -self.side, 1.0, 1.0]
+        other = mode.other if mode.other is not None else (mode.side, mode.root)
+        has = 0.0 if mode.other is None else 1.0
+        return [mode.side, mode.root, mode.turn], [mode.side, mode.root, *other, has]
+
+    def _linearise(self, x0, Ubar, m, mm):
+        """The LTV model along the inputs ``Ubar`` (2, N) from ``x0``, with the pursuer's
+        speed bounded below by ``v_linearise``; None if not finite."""
+        N = self.N
+        Ubar = np.array(Ubar, dtype=np.float64)
+        Ubar[0] = np.clip(Ubar[0], max(self.v_lin, self.v_bounds[0]), self.v_bounds[1])
+        Xbar = np.empty((7, N + 1))
+        Xbar[:, 0] = x0
+        A, B, c = np.empty((7, 7 * N)), np.empty((7, 2 * N)), np.empty((7, N))
+        g0, Gx = np.empty((self._rows, N)), np.empty((self._rows, 7 * N))
+        for k in range(N):
+            xk, uk = Xbar[:, k], Ubar[:, k]
+            Ak, Bk = (np.asarray(v) for v in self.JF(xk, uk, m))
+            Xbar[:, k + 1] = np.asarray(self.F(xk, uk, m)).ravel()
+            A[:, 7 * k : 7 * k + 7], B[:, 2 * k : 2 * k + 2] = Ak, Bk
+            c[:, k] = Xbar[:, k + 1] - Ak @ xk - Bk @ uk
+            g0[:, k] = np.asarray(self.G(Xbar[:, k + 1], mm)).ravel()
+            Gx[:, 7 * k : 7 * k + 7] = np.asarray(self.JG(Xbar[:, k + 1], mm))
+        rel = Xbar[3:5, 1] - Xbar[0:2, 1]
+        n1 = rel / max(float(np.hypot(*rel)), 1e-12)
+        lin = {"A": A, "B": B, "c": c, "g0": g0, "Gx": Gx, "Xbar": Xbar, "n1": n1}
+        return lin if all(np.all(np.isfinite(v)) for v in lin.values()) else None
+
+    def solve(self, state, u_prev, mode=None) -> MPCStep:
+        """Solve from ``state`` (7,): evader pose, pursuer pose, held speed; ``u_prev`` (2,).
+
+        ``mode`` (:class:`~distswarm.pursuit.modes.EvaderMode`, optional) is the evader's
+        mode read from the same state and held over the horizon; None holds the
+        configured ``side`` on the root +1 (the single-boundary model of a slower
+        pursuer).
+        """
         x0 = np.asarray(state, dtype=np.float64).reshape(7)
         u_prev = np.asarray(u_prev, dtype=np.float64).reshape(2)
         t0 = time.perf_counter()
         if getattr(self, "_problem", None) is None:
             self._build()
         opti, X, U, P = self._problem
+        m, mm = self._mode_values(mode)
+        self.mode = mode
         opti.set_value(P["x0"], x0)
         opti.set_value(P["u_prev"], u_prev)
+        opti.set_value(P["m"], m)
+        opti.set_value(P["mm"], mm)
         opti.set_value(
             P["phi_ref"], x0[2] + math.remainder(self.phi_T - x0[2], 2 * math.pi)
         )  # φ_T near φ_e
-        if self.method == "ltv":
-            A, B = (np.asarray(m) for m in self.JF(x0, u_prev))
-            lin = {
-                "A": A,
-                "B": B,
-                "c0": np.asarray(self.F(x0, u_prev)).ravel() - A @ x0 - B @ u_prev,
-                "g0": np.asarray(self.G(x0)).ravel(),
-                "Gx": np.asarray(self.JG(x0)),
-            }
-            if not all(np.all(np.isfinite(v)) for v in lin.values()):
-                # e.g. the pair exactly aligned: no QP to solve; a failed step, u_prev held
-                self._warm = None
-                return MPCStep(
-                    self._clip(u_prev),
-                    False,
-                    "non-finite linearisation",
-                    0,
-                    time.perf_counter() - t0,
-                    math.nan,
-                    np.full((self.N + 1, 7), np.nan),
-                )
-            for k, v in lin.items():
-                opti.set_value(P[k], v)
+        if self.method == "nlp":
+            return self._solve_from(opti, U, X, x0, u_prev, t0)
+        # LTV: linearise along the shifted previous solution (or u_prev held), solve the QP
+        Ubar = self._warm[0] if self._warm is not None else np.tile(u_prev.reshape(2, 1), (1, self.N))
+        lin = self._linearise(x0, Ubar, m, mm)
+        if lin is None:
+            # e.g. the pair exactly aligned: no QP to solve; a failed step
+            self._warm = None
+            return MPCStep(
+                self._clip(u_prev),
+                False,
+                "non-finite linearisation",
+                0,
+                time.perf_counter() - t0,
+                math.nan,
+                np.full((self.N + 1, 7), np.nan),
+            )
+        for k, v in lin.items():
+            opti.set_value(P[k], v)
         return self._solve_from(opti, U, X, x0, u_prev, t0)
 
 

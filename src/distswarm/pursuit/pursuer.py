@@ -4,10 +4,16 @@ It plugs into :func:`distswarm.sim.unicycle.simulate_unicycles` like any
 agent. In ``"approach"`` mode it runs :class:`ApproachMPC` toward a pose of
 the guard set C; as soon as the evader's desired heading enters B_ep (the
 evader switches to ν = 1, which the pursuer predicts exactly since it knows
-the policy) it switches to ``"force"`` and runs :class:`ForcingMPC`. Every
-solve's status, iterations and wall time go to ``info`` (recorded per step);
-a failed solve is a ``solve_failed`` event and its input is still the
-solver's last iterate, clipped to the bounds.
+the policy) it switches to ``"force"`` and runs :class:`ForcingMPC`, with the
+evader's mode (:func:`~distswarm.pursuit.modes.evader_mode`) read from the
+measured state at each solve. Whatever either MPC asks for passes the safety
+filter (:class:`~distswarm.pursuit.safety.SafetyFilter`): the input applied
+keeps the pursuer out of the evader's cone radius at the next sample for any
+turn the evader makes. Every solve's status, iterations and wall time go to
+``info`` (recorded per step), with the filter's outcome; a failed solve is a
+``solve_failed`` event, and then (as when the filter finds no safe input) the
+pursuer applies the backup manoeuvre, a ``backup`` event: never a silently
+held input.
 """
 
 from __future__ import annotations
@@ -21,7 +27,9 @@ from ..dynamics import UnicycleLimits
 from ..errors import ParameterError
 from ..geometry import arc_contains, wrap_angle
 from .guard import to_relative
+from .modes import LABELS, evader_mode
 from .mpc import ApproachMPC, ForcingMPC
+from .safety import FILTER_OUTCOMES, SafeInput, SafetyFilter
 
 __all__ = ["HijackingPursuer", "heading_gap"]
 
@@ -81,6 +89,19 @@ class HijackingPursuer:
         Without it the pursuer starts in ``"force"`` mode.
     u0 : (2,)
         The input assumed held before the first period (v_p, ω_p).
+    safety : SafetyFilter, optional
+        The filter on the applied input (default: the evader's cone radius kept
+        against its one-step reach at its speed and turn-rate bound, from ``forcing``;
+        the pursuer's bounds).
+
+    Notes
+    -----
+    ``info`` per step: ``mode`` (0 approach, 1 force), ``solve_time``,
+    ``iterations``, ``solve_ok``, ``gap`` (:func:`heading_gap`), ``label`` (the
+    evader's mode: 1-4 the index of its boundary in
+    :data:`~distswarm.pursuit.modes.LABELS` plus one, 0 when it was not read) and
+    ``filter`` (the index of the filter's outcome in
+    :data:`~distswarm.pursuit.safety.FILTER_OUTCOMES`).
     """
 
     def __init__(
@@ -90,6 +111,7 @@ class HijackingPursuer:
         approach: ApproachMPC | None = None,
         *,
         u0=(0.5, 0.0),
+        safety: SafetyFilter | None = None,
     ):
         if not isinstance(forcing, ForcingMPC):
             raise ParameterError(f"forcing must be a ForcingMPC, got {type(forcing).__name__}")
@@ -98,6 +120,18 @@ class HijackingPursuer:
         self.mode = "approach" if approach is not None else "force"
         self.limits = UnicycleLimits(*forcing.v_bounds, forcing.omega_max)
         self.u_prev = np.asarray(u0, dtype=np.float64).reshape(2)
+        if safety is None:
+            safety = SafetyFilter(
+                R=forcing.R_hard,
+                dt=forcing.dt,
+                v_bounds=forcing.v_bounds,
+                omega_max=forcing.omega_max,
+                v_e=forcing.v_e,
+                omega_e_max=forcing.omega_e_max,
+            )
+        elif not isinstance(safety, SafetyFilter):
+            raise ParameterError(f"safety must be a SafetyFilter, got {type(safety).__name__}")
+        self.safety = safety
         self.info: dict = {}
         self.events: list = []
         self.done = True  # never holds a run open
@@ -113,6 +147,7 @@ class HijackingPursuer:
             self.events.append(
                 ("mode_switch", self.evader, f"evader avoiding at t={t:g}: approach -> force")
             )
+        mode, evader_next = None, None
         if self.mode == "approach":
             z = to_relative(e, p)
             omega_e = (
@@ -122,16 +157,36 @@ class HijackingPursuer:
             )
             step = self.approach.solve(z, self.u_prev, omega_e)
         else:
-            step = f.solve(np.concatenate([e, p, [held]]), self.u_prev)
+            mode = evader_mode(
+                e, p[:2], velocities[i], v_e=f.v_e, R=f.R_ev, desired=f.phi0, boundary=f.boundary
+            )
+            x0 = np.concatenate([e, p, [held]])
+            step = f.solve(x0, self.u_prev, mode)
+            m, _ = f._mode_values(mode)
+            evader_next = np.asarray(f.F(x0, step.u, m)).ravel()[:2]
         self._prev_heading = float(e[2])
         if not step.success:
             self.events.append(("solve_failed", self.evader, f"{self.mode}: {step.status}"))
-        self.u_prev = step.u
+            safe = SafeInput(self.safety.backup(e, p), "backup", math.nan)
+            outcome = "backup"
+            self.events.append(
+                ("backup", self.evader, f"{self.mode}: the solve failed ({step.status})")
+            )
+        else:
+            safe = self.safety.filter(e, p, step.u, evader_next=evader_next)
+            outcome = safe.outcome
+            if outcome == "backup":
+                self.events.append(
+                    ("backup", self.evader, f"{self.mode}: no input keeps the barrier")
+                )
+        self.u_prev = safe.u
         self.info = {
             "mode": 0.0 if self.mode == "approach" else 1.0,
             "solve_time": step.solve_time,
             "iterations": float(step.iterations),
             "solve_ok": float(step.success),
             "gap": gap,
+            "label": 0.0 if mode is None else float(LABELS.index((mode.side, mode.root)) + 1),
+            "filter": float(FILTER_OUTCOMES.index(outcome)),
         }
-        return float(step.u[0]), float(step.u[1])
+        return float(safe.u[0]), float(safe.u[1])

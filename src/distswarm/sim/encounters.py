@@ -38,7 +38,11 @@ def run_encounter(params: EncounterParams | None = None, *, seed: int) -> Unicyc
         )
     rng = np.random.default_rng(seed)
     poses, ctrls, speeds = random_encounter(
-        rng=rng, intruders=params.intruders, R_pz=params.R_pz, policy=params.policy
+        rng=rng,
+        intruders=params.intruders,
+        R_pz=params.R_pz,
+        policy=params.policy,
+        boundary=params.boundary,
     )
     res = simulate_unicycles(
         poses,

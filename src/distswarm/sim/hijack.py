@@ -62,7 +62,11 @@ def run_hijack(
     R, ve = float(p["R_pz"]), float(p["v_e"])
     R_ev = R * (1.0 + p["margin"])
     avoid = CollisionAvoidance(
-        R_pz=R, margin=p["margin"], policy=p["policy"], margin_spread=p["margin_spread"]
+        R_pz=R,
+        margin=p["margin"],
+        policy=p["policy"],
+        margin_spread=p["margin_spread"],
+        boundary=p["boundary"],
     )
     evader = AvoidingUnicycle(
         ve, Navigator(heading=p["phi_E"]), avoid, gain=p["gain"], omega_max=p["omega_e_max"]
@@ -76,6 +80,7 @@ def run_hijack(
         R_evader=R_ev,
         R_pz=R,
         side=p["side"],
+        boundary=p["boundary"],
         horizon=p["horizon"],
         dt=p["dt"],
         v_bounds=(0.0, p["v_p_max"]),
