@@ -1,11 +1,13 @@
 """MPC solve time per control period for the forcing manoeuvre (thesis Fig. 3.9-3.10).
 
 Runs the forcing scenario with the nonlinear MPC (IPOPT) and the LTV MPC (one
-linearisation per solve; its QP by qpOASES, the default, and by OSQP), for a
-few horizons, and prints a Markdown
-table: mean, median, 95th percentile and worst solve time, the real-time
-factor (mean solve time / control period), failed solves, and how well φ_T
-was held over the last 10 s.
+linearisation per solve along the shifted previous solution; its QP by
+qpOASES and by OSQP), for a few horizons, and prints a Markdown table: the
+first solve (cold start: the problem is built and the solver starts from
+nothing) apart, then over every later period the mean, 99th percentile and
+worst solve time, the real-time factor (mean / control period), whether the
+worst is under the control period, failed solves, and how well φ_T was held
+over the last 10 s.
 
     python benchmarks/mpc_bench.py [--horizons 10 20 40] [--t-final 30]
 """
@@ -35,10 +37,10 @@ def main() -> None:
         f"control period {1e3 * a.dt:.0f} ms, {a.t_final:g} s per run\n"
     )
     print(
-        "| MPC | N | solves | mean (ms) | median (ms) | p95 (ms) | worst (ms) | real-time factor "
-        "| failed | max abs(φ_e − φ_T), last 10 s |"
+        "| MPC | N | solves | cold start (ms) | mean (ms) | p99 (ms) | worst (ms) "
+        "| worst < Δt | real-time factor | failed | max abs(φ_e − φ_T), last 10 s |"
     )
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for method, qp, label in (
         ("nlp", "osqp", "nonlinear (IPOPT)"),
         ("ltv", "qpoases", "LTV (qpOASES)"),
@@ -50,9 +52,12 @@ def main() -> None:
             )
             m = hijack_metrics(res, tolerance=0.02, hold=10.0)
             st = res.info["solve_time"][:-1, 1] * 1e3
+            warm = st[1:]  # after the first period
             print(
-                f"| {label} | {N} | {st.size} | {st.mean():.1f} | {np.median(st):.1f} | "
-                f"{np.percentile(st, 95):.1f} | {st.max():.1f} | {m['real_time_factor']:.2f} | "
+                f"| {label} | {N} | {st.size} | {st[0]:.0f} | {warm.mean():.1f} | "
+                f"{np.percentile(warm, 99):.1f} | {warm.max():.1f} | "
+                f"{'yes' if warm.max() < 1e3 * a.dt else 'no'} | "
+                f"{warm.mean() / (1e3 * a.dt):.2f} | "
                 f"{m['failed_solves']} | {m['max_heading_error_hold']:.1e} |",
                 flush=True,
             )

@@ -247,10 +247,32 @@ def test_format_1_values_survive():
     assert loc.status is ds.Status.FINAL_TIME and loc.observations.size == 15
     # a format-1 file whose parameters hold every field gives its dataclass back
     assert ds.load(DATA / "v1" / "agg.nc").params == ds.AggregationParams(n=5, t_final=3.0)
-    assert ds.load(DATA / "v1" / "pur.nc").params == ds.HijackParams(t_final=1.0, horizon=5)
+    # ... with the fields added since at the value those runs used (the evader's boundary
+    # rule was "desired" then; a new run's default is "current")
+    old = ds.HijackParams(t_final=1.0, horizon=5, boundary="desired")
+    assert ds.load(DATA / "v1" / "pur.nc").params == old
     assert lf.params is None  # format 1 did not record the leader-follower settings
     nav = ds.load(DATA / "v1" / "nav.nc")
     assert nav.status is ds.Status.FINAL_TIME and nav.evader.shape == (21, 2)
+
+
+def test_a_format_2_file_without_a_field_added_since_reads_as_its_run_used(tmp_path):
+    import json
+
+    import xarray as xr
+
+    from distswarm.params import EncounterParams
+    from distswarm.sim.encounters import run_encounter
+
+    run_encounter(EncounterParams(t_final=1.0), seed=1).save(tmp_path / "new.nc")
+    with xr.open_dataset(tmp_path / "new.nc") as f:
+        ds_ = f.load()
+    params = json.loads(ds_.attrs["params"])
+    assert params.pop("boundary") == "current"
+    ds_.attrs["params"] = json.dumps(params)
+    ds_.to_netcdf(tmp_path / "old.nc")
+    assert ds.load(tmp_path / "old.nc").params.boundary == "desired"
+    assert ds.load(tmp_path / "new.nc").params.boundary == "current"
 
 
 def _write_format(path, fmt):

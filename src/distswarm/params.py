@@ -36,6 +36,7 @@ from .errors import ParameterError
 __all__ = [
     "ENCOUNTER_POLICIES",
     "LEADER_MODES",
+    "ADDED_FIELDS",
     "SYSTEMS",
     "AggregationParams",
     "CriticalSpeedParams",
@@ -602,4 +603,12 @@ SYSTEMS: dict[str, type[Params]] = {
         EncounterParams,
         LargeSwarmParams,
     )
+}
+
+#: Fields added after files were first written, with the value a file without them meant
+#: (what those runs used): read by :func:`distswarm.load`, never a default for new runs.
+#: The evader's boundary rule was ``"desired"`` until 0.1.0's files of 2026-12-15.
+ADDED_FIELDS: dict[str, dict] = {
+    "pursuit": {"boundary": "desired"},
+    "avoidance": {"boundary": "desired"},
 }

@@ -153,10 +153,12 @@ def _parse_format(fmt, path, supported: str) -> tuple[str, int]:
 
 
 def _params_v1(system: str, parameters: dict):
-    """The parameter dataclass of a format-1 file, where its parameters hold every field."""
-    from .params import SYSTEMS
+    """The parameter dataclass of a format-1 file, where its parameters hold every field
+    (but those added since, :data:`~distswarm.params.ADDED_FIELDS`)."""
+    from .params import ADDED_FIELDS, SYSTEMS
 
     cls = SYSTEMS.get(system)
+    parameters = {**ADDED_FIELDS.get(system, {}), **parameters}
     if cls is None or not set(cls.info()) <= set(parameters):
         return None
     return cls.from_dict({k: parameters[k] for k in cls.info()})
@@ -297,7 +299,10 @@ class RecordedRun:
                     f"{source} records parameters of an unknown system {system!r} "
                     f"(known: {', '.join(SYSTEMS)})"
                 )
-            params = SYSTEMS[system].from_dict(json.loads(a["params"]), source=str(source))
+            from .params import ADDED_FIELDS
+
+            recorded = {**ADDED_FIELDS.get(system, {}), **json.loads(a["params"])}
+            params = SYSTEMS[system].from_dict(recorded, source=str(source))
         elif version == 1:
             params = _params_v1(system, parameters)
         common = dict(

@@ -2,7 +2,11 @@
 
 Run from the repository root after installing distswarm:
 
-    python docs/studies/evader-turns/check.py
+    python docs/studies/evader-turns/check.py [--encounters 1000]
+
+Against an older checkout (for the "before" column), put its ``src`` first on the path:
+``PYTHONPATH=/path/to/old/src python docs/studies/evader-turns/check.py``; options the old
+code does not have (the boundary rule, the feedforward) are then reported as absent.
 
 1. One-step turns: 4,000 random geometries of ``tests/evader_oracle.py``
    (1-3 intruders within 6 R_pz on each axis and at least 1.5 R_pz away, at
@@ -11,59 +15,104 @@ Run from the repository root after installing distswarm:
    straight-line relative motion on 3,600 sampled headings, for the evader's
    own cone radius 1.05 R_pz. A turn counts as through B_ep when it sweeps a
    sampled heading blocked with both of its sampled neighbours.
-2. Encounters: 150 runs of ``run_encounter`` (seeds 0-149, 1 + seed % 3
-   intruders). At the start of every avoiding period: is the heading inside
-   B_ep at R_pz and at 1.05 R_pz (``collision_headings``)? And the closest
-   approach over the runs.
+2. Encounters: the same 1,000 encounters as the test suite's
+   ``test_no_turn_through_b_ep_in_1000_encounters_of_mixed_traffic`` draws (1-3
+   intruders from ``random_encounter``, each straight, turning at a constant
+   rate or changing turn rate and speed every second), once per evader variant.
+   Every period checked against brute-force B_ep at R_pz and at 1.05 R_pz
+   (``evader_oracle.encounter_steps``): turns through it, and the share of the
+   avoiding records with the heading inside it after the first period of each
+   avoiding stretch; the closest approach to straight and to manoeuvring traffic.
 """
 
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import inspect
+import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from distswarm.avoidance.cone import collision_headings
-from distswarm.sim.encounters import run_encounter
-from distswarm.geometry import arc_contains
-from distswarm.params import EncounterParams
+from distswarm.avoidance.encounters import random_encounter
+from distswarm.avoidance.evader import CollisionAvoidance, ConstantVelocity
+from distswarm.sim.unicycle import simulate_unicycles
 
-# the brute-force B_ep and the one-step turns are the test suite's (one oracle)
+# the brute-force B_ep, the one-step turns and the traffic are the test suite's (one oracle)
 sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "tests"))
-from evader_oracle import one_step_turns
+from evader_oracle import Wandering, encounter_steps, one_step_turns  # noqa: E402
+
+FIELDS = {f.name for f in dataclasses.fields(CollisionAvoidance)}
+HAS_RULE = "boundary" in inspect.signature(random_encounter).parameters
 
 
-def inside_counts(res, R_pz=1.0, margin=0.05, v_e=1.0):
-    """Avoiding records, and those with the heading inside B_ep at R_pz and inflated."""
-    P, V, nu = res.poses, res.speed, res.info["nu"][:, 0]
-    counts = np.zeros(3, int)
-    for k in np.flatnonzero(nu > 0):
-        q, phi, qp = P[k, 0, :2], P[k, 0, 2], P[k, 1:, :2]
-        vp = V[k, 1:, None] * np.column_stack([np.cos(P[k, 1:, 2]), np.sin(P[k, 1:, 2])])
-        d = np.hypot(*(qp - q).T)
-        counts[0] += 1
-        for c, R in ((1, R_pz), (2, R_pz * (1 + margin))):
-            arcs = [] if np.any(d <= R) else collision_headings(q, v_e, qp, vp, R)
-            counts[c] += bool(np.any(d <= R)) or (bool(arcs) and bool(arc_contains(arcs, phi)))
-    return counts
-
-
-def encounters(n=150):
-    tot, closest = np.zeros(3, int), np.inf
-    for seed in range(n):
-        res = run_encounter(EncounterParams(intruders=1 + seed % 3, t_final=24.0), seed=seed)
-        tot += inside_counts(res)
-        P = res.poses
-        closest = min(
-            closest, float(np.hypot(*(P[:, 1:, :2] - P[:, :1, :2]).transpose(2, 0, 1)).min())
+def encounters(n, *, boundary=None, feedforward=None):
+    """Totals over ``n`` encounters of mixed traffic (the test's draws, one variant)."""
+    rng = np.random.default_rng(5)
+    tot = {R: dict(turns=0, through=0, avoiding_late=0, inside_late=0) for R in (1.0, 1.05)}
+    closest = {"straight": math.inf, "manoeuvring": math.inf}
+    for _ in range(n):
+        kw = {"boundary": boundary} if HAS_RULE and boundary else {}
+        p0, ctrls, sp = random_encounter(rng=rng, intruders=int(rng.integers(1, 4)), **kw)
+        if feedforward is not None and "feedforward" in FIELDS:
+            ctrls[0].avoidance = dataclasses.replace(ctrls[0].avoidance, feedforward=feedforward)
+        kinds = rng.integers(0, 3, len(ctrls) - 1)
+        for j, kind in enumerate(kinds, start=1):
+            if kind == 1:
+                ctrls[j] = ConstantVelocity(sp[j], omega=float(rng.uniform(-0.3, 0.3)))
+            elif kind == 2:
+                ctrls[j] = Wandering(sp[j], rng=rng)
+        res = simulate_unicycles(
+            p0, ctrls, dt=0.1, t_final=24.0, R_pz=1.0, speeds0=sp, rng=rng, stop_when_done=False
         )
+        for R, acc in tot.items():
+            c = encounter_steps(res, R)
+            for k in acc:
+                acc[k] += c[k]
+        P = res.poses
+        d = float(np.hypot(*(P[:, 1:, :2] - P[:, :1, :2]).transpose(2, 0, 1)).min())
+        key = "manoeuvring" if kinds.any() else "straight"
+        closest[key] = min(closest[key], d)
+    return tot, closest
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--encounters", type=int, default=1000)
+    ap.add_argument("--turns", type=int, default=4000)
+    a = ap.parse_args()
+    variants = [{}]
+    if "boundary" in FIELDS:
+        variants = [{"boundary": "desired"}, {"boundary": "current"}]
+    for kw in variants:
+        n, c, _ = one_step_turns(0, a.turns, **kw)
+        print(f"one-step turns, {kw or 'the old default'}: {c} of {n} through B_ep")
+    if "feedforward" in FIELDS:
+        evaders = [(r, f) for r in ("current", "desired") for f in (False, True)]
+    elif HAS_RULE:
+        evaders = [(r, None) for r in ("current", "desired")]
+    else:
+        evaders = [(None, None)]
     print(
-        f"{n} encounters: {tot[0]} avoiding records; heading inside B_ep at R_pz "
-        f"{tot[1] / tot[0]:.1%}, at 1.05 R_pz {tot[2] / tot[0]:.1%}; closest {closest:.3f} R_pz"
+        "| boundary rule | feedforward | turns through B_ep at R_pz | at 1.05 R_pz "
+        "| inside B_ep at R_pz (after the first period) | at 1.05 R_pz "
+        "| closest: straight traffic | manoeuvring traffic |"
     )
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for rule, ff in evaders:
+        tot, closest = encounters(a.encounters, boundary=rule, feedforward=ff)
+        t1, t2 = tot[1.0], tot[1.05]
+        print(
+            f"| {rule or 'old default'} | {'absent' if ff is None else ff} "
+            f"| {t1['through']} of {t1['turns']} | {t2['through']} of {t2['turns']} "
+            f"| {t1['inside_late'] / t1['avoiding_late']:.1%} "
+            f"| {t2['inside_late'] / t2['avoiding_late']:.1%} "
+            f"| {closest['straight']:.3f} | {closest['manoeuvring']:.3f} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":
-    for kw in ({}, {"boundary": "current"}, {"policy": "random-side"}):
-        n, c, _ = one_step_turns(0, 4000, **kw)
-        print(f"one-step turns, {kw or 'deterministic, boundary=desired'}: {c} of {n} through B_ep")
-    encounters()
+    main()

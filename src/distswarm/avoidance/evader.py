@@ -400,17 +400,24 @@ class AvoidingUnicycle:
         return target, active, False
 
     def _escape(self, i, poses, velocities, arcs, phi, target):
-        """The end of the (inflated) arc holding the heading to escape to: the nearer one,
-        unless turning there crosses B_ep at R_pz itself while the other end's turn does not
-        (the heading is in the margin band: the inner arc may lie between it and the nearer
-        end). If both turns would cross it, the heading is held: it is free at R_pz."""
+        """The heading to escape to from inside the (inflated) arcs: an end of the arc holding
+        the heading, the nearer one unless its turn crosses an arc of B_ep at R_pz itself
+        (other than one it starts in) while the other end's does not: the inflated arcs can
+        merge arcs at R_pz, and the margin band can hold an inner arc between the heading
+        and the nearer end. If both turns cross one, the heading leaves the arc at R_pz it is
+        in by its nearer end, or (free at R_pz) is held."""
         inner = self._arcs_pz(i, poses, velocities)
-        if inner is None or not inner or arc_contains(inner, phi):
-            return target  # inside B_ep at R_pz too (or within R_pz): the nearer end
+        if inner is None or not inner or inner == [FULL_CIRCLE]:
+            return target  # within R_pz of someone, or nothing to cross: the nearer end
+        own = [a for a in inner if arc_contains([a], phi)]
+        others = [a for a in inner if a not in own]
         s, e = next(a for a in arcs if arc_contains([a], phi))
-        ok = {end: not turn_crosses(inner, phi, end, d) for end, d in ((s, -1), (e, 1))}
+        ok = {end: not turn_crosses(others, phi, end, d) for end, d in ((s, -1), (e, 1))}
         if not (ok[s] or ok[e]):
-            return phi
+            if not own:
+                return phi
+            a, b = own[0]
+            return a if _ccw(a, phi) <= _ccw(phi, b) else b
         near = s if abs(wrap_angle(target - s)) <= abs(wrap_angle(target - e)) else e
         far = e if near == s else s
         return far if ok[far] and not ok[near] else near

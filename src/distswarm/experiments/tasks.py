@@ -398,6 +398,7 @@ HIJACK_SCHEMA = {
     "min_distance": "Float64",
     "separation_kept": "boolean",
     "failed_solves": "Int64",
+    "backups": "Int64",
     "forcing_fraction": "Float64",
     "lateral_offset": "Float64",
 }

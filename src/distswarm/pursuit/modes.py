@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..avoidance.cone import collision_headings
+from ..avoidance.cone import collision_headings, in_collision_cone
 from ..avoidance.deconfliction import gap_turn, safe_heading
 from ..geometry import FULL_CIRCLE, TWO_PI, arc_contains, wrap_angle
 from ..params import BOUNDARY_DEFAULT
@@ -27,6 +27,8 @@ __all__ = ["EvaderMode", "boundary_labels", "evader_mode"]
 
 LABELS = ((1, 1), (1, -1), (-1, 1), (-1, -1))  #: (side, root) of the four boundaries
 _MATCH = 1e-6  # rad: a boundary of the exact arcs and a labelled root agree to rounding
+# ρ = 0 is the apex (w = 0): with ‖v_p‖ = v_e an arc of B_ep ends at the pursuer's heading
+_APEX = 1e-9
 
 
 @dataclass(frozen=True)
@@ -60,13 +62,27 @@ def boundary_labels(q_e, v_e, q_p, v_p, R) -> dict[tuple[int, int], float]:
     -------
     dict
         ``{(side, root): β}`` for every label whose ray meets the velocity circle ahead
-        (``disc >= 0`` and ``rho > 0`` of :func:`~distswarm.pursuit.model.boundary_terms`).
+        (``disc >= 0`` and ``rho >= 0`` of :func:`~distswarm.pursuit.model.boundary_terms`,
+        ``rho = 0`` being the apex, a boundary when ``‖v_p‖ = v_e``).
     """
     out = {}
+    rel = np.asarray(q_p, dtype=np.float64) - np.asarray(q_e, dtype=np.float64)
+    vp = np.asarray(v_p, dtype=np.float64)
     for s, r in LABELS:
         beta, disc, rho = boundary_terms(q_e, q_p, v_p, v_e, R, s, r)
-        if disc >= 0.0 and rho > 0.0:
-            out[(s, r)] = wrap_angle(float(beta))
+        if disc < 0.0 or rho <= -_APEX:
+            continue
+        beta = wrap_angle(float(beta))
+        if abs(rho) < _APEX:
+            # the apex (w = 0, ‖v_p‖ = v_e): a boundary only where the circle crosses into the
+            # cone there, i.e. just one side of it collides (it may merely touch the apex)
+            sides = [
+                in_collision_cone(rel, v_e * np.array([math.cos(b), math.sin(b)]) - vp, R)
+                for b in (beta - 1e-6, beta + 1e-6)
+            ]
+            if sides[0] == sides[1]:
+                continue
+        out[(s, r)] = beta
     return out
 
 

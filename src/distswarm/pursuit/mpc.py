@@ -268,6 +268,10 @@ class ForcingMPC(_Base):
         to be dimensionless first (the separation by the radius it keeps).
     heading_lag : float
         How far (radians) the evader's heading may lag behind the held boundary.
+    apex_margin : float
+        The held boundary's relative speed ``ρ`` (eq. 3.9) kept above this fraction of
+        ``v_e``: at ``ρ = 0`` the two fly in formation at the cone's apex, where the
+        boundary's sensitivity to the pursuer vanishes and the MPC stalls.
     v_linearise : float
         The LTV method linearises along the previous solution shifted by one period,
         with the pursuer's speed there bounded below by this fraction of its top
@@ -287,7 +291,7 @@ class ForcingMPC(_Base):
     gap's other end and the held boundary the closer to φ0.
     """
 
-    _EXIST = 1e-3  # the boundaries' existence margin (disc and rho in units of v_e)
+    _EXIST = 1e-3  # the boundaries' existence margin (disc, in units of v_e²)
 
     def __init__(
         self,
@@ -315,6 +319,7 @@ class ForcingMPC(_Base):
         slack_weight: float = 1e3,
         v_linearise: float = 0.2,
         heading_lag: float = 0.5,
+        apex_margin: float = 1e-3,
         max_iter: int = 100,
     ):
         super().__init__(horizon, dt, v_bounds, omega_max, R, Q)
@@ -354,6 +359,7 @@ class ForcingMPC(_Base):
         self.inside_margin = check_positive("inside_margin", inside_margin, allow_zero=True)
         self.slack_weight = check_positive("slack_weight", slack_weight)
         self.heading_lag = check_positive("heading_lag", heading_lag)
+        self.apex_margin = check_positive("apex_margin", apex_margin, allow_zero=True)
         self.v_lin = self.v_bounds[1] * check_positive("v_linearise", v_linearise, allow_zero=True)
         if self.v_lin > self.v_bounds[1]:
             raise ParameterError(f"v_linearise must be <= 1, got v_linearise={v_linearise!r}")
@@ -404,12 +410,12 @@ class ForcingMPC(_Base):
         # it holds, at zero lag): a heading that lags deep into B_ep turns to the arc's
         # nearer end, which may be the other one
         lag = (self.heading_lag**2 - _wrap(b - X[2]) ** 2) / self.heading_lag**2
-        ex = self._EXIST
-        rows = [(d - self.R_sep) / self.R_sep, inside, lag, disc_b - ex, rho_b - ex]
+        ex, apex = self._EXIST, self.apex_margin
+        rows = [(d - self.R_sep) / self.R_sep, inside, lag, disc_b - ex, rho_b - apex]
         if self.boundary == "desired":  # the held boundary stays the gap end closer to φ0
             o, disc_o, rho_o = boundary_terms(qe, qp, vp_vec, self.v_e, self.R_ev, mm[2], mm[3])
             closer = ca.fabs(_wrap(o - self.phi0)) - ca.fabs(_wrap(b - self.phi0)) - m
-            rows += [mm[4] * (disc_o - ex), mm[4] * (rho_o - ex), mm[4] * closer]
+            rows += [mm[4] * (disc_o - ex), mm[4] * (rho_o - apex), mm[4] * closer]
         return ca.vertcat(*rows)
 
     def _cost_terms(self, X, k_phi_ref):

@@ -25,7 +25,7 @@ import numpy as np
 from ..avoidance.cone import collision_headings
 from ..dynamics import UnicycleLimits
 from ..errors import ParameterError
-from ..geometry import arc_contains, wrap_angle
+from ..geometry import FULL_CIRCLE, arc_contains, wrap_angle
 from .guard import to_relative
 from .modes import LABELS, evader_mode
 from .mpc import ApproachMPC, ForcingMPC
@@ -66,15 +66,21 @@ def heading_gap(evader_pose, v_e, desired, pursuer_pose, pursuer_speed, R) -> fl
         As :func:`~distswarm.avoidance.collision_headings`, for a non-positive
         ``v_e`` or ``R``.
     """
+    return _gap_and_boundary(evader_pose, v_e, desired, pursuer_pose, pursuer_speed, R)[0]
+
+
+def _gap_and_boundary(evader_pose, v_e, desired, pursuer_pose, pursuer_speed, R):
+    """:func:`heading_gap` and the boundary of B_ep nearest φ0 (β̂ of Fig. 3.8; NaN if none)."""
     vp = pursuer_speed * np.array([math.cos(pursuer_pose[2]), math.sin(pursuer_pose[2])])
     if math.hypot(pursuer_pose[0] - evader_pose[0], pursuer_pose[1] - evader_pose[1]) <= R:
-        return -math.pi
+        return -math.pi, math.nan
     arcs = collision_headings(evader_pose[:2], v_e, pursuer_pose[:2], vp, R)
-    if not arcs:
-        return math.pi
+    if not arcs or arcs == [FULL_CIRCLE]:
+        return (math.pi if not arcs else -math.pi), math.nan
     ends = [a for arc in arcs for a in arc]
-    nearest = min(abs(wrap_angle(a - desired)) for a in ends)
-    return -nearest if arc_contains(arcs, desired) else nearest
+    beta = min(ends, key=lambda a: abs(wrap_angle(a - desired)))
+    nearest = abs(wrap_angle(beta - desired))
+    return (-nearest if arc_contains(arcs, desired) else nearest), float(beta)
 
 
 class HijackingPursuer:
@@ -97,7 +103,8 @@ class HijackingPursuer:
     Notes
     -----
     ``info`` per step: ``mode`` (0 approach, 1 force), ``solve_time``,
-    ``iterations``, ``solve_ok``, ``gap`` (:func:`heading_gap`), ``label`` (the
+    ``iterations``, ``solve_ok``, ``gap`` (:func:`heading_gap`), ``beta_hat`` (the
+    boundary of B_ep nearest φ0, whose approach to φ0 is Fig. 3.8), ``label`` (the
     evader's mode: 1-4 the index of its boundary in
     :data:`~distswarm.pursuit.modes.LABELS` plus one, 0 when it was not read) and
     ``filter`` (the index of the filter's outcome in
@@ -141,7 +148,7 @@ class HijackingPursuer:
         e, p = poses[self.evader], poses[i]
         held = float(np.hypot(*velocities[i]))
         f = self.forcing
-        gap = heading_gap(e, f.v_e, f.phi0, p, held, f.R_ev)
+        gap, beta_hat = _gap_and_boundary(e, f.v_e, f.phi0, p, held, f.R_ev)
         if self.mode == "approach" and gap < 0:
             self.mode = "force"
             self.events.append(
@@ -186,6 +193,7 @@ class HijackingPursuer:
             "iterations": float(step.iterations),
             "solve_ok": float(step.success),
             "gap": gap,
+            "beta_hat": beta_hat,
             "label": 0.0 if mode is None else float(LABELS.index((mode.side, mode.root)) + 1),
             "filter": float(FILTER_OUTCOMES.index(outcome)),
         }

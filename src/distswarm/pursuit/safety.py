@@ -156,10 +156,7 @@ class SafetyFilter:
         """
         e = np.asarray(evader_pose, dtype=np.float64)
         p = np.asarray(pursuer_pose, dtype=np.float64)
-        u = np.array(
-            [np.clip(u[0], *self.v_bounds), np.clip(u[1], -self.omega_max, self.omega_max)],
-            dtype=np.float64,
-        )
+        u = self._clip(np.asarray(u, dtype=np.float64))
         h_now = max(float(np.hypot(*(p[:2] - e[:2]))) - self.R, 0.0)
         rhs = (1.0 - self.alpha) * h_now
         points, error = self.reach(e)
@@ -177,14 +174,18 @@ class SafetyFilter:
         return SafeInput(v, "backup", self._h(p, v, points, error) - rhs)
 
     def _closest(self, p, u, pts, err, rhs):
-        """The input nearest ``u`` (scaled by the bounds) meeting the barrier on ``pts``."""
+        """The input nearest ``u`` (scaled by the bounds) meeting the barrier on ``pts``: the
+        nearest feasible input of a fine grid, refined by SLSQP (local: the constraint is not
+        convex) from it and from ``u``; None if no grid input and no refinement is feasible."""
         scale = np.array([max(self.v_bounds[1], 1e-9), self.omega_max])
+        grid = self._grid()
+        h = self._h_many(p, grid, pts, err) - rhs
+        cost = np.sum(((grid - u) / scale) ** 2, axis=1)
+        feasible = np.flatnonzero(h >= 0.0)
+        candidates = [grid[feasible[np.argmin(cost[feasible])]]] if feasible.size else []
         bounds = [self.v_bounds, (-self.omega_max, self.omega_max)]
         cons = {"type": "ineq", "fun": lambda x: self._h(p, x, pts, err) - rhs}
-        # start from the grid's best point too: SLSQP is local, the constraint is not convex
-        starts = [u, self._grid_best(p, pts, err)]
-        best = None
-        for x0 in starts:
+        for x0 in [u, *candidates]:
             r = minimize(
                 lambda x: float(np.sum(((x - u) / scale) ** 2)),
                 x0,
@@ -193,22 +194,29 @@ class SafetyFilter:
                 constraints=[cons],
                 options={"maxiter": 50, "ftol": 1e-10},
             )
-            x = np.array(
-                [np.clip(r.x[0], *self.v_bounds), np.clip(r.x[1], -self.omega_max, self.omega_max)]
-            )
+            candidates.append(self._clip(r.x))
+        best = None
+        for x in candidates:
             if self._h(p, x, pts, err) - rhs >= 0.0:
-                cost = float(np.sum(((x - u) / scale) ** 2))
-                if best is None or cost < best[0]:
-                    best = (cost, x)
+                c = float(np.sum(((x - u) / scale) ** 2))
+                if best is None or c < best[0]:
+                    best = (c, x)
         return None if best is None else best[1]
 
-    def _grid(self):
-        v = np.linspace(*self.v_bounds, 9)
-        w = np.linspace(-self.omega_max, self.omega_max, 17)
-        return [np.array([a, b]) for a in v for b in w]
+    def _clip(self, x):
+        return np.array(
+            [np.clip(x[0], *self.v_bounds), np.clip(x[1], -self.omega_max, self.omega_max)]
+        )
 
-    def _grid_best(self, p, pts, err):
-        return max(self._grid(), key=lambda x: self._h(p, x, pts, err))
+    def _grid(self):
+        v = np.linspace(*self.v_bounds, 25)
+        w = np.linspace(-self.omega_max, self.omega_max, 41)
+        return np.array([[a, b] for a in v for b in w])
+
+    def _h_many(self, p, inputs, pts, err):
+        q = unicycle_step(np.tile(p, (len(inputs), 1)), inputs[:, 0], inputs[:, 1], self.dt)
+        d = np.hypot(q[:, None, 0] - pts[None, :, 0], q[:, None, 1] - pts[None, :, 1])
+        return d.min(axis=1) - err - self.R
 
     def backup(self, evader_pose, pursuer_pose, points=None, error=None) -> np.ndarray:
         """The backup manoeuvre: on a grid of inputs, the one that maximises the smaller of
@@ -235,11 +243,13 @@ class SafetyFilter:
             points, error = self.reach(e)
         e1 = unicycle_step(e.reshape(1, 3), self.v_e, 0.0, self.dt)[0]
         ve = self.v_e * np.array([math.cos(e1[2]), math.sin(e1[2])])
-
-        def score(x):
-            q = self._next(p, x)
-            vp = x[0] * np.array([math.cos(q[2]), math.sin(q[2])])
-            later = closest_approach(q[:2] - e1[:2], ve - vp).distance - self.R
-            return min(self._h(p, x, points, error), later)
-
-        return max(self._grid(), key=score)
+        grid = self._grid()
+        nxt = self._h_many(p, grid, points, error)
+        q = unicycle_step(np.tile(p, (len(grid), 1)), grid[:, 0], grid[:, 1], self.dt)
+        later = np.array(
+            [
+                closest_approach(qk[:2] - e1[:2], ve - vk * np.array([math.cos(qk[2]), math.sin(qk[2])])).distance
+                for qk, vk in zip(q, grid[:, 0], strict=True)
+            ]
+        )
+        return grid[int(np.argmax(np.minimum(nxt, later - self.R)))]

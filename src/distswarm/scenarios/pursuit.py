@@ -135,12 +135,15 @@ def _hijack_claims(sc: PursuitScenario, res) -> list[Claim]:
         Claim(
             sc.name,
             "§3.3.3",
-            "the MPC runs within the control period",
-            f"{m['solves']} solves ({p['method']}): mean {1e3 * m['mean_solve_time']:.1f} ms, max "
-            f"{1e3 * m['max_solve_time']:.1f} ms for Δt = {1e3 * p['dt']:.0f} ms (real-time factor "
-            f"{m['real_time_factor']:.2f}); {m['failed_solves']} solves did not succeed",
-            m["real_time_factor"] < 1.0,
-            m["real_time_factor"],
+            "the MPC runs within the control period, every solve after the first",
+            f"{m['solves']} solves ({p['method']}): mean {1e3 * m['mean_solve_time']:.1f} ms, "
+            f"p99 {1e3 * m['p99_solve_time_warm']:.1f} ms and worst "
+            f"{1e3 * m['max_solve_time_warm']:.1f} ms after the first (cold start "
+            f"{1e3 * float(res.info['solve_time'][0, 1]):.0f} ms) "
+            f"for Δt = {1e3 * p['dt']:.0f} ms; {m['failed_solves']} solves did not succeed, "
+            f"{m['backups']} backup manoeuvres",
+            bool(m["max_solve_time_warm"] < p["dt"]),
+            m["max_solve_time_warm"] / p["dt"],
         ),
     ]
     if p.get("approach"):

@@ -112,6 +112,12 @@ def run_hijack(
         )
     else:  # "pose" (HijackParams checks the choice)
         rel = np.array([p["start_x"], p["start_y"], p["start_heading"]])
+    d0 = math.hypot(rel[0], rel[1])
+    if not d0 > R:
+        raise ParameterError(
+            f"the pursuer starts within R_pz={R:g} of the evader (distance {d0:.6g}): "
+            "give a start farther away"
+        )
     pursuer = HijackingPursuer(0, forcing, approach, u0=(p["v_p"], 0.0))
     poses0 = np.array([e0, to_global(e0, rel)])
     res = simulate_unicycles(
@@ -157,7 +163,9 @@ def hijack_metrics(res: UnicycleResult, *, tolerance: float = 0.02, hold: float 
         ``captured``, ``capture_time`` (s), ``final_heading_error``,
         ``max_heading_error_hold`` and ``mean_heading_error_hold`` (rad),
         ``min_distance``, ``separation_kept``, ``solves``, ``failed_solves``,
-        ``mean_solve_time`` and ``max_solve_time`` (wall s), ``real_time_factor``,
+        ``mean_solve_time`` and ``max_solve_time`` (wall s), ``max_solve_time_warm`` and
+        ``p99_solve_time_warm`` (over the solves after the first, the cold start),
+        ``backups`` (backup manoeuvres applied), ``real_time_factor``,
         ``switch_time`` (s of the first ``mode_switch`` event, NaN if none),
         ``forcing_fraction`` (share of the records in ``"force"`` mode) and
         ``lateral_offset`` (signed, positive to the left of the nominal path).
@@ -190,6 +198,9 @@ def hijack_metrics(res: UnicycleResult, *, tolerance: float = 0.02, hold: float 
         "failed_solves": int(np.sum(ok[np.isfinite(ok)] == 0)),
         "mean_solve_time": float(st.mean()) if st.size else math.nan,
         "max_solve_time": float(st.max()) if st.size else math.nan,
+        "max_solve_time_warm": float(st[1:].max()) if st.size > 1 else math.nan,
+        "p99_solve_time_warm": float(np.percentile(st[1:], 99)) if st.size > 1 else math.nan,
+        "backups": len(res.events_of(EventKind.BACKUP)),
         "real_time_factor": float(st.mean() / dt) if st.size else math.nan,
         "switch_time": float(sw[0].time) if sw else math.nan,
         "forcing_fraction": float(np.nanmean(mode)) if np.any(np.isfinite(mode)) else math.nan,
