@@ -25,7 +25,7 @@ from distswarm.avoidance.evader import ConstantVelocity
 from distswarm.dynamics import unicycle_step
 from distswarm.geometry import wrap_angle
 from distswarm.params import HijackParams
-from distswarm.pursuit import ForcingMPC, guard_bearing, guard_pose, to_global
+from distswarm.pursuit import ForcingMPC, MPCStep, guard_bearing, guard_pose, to_global
 from distswarm.pursuit.modes import boundary_labels, evader_mode
 from distswarm.pursuit.pursuer import HijackingPursuer
 from distswarm.pursuit.safety import SafetyFilter
@@ -226,20 +226,40 @@ FORCING = dict(
 )
 
 
-def test_a_failed_solve_is_logged_and_the_backup_applied():
-    """A solve that fails (one IPOPT iteration) is a solve_failed event, then the backup
-    manoeuvre (a backup event), whose input maximises the closest approach: never a held one."""
-    forcing = ForcingMPC(**FORCING, method="nlp", max_iter=1, v_bounds=(0.1, 1.0))
+def _pursuer_at_guard(**kw):
+    forcing = ForcingMPC(**FORCING, method="nlp", v_bounds=(0.1, 1.0), **kw)
     pursuer = HijackingPursuer(0, forcing, u0=(0.8, 0.0))
     e = np.array([0.0, 0.0, 0.7])
     p = to_global(e, guard_pose(3.0, 2.6, 1.0, 0.8, 1.05))
-    poses = np.array([e, p])
     vel = np.array([[math.cos(0.7), math.sin(0.7)], [0.8 * math.cos(p[2]), 0.8 * math.sin(p[2])]])
+    return pursuer, e, p, np.array([e, p]), vel
+
+
+def test_a_failed_solve_is_logged_and_its_iterate_filtered():
+    """A solve that fails (one IPOPT iteration) is a solve_failed event; its last iterate is
+    applied only through the safety filter (here, far from the evader, as it is)."""
+    pursuer, e, p, poses, vel = _pursuer_at_guard(max_iter=1)
     v, w = pursuer.control(1, 0.0, poses, vel, 0.1, None)
-    kinds = [k for k, _, _ in pursuer.events]
-    assert kinds == ["solve_failed", "backup"]
-    assert pursuer.info["solve_ok"] == 0.0 and pursuer.info["filter"] == 3.0
+    assert [k for k, _, _ in pursuer.events] == ["solve_failed"]
+    assert pursuer.info["solve_ok"] == 0.0 and pursuer.info["filter"] == 0.0
+    assert 0.1 <= v <= 1.0 and abs(w) <= 2.0
+
+
+def test_an_infeasible_solve_applies_the_backup_and_logs_it():
+    """An infeasible MPC (here forced: a stub that reports infeasibility) is a solve_failed
+    event and then the backup manoeuvre, a backup event, whose input is the one that keeps
+    the closest approach largest: never a held input."""
+    pursuer, e, p, poses, vel = _pursuer_at_guard()
+
+    def infeasible(state, u_prev, mode=None):
+        return MPCStep(np.array([0.8, 0.0]), False, "Infeasible_Problem_Detected", 3, 0.0, math.nan, np.full((11, 7), np.nan))
+
+    pursuer.forcing.solve = infeasible
+    v, w = pursuer.control(1, 0.0, poses, vel, 0.1, None)
+    assert [k for k, _, _ in pursuer.events] == ["solve_failed", "backup"]
+    assert pursuer.info["filter"] == 3.0
     np.testing.assert_allclose([v, w], pursuer.safety.backup(e, p))
+    assert not np.allclose([v, w], [0.8, 0.0])
 
 
 def test_a_start_inside_r_pz_is_an_error():

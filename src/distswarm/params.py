@@ -524,8 +524,9 @@ class HijackParams(Params):
         0.95, "the approach's top speed, a fraction of v_e", minimum=0, maximum=1
     )
     method: str = param(
-        "nlp",
-        "the MPC: nonlinear (CasADi/IPOPT) or linear time-varying QPs",
+        "ltv",
+        "the MPC: linear time-varying QPs (real-time: benchmarks/README.md) or nonlinear "
+        "(CasADi/IPOPT)",
         choices=("nlp", "ltv"),
     )
     qp_solver: str = param("osqp", "the LTV method's QP solver", choices=("osqp", "qpoases"))

@@ -45,6 +45,8 @@ def _reproduce_pursuit(sc, out: Path, figures: bool):
     d = out / sc.name
     if sc.kind != "navigation":
         _write_run(d, res, _summary(res, claims), figures)
+        if figures:
+            _pursuit_panels(d, sc, res)
         return res, claims
     herded, alone = res
     d.mkdir(parents=True, exist_ok=True)
@@ -56,6 +58,30 @@ def _reproduce_pursuit(sc, out: Path, figures: bool):
         save_figure(plot_navigation(herded, alone, title=sc.title), d / "run.png")
     write_json(d / "summary.json", _summary(herded, claims))
     return res, claims
+
+
+def _pursuit_panels(d: Path, sc, res) -> None:
+    """The thesis' other Ch. 3 panels of a hijack run: snapshots (Figs. 3.7, 3.9), the
+    approach (Fig. 3.8) and, from a guard-set start, the guard set C (Fig. 3.6, and its
+    poses as guard_set.csv)."""
+    import numpy as np
+
+    from .._io import write_text
+    from ..scenarios.pursuit import guard_set_of
+    from ..viz import plot_approach, plot_guard_set, plot_snapshots, save_figure
+
+    p = res.parameters
+    mode = res.info["mode"][:, 1]
+    switch = res.times[int(np.argmax(mode == 1))] if p.get("approach") and np.any(mode == 1) else None
+    times = (res.times[0], switch if switch is not None else res.times[-1])
+    save_figure(plot_snapshots(res, times=times, title=sc.title), d / "snapshots.png")
+    if p.get("approach"):
+        save_figure(plot_approach(res, title=sc.title), d / "approach.png")
+    if p.get("start") == "guard":
+        poses, _ = guard_set_of(p)
+        save_figure(plot_guard_set(poses), d / "guard_set.png")
+        rows = "\n".join(f"{x:.9g},{y:.9g},{h:.9g}" for x, y, h in poses)
+        write_text(d / "guard_set.csv", "x_rel,y_rel,phi_rel\n" + rows + "\n")
 
 
 def cmd_reproduce(args) -> int:

@@ -40,6 +40,7 @@ class EvaderMode:
     root: int  #: the root of β̂ on that ray (+1 or −1)
     other: tuple[int, int] | None  #: the label of the gap's other end (None: no other end)
     turn: float  #: the signed turn to β̂ within the gap (rad; may exceed π)
+    arc_other: tuple[int, int] | None = None  #: the label of the other end of β̂'s arc
 
 
 def boundary_labels(q_e, v_e, q_p, v_p, R) -> dict[tuple[int, int], float]:
@@ -154,7 +155,13 @@ def evader_mode(
     ends_cw = [t for _, t in arcs]
     if arc_contains(arcs, target + 1e-9):  # the target is the gap's CCW end (an arc starts)
         other_heading = min(ends_cw, key=lambda t: (target - t) % TWO_PI or TWO_PI)
+        arc = next(a for a in arcs if arc_contains([a], target + 1e-9))
+        arc_heading = arc[1]
     else:  # the target is the gap's CW end (an arc ends there)
         other_heading = min(ends_ccw, key=lambda s: (s - target) % TWO_PI or TWO_PI)
+        arc = next((a for a in arcs if arc_contains([a], target - 1e-9)), None)
+        arc_heading = arc[0] if arc is not None else math.nan
     other = _label(labels, other_heading)
-    return EvaderMode(float(target), lab[0], lab[1], other, float(gap_turn(arcs, phi, target)))
+    arc_other = _label(labels, arc_heading) if math.isfinite(arc_heading) else None
+    turn = float(gap_turn(arcs, phi, target))
+    return EvaderMode(float(target), lab[0], lab[1], other, turn, arc_other)

@@ -266,8 +266,6 @@ class ForcingMPC(_Base):
     slack_weight : float
         Weight of the L1 slack on the soft constraints; each constraint is scaled
         to be dimensionless first (the separation by the radius it keeps).
-    heading_lag : float
-        How far (radians) the evader's heading may lag behind the held boundary.
     apex_margin : float
         The held boundary's relative speed ``ρ`` (eq. 3.9) kept above this fraction of
         ``v_e``: at ``ρ = 0`` the two fly in formation at the cone's apex, where the
@@ -286,8 +284,9 @@ class ForcingMPC(_Base):
     keep both boundaries in existence (their ray meets the velocity circle ahead of
     ``v_p``, eq. 3.9): valid at any speed ratio. The soft constraints, per predicted
     step: separation, φ0 inside the cone by ``inside_margin``, the evader's heading
-    within ``heading_lag`` of the held boundary (deep inside B_ep it turns to the
-    arc's nearer end, which may be the other one), existence of the held boundary, and (``boundary="desired"``) existence of the
+    nearer the held boundary than the other end of its arc (inside B_ep the evader
+    turns to the arc's nearer end) and, with ``boundary="current"``, than the gap's
+    other end; existence of the held boundary, and (``boundary="desired"``) existence of the
     gap's other end and the held boundary the closer to φ0.
     """
 
@@ -318,7 +317,6 @@ class ForcingMPC(_Base):
         inside_margin: float = 0.05,
         slack_weight: float = 1e3,
         v_linearise: float = 0.2,
-        heading_lag: float = 0.5,
         apex_margin: float = 1e-3,
         max_iter: int = 100,
     ):
@@ -358,7 +356,6 @@ class ForcingMPC(_Base):
         self.R_hard = max(R_pz, self.R_ev)
         self.inside_margin = check_positive("inside_margin", inside_margin, allow_zero=True)
         self.slack_weight = check_positive("slack_weight", slack_weight)
-        self.heading_lag = check_positive("heading_lag", heading_lag)
         self.apex_margin = check_positive("apex_margin", apex_margin, allow_zero=True)
         self.v_lin = self.v_bounds[1] * check_positive("v_linearise", v_linearise, allow_zero=True)
         if self.v_lin > self.v_bounds[1]:
@@ -367,7 +364,8 @@ class ForcingMPC(_Base):
         om = self.omega_e_max if math.isfinite(self.omega_e_max) else 1e6
         X, U = ca.SX.sym("X", 7), ca.SX.sym("U", 2)
         m = ca.SX.sym("m", 3)  # the held boundary: side, root, turn
-        mm = ca.SX.sym("mm", 5)  # side, root, other side, other root, has other
+        # side, root, other side, other root, has other, arc end side, its root, has arc end
+        mm = ca.SX.sym("mm", 8)
         step = pair_step(
             X,
             U,
@@ -406,16 +404,19 @@ class ForcingMPC(_Base):
         m = self.inside_margin
         inside = cos_to_r(self.phi0) - ca.cos(ca.fmax(half - m, 0.0))
         b, disc_b, rho_b = boundary_terms(qe, qp, vp_vec, self.v_e, self.R_ev, mm[0], mm[1])
-        # the evader's heading within heading_lag of the held boundary (squared: smooth where
-        # it holds, at zero lag): a heading that lags deep into B_ep turns to the arc's
-        # nearer end, which may be the other one
-        lag = (self.heading_lag**2 - _wrap(b - X[2]) ** 2) / self.heading_lag**2
+        # the evader's heading nearer the held boundary than the other end of its arc (a
+        # heading that lags into B_ep turns to the arc's nearer end), squared: smooth at zero
+        a_end = boundary_terms(qe, qp, vp_vec, self.v_e, self.R_ev, mm[5], mm[6])[0]
+        lag_b = _wrap(b - X[2]) ** 2
+        arc_near = mm[7] * (_wrap(a_end - X[2]) ** 2 - lag_b)
         ex, apex = self._EXIST, self.apex_margin
-        rows = [(d - self.R_sep) / self.R_sep, inside, lag, disc_b - ex, rho_b - apex]
+        rows = [(d - self.R_sep) / self.R_sep, inside, arc_near, disc_b - ex, rho_b - apex]
+        o, disc_o, rho_o = boundary_terms(qe, qp, vp_vec, self.v_e, self.R_ev, mm[2], mm[3])
         if self.boundary == "desired":  # the held boundary stays the gap end closer to φ0
-            o, disc_o, rho_o = boundary_terms(qe, qp, vp_vec, self.v_e, self.R_ev, mm[2], mm[3])
             closer = ca.fabs(_wrap(o - self.phi0)) - ca.fabs(_wrap(b - self.phi0)) - m
             rows += [mm[4] * (disc_o - ex), mm[4] * (rho_o - apex), mm[4] * closer]
+        else:  # the held boundary stays the gap end nearer the evader's heading
+            rows += [mm[4] * (_wrap(o - X[2]) ** 2 - lag_b)]
         return ca.vertcat(*rows)
 
     def _cost_terms(self, X, k_phi_ref):
@@ -439,7 +440,7 @@ class ForcingMPC(_Base):
             "u_prev": opti.parameter(2),
             "phi_ref": opti.parameter(),
             "m": opti.parameter(3),
-            "mm": opti.parameter(5),
+            "mm": opti.parameter(8),
         }
         if not nlp:
             P.update(
@@ -499,12 +500,18 @@ class ForcingMPC(_Base):
         self._problem = (opti, X, U, P)
 
     def _mode_values(self, mode):
-        """The parameters ``m`` (3,) and ``mm`` (5,) of a mode (None: the configured side)."""
+        """The parameters ``m`` (3,) and ``mm`` (8,) of a mode (None: the configured side)."""
         if mode is None:
-            return [self.side, 1.0, 0.0], [self.side, 1.0, -self.side, 1.0, 1.0]
-        other = mode.other if mode.other is not None else (mode.side, mode.root)
-        has = 0.0 if mode.other is None else 1.0
-        return [mode.side, mode.root, mode.turn], [mode.side, mode.root, *other, has]
+            s = self.side
+            m, other, arc, has, has_arc = [s, 1.0, 0.0], (-s, 1), (-s, 1), 1.0, 1.0
+        else:
+            m = [mode.side, mode.root, mode.turn]
+            other = mode.other if mode.other is not None else (mode.side, mode.root)
+            arc = mode.arc_other if mode.arc_other is not None else (mode.side, mode.root)
+            has, has_arc = float(mode.other is not None), float(mode.arc_other is not None)
+        if self.boundary == "current" and tuple(other) == tuple(arc):
+            has = 0.0  # one arc: the gap's other end is the arc's (no row twice: qpOASES)
+        return m, [m[0], m[1], *other, has, *arc, has_arc]
 
     def _linearise(self, x0, Ubar, m, mm):
         """The LTV model along the inputs ``Ubar`` (2, N) from ``x0``, with the pursuer's

@@ -11,9 +11,10 @@ filter (:class:`~distswarm.pursuit.safety.SafetyFilter`): the input applied
 keeps the pursuer out of the evader's cone radius at the next sample for any
 turn the evader makes. Every solve's status, iterations and wall time go to
 ``info`` (recorded per step), with the filter's outcome; a failed solve is a
-``solve_failed`` event, and then (as when the filter finds no safe input) the
-pursuer applies the backup manoeuvre, a ``backup`` event: never a silently
-held input.
+``solve_failed`` event and its last iterate goes through the filter like a
+solution; an infeasible one (and any input the filter cannot make safe) is
+replaced by the backup manoeuvre, a ``backup`` event: never a silently held
+input.
 """
 
 from __future__ import annotations
@@ -172,20 +173,21 @@ class HijackingPursuer:
             m, _ = f._mode_values(mode)
             evader_next = np.asarray(f.F(x0, step.u, m)).ravel()[:2]
         self._prev_heading = float(e[2])
+        infeasible = not step.success and "nfeasib" in step.status
         if not step.success:
             self.events.append(("solve_failed", self.evader, f"{self.mode}: {step.status}"))
+        if infeasible:  # no input the MPC can offer: the backup manoeuvre
             safe = SafeInput(self.safety.backup(e, p), "backup", math.nan)
-            outcome = "backup"
             self.events.append(
-                ("backup", self.evader, f"{self.mode}: the solve failed ({step.status})")
+                ("backup", self.evader, f"{self.mode}: the MPC is infeasible ({step.status})")
             )
-        else:
+        else:  # a solution, or a failed solve's last iterate: through the filter either way
             safe = self.safety.filter(e, p, step.u, evader_next=evader_next)
-            outcome = safe.outcome
-            if outcome == "backup":
+            if safe.outcome == "backup":
                 self.events.append(
                     ("backup", self.evader, f"{self.mode}: no input keeps the barrier")
                 )
+        outcome = safe.outcome
         self.u_prev = safe.u
         self.info = {
             "mode": 0.0 if self.mode == "approach" else 1.0,

@@ -13,12 +13,14 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..avoidance.cone import closest_approach
 from ..params import HijackParams
+from ..pursuit.guard import guard_set
 from ..sim.hijack import hijack_metrics, run_hijack
 from ..sim.navigation import run_navigation
 from .claims import Claim
 
-__all__ = ["PURSUIT_SCENARIOS", "PursuitScenario", "run_pursuit_scenario"]
+__all__ = ["PURSUIT_SCENARIOS", "PursuitScenario", "guard_set_of", "run_pursuit_scenario"]
 
 HEADING_TOLERANCE = 0.02  #: rad, for "holds φ_T"
 HOLD = 20.0  #: s, the final window over which φ_T must hold
@@ -74,7 +76,13 @@ PURSUIT_SCENARIOS = {
             "§3.4.1, Figs. 3.7-3.8",
             "approaching manoeuvre, then forcing",
             params=dict(
-                approach=True, start="pose", start_x=6.0, start_y=-3.0, start_heading=0.0, v_p=0.5
+                approach=True,
+                start="pose",
+                start_x=6.0,
+                start_y=-3.0,
+                start_heading=0.0,
+                v_p=0.5,
+                method="nlp",
             ),
             notes=_NOTE + " The pursuer starts 6 ahead and 3 to the right, parallel, at v_p = 0.5.",
         ),
@@ -108,6 +116,50 @@ PURSUIT_SCENARIOS = {
         ),
     )
 }
+
+
+def guard_set_of(p: dict) -> tuple[np.ndarray, int]:
+    """The guard set C of a hijack's set-up (Fig. 3.6), and how many of its poses fail a check.
+
+    Poses ``(x', y', φ')`` in the evader's frame (closing branch) on a grid of 30
+    distances in ``[1.2 R, 5 R_pz]`` × 72 relative headings, for the run's ``v_e``, its
+    pursuer speed ``v_p`` and the evader's cone radius ``R = R_pz·(1 + margin)``. The
+    check does not use the guard formula: at each pose the evader's heading (0 in this
+    frame) must be an end of B_ep by the closest approach of straight-line motion
+    (eqs. 3.5-3.7): on side +1 (tangent λ_f) the heading 1e-5 rad clockwise of it
+    collides and the one counter-clockwise does not; mirrored on side −1.
+
+    Parameters
+    ----------
+    p : dict
+        The run's parameters (``HijackParams.to_dict()``).
+
+    Returns
+    -------
+    poses : ndarray (k, 3)
+        The poses of C.
+    failed : int
+        How many of them fail the check.
+    """
+    v_e, v_p = float(p["v_e"]), float(p["v_p"])
+    R = float(p["R_pz"]) * (1.0 + float(p["margin"]))
+    poses = guard_set(
+        np.linspace(1.2 * R, 5.0 * float(p["R_pz"]), 30),
+        np.linspace(-math.pi, math.pi, 72, endpoint=False),
+        v_e,
+        v_p,
+        R,
+        side=int(p["side"]),
+    )
+    failed, s = 0, int(p["side"])
+    for x, y, ph in poses:
+        vp = v_p * np.array([math.cos(ph), math.sin(ph)])
+        inside, outside = (
+            closest_approach([x, y], v_e * np.array([math.cos(b), math.sin(b)]) - vp).distance < R
+            for b in (-s * 1e-5, s * 1e-5)
+        )
+        failed += not (inside and not outside)
+    return poses, failed
 
 
 def _hijack_claims(sc: PursuitScenario, res) -> list[Claim]:
@@ -146,6 +198,20 @@ def _hijack_claims(sc: PursuitScenario, res) -> list[Claim]:
             m["max_solve_time_warm"] / p["dt"],
         ),
     ]
+    if p.get("start") == "guard":
+        poses, failed = guard_set_of(p)
+        out.append(
+            Claim(
+                sc.name,
+                "§3.3.1, eqs. (3.16)-(3.20), Fig. 3.6",
+                "at every pose of the guard set C the evader's heading is a boundary of B_ep",
+                f"{len(poses)} poses of C (v_p = {p['v_p']:g}, distances up to 5 R_pz); "
+                f"{failed} fail the check by the closest approach of straight-line motion "
+                "(a heading 1e-5 rad to the arc's side collides, to the other not)",
+                failed == 0,
+                float(failed),
+            )
+        )
     if p.get("approach"):
         gap = res.info["gap"][:, 1]
         mode = res.info["mode"][:, 1]

@@ -16,7 +16,15 @@ from .localization import (
     plot_localization,
     plot_track,
 )
-from .pursuit import plot_encounter, plot_hijack, plot_navigation, plot_unicycle_paths
+from .pursuit import (
+    plot_approach,
+    plot_encounter,
+    plot_guard_set,
+    plot_hijack,
+    plot_navigation,
+    plot_snapshots,
+    plot_unicycle_paths,
+)
 from .recorded import plot_recorded
 from .swarm import (
     plot_configuration,
@@ -48,10 +56,12 @@ __all__ = [
     "STUDY_PANELS",
     "SWEEP_PANELS",
     "localization_group_figure",
+    "plot_approach",
     "plot_beliefs",
     "plot_cells",
     "plot_configuration",
     "plot_encounter",
+    "plot_guard_set",
     "plot_hijack",
     "plot_large",
     "plot_leader_run",
@@ -63,6 +73,7 @@ __all__ = [
     "plot_potentials",
     "plot_recorded",
     "plot_run",
+    "plot_snapshots",
     "plot_sweep_summary",
     "plot_track",
     "plot_trajectories",

@@ -1,4 +1,5 @@
-"""Figures of the unicycle runs (Ch. 3): paths, the hijack, navigation, encounters."""
+"""Figures of the unicycle runs (Ch. 3): paths, the hijack, its snapshots (Figs. 3.7, 3.9), the
+approach (Fig. 3.8), the guard set (Fig. 3.6), navigation, encounters."""
 
 from __future__ import annotations
 
@@ -72,6 +73,116 @@ def plot_hijack(res, *, title: str = "") -> Figure:
         f"{float(np.min(res.min_distance)):.3g} (R_pz = {p['R_pz']:g})"
     )
     fig.suptitle(f"{title}\n{note}" if title else note)
+    return fig
+
+
+def plot_snapshots(res, *, times=None, title: str = "") -> Figure:
+    """Figs. 3.7 and 3.9: the pair at two times (default: the start and the end), with the
+    evader's protected zone inflated by its margin, its heading and the heading it steers to.
+
+    Parameters
+    ----------
+    res : UnicycleResult
+        A hijack run (evader agent 0, pursuer agent 1).
+    times : (float, float), optional
+        The two times (keyword-only); the nearest records are drawn.
+    title : str, optional
+        Figure title (keyword-only).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.patches import Circle
+
+    p = res.parameters
+    t = res.times
+    times = (t[0], t[-1]) if times is None else times
+    fig = Figure(figsize=(10, 4.6), layout="constrained")
+    axes = fig.subplots(1, 2)
+    R = p["R_pz"] * (1.0 + p.get("margin", 0.0))
+    for ax, when, tag in zip(axes, times, "ab", strict=True):
+        k = int(np.argmin(np.abs(t - when)))
+        P = res.poses[k]
+        ax.plot(res.poses[: k + 1, 0, 0], res.poses[: k + 1, 0, 1], color="C0", lw=0.8)
+        ax.plot(res.poses[: k + 1, 1, 0], res.poses[: k + 1, 1, 1], color="C1", lw=0.8)
+        for i, (name, col) in enumerate((("evader", "C0"), ("pursuer", "C1"))):
+            ax.quiver(*P[i, :2], np.cos(P[i, 2]), np.sin(P[i, 2]), color=col, angles="xy",
+                      scale_units="xy", scale=1.0, width=0.008, label=f"{name} heading")
+        ax.add_patch(Circle(P[1, :2], R, fill=False, ls="--", color="C1", label="R_pz(1 + margin)"))
+        ax.add_patch(Circle(P[1, :2], p["R_pz"], fill=False, ls=":", color="C1", label="R_pz"))
+        target = res.info["target"][k, 0] if "target" in res.info else np.nan
+        if np.isfinite(target):
+            ax.plot(*np.c_[P[0, :2], P[0, :2] + 2.0 * np.array([np.cos(target), np.sin(target)])],
+                    color="C2", lw=1.0, label="steered-to heading")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+        ax.set_title(f"({tag}) t = {t[k]:.1f}")
+        ax.legend(fontsize=7, loc="best")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def plot_approach(res, *, title: str = "") -> Figure:
+    """Fig. 3.8: the boundary β̂ of B_ep nearest φ0 approaching the evader's heading φ_E
+    during the approaching manoeuvre, until the switching condition (the pair on C).
+
+    Parameters
+    ----------
+    res : UnicycleResult
+        A hijack run with an approach (``info`` holds ``beta_hat`` and ``mode``).
+    title : str, optional
+        Figure title (keyword-only).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    t = res.times
+    mode = res.info["mode"][:, 1]
+    switched = np.any(mode == 1)
+    k = int(np.argmax(mode == 1)) if switched else len(t) - 1
+    fig = Figure(figsize=(6.5, 4), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(t[: k + 1], res.info["beta_hat"][: k + 1, 1], color="C0", label="β̂ (B_ep's boundary nearest φ0)")
+    ax.plot(t[: k + 1], res.poses[: k + 1, 0, 2], color="C3", label="evader heading φ_E")
+    if switched:
+        ax.axvline(t[k], color="C2", lw=0.8, label="switching condition (on C)")
+    ax.set_xlabel("t")
+    ax.set_ylabel("heading (rad)")
+    ax.legend(fontsize=8)
+    note = f"switch at t = {t[k]:.1f}" if switched else "no switch"
+    fig.suptitle(f"{title}\n{note}" if title else note)
+    return fig
+
+
+def plot_guard_set(poses, *, title: str = "") -> Figure:
+    """Fig. 3.6: poses ``(x', y', φ')`` of the guard set C in the evader's frame.
+
+    Parameters
+    ----------
+    poses : array_like (k, 3)
+        Poses of C (:func:`distswarm.scenarios.pursuit.guard_set_of`).
+    title : str, optional
+        Figure title (keyword-only).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    P = np.asarray(poses, dtype=np.float64)
+    fig = Figure(figsize=(6.5, 5.5), layout="constrained")
+    ax = fig.add_subplot(projection="3d")
+    sc = ax.scatter(P[:, 0], P[:, 1], P[:, 2], c=P[:, 2], cmap="twilight", s=4)
+    ax.scatter([0], [0], [0], color="k", marker="^", s=30, label="evader (heading along x')")
+    ax.set_xlabel("x'")
+    ax.set_ylabel("y'")
+    ax.set_zlabel("φ' (rad)")
+    ax.legend(fontsize=8)
+    fig.colorbar(sc, ax=ax, shrink=0.6, label="φ'")
+    fig.suptitle(title or f"guard set C: {len(P)} poses")
     return fig
 
 
