@@ -491,8 +491,8 @@ class ForcingMPC(_Base):
                 {"print_time": False, "error_on_fail": False},
                 {
                     "verbose": False,
-                    "eps_abs": 1e-7,
-                    "eps_rel": 1e-7,
+                    "eps_abs": 1e-5,
+                    "eps_rel": 1e-5,
                     "polish": True,
                     "max_iter": 20000,
                 },
