@@ -20,14 +20,7 @@ BETAS = np.linspace(-math.pi, math.pi, 3600, endpoint=False)
 def blocked_brute_force(q_e, v_e, q_p, v_p, R):
     """B_ep on :data:`BETAS`: headings whose straight-line motion comes within ``R`` of a
     neighbour moving straight at its velocity, at some future time."""
-    blocked = np.zeros(BETAS.shape, dtype=bool)
-    for p, v in zip(q_p, v_p, strict=True):
-        r = p - q_e
-        w = v_e * np.column_stack([np.cos(BETAS), np.sin(BETAS)]) - v
-        ww = np.einsum("ij,ij->i", w, w)
-        t = np.maximum(np.where(ww > 0, (w @ r) / np.where(ww > 0, ww, 1.0), 0.0), 0.0)
-        blocked |= np.linalg.norm(r[None, :] - w * t[:, None], axis=1) < R
-    return blocked
+    return _blocked_at(q_e, v_e, q_p, v_p, R, np.arange(BETAS.size))
 
 
 def sweeps_through(blocked, start, turn):
@@ -107,13 +100,29 @@ def turn_through(q_e, v_e, q_p, v_p, R, start, turn, inside) -> bool:
     path = start + turn * np.linspace(0.0, 1.0, 600)[1:-1]
     j = np.round((wrap_angle(path) + math.pi) / (2 * math.pi) * BETAS.size).astype(int)
     j %= BETAS.size
-    need, inv = np.unique(np.concatenate([j, (j + 1) % BETAS.size, (j - 1) % BETAS.size]), return_inverse=True)
+    need, inv = np.unique(
+        np.concatenate([j, (j + 1) % BETAS.size, (j - 1) % BETAS.size]), return_inverse=True
+    )
     got = _blocked_at(q_e, v_e, q_p, v_p, R, need)[inv].reshape(3, -1)
     clear = got[0] & got[1] & got[2]
     if not inside:
         return bool(np.any(clear))
     out = np.flatnonzero(~(got[0] | got[1] | got[2]))  # clearly out
     return bool(out.size and np.any(clear[out[0] :]))
+
+
+def mixed_traffic(rng, ctrls, speeds):
+    """Make some intruders of an encounter turn and some change speed: each is kept straight,
+    turns at a constant rate in ±0.3 rad/s, or is :class:`Wandering` (drawn 0, 1, 2)."""
+    from distswarm.avoidance.evader import ConstantVelocity
+
+    kinds = rng.integers(0, 3, len(ctrls) - 1)
+    for j, kind in enumerate(kinds, start=1):
+        if kind == 1:
+            ctrls[j] = ConstantVelocity(speeds[j], omega=float(rng.uniform(-0.3, 0.3)))
+        elif kind == 2:
+            ctrls[j] = Wandering(speeds[j], rng=rng)
+    return kinds
 
 
 class Wandering:
@@ -148,7 +157,9 @@ def encounter_steps(res, R, *, v_e=1.0, dt=0.1) -> dict:
     for k in range(len(res.times) - 1):
         q, phi, qp = P[k, 0, :2], float(P[k, 0, 2]), P[k, 1:, :2]
         # what the evader measures at k: the speeds held over the last period
-        vp = V[max(k - 1, 0), 1:, None] * np.column_stack([np.cos(P[k, 1:, 2]), np.sin(P[k, 1:, 2])])
+        vp = V[max(k - 1, 0), 1:, None] * np.column_stack(
+            [np.cos(P[k, 1:, 2]), np.sin(P[k, 1:, 2])]
+        )
         near = bool(np.any(np.hypot(*(qp - q).T) <= R))
         inside = near or heading_blocked(q, v_e, qp, vp, R, phi)
         if nu[k] > 0:

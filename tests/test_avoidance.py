@@ -212,11 +212,13 @@ def test_safe_heading_never_turns_through_b_ep(rule):
         if active:  # no reachable boundary point is closer (to φ0, or along the way from φe)
             ends = [x for arc in arcs for x in arc]
 
-            def way(x):  # the turn to x that crosses no arc, or None
+            def way(x, arcs=arcs, current=current):  # the turn to x crossing no arc, or None
                 for d in (1, -1):
                     if not turn_crosses(arcs, current, x, d):
-                        return (x - current) % (2 * math.pi) if d == 1 else (current - x) % (
-                            2 * math.pi
+                        return (
+                            (x - current) % (2 * math.pi)
+                            if d == 1
+                            else (current - x) % (2 * math.pi)
                         )
                 return None
 

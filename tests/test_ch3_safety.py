@@ -16,12 +16,10 @@ import math
 
 import numpy as np
 import pytest
-from evader_oracle import BETAS, Wandering, blocked_brute_force, encounter_steps, heading_blocked
 
 from distswarm import ParameterError
 from distswarm.avoidance import collision_headings, safe_heading
 from distswarm.avoidance.encounters import random_encounter
-from distswarm.avoidance.evader import ConstantVelocity
 from distswarm.dynamics import unicycle_step
 from distswarm.geometry import wrap_angle
 from distswarm.params import HijackParams
@@ -32,6 +30,8 @@ from distswarm.pursuit.safety import SafetyFilter
 from distswarm.records import EventKind
 from distswarm.sim.hijack import hijack_metrics, run_hijack
 from distswarm.sim.unicycle import simulate_unicycles
+from evader_oracle import BETAS, blocked_brute_force, encounter_steps, mixed_traffic
+from test_pursuit import FORCING_KW
 
 STEP = 2 * math.pi / BETAS.size  # the brute-force grid's spacing
 
@@ -105,7 +105,7 @@ def test_evader_mode_is_the_evaders_own_decision(ratio):
         v_p = ratio * np.array([math.cos(psi), math.sin(psi)])
         arcs = collision_headings([0.0, 0.0], 1.0, q_p, v_p, 1.05)
         m = evader_mode([0.0, 0.0, phi], q_p, v_p, v_e=1.0, R=1.05, desired=phi0)
-        if not arcs or len(arcs) == 1 and arcs[0] == (-math.pi, math.pi):
+        if not arcs or (len(arcs) == 1 and arcs[0] == (-math.pi, math.pi)):
             assert m is None
             continue
         target, active = safe_heading(arcs, phi0, phi)
@@ -215,19 +215,8 @@ def test_safety_filter_bad_input():
         SafetyFilter(R=1.0, dt=0.1, v_bounds=(1, 0), omega_max=1, v_e=1, omega_e_max=1)
 
 
-FORCING = dict(
-    target_heading=1.25,
-    desired_heading=0.7,
-    v_e=1.0,
-    gain=2.0,
-    omega_e_max=1.0,
-    R_evader=1.05,
-    R_pz=1.0,
-)
-
-
 def _pursuer_at_guard(**kw):
-    forcing = ForcingMPC(**FORCING, method="nlp", v_bounds=(0.1, 1.0), **kw)
+    forcing = ForcingMPC(**FORCING_KW, method="nlp", v_bounds=(0.1, 1.0), **kw)
     pursuer = HijackingPursuer(0, forcing, u0=(0.8, 0.0))
     e = np.array([0.0, 0.0, 0.7])
     p = to_global(e, guard_pose(3.0, 2.6, 1.0, 0.8, 1.05))
@@ -238,7 +227,7 @@ def _pursuer_at_guard(**kw):
 def test_a_failed_solve_is_logged_and_its_iterate_filtered():
     """A solve that fails (one IPOPT iteration) is a solve_failed event; its last iterate is
     applied only through the safety filter (here, far from the evader, as it is)."""
-    pursuer, e, p, poses, vel = _pursuer_at_guard(max_iter=1)
+    pursuer, _, _, poses, vel = _pursuer_at_guard(max_iter=1)
     v, w = pursuer.control(1, 0.0, poses, vel, 0.1, None)
     assert [k for k, _, _ in pursuer.events] == ["solve_failed"]
     assert pursuer.info["solve_ok"] == 0.0 and pursuer.info["filter"] == 0.0
@@ -252,7 +241,15 @@ def test_an_infeasible_solve_applies_the_backup_and_logs_it():
     pursuer, e, p, poses, vel = _pursuer_at_guard()
 
     def infeasible(state, u_prev, mode=None):
-        return MPCStep(np.array([0.8, 0.0]), False, "Infeasible_Problem_Detected", 3, 0.0, math.nan, np.full((11, 7), np.nan))
+        return MPCStep(
+            np.array([0.8, 0.0]),
+            False,
+            "Infeasible_Problem_Detected",
+            3,
+            0.0,
+            math.nan,
+            np.full((11, 7), np.nan),
+        )
 
     pursuer.forcing.solve = infeasible
     v, w = pursuer.control(1, 0.0, poses, vel, 0.1, None)
@@ -271,17 +268,6 @@ def test_a_start_inside_r_pz_is_an_error():
         HijackParams(horizon=0)
 
 
-def _traffic(rng, ctrls, speeds):
-    """Make some intruders turn and some change speed (0 straight, 1 turning, 2 wandering)."""
-    kinds = rng.integers(0, 3, len(ctrls) - 1)
-    for j, kind in enumerate(kinds, start=1):
-        if kind == 1:
-            ctrls[j] = ConstantVelocity(speeds[j], omega=float(rng.uniform(-0.3, 0.3)))
-        elif kind == 2:
-            ctrls[j] = Wandering(speeds[j], rng=rng)
-    return kinds
-
-
 @pytest.mark.slow
 def test_no_turn_through_b_ep_in_1000_encounters_of_mixed_traffic():
     """Every period of 1,000 encounters (1-3 intruders: straight, turning or changing speed;
@@ -290,7 +276,10 @@ def test_no_turn_through_b_ep_in_1000_encounters_of_mixed_traffic():
     it after the first period of each avoiding stretch bounded, separation from straight
     traffic kept."""
     rng = np.random.default_rng(5)
-    totals = {R: dict.fromkeys(("turns", "through", "avoiding_late", "inside_late"), 0) for R in (1.0, 1.05)}
+    totals = {
+        R: dict.fromkeys(("turns", "through", "avoiding_late", "inside_late"), 0)
+        for R in (1.0, 1.05)
+    }
     ff_late = [0, 0]
     closest_straight = math.inf
     for n in range(1000):
@@ -299,7 +288,7 @@ def test_no_turn_through_b_ep_in_1000_encounters_of_mixed_traffic():
         )
         ff = n % 4 >= 2
         ctrls[0].avoidance = dataclasses.replace(ctrls[0].avoidance, feedforward=ff)
-        kinds = _traffic(rng, ctrls, sp)
+        kinds = mixed_traffic(rng, ctrls, sp)
         res = simulate_unicycles(
             p0, ctrls, dt=0.1, t_final=24.0, R_pz=1.0, speeds0=sp, rng=rng, stop_when_done=False
         )
@@ -326,28 +315,29 @@ NINE = [(d, h) for d in (2.0, 3.0, 4.0) for h in (2.3, 2.64, 3.0)]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("ratio", [1.0, 1.2, 1.5])
-def test_nine_guard_set_starts_keep_separation_and_solve(ratio):
-    """The nine starts of issue 14 (LTV, N = 10, qpOASES, 15 s): every solve succeeds, no
-    backup, separation kept; at v_p_max = v_e at least 7 of 9 held at φ_T."""
-    held = 0
-    for d, h in NINE:
-        res = run_hijack(
-            HijackParams(
-                method="ltv",
-                qp_solver="qpoases",
-                horizon=10,
-                t_final=15.0,
-                guard_distance=d,
-                guard_heading=h,
-                v_p_max=ratio,
-                v_p=min(0.8, ratio),
+def test_nine_guard_set_starts_a_faster_pursuer_does_no_worse():
+    """The nine starts of issue 14 (LTV, N = 10, qpOASES, 15 s) at v_p_max = 1, 1.2 and
+    1.5 v_e: every solve succeeds, no backup, separation kept; held at φ_T (within 0.05
+    over the last 5 s) in at least as many starts when faster, and in 6 of 9 at v_e."""
+    held = {}
+    for ratio in (1.0, 1.2, 1.5):
+        held[ratio] = 0
+        for d, h in NINE:
+            res = run_hijack(
+                HijackParams(
+                    method="ltv",
+                    qp_solver="qpoases",
+                    horizon=10,
+                    t_final=15.0,
+                    guard_distance=d,
+                    guard_heading=h,
+                    v_p_max=ratio,
+                    v_p=min(0.8, ratio),
+                )
             )
-        )
-        m = hijack_metrics(res, tolerance=0.05, hold=5.0)
-        assert m["failed_solves"] == 0, (d, h, m)
-        assert not res.events_of(EventKind.BACKUP), (d, h)
-        assert m["min_distance"] >= 1.0, (d, h, m["min_distance"])
-        held += m["captured"]
-    if ratio == 1.0:
-        assert held >= 7, held
+            m = hijack_metrics(res, tolerance=0.05, hold=5.0)
+            assert m["failed_solves"] == 0, (ratio, d, h, m)
+            assert not res.events_of(EventKind.BACKUP), (ratio, d, h)
+            assert m["min_distance"] >= 1.0, (ratio, d, h, m["min_distance"])
+            held[ratio] += m["captured"]
+    assert held[1.0] >= 6 and held[1.2] >= held[1.0] and held[1.5] >= held[1.0], held

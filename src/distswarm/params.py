@@ -34,9 +34,9 @@ from typing import Any, ClassVar
 from .errors import ParameterError
 
 __all__ = [
+    "ADDED_FIELDS",
     "ENCOUNTER_POLICIES",
     "LEADER_MODES",
-    "ADDED_FIELDS",
     "SYSTEMS",
     "AggregationParams",
     "CriticalSpeedParams",
@@ -301,6 +301,18 @@ def _r():
     return param(1.0, "desired inter-agent distance r", unit="length", minimum=0, exclusive=True)
 
 
+def _boundary():
+    return param(
+        BOUNDARY_DEFAULT,
+        "which gap end eq. (3.12) steers to: closest to the current or the desired heading",
+        choices=BOUNDARY_RULES,
+    )
+
+
+def _feedforward():
+    return param(False, "the evader adds the boundary's rate to its heading law (not in eq. 3.13)")
+
+
 def _s_over_r(default: float):
     return param(
         default, "sensing radius over r: s = s_over_r * r (s > r)", minimum=1, exclusive=True
@@ -489,11 +501,8 @@ class HijackParams(Params):
         "deterministic", "the evader's avoidance policy", choices=ENCOUNTER_POLICIES
     )
     margin_spread: float = param(0.5, "the random-margin policy's spread", minimum=0)
-    boundary: str = param(
-        BOUNDARY_DEFAULT,
-        "which gap end eq. (3.12) steers to: closest to the current or the desired heading",
-        choices=BOUNDARY_RULES,
-    )
+    boundary: str = _boundary()
+    feedforward: bool = _feedforward()
     v_p: float = param(0.8, "the pursuer's starting speed", unit="length/time", minimum=0)
     v_p_max: float = param(
         1.0, "the pursuer's top speed", unit="length/time", minimum=0, exclusive=True
@@ -546,11 +555,8 @@ class EncounterParams(Params):
     policy: str = param(
         "deterministic", "the evader's avoidance policy", choices=ENCOUNTER_POLICIES
     )
-    boundary: str = param(
-        BOUNDARY_DEFAULT,
-        "which gap end eq. (3.12) steers to: closest to the current or the desired heading",
-        choices=BOUNDARY_RULES,
-    )
+    boundary: str = _boundary()
+    feedforward: bool = _feedforward()
     R_pz: float = param(
         1.0, "protected-zone radius R_pz", unit="length", minimum=0, exclusive=True, flag="--R-pz"
     )
@@ -610,6 +616,6 @@ SYSTEMS: dict[str, type[Params]] = {
 #: (what those runs used): read by :func:`distswarm.load`, never a default for new runs.
 #: The evader's boundary rule was ``"desired"`` until 0.1.0's files of 2026-12-15.
 ADDED_FIELDS: dict[str, dict] = {
-    "pursuit": {"boundary": "desired"},
-    "avoidance": {"boundary": "desired"},
+    "pursuit": {"boundary": "desired", "feedforward": False},
+    "avoidance": {"boundary": "desired", "feedforward": False},
 }

@@ -37,12 +37,12 @@ from pathlib import Path
 import numpy as np
 
 from distswarm.avoidance.encounters import random_encounter
-from distswarm.avoidance.evader import CollisionAvoidance, ConstantVelocity
+from distswarm.avoidance.evader import CollisionAvoidance
 from distswarm.sim.unicycle import simulate_unicycles
 
 # the brute-force B_ep, the one-step turns and the traffic are the test suite's (one oracle)
 sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "tests"))
-from evader_oracle import Wandering, encounter_steps, one_step_turns  # noqa: E402
+from evader_oracle import encounter_steps, mixed_traffic, one_step_turns
 
 FIELDS = {f.name for f in dataclasses.fields(CollisionAvoidance)}
 HAS_RULE = "boundary" in inspect.signature(random_encounter).parameters
@@ -58,12 +58,7 @@ def encounters(n, *, boundary=None, feedforward=None):
         p0, ctrls, sp = random_encounter(rng=rng, intruders=int(rng.integers(1, 4)), **kw)
         if feedforward is not None and "feedforward" in FIELDS:
             ctrls[0].avoidance = dataclasses.replace(ctrls[0].avoidance, feedforward=feedforward)
-        kinds = rng.integers(0, 3, len(ctrls) - 1)
-        for j, kind in enumerate(kinds, start=1):
-            if kind == 1:
-                ctrls[j] = ConstantVelocity(sp[j], omega=float(rng.uniform(-0.3, 0.3)))
-            elif kind == 2:
-                ctrls[j] = Wandering(sp[j], rng=rng)
+        kinds = mixed_traffic(rng, ctrls, sp)
         res = simulate_unicycles(
             p0, ctrls, dt=0.1, t_final=24.0, R_pz=1.0, speeds0=sp, rng=rng, stop_when_done=False
         )

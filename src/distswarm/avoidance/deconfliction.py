@@ -163,8 +163,8 @@ def safe_heading(
     countermeasure of thesis §7.1 draws it at random). ``None`` is eq. 3.12.
     ``boundary`` (:data:`~distswarm.params.BOUNDARY_RULES`) says closest to what:
     ``"current"`` (default) the current heading along the gap (eq. 3.12 as the
-    reading notes read it), ``"desired"`` the desired heading. Either way, turn by :func:`gap_turn`, never
-    the short way: the end may be more than π away along the gap.
+    reading notes read it), ``"desired"`` the desired heading. Either way, turn by
+    :func:`gap_turn`, never the short way: the end may be more than π away along the gap.
 
     Parameters
     ----------

@@ -32,6 +32,7 @@ def random_encounter(
     v_e: float = 1.0,
     policy: str = "deterministic",
     boundary: str = BOUNDARY_DEFAULT,
+    feedforward: bool = False,
     margin: float = 0.05,
     gain: float = 2.0,
     omega_max: float = 1.0,
@@ -64,6 +65,9 @@ def random_encounter(
         The gap end eq. (3.12) steers to, one of
         :data:`~distswarm.params.BOUNDARY_RULES` (default
         :data:`~distswarm.params.BOUNDARY_DEFAULT`).
+    feedforward : bool, optional
+        Whether the evader adds the boundary's rate to its heading law (default False;
+        :class:`~distswarm.avoidance.evader.CollisionAvoidance`).
     margin : float, optional
         The evader's cone is computed for ``R_pz·(1 + margin)``, >= 0 (default 0.05).
     gain : float, optional
@@ -118,7 +122,9 @@ def random_encounter(
     ev = AvoidingUnicycle(
         ve,
         Navigator.to_goal([goal_distance * R, 0.0], tolerance=goal_tolerance * R),
-        CollisionAvoidance(R_pz=R, margin=margin, policy=policy, boundary=boundary),
+        CollisionAvoidance(
+            R_pz=R, margin=margin, policy=policy, boundary=boundary, feedforward=feedforward
+        ),
         gain=gain,
         omega_max=omega_max,
     )
@@ -142,7 +148,8 @@ def random_encounter(
         ctrls.append(ConstantVelocity(vp))
     if len(poses) < k + 1:  # (checked after the loop: the last draw may place the last one)
         raise ParameterError(
-            f"could not place the {k} intruders in {10_000 * k} draws; loosen min_start or meet_time"
+            f"could not place the {k} intruders in {10_000 * k} draws; "
+            "loosen min_start or meet_time"
         )
     return np.array(poses), ctrls, np.array(speeds)
 

@@ -343,8 +343,9 @@ class AvoidingUnicycle:
     def _feedforward(self, omega, arcs, phi, target, dt):
         """Add the boundary's rate (β̂ over the last period) to the turn, saturated at the
         turn-rate limit and kept within the current gap of free headings: a heading on a
-        boundary that advances into the gap moves with it instead of lagging into B_ep. Not
-        while the heading is inside B_ep (the escape turns as the law says)."""
+        boundary that advances into the gap moves with it instead of lagging into B_ep. A
+        heading already inside B_ep turns the way out toward where the boundary will be,
+        never past it and never across the gap beyond it into another arc."""
         rate = wrap_angle(target - self._prev_target) / dt
         if abs(rate) * dt > _FF_JUMP or not arcs:
             return omega  # another boundary than last period's: no rate to follow
@@ -432,7 +433,9 @@ class AvoidingUnicycle:
         near = dist <= av.sensing_range
         if np.any(dist[near] <= av.R_pz):
             return None
-        return collision_headings(q, self.speed, poses[others, :2][near], velocities[others][near], av.R_pz)
+        return collision_headings(
+            q, self.speed, poses[others, :2][near], velocities[others][near], av.R_pz
+        )
 
     def _activate(self, rng):
         av = self.avoidance

@@ -72,7 +72,9 @@ def _pursuit_panels(d: Path, sc, res) -> None:
 
     p = res.parameters
     mode = res.info["mode"][:, 1]
-    switch = res.times[int(np.argmax(mode == 1))] if p.get("approach") and np.any(mode == 1) else None
+    switch = (
+        res.times[int(np.argmax(mode == 1))] if p.get("approach") and np.any(mode == 1) else None
+    )
     times = (res.times[0], switch if switch is not None else res.times[-1])
     save_figure(plot_snapshots(res, times=times, title=sc.title), d / "snapshots.png")
     if p.get("approach"):

@@ -562,7 +562,9 @@ class ForcingMPC(_Base):
         if self.method == "nlp":
             return self._solve_from(opti, U, X, x0, u_prev, t0)
         # LTV: linearise along the shifted previous solution (or u_prev held), solve the QP
-        Ubar = self._warm[0] if self._warm is not None else np.tile(u_prev.reshape(2, 1), (1, self.N))
+        Ubar = (
+            self._warm[0] if self._warm is not None else np.tile(u_prev.reshape(2, 1), (1, self.N))
+        )
         lin = self._linearise(x0, Ubar, m, mm)
         if lin is None:
             # e.g. the pair exactly aligned: no QP to solve; a failed step

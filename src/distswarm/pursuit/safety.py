@@ -30,7 +30,7 @@ from ..avoidance.cone import closest_approach
 from ..dynamics import unicycle_step
 from ..errors import ParameterError
 
-__all__ = ["FILTER_OUTCOMES", "SafetyFilter", "SafeInput"]
+__all__ = ["FILTER_OUTCOMES", "SafeInput", "SafetyFilter"]
 
 #: what the filter did: kept the input, changed it (robust), changed it for the modelled
 #: evader only, or applied the backup manoeuvre
@@ -87,7 +87,9 @@ class SafetyFilter:
         self.dt = check_positive("dt", dt)
         lo, hi = (float(v) for v in v_bounds)
         if not (0 <= lo <= hi and math.isfinite(hi)):
-            raise ParameterError(f"v_bounds must satisfy 0 <= v_min <= v_max < inf, got {v_bounds!r}")
+            raise ParameterError(
+                f"v_bounds must satisfy 0 <= v_min <= v_max < inf, got {v_bounds!r}"
+            )
         self.v_bounds = (lo, hi)
         self.omega_max = check_positive("omega_max", omega_max)
         self.v_e = check_positive("v_e", v_e)
@@ -248,7 +250,9 @@ class SafetyFilter:
         q = unicycle_step(np.tile(p, (len(grid), 1)), grid[:, 0], grid[:, 1], self.dt)
         later = np.array(
             [
-                closest_approach(qk[:2] - e1[:2], ve - vk * np.array([math.cos(qk[2]), math.sin(qk[2])])).distance
+                closest_approach(
+                    qk[:2] - e1[:2], ve - vk * np.array([math.cos(qk[2]), math.sin(qk[2])])
+                ).distance
                 for qk, vk in zip(q, grid[:, 0], strict=True)
             ]
         )

@@ -43,6 +43,7 @@ def run_encounter(params: EncounterParams | None = None, *, seed: int) -> Unicyc
         R_pz=params.R_pz,
         policy=params.policy,
         boundary=params.boundary,
+        feedforward=params.feedforward,
     )
     res = simulate_unicycles(
         poses,

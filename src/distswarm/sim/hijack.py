@@ -67,6 +67,7 @@ def run_hijack(
         policy=p["policy"],
         margin_spread=p["margin_spread"],
         boundary=p["boundary"],
+        feedforward=p["feedforward"],
     )
     evader = AvoidingUnicycle(
         ve, Navigator(heading=p["phi_E"]), avoid, gain=p["gain"], omega_max=p["omega_e_max"]

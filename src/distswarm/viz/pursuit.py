@@ -107,14 +107,27 @@ def plot_snapshots(res, *, times=None, title: str = "") -> Figure:
         ax.plot(res.poses[: k + 1, 0, 0], res.poses[: k + 1, 0, 1], color="C0", lw=0.8)
         ax.plot(res.poses[: k + 1, 1, 0], res.poses[: k + 1, 1, 1], color="C1", lw=0.8)
         for i, (name, col) in enumerate((("evader", "C0"), ("pursuer", "C1"))):
-            ax.quiver(*P[i, :2], np.cos(P[i, 2]), np.sin(P[i, 2]), color=col, angles="xy",
-                      scale_units="xy", scale=1.0, width=0.008, label=f"{name} heading")
+            ax.quiver(
+                *P[i, :2],
+                np.cos(P[i, 2]),
+                np.sin(P[i, 2]),
+                color=col,
+                angles="xy",
+                scale_units="xy",
+                scale=1.0,
+                width=0.008,
+                label=f"{name} heading",
+            )
         ax.add_patch(Circle(P[1, :2], R, fill=False, ls="--", color="C1", label="R_pz(1 + margin)"))
         ax.add_patch(Circle(P[1, :2], p["R_pz"], fill=False, ls=":", color="C1", label="R_pz"))
         target = res.info["target"][k, 0] if "target" in res.info else np.nan
         if np.isfinite(target):
-            ax.plot(*np.c_[P[0, :2], P[0, :2] + 2.0 * np.array([np.cos(target), np.sin(target)])],
-                    color="C2", lw=1.0, label="steered-to heading")
+            ax.plot(
+                *np.c_[P[0, :2], P[0, :2] + 2.0 * np.array([np.cos(target), np.sin(target)])],
+                color="C2",
+                lw=1.0,
+                label="steered-to heading",
+            )
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("x")
         ax.set_ylabel("y")
@@ -146,7 +159,12 @@ def plot_approach(res, *, title: str = "") -> Figure:
     k = int(np.argmax(mode == 1)) if switched else len(t) - 1
     fig = Figure(figsize=(6.5, 4), layout="constrained")
     ax = fig.subplots()
-    ax.plot(t[: k + 1], res.info["beta_hat"][: k + 1, 1], color="C0", label="β̂ (B_ep's boundary nearest φ0)")
+    ax.plot(
+        t[: k + 1],
+        res.info["beta_hat"][: k + 1, 1],
+        color="C0",
+        label="β̂ (B_ep's boundary nearest φ0)",
+    )
     ax.plot(t[: k + 1], res.poses[: k + 1, 0, 2], color="C3", label="evader heading φ_E")
     if switched:
         ax.axvline(t[k], color="C2", lw=0.8, label="switching condition (on C)")

@@ -1,0 +1,54 @@
+"""The nine guard-set starts of issue 14 at pursuer top speeds 1.0, 1.2 and 1.5 v_e.
+
+Run from the repository root after installing distswarm:
+
+    python docs/studies/faster-pursuer/table.py
+
+(against an older checkout: ``PYTHONPATH=/path/to/old/src python ...``). Starts: poses of
+the guard set C at distance 2, 3, 4 R_pz × relative heading 2.3, 2.64, 3.0 rad; the pursuer
+starts at min(0.8, v_p_max); LTV forcing MPC, N = 10, qpOASES, 15 s. Held: the evader's
+heading within 0.05 rad of φ_T = 1.25 over the last 5 s. The same runs as the test
+``test_nine_guard_set_starts_a_faster_pursuer_does_no_worse``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from distswarm.params import HijackParams
+from distswarm.records import EventKind
+from distswarm.sim.hijack import hijack_metrics, run_hijack
+
+
+def main() -> None:
+    print("| v_p_max / v_e | held at φ_T | failed solves | backup manoeuvres | closest (R_pz) |")
+    print("| --- | --- | --- | --- | --- |")
+    for ratio in (1.0, 1.2, 1.5):
+        held = failed = backups = 0
+        closest = math.inf
+        for d in (2.0, 3.0, 4.0):
+            for h in (2.3, 2.64, 3.0):
+                res = run_hijack(
+                    HijackParams(
+                        method="ltv",
+                        qp_solver="qpoases",
+                        horizon=10,
+                        t_final=15.0,
+                        guard_distance=d,
+                        guard_heading=h,
+                        v_p_max=ratio,
+                        v_p=min(0.8, ratio),
+                    )
+                )
+                m = hijack_metrics(res, tolerance=0.05, hold=5.0)
+                held += m["captured"]
+                failed += m["failed_solves"]
+                backups += (
+                    len(res.events_of(EventKind.BACKUP)) if hasattr(EventKind, "BACKUP") else 0
+                )
+                closest = min(closest, m["min_distance"])
+        print(f"| {ratio:g} | {held} of 9 | {failed} | {backups} | {closest:.3f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
