@@ -306,7 +306,7 @@ def test_no_turn_through_b_ep_in_1000_encounters_of_mixed_traffic():
     for R, acc in totals.items():
         assert acc["turns"] > 200_000 and acc["through"] == 0, (R, acc)
     late = totals[1.0]["inside_late"] / totals[1.0]["avoiding_late"]
-    assert late < 0.45, late  # measured 0.29 over the mix (docs/studies/evader-turns)
+    assert late < 0.45, late  # the shares per variant: docs/studies/evader-turns
     assert ff_late[0] / ff_late[1] < late  # the feedforward holds the boundary better
     assert closest_straight >= 1.0, closest_straight
 
@@ -341,3 +341,30 @@ def test_nine_guard_set_starts_a_faster_pursuer_does_no_worse():
             assert m["min_distance"] >= 1.0, (ratio, d, h, m["min_distance"])
             held[ratio] += m["captured"]
     assert held[1.0] >= 6 and held[1.2] >= held[1.0] and held[1.5] >= held[1.0], held
+
+
+def test_reproduce_writes_the_thesis_panels(tmp_path):
+    """Figs. 3.6 (the guard set, and its poses as CSV, read back with pandas), 3.7/3.9
+    (snapshots) and 3.8 (the approach) beside a hijack run."""
+    import pandas as pd
+
+    from distswarm.cli.reproduce import _pursuit_panels
+    from distswarm.scenarios.pursuit import PURSUIT_SCENARIOS, guard_set_of
+
+    sc = PURSUIT_SCENARIOS["fig3.9-ltv"]
+    res = run_hijack(HijackParams(t_final=1.0, horizon=5))
+    _pursuit_panels(tmp_path, sc, res)
+    assert (tmp_path / "snapshots.png").stat().st_size > 1000
+    assert (tmp_path / "guard_set.png").stat().st_size > 1000
+    poses = pd.read_csv(tmp_path / "guard_set.csv")
+    want, failed = guard_set_of(res.parameters)
+    assert failed == 0 and list(poses.columns) == ["x_rel", "y_rel", "phi_rel"]
+    np.testing.assert_allclose(poses.to_numpy(), want, rtol=1e-8, atol=1e-9)
+    approach = run_hijack(
+        HijackParams(approach=True, start="pose", start_x=6.0, start_y=-3.0, v_p=0.5, t_final=2.0)
+    )
+    _pursuit_panels(tmp_path / "a", PURSUIT_SCENARIOS["fig3.7"], approach)
+    assert (tmp_path / "a" / "approach.png").stat().st_size > 1000
+    assert not (tmp_path / "a" / "guard_set.png").exists()
+    beta = approach.info["beta_hat"][:, 1]
+    assert np.isfinite(beta[: int(np.argmax(approach.info["mode"][:, 1] == 1)) + 1]).any()

@@ -77,11 +77,17 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--encounters", type=int, default=1000)
     ap.add_argument("--turns", type=int, default=4000)
+    ap.add_argument(
+        "--variants",
+        nargs="*",
+        help="evader variants RULE:FEEDFORWARD to run, e.g. current:1 desired:0 (default: all)",
+    )
+    ap.add_argument("--no-turns", action="store_true", help="skip the one-step turns")
     a = ap.parse_args()
     variants = [{}]
     if "boundary" in FIELDS:
         variants = [{"boundary": "desired"}, {"boundary": "current"}]
-    for kw in variants:
+    for kw in [] if a.no_turns else variants:
         n, c, _ = one_step_turns(0, a.turns, **kw)
         print(f"one-step turns, {kw or 'the old default'}: {c} of {n} through B_ep")
     if "feedforward" in FIELDS:
@@ -90,6 +96,9 @@ def main() -> None:
         evaders = [(r, None) for r in ("current", "desired")]
     else:
         evaders = [(None, None)]
+    if a.variants:
+        wanted = [(r, bool(int(f))) for r, f in (v.split(":") for v in a.variants)]
+        evaders = [e for e in evaders if e in wanted]
     print(
         "| boundary rule | feedforward | turns through B_ep at R_pz | at 1.05 R_pz "
         "| inside B_ep at R_pz (after the first period) | at 1.05 R_pz "

@@ -21,11 +21,14 @@ from distswarm.sim.hijack import hijack_metrics, run_hijack
 
 
 def main() -> None:
-    print("| v_p_max / v_e | held at φ_T | failed solves | backup manoeuvres | closest (R_pz) |")
-    print("| --- | --- | --- | --- | --- |")
+    print(
+        "| v_p_max / v_e | held at φ_T | failed solves | backup manoeuvres | closest (R_pz) "
+        "| not held (distance, heading): final error |"
+    )
+    print("| --- | --- | --- | --- | --- | --- |")
     for ratio in (1.0, 1.2, 1.5):
         held = failed = backups = 0
-        closest = math.inf
+        closest, missed = math.inf, []
         for d in (2.0, 3.0, 4.0):
             for h in (2.3, 2.64, 3.0):
                 res = run_hijack(
@@ -42,12 +45,18 @@ def main() -> None:
                 )
                 m = hijack_metrics(res, tolerance=0.05, hold=5.0)
                 held += m["captured"]
+                if not m["captured"]:
+                    missed.append(f"({d:g}, {h:g}): {m['final_heading_error']:.2g} rad")
                 failed += m["failed_solves"]
                 backups += (
                     len(res.events_of(EventKind.BACKUP)) if hasattr(EventKind, "BACKUP") else 0
                 )
                 closest = min(closest, m["min_distance"])
-        print(f"| {ratio:g} | {held} of 9 | {failed} | {backups} | {closest:.3f} |", flush=True)
+        print(
+            f"| {ratio:g} | {held} of 9 | {failed} | {backups} | {closest:.3f} "
+            f"| {'; '.join(missed) or '-'} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

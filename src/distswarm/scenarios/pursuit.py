@@ -100,8 +100,10 @@ PURSUIT_SCENARIOS = {
             "fig3.9",
             "§3.3.3.2, eqs. (3.27)-(3.29)",
             "forcing manoeuvre (LTV MPC, a QP)",
-            params=dict(method="ltv"),
-            notes=_NOTE + " As fig3.9, with the model linearised once per solve (the thesis' MPC).",
+            params=dict(method="ltv"),  # the default MPC, said here as fig3.9 says its own
+            notes=_NOTE
+            + " As fig3.9, with the LTV MPC (eqs. 3.27-3.28: a QP per period, the model "
+            "linearised along the shifted previous solution).",
         ),
         PursuitScenario(
             "fig3.11",
