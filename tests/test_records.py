@@ -248,8 +248,9 @@ def test_format_1_values_survive():
     # a format-1 file whose parameters hold every field gives its dataclass back
     assert ds.load(DATA / "v1" / "agg.nc").params == ds.AggregationParams(n=5, t_final=3.0)
     # ... with the fields added since at the value those runs used (the evader's boundary
-    # rule was "desired" then; a new run's default is "current")
-    old = ds.HijackParams(t_final=1.0, horizon=5, boundary="desired")
+    # rule was "desired" then; a new run's default is "current"), and its recorded method
+    # (the default was "nlp" then)
+    old = ds.HijackParams(t_final=1.0, horizon=5, boundary="desired", method="nlp")
     assert ds.load(DATA / "v1" / "pur.nc").params == old
     assert lf.params is None  # format 1 did not record the leader-follower settings
     nav = ds.load(DATA / "v1" / "nav.nc")

@@ -2,8 +2,10 @@
 
 Given the collision headings B_ep (:func:`distswarm.avoidance.collision_headings`), a
 desired heading and the current heading, the evader steers to the desired
-heading when it is collision-free, and otherwise to the boundary point of
-B_ep closest to it that it can reach **without turning through** B_ep.
+heading when it is collision-free, and otherwise to an end of the gap of free
+headings it is in, the one closest to its current heading along the gap (or,
+as a named variant, to the desired heading), which it reaches **without
+turning through** B_ep.
 """
 
 from __future__ import annotations
@@ -151,9 +153,8 @@ def safe_heading(
 
     The evader may reach, without turning through B_ep, the gap of the circle
     minus B_ep that holds its current heading. If the desired heading lies in
-    that gap it is returned with ``False``; otherwise the gap's end closest to
-    the desired heading (a boundary point of B_ep, eq. 3.12 as read in the
-    notes) with ``True``. If the current heading is itself inside B_ep (already
+    that gap it is returned with ``False``; otherwise a gap end (a boundary point
+    of B_ep, eq. 3.12), chosen by ``boundary``, with ``True``. If the current heading is itself inside B_ep (already
     on a collision course) no turn avoids B_ep, and the nearest boundary of
     the arc holding it is returned. Raises :class:`ParameterError` if every
     heading collides (``[(−π, π)]``); see :func:`least_bad_heading`.

@@ -88,10 +88,13 @@ def boundary_labels(q_e, v_e, q_p, v_p, R) -> dict[tuple[int, int], float]:
 
 
 def _label(labels: dict, heading: float) -> tuple[int, int] | None:
-    best = min(labels, key=lambda k: abs(wrap_angle(labels[k] - heading)), default=None)
-    if best is None or abs(wrap_angle(labels[best] - heading)) > _MATCH:
+    """The label of ``heading``; at the apex (‖v_p‖ = v_e) two labels share it, (ray with
+    a > 0, root +) and (ray with a < 0, root −): the root + one, which survives when the
+    pursuer slows (the other vanishes then), as a pursuer at its top speed v_e can only."""
+    near = [k for k in labels if abs(wrap_angle(labels[k] - heading)) <= _MATCH]
+    if not near:
         return None
-    return best
+    return min(near, key=lambda k: (k[1] != 1, abs(wrap_angle(labels[k] - heading))))
 
 
 def evader_mode(

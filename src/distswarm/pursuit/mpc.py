@@ -6,17 +6,17 @@
   chosen side of B_ep and drive its heading (and optionally its position) to
   the target set. ``method="nlp"``: the full nonlinear prediction
   (:func:`~distswarm.pursuit.model.pair_step`) solved by IPOPT.
-  ``method="ltv"``: the thesis' version, the prediction model linearised once
-  per solve at the current state and last input (3.27-3.28, the Jacobians by
-  automatic differentiation, as the reading notes allow), a QP solved by
-  OSQP or, with ``qp_solver="qpoases"``, by qpOASES (active set; the better
-  choice for short horizons, see :class:`ForcingMPC`).
+  ``method="ltv"``: the thesis' version, one QP per period (3.27-3.28), the
+  prediction model linearised step by step along the previous solution
+  shifted by one period (the Jacobians by automatic differentiation, as the
+  reading notes allow), solved by OSQP or, with ``qp_solver="qpoases"``, by
+  qpOASES (active set; the faster at short horizons, see :class:`ForcingMPC`).
 
 Both are warm-started from the previous solution shifted by one period. Each
 solve returns an :class:`MPCStep` with the input to apply, the solver status,
 iterations and wall time; a failed solve is reported (``success=False``) and
 its input is the solver's last iterate clipped to the bounds, never a silent
-zero.
+zero (the pursuer passes it through its safety filter).
 
 Cost weights: ``R`` (3 × 3, on the tracking measure y = (x, y, φ) error as in
 3.25 and 3.29) and ``Q`` (2 × 2, on Δu); both must be symmetric positive
@@ -246,9 +246,10 @@ class ForcingMPC(_Base):
         gap end closer to φ0, so that the evader keeps choosing it.
     R_pz : float
         Separation the pursuer keeps: ``‖q_p − q_e‖ >= max(R_pz, R_evader)·(1 + separation)``
-        on every predicted step (soft), and ``>= R_evader`` after the first step, hard
-        (the evader's next position does not depend on the pursuer's input, so this is
-        exact for the evader the MPC models).
+        on every predicted step (soft), and ``>= max(R_pz, R_evader)`` after the first
+        step, hard (the evader's next position does not depend on the pursuer's input:
+        exact in the nonlinear MPC for the evader it models; the LTV MPC writes it on its
+        linearised pursuer step, as the half-plane beyond the disc).
     horizon, dt : int, float
         N and the control period.
     v_bounds, omega_max : the pursuer's input bounds.
