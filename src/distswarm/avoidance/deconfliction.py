@@ -154,9 +154,9 @@ def safe_heading(
     The evader may reach, without turning through B_ep, the gap of the circle
     minus B_ep that holds its current heading. If the desired heading lies in
     that gap it is returned with ``False``; otherwise a gap end (a boundary point
-    of B_ep, eq. 3.12), chosen by ``boundary``, with ``True``. If the current heading is itself inside B_ep (already
-    on a collision course) no turn avoids B_ep, and the nearest boundary of
-    the arc holding it is returned. Raises :class:`ParameterError` if every
+    of B_ep, eq. 3.12), chosen by ``boundary``, with ``True``. If the current
+    heading is itself inside B_ep (already on a collision course) no turn avoids
+    B_ep, and the nearest boundary of the arc holding it is returned. Raises :class:`ParameterError` if every
     heading collides (``[(−π, π)]``); see :func:`least_bad_heading`.
 
     ``side`` picks the gap end instead of the closest: ``"cw"`` the end
