@@ -156,8 +156,9 @@ def safe_heading(
     that gap it is returned with ``False``; otherwise a gap end (a boundary point
     of B_ep, eq. 3.12), chosen by ``boundary``, with ``True``. If the current
     heading is itself inside B_ep (already on a collision course) no turn avoids
-    B_ep, and the nearest boundary of the arc holding it is returned. Raises :class:`ParameterError` if every
-    heading collides (``[(−π, π)]``); see :func:`least_bad_heading`.
+    B_ep, and the nearest boundary of the arc holding it is returned. Raises
+    :class:`ParameterError` if every heading collides (``[(−π, π)]``); see
+    :func:`least_bad_heading`.
 
     ``side`` picks the gap end instead of the closest: ``"cw"`` the end
     clockwise of the current heading, ``"ccw"`` the other (the stochastic
