@@ -174,3 +174,24 @@ def encounter_steps(res, R, *, v_e=1.0, dt=0.1) -> dict:
         out["turns"] += 1
         out["through"] += turn_through(q, v_e, qp, vp, R, phi, turn, inside)
     return out
+
+
+#: the nine guard-set starts of issue 14: (distance / R_pz, relative heading / rad)
+NINE_STARTS = [(d, h) for d in (2.0, 3.0, 4.0) for h in (2.3, 2.64, 3.0)]
+
+
+def nine_start_params(ratio, d, h):
+    """One of the nine starts at pursuer top speed ``ratio`` v_e: LTV forcing, N = 10,
+    qpOASES, 15 s, the pursuer starting at min(0.8, v_p_max) (test and study alike)."""
+    from distswarm.params import HijackParams
+
+    return HijackParams(
+        method="ltv",
+        qp_solver="qpoases",
+        horizon=10,
+        t_final=15.0,
+        guard_distance=d,
+        guard_heading=h,
+        v_p_max=ratio,
+        v_p=min(0.8, ratio),
+    )

@@ -30,7 +30,14 @@ from distswarm.pursuit.safety import SafetyFilter
 from distswarm.records import EventKind
 from distswarm.sim.hijack import hijack_metrics, run_hijack
 from distswarm.sim.unicycle import simulate_unicycles
-from evader_oracle import BETAS, blocked_brute_force, encounter_steps, mixed_traffic
+from evader_oracle import (
+    BETAS,
+    NINE_STARTS,
+    blocked_brute_force,
+    encounter_steps,
+    mixed_traffic,
+    nine_start_params,
+)
 from test_pursuit import FORCING_KW
 
 STEP = 2 * math.pi / BETAS.size  # the brute-force grid's spacing
@@ -319,9 +326,6 @@ def test_no_turn_through_b_ep_in_1000_encounters_of_mixed_traffic():
     assert closest_straight >= 1.0, closest_straight
 
 
-NINE = [(d, h) for d in (2.0, 3.0, 4.0) for h in (2.3, 2.64, 3.0)]
-
-
 @pytest.mark.slow
 def test_nine_guard_set_starts_a_faster_pursuer_does_no_worse():
     """The nine starts of issue 14 (LTV, N = 10, qpOASES, 15 s) at v_p_max = 1, 1.2 and
@@ -330,19 +334,8 @@ def test_nine_guard_set_starts_a_faster_pursuer_does_no_worse():
     held = {}
     for ratio in (1.0, 1.2, 1.5):
         held[ratio] = 0
-        for d, h in NINE:
-            res = run_hijack(
-                HijackParams(
-                    method="ltv",
-                    qp_solver="qpoases",
-                    horizon=10,
-                    t_final=15.0,
-                    guard_distance=d,
-                    guard_heading=h,
-                    v_p_max=ratio,
-                    v_p=min(0.8, ratio),
-                )
-            )
+        for d, h in NINE_STARTS:
+            res = run_hijack(nine_start_params(ratio, d, h))
             m = hijack_metrics(res, tolerance=0.05, hold=5.0)
             assert m["failed_solves"] == 0, (ratio, d, h, m)
             assert not res.events_of(EventKind.BACKUP), (ratio, d, h)

@@ -14,10 +14,15 @@ heading within 0.05 rad of φ_T = 1.25 over the last 5 s. The same runs as the t
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
-from distswarm.params import HijackParams
 from distswarm.records import EventKind
 from distswarm.sim.hijack import hijack_metrics, run_hijack
+
+# the nine starts and their settings are the test suite's (one definition)
+sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "tests"))
+from evader_oracle import NINE_STARTS, nine_start_params
 
 
 def main() -> None:
@@ -29,29 +34,15 @@ def main() -> None:
     for ratio in (1.0, 1.2, 1.5):
         held = failed = backups = 0
         closest, missed = math.inf, []
-        for d in (2.0, 3.0, 4.0):
-            for h in (2.3, 2.64, 3.0):
-                res = run_hijack(
-                    HijackParams(
-                        method="ltv",
-                        qp_solver="qpoases",
-                        horizon=10,
-                        t_final=15.0,
-                        guard_distance=d,
-                        guard_heading=h,
-                        v_p_max=ratio,
-                        v_p=min(0.8, ratio),
-                    )
-                )
-                m = hijack_metrics(res, tolerance=0.05, hold=5.0)
-                held += m["captured"]
-                if not m["captured"]:
-                    missed.append(f"({d:g}, {h:g}): {m['final_heading_error']:.2g} rad")
-                failed += m["failed_solves"]
-                backups += (
-                    len(res.events_of(EventKind.BACKUP)) if hasattr(EventKind, "BACKUP") else 0
-                )
-                closest = min(closest, m["min_distance"])
+        for d, h in NINE_STARTS:
+            res = run_hijack(nine_start_params(ratio, d, h))
+            m = hijack_metrics(res, tolerance=0.05, hold=5.0)
+            held += m["captured"]
+            if not m["captured"]:
+                missed.append(f"({d:g}, {h:g}): {m['final_heading_error']:.2g} rad")
+            failed += m["failed_solves"]
+            backups += len(res.events_of(EventKind.BACKUP)) if hasattr(EventKind, "BACKUP") else 0
+            closest = min(closest, m["min_distance"])
         print(
             f"| {ratio:g} | {held} of 9 | {failed} | {backups} | {closest:.3f} "
             f"| {'; '.join(missed) or '-'} |",

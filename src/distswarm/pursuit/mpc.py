@@ -385,7 +385,6 @@ class ForcingMPC(_Base):
         self._rows = path.shape[0]
         self.G = ca.Function("G", [X, mm], [path])
         self.JG = ca.Function("JG", [X, mm], [ca.jacobian(path, X)])
-        self.mode = None  #: the :class:`~distswarm.pursuit.modes.EvaderMode` of the last solve
 
     def _path(self, X, mm):
         """Path constraints g(X) >= 0, each dimensionless (see the class notes)."""
@@ -552,7 +551,6 @@ class ForcingMPC(_Base):
             self._build()
         opti, X, U, P = self._problem
         m, mm = self._mode_values(mode)
-        self.mode = mode
         opti.set_value(P["x0"], x0)
         opti.set_value(P["u_prev"], u_prev)
         opti.set_value(P["m"], m)
