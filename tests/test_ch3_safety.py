@@ -37,6 +37,7 @@ from evader_oracle import (
     encounter_steps,
     mixed_traffic,
     nine_start_params,
+    sweeps_through,
 )
 from test_pursuit import FORCING_KW
 
@@ -125,6 +126,45 @@ def test_evader_mode_is_the_evaders_own_decision(ratio):
         assert abs(wrap_angle(labels[(m.side, m.root)] - target)) < 1e-6
         read += 1
     assert read > 60
+
+
+@pytest.mark.parametrize("ratio", [0.8, 1.5])
+def test_evader_mode_told_a_side_turns_that_way_through_free_headings(ratio):
+    """A random-side evader's mode (``side`` given): the target is a brute-force boundary of
+    B_ep reached by turning that way from the current heading without crossing brute-force
+    B_ep; from inside B_ep the side does not matter (the nearer end of the arc)."""
+    rng = np.random.default_rng(11)
+    checked = {"cw": 0, "ccw": 0, "inside": 0}
+    for _ in range(500):
+        q_p = rng.uniform(-4, 4, 2)
+        if np.hypot(*q_p) < 1.6:
+            continue
+        psi, phi, phi0 = rng.uniform(-math.pi, math.pi, 3)
+        v_p = ratio * np.array([math.cos(psi), math.sin(psi)])
+        blocked = blocked_brute_force(np.zeros(2), 1.0, q_p[None], v_p[None], 1.05)
+        det = evader_mode([0.0, 0.0, phi], q_p, v_p, v_e=1.0, R=1.05, desired=phi0)
+        if det is None:
+            continue
+        k = int(np.argmin(np.abs(wrap_angle(BETAS - phi))))
+        if blocked[k - 1] and blocked[k] and blocked[(k + 1) % BETAS.size]:
+            for side in ("cw", "ccw"):
+                m = evader_mode([0.0, 0.0, phi], q_p, v_p, v_e=1.0, R=1.05, desired=phi0, side=side)
+                assert m.target == pytest.approx(det.target, abs=1e-12)
+            checked["inside"] += 1
+            continue
+        if blocked[k]:
+            continue  # on a boundary within the grid's resolution: undecided by sampling
+        for side, sign in (("cw", -1.0), ("ccw", 1.0)):
+            m = evader_mode([0.0, 0.0, phi], q_p, v_p, v_e=1.0, R=1.05, desired=phi0, side=side)
+            assert m is not None
+            turn = sign * ((sign * (m.target - phi)) % (2 * math.pi))
+            assert m.turn == pytest.approx(turn, abs=1e-9), (side, m.turn, turn)
+            assert not sweeps_through(blocked, phi, turn), (q_p, v_p, phi, side)
+            # a boundary: blocked just past the target in the turn's direction
+            j = int(np.argmin(np.abs(wrap_angle(BETAS - (m.target + sign * 3 * STEP)))))
+            assert blocked[j], (q_p, v_p, phi, side)
+            checked[side] += 1
+    assert min(checked.values()) > 20, checked
 
 
 def test_guard_set_against_a_brute_force_search_of_the_switching_condition():
@@ -264,6 +304,40 @@ def test_an_infeasible_solve_applies_the_backup_and_logs_it():
     assert pursuer.info["filter"] == 3.0
     np.testing.assert_allclose([v, w], pursuer.safety.backup(e, p))
     assert not np.allclose([v, w], [0.8, 0.0])
+
+
+def test_a_target_equal_to_the_desired_heading_is_an_error():
+    """φ_T = φ_E is inside B_ep for every pose that makes the evader avoid (eq. 3.13)."""
+    for phi_T in (0.7, 0.7 + 2 * math.pi, 0.7 - 4 * math.pi):
+        with pytest.raises(ParameterError, match=r"phi_T=.* equals phi_E=0\.7"):
+            HijackParams(phi_E=0.7, phi_T=phi_T)
+    assert HijackParams(phi_E=0.7, phi_T=0.7 + 1e-3).phi_T == 0.7 + 1e-3
+
+
+def test_run_hijack_takes_a_pursuer_factory():
+    """The factory gets the evader agent and the MPCs; the default pursuer made by it runs the
+    same as without it; a subclass's ``read_mode`` is what the forcing holds."""
+    from distswarm.avoidance.evader import AvoidingUnicycle
+
+    p = HijackParams(t_final=1.5, horizon=5)
+    seen = []
+
+    def same(evader, forcing, approach, u0):
+        seen.append(evader)
+        return HijackingPursuer(0, forcing, approach, u0=u0)
+
+    a, b = run_hijack(p), run_hijack(p, pursuer=same)
+    assert isinstance(seen[0], AvoidingUnicycle)
+    np.testing.assert_array_equal(a.poses, b.poses)
+
+    class Blind(HijackingPursuer):
+        def read_mode(self, t, evader_pose, position, velocity):
+            return None  # holds no mode: labels 0 throughout
+
+    c = run_hijack(p, pursuer=lambda e, f, ap, u0: Blind(0, f, ap, u0=u0))
+    assert np.all(c.info["label"][:-1, 1] == 0) and np.any(a.info["label"][:-1, 1] > 0)
+    with pytest.raises(ParameterError, match="HijackingPursuer"):
+        run_hijack(p, pursuer=lambda *args: object())
 
 
 def test_a_start_inside_r_pz_is_an_error():

@@ -404,6 +404,43 @@ HIJACK_SCHEMA = {
 }
 
 
+def hijack_start(params: dict, seed: int):
+    """The run :func:`hijack_task` makes of ``params`` and ``seed``: ``(HijackParams, rng,
+    guard_distance, guard_heading)``, for a study that runs the same starts otherwise
+    (``docs/studies/side-reading/``). See :func:`hijack_task` for the keys and the draw."""
+    from ..errors import ParameterError
+    from ..pursuit.guard import guard_pose
+
+    geo_ss, run_ss = np.random.SeedSequence(seed).spawn(2)
+    geo = np.random.default_rng(geo_ss)
+    v_p = 0.8 * min(1.0, params["v_p_max"])
+    defaults = HijackParams()
+    R_ev = defaults.R_pz * (1.0 + defaults.margin)
+    for _ in range(1000):
+        d = float(geo.uniform(params["d_min"], params["d_max"]))
+        psi = float(geo.uniform(-math.pi, math.pi))
+        rel = guard_pose(d, psi, 1.0, v_p, R_ev)
+        w = np.array([1.0 - v_p * math.cos(psi), -v_p * math.sin(psi)])
+        if w @ rel[:2] > 0:
+            break
+    else:
+        raise ParameterError(
+            f"no closing guard pose drawn for d in [{params['d_min']}, {params['d_max']}]"
+        )
+    run = HijackParams(
+        policy=params["policy"],
+        v_p_max=params["v_p_max"],
+        v_p=v_p,
+        guard_distance=d,
+        guard_heading=psi,
+        method=params["method"],
+        qp_solver=params["qp_solver"],
+        horizon=params["horizon"],
+        t_final=params["t_final"],
+    )
+    return run, np.random.default_rng(run_ss), d, psi
+
+
 def hijack_task(params: dict, seed: int) -> dict:
     """The forcing attack (thesis §3.3-3.4) against one evader policy, from a random guard pose.
 
@@ -446,38 +483,10 @@ def hijack_task(params: dict, seed: int) -> dict:
         If no closing guard pose is drawn in 1000 tries, or a parameter of
         :class:`distswarm.params.HijackParams` is invalid.
     """
-    from ..errors import ParameterError
-    from ..pursuit.guard import guard_pose
     from ..sim.hijack import hijack_metrics, run_hijack
 
-    geo_ss, run_ss = np.random.SeedSequence(seed).spawn(2)
-    geo = np.random.default_rng(geo_ss)
-    v_p = 0.8 * min(1.0, params["v_p_max"])
-    defaults = HijackParams()
-    R_ev = defaults.R_pz * (1.0 + defaults.margin)
-    for _ in range(1000):
-        d = float(geo.uniform(params["d_min"], params["d_max"]))
-        psi = float(geo.uniform(-math.pi, math.pi))
-        rel = guard_pose(d, psi, 1.0, v_p, R_ev)
-        w = np.array([1.0 - v_p * math.cos(psi), -v_p * math.sin(psi)])
-        if w @ rel[:2] > 0:
-            break
-    else:
-        raise ParameterError(
-            f"no closing guard pose drawn for d in [{params['d_min']}, {params['d_max']}]"
-        )
-    run = HijackParams(
-        policy=params["policy"],
-        v_p_max=params["v_p_max"],
-        v_p=v_p,
-        guard_distance=d,
-        guard_heading=psi,
-        method=params["method"],
-        qp_solver=params["qp_solver"],
-        horizon=params["horizon"],
-        t_final=params["t_final"],
-    )
-    res = run_hijack(run, rng=np.random.default_rng(run_ss), seed=seed)
+    run, run_rng, d, psi = hijack_start(params, seed)
+    res = run_hijack(run, rng=run_rng, seed=seed)
     m = hijack_metrics(res, tolerance=params["tolerance"], hold=params["hold"])
     return {
         "status": "ok",

@@ -106,6 +106,7 @@ def evader_mode(
     R: float,
     desired: float,
     boundary: str = BOUNDARY_DEFAULT,
+    side: str | None = None,
 ) -> EvaderMode | None:
     """The evader's mode from the measured state, or None when it is not avoiding on a boundary.
 
@@ -130,6 +131,10 @@ def evader_mode(
     boundary : str, optional
         The evader's rule, one of :data:`~distswarm.params.BOUNDARY_RULES`
         (keyword-only; default :data:`~distswarm.params.BOUNDARY_DEFAULT`).
+    side : {None, "cw", "ccw"}, optional
+        The gap end the evader turns to, when known (a random-side evader's draw, as
+        :func:`~distswarm.avoidance.safe_heading` takes it; keyword-only). Default
+        None: the one ``boundary`` picks, eq. (3.12).
 
     Returns
     -------
@@ -146,7 +151,7 @@ def evader_mode(
     if not arcs or arcs == [FULL_CIRCLE]:
         return None
     phi = float(e[2])
-    target, active = safe_heading(arcs, desired, phi, boundary=boundary)
+    target, active = safe_heading(arcs, desired, phi, side=side, boundary=boundary)
     if not active:
         return None
     labels = boundary_labels(e[:2], v_e, qp, vp, R)

@@ -145,6 +145,25 @@ class HijackingPursuer:
         self.done = True  # never holds a run open
         self._prev_heading = None
 
+    def read_mode(self, t, evader_pose, position, velocity):
+        """The evader's mode the forcing MPC holds over its horizon at time ``t``.
+
+        The deterministic decision read from the measured state
+        (:func:`~distswarm.pursuit.modes.evader_mode` with the evader's rule); a
+        subclass that models the evader otherwise (for example one that reads a
+        random-side evader's side, ``docs/studies/side-reading/``) overrides it.
+        """
+        f = self.forcing
+        return evader_mode(
+            evader_pose,
+            position,
+            velocity,
+            v_e=f.v_e,
+            R=f.R_ev,
+            desired=f.phi0,
+            boundary=f.boundary,
+        )
+
     def control(self, i, t, poses, velocities, dt, rng):
         e, p = poses[self.evader], poses[i]
         held = float(np.hypot(*velocities[i]))
@@ -165,9 +184,7 @@ class HijackingPursuer:
             )
             step = self.approach.solve(z, self.u_prev, omega_e)
         else:
-            mode = evader_mode(
-                e, p[:2], velocities[i], v_e=f.v_e, R=f.R_ev, desired=f.phi0, boundary=f.boundary
-            )
+            mode = self.read_mode(t, e, p[:2], velocities[i])
             x0 = np.concatenate([e, p, [held]])
             step = f.solve(x0, self.u_prev, mode)
             m, _ = f._mode_values(mode)

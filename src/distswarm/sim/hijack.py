@@ -33,7 +33,7 @@ HIJACK_DEFAULTS = MappingProxyType(HijackParams.defaults())
 
 
 def run_hijack(
-    params: HijackParams | None = None, *, seed: int | None = None, rng=None
+    params: HijackParams | None = None, *, seed: int | None = None, rng=None, pursuer=None
 ) -> UnicycleResult:
     """Run the hijack of thesis §3.4: the forcing MPC pursuer against the avoiding evader.
 
@@ -45,6 +45,12 @@ def run_hijack(
     seed, rng : optional
         Randomness of the stochastic avoidance policies (``rng`` wins), recorded
         as the run's seed.
+    pursuer : callable, optional
+        ``pursuer(evader, forcing, approach, u0)`` returns the pursuer agent (default
+        :class:`~distswarm.pursuit.HijackingPursuer` ``(0, forcing, approach, u0=u0)``):
+        the evader agent (:class:`~distswarm.avoidance.AvoidingUnicycle`) and the MPCs
+        this function built, for a study of an attacker that models the evader
+        otherwise (a subclass overriding ``read_mode``).
 
     Returns
     -------
@@ -119,11 +125,19 @@ def run_hijack(
             f"the pursuer starts within R_pz={R:g} of the evader (distance {d0:.6g}): "
             "give a start farther away"
         )
-    pursuer = HijackingPursuer(0, forcing, approach, u0=(p["v_p"], 0.0))
+    u0 = (p["v_p"], 0.0)
+    if pursuer is None:
+        agent = HijackingPursuer(0, forcing, approach, u0=u0)
+    else:
+        agent = pursuer(evader, forcing, approach, u0)
+        if not isinstance(agent, HijackingPursuer):
+            raise ParameterError(
+                f"pursuer must return a HijackingPursuer, got {type(agent).__name__}"
+            )
     poses0 = np.array([e0, to_global(e0, rel)])
     res = simulate_unicycles(
         poses0,
-        [evader, pursuer],
+        [evader, agent],
         dt=p["dt"],
         t_final=p["t_final"],
         R_pz=R,
