@@ -307,7 +307,7 @@ def test_an_infeasible_solve_applies_the_backup_and_logs_it():
 
 
 def test_a_target_equal_to_the_desired_heading_is_an_error():
-    """φ_T = φ_E is inside B_ep for every pose that makes the evader avoid (eq. 3.13)."""
+    """φ_T = φ_E: the evader flies its desired heading whenever it does not avoid (eq. 3.13)."""
     for phi_T in (0.7, 0.7 + 2 * math.pi, 0.7 - 4 * math.pi):
         with pytest.raises(ParameterError, match=r"phi_T=.* equals phi_E=0\.7"):
             HijackParams(phi_E=0.7, phi_T=phi_T)

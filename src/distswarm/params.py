@@ -547,14 +547,14 @@ class HijackParams(Params):
     weight_du: float = param(1.0, "MPC weight on control changes", minimum=0)
 
     def _check(self) -> None:
-        # phi_T = phi_E: the desired heading is inside B_ep whenever the evader avoids
-        # (nu = 1, eq. 3.13), for every pursuer pose, so it is never a boundary to hold on
+        # phi_T = phi_E: the evader's own desired heading, which it flies whenever it is not
+        # avoiding (nu = 0, eq. 3.13): a hijack with nothing to force. (No heading is in B_ep
+        # for every pose of one pursuer: B_ep is empty when the pursuer is far.)
         if abs(math.remainder(self.phi_T - self.phi_E, 2 * math.pi)) < 1e-9:
             raise ParameterError(
-                f"phi_T={self.phi_T!r} equals phi_E={self.phi_E!r} (mod 2 pi): the evader's own "
-                "desired heading is inside B_ep for every pursuer pose that makes it avoid "
-                "(eq. 3.13) and flown whenever it does not, so there is nothing to force; "
-                "give a target other than phi_E"
+                f"phi_T={self.phi_T!r} equals phi_E={self.phi_E!r} (mod 2 pi): the target is "
+                "the evader's own desired heading, which it flies whenever it is not avoiding "
+                "(eq. 3.13), so there is nothing to force; give a target other than phi_E"
             )
 
 

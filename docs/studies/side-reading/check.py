@@ -18,12 +18,13 @@ differs:
 - and ``model`` against the deterministic evader from the same starts, for reference.
 
 Per run: held or not, how many times the evader's avoidance switched on while the
-pursuer was forcing (each switch-on redraws a random-side evader's side) and how many of
-those found its heading already inside B_ep (where the side is ignored: it escapes to the
-arc's nearer end, eq. 3.12 as read), the share of
-forcing steps with the evader avoiding in which it steered to the boundary the
-deterministic rule picks from the same state, and the share of forcing time the evader
-was not avoiding (ν = 0).
+pursuer was forcing (each switch-on redraws a random-side evader's side; a start with
+the evader already avoiding counts) and how many of those found its heading already
+inside B_ep (where the side is ignored: it escapes to the arc's nearer end, eq. 3.12 as
+read), the forcing steps with the evader avoiding and those in which it steered to the
+boundary the deterministic rule picks from the same state, the turn reader's reads and
+those that were right, and the share of forcing time the evader was not avoiding (ν =
+0). Pooled over the runs of an attacker, and paired on the starts.
 """
 
 from __future__ import annotations
@@ -55,11 +56,14 @@ class Recording(HijackingPursuer):
     def __init__(self, evader, *args, **kw):
         super().__init__(0, *args, **kw)
         self.agent, self.agrees = evader, []
+        self.nu_prev = self.nu_now = 0.0
 
     def read_mode(self, t, e, q, v):
         det = super().read_mode(t, e, q, v)
         info = self.agent.info  # the evader acted on this state just before
-        if info.get("nu", 0.0) == 1.0:
+        # nu_prev: the evader's nu when it made the turn that brought it to this pose
+        self.nu_prev, self.nu_now = self.nu_now, info.get("nu", 0.0)
+        if self.nu_now == 1.0:
             self.agrees.append(
                 det is not None
                 and abs(math.remainder(info["target"] - det.target, 2 * math.pi)) < 1e-6
@@ -86,25 +90,27 @@ class Oracle(Recording):
 
 
 class TurnReader(Recording):
-    """Reads the side off the evader's first heading change once it avoids."""
+    """Reads the side off the evader's first turn made while avoiding (the pose the pursuer
+    sees carries the evader's turn of the period before, so a turn is read only when the
+    evader was avoiding then), and holds it until its model says the evader stopped."""
 
     def __init__(self, *args, **kw):
         super().__init__(*args, **kw)
-        self._heading, self._read, self.read_right = None, None, []
+        self._heading, self._read, self.reads = None, None, []
 
     def choose(self, t, e, q, v, det, side):
         prev, self._heading = self._heading, float(e[2])
         if det is None:
             self._read = None
             return det
-        if self._read is None and prev is not None:
+        if self._read is None and prev is not None and self.nu_prev == 1.0:
             turn = math.remainder(float(e[2]) - prev, 2 * math.pi)
             if abs(turn) > 1e-6:
                 self._read = "ccw" if turn > 0 else "cw"
+                if side != 0.0:
+                    self.reads.append(self._read == SIDES[side])
         if self._read is None:
             return det
-        if side != 0.0:
-            self.read_right.append(self._read == SIDES[side])
         return self.told(t, e, q, v, self._read) or det
 
 
@@ -126,9 +132,9 @@ def one(job):
     m = hijack_metrics(res, tolerance=params["tolerance"], hold=params["hold"])
     forcing = res.info["mode"][:, 1] == 1.0
     nu = res.info["nu"][:, 0]
-    on = np.flatnonzero((nu[1:] == 1) & (nu[:-1] == 0)) + 1
+    on = np.flatnonzero(np.diff(np.concatenate([[0.0], nu])) == 1.0)  # step 0 counts
     agrees = made[0].agrees
-    right = getattr(made[0], "read_right", [])
+    reads = getattr(made[0], "reads", [])
     return {
         "attacker": attacker,
         "policy": policy,
@@ -137,8 +143,10 @@ def one(job):
         "captured": bool(m["captured"]),
         "switch_ons_forcing": int(np.sum(forcing[on])),
         "switch_ons_inside": int(np.sum(forcing[on] & (res.info["inside"][on, 0] == 1))),
-        "steers_as_rule": float(np.mean(agrees)) if agrees else math.nan,
-        "side_read_right": float(np.mean(right)) if right else math.nan,
+        "avoiding_steps": len(agrees),
+        "steered_as_rule": int(np.sum(agrees)),
+        "reads": len(reads),
+        "reads_right": int(np.sum(reads)),
         "free_while_forcing": float(np.mean(nu[forcing] == 0)) if forcing.any() else math.nan,
         "min_distance": m["min_distance"],
         "failed_solves": m["failed_solves"],
@@ -163,23 +171,35 @@ def main() -> None:
     same = sum(sweep[s] == c for s, c in zip(mine.seed, mine.captured, strict=True))
     print(f"model vs random-side agrees with the sweep's rows in {same} of {len(mine)} runs\n")
     print(
-        "| attacker | evader | held (95 % Wilson) | switch-ons while forcing, mean (held / not) "
+        "| attacker | evader | held (95 % Wilson) | switch-ons while forcing, mean (held / lost) "
         "| of them with the heading inside B_ep | avoiding steps steered as the rule "
-        "| side read right | forcing time free (ν = 0) | closest |"
+        "| sides read right | forcing time free (ν = 0), mean (held / lost) | closest |"
     )
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for (a, p), g in out.groupby(["attacker", "policy"], sort=False):
+    groups = dict(list(out.groupby(["attacker", "policy"], sort=False)))
+    for (a, p), g in groups.items():
         h, n = g[g.captured], g[~g.captured]
         k = int(g.captured.sum())
         ci = binomtest(k, len(g)).proportion_ci(method="wilson")
-        right = g.side_read_right.dropna()
-        read = f"{right.mean():.2f}" if len(right) else "-"
+        reads = int(g.reads.sum())
+        read = f"{g.reads_right.sum()} of {reads}" if reads else "-"
         print(
             f"| {a} | {p} | {k} of {len(g)} ({100 * ci.low:.0f}-{100 * ci.high:.0f} %) "
             f"| {h.switch_ons_forcing.mean():.2f} / {n.switch_ons_forcing.mean():.2f} "
             f"| {g.switch_ons_inside.sum() / max(1, g.switch_ons_forcing.sum()):.2f} "
-            f"| {np.nanmean(g.steers_as_rule):.3f} | {read} "
-            f"| {g.free_while_forcing.mean():.2f} | {g.min_distance.min():.3f} |"
+            f"| {g.steered_as_rule.sum() / max(1, g.avoiding_steps.sum()):.3f} | {read} "
+            f"| {h.free_while_forcing.mean():.2f} / {n.free_while_forcing.mean():.2f} "
+            f"| {g.min_distance.min():.3f} |"
+        )
+    base = groups[("model", "random-side")].set_index("seed").captured
+    print("\nPaired on the starts, against model vs random-side (exact McNemar test):\n")
+    for key in [("oracle", "random-side"), ("turn", "random-side"), ("model", "deterministic")]:
+        other = groups[key].set_index("seed").captured.loc[base.index]
+        gain, loss = int((other & ~base).sum()), int((~other & base).sum())
+        p = binomtest(gain, gain + loss).pvalue if gain + loss else 1.0
+        print(
+            f"- {key[0]} vs {key[1]}: held where model was not {gain}, the reverse {loss}, "
+            f"p = {p:.3f}"
         )
 
 
