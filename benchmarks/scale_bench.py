@@ -14,6 +14,11 @@ Implementations:
 * ``distswarm-fused``: :func:`distswarm.sim.large.simulate_large`'s step
   between records (:meth:`distswarm._kernels.CellSwarm.step`: the state re-sorted
   into cells, one vectorised Numba kernel with the Euler update);
+* ``distswarm-control``: ``Aggregation.control(x)``, the call users make, on the
+  caller's order (issue 15: the agents sorted into cells inside, the field by the
+  same kernel, returned in the caller's order; validation included);
+* ``distswarm-leader``: ``LeaderFollower.control(x)`` with a feedback leader (eq.
+  5.12): the same field and the leader's row;
 * ``distswarm-edges``: the default path of :func:`distswarm.simulate` (compiled
   cell-list edge list, then the compiled field over it);
 * ``scipy-ckdtree``: the reference path (``cKDTree.query_pairs`` + NumPy
@@ -44,7 +49,15 @@ import time
 from pathlib import Path
 
 R, S, DEGREE, DT = 1.0, 1.2, 6.0, 0.05
-METHODS = ("distswarm-fused", "distswarm-edges", "scipy-ckdtree", "numpy-allpairs", "jax-md")
+METHODS = (
+    "distswarm-fused",
+    "distswarm-control",
+    "distswarm-leader",
+    "distswarm-edges",
+    "scipy-ckdtree",
+    "numpy-allpairs",
+    "jax-md",
+)
 ALLPAIRS_MAX = 10_000
 
 
@@ -71,6 +84,19 @@ def make_step(method: str, x):
             return sw
 
         step.original_order = sw.positions
+        return step
+    if method in ("distswarm-control", "distswarm-leader"):
+        import distswarm as ds
+        from distswarm.behaviors.leader import LeaderFollower, Step
+
+        if method == "distswarm-control":  # the call users make, on the caller's order
+            b = ds.Aggregation(r=R, s=S)
+        else:  # a feedback leader (eq. 5.12): the field plus the leader's row
+            b = LeaderFollower(r=R, s=S, leader=0, mode="feedback", reference=Step.polar(0.05))
+
+        def step(x):
+            return x + DT * b.control(x)
+
         return step
     if method in ("distswarm-edges", "scipy-ckdtree"):
         from distswarm import _kernels as kernels
@@ -224,7 +250,7 @@ def check_same(n: int = 5_000, steps: int = 5, peer_python: str | None = None) -
     for _ in range(steps):
         ref = step(ref)
     out = {}
-    for m in ("distswarm-fused", "distswarm-edges", "numpy-allpairs"):
+    for m in ("distswarm-fused", "distswarm-control", "distswarm-edges", "numpy-allpairs"):
         st = make_step(m, x)
         y = x
         for _ in range(steps):

@@ -94,10 +94,14 @@ def check_positions(x, *, name: str = "x", min_agents: int = 1) -> np.ndarray:
         )
     if arr.shape[0] < min_agents:
         raise ParameterError(f"{name} must hold at least {min_agents} agents, got n={arr.shape[0]}")
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        i, c = np.argwhere(bad)[0]
-        raise ParameterError(f"{name} must be finite, got {name}[{i}, {c}]={float(arr[i, c])!r}")
+    # a non-finite entry makes the sum non-finite (a sum that overflows is checked in full)
+    if not np.isfinite(arr.sum()):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            i, c = np.argwhere(bad)[0]
+            raise ParameterError(
+                f"{name} must be finite, got {name}[{i}, {c}]={float(arr[i, c])!r}"
+            )
     return np.ascontiguousarray(arr)
 
 

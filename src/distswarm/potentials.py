@@ -13,6 +13,7 @@ come
 
 from __future__ import annotations
 
+import threading
 import weakref
 from abc import ABC, abstractmethod
 
@@ -122,6 +123,7 @@ class CompiledPathWarning(UserWarning):
 _KERNELS: dict = {}  # compiled_gain -> its field kernel: compiled once, p given at run time
 _CHECKED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # potential -> (state, field)
 _WARNED: set = set()  # (class, reason): each fallback is said once
+_GRID_WORK = threading.local()  # grid_field's scratch arrays, one set per thread
 
 
 def _compiled_path(potential: PairPotential):
@@ -277,6 +279,32 @@ def swarm_control(potential: PairPotential, x: np.ndarray, edges: np.ndarray) ->
         if field is not None:
             return field(x, edges)
     return _reference_field(potential, x, edges)
+
+
+def grid_field(potential: PairPotential, x: np.ndarray, *, around: int | None = None):
+    """The field of :func:`swarm_control` over the s-disk graph of ``x`` without an edge list,
+    in the caller's order, or None where there is no such path.
+
+    The aggregation potential's (eq. 4.6) on the compiled backend: the agents sorted into
+    cells, one kernel, the result back in the caller's order
+    (:func:`distswarm._kernels.ordered_field`); None for the reference backend, another
+    potential (its field goes over edges) or agents spread too far for a grid.
+    ``around``: also the neighbours of that agent, ``(u, neighbours)`` (see
+    :func:`~distswarm._kernels.ordered_field`). The scratch arrays are kept for the
+    next call, one set per thread (about 80 bytes an agent of the largest swarm the
+    thread has seen).
+    """
+    from . import _kernels as kernels
+
+    if not kernels._compiled() or type(potential).compiled_gain != "aggregation":
+        return None
+    if _compiled_path(potential) is None:
+        return None
+    work = getattr(_GRID_WORK, "work", None)
+    if work is None:
+        work = _GRID_WORK.work = {}
+    s, r = float(potential.cutoff), float(potential.gain_parameters()[0])
+    return kernels.ordered_field(x, s, r, work, around=around)
 
 
 def swarm_hessian(potential: PairPotential, x: np.ndarray, edges: np.ndarray) -> np.ndarray:

@@ -60,7 +60,7 @@ from ._core import (
 )
 from .fields import cell_field, custom_field, fused_field
 from .grid import CellGrid, build_grid, cell_edges, check_density
-from .swarm import CellSwarm, _every_kernel_call
+from .swarm import CellSwarm, _every_kernel_call, ordered_field
 
 __all__ = [
     "BACKENDS",
@@ -84,6 +84,7 @@ __all__ = [
     "fused_field",
     "kernel_threads",
     "limit_blas",
+    "ordered_field",
     "use_backend",
     "use_parallel",
 ]

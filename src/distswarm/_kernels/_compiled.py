@@ -346,18 +346,32 @@ if nb is not None:
                 best = d2
         return ux, uy, c, e, z, best
 
+    @njit(cache=True, inline="always", fastmath=_FASTMATH)
+    def _agent_field_z(xi, yi, cx, cy, j0, j1, s2, r):
+        """:func:`_agent_field` and the candidates at distance 0 (the agent itself included),
+        in the same vectorised loop."""
+        ux, uy, z = 0.0, 0.0, 0.0
+        for j in range(j0, j1):
+            dx, dy = xi - cx[j], yi - cy[j]
+            g, _, d2, _ = _terms(dx, dy, s2, r)
+            ux -= g * dx
+            uy -= g * dy
+            z += 1.0 if d2 == 0.0 else 0.0
+        return ux, uy, z
+
     @_kernel(_agents, by_size=True, fastmath=_FASTMATH)
     def _cells(px, py, start, nx, ny, s2, r, dt, stats, ox, oy, deg, energy, dmin, zeros, cb):
         """The aggregation field (eq. 4.6) of positions ``px, py`` in the cell order of a
         dense grid, straight from the grid.
 
-        ``stats`` False, the Euler step (eq. 1.2): ``ox, oy`` receive ``p + dt·u`` and
+        ``stats`` 0, the Euler step (eq. 1.2): ``ox, oy`` receive ``p + dt·u`` and
         ``cb`` (nx, 5) each column's bounds of it and its non-finite count; coincident
-        agents add no term and are not reported. ``stats`` True: ``ox, oy`` receive
+        agents add no term and are not reported. ``stats`` 1: ``ox, oy`` receive
         ``u``; ``deg`` the neighbours within ``s`` (itself included), ``energy``
         Σ_j (d − r)²/4 over them (itself included: r²/4), ``dmin`` the distance to the
         nearest other one within ``s`` (``inf`` if none) and ``zeros`` the number at
-        distance 0 (1: itself only).
+        distance 0 (1: itself only). ``stats`` 2 (the field alone, for ``control``):
+        ``ox, oy`` receive ``u`` and ``zeros`` as for 1; nothing else is written.
 
         Work goes by blocks of :data:`_BLOCK` cells up a column (one thread a column):
         the block's candidates (3 columns × its rows ± 1, three contiguous runs of
@@ -393,7 +407,18 @@ if nb is not None:
                         k += j1 - j0
                 for i in range(i0, i1):
                     xi, yi = px[i], py[i]
-                    if stats:
+                    if stats == 2:
+                        if buffered:
+                            ux, uy, z = _agent_field_z(xi, yi, bx, by, 0, k, s2, r)
+                        else:
+                            ux, uy, z = 0.0, 0.0, 0.0
+                            for ax in range(a0, a1):
+                                j0, j1 = start[ax * ny + y0], start[ax * ny + y1 + 1]
+                                t2 = _agent_field_z(xi, yi, px, py, j0, j1, s2, r)
+                                ux, uy, z = ux + t2[0], uy + t2[1], z + t2[2]
+                        ox[i], oy[i], zeros[i] = ux, uy, z
+                        continue
+                    if stats == 1:
                         if buffered:
                             ux, uy, c, e, z, best = _agent_stats(xi, yi, bx, by, 0, k, s2, r)
                         else:  # a crowded block: the three runs in place
@@ -426,6 +451,14 @@ if nb is not None:
             cb[cx, 0], cb[cx, 1], cb[cx, 2], cb[cx, 3], cb[cx, 4] = lox, loy, hix, hiy, bad
 
     @_kernel(_agents)
+    def _unsort(ids, ox, oy, u):
+        """``u[ids[p]] = (ox[p], oy[p])``: a field in cell order back to the caller's order."""
+        for p in prange(ids.shape[0]):
+            i = ids[p]
+            u[i, 0] = ox[p]
+            u[i, 1] = oy[p]
+
+    @_kernel(_agents)
     def _advance(px, py, u, dt, ox, oy):
         """``o = p + dt·u`` for a given field (the runner's record steps)."""
         for i in prange(px.shape[0]):
@@ -436,4 +469,4 @@ else:  # pragma: no cover - without Numba: the names exist, the reference path r
     _bounds = _hash = _key_hist = _offsets = _scatter_order = _scatter_state = None
     _neighbour_buckets = _edge_pass = _candidate_bound = None
     distance_gain = distance_energy = _GAIN = _edge_field = _fused = None
-    _terms = _agent_field = _agent_stats = _cells = _advance = None
+    _terms = _agent_field = _agent_field_z = _agent_stats = _cells = _advance = _unsort = None

@@ -53,6 +53,7 @@ PARALLEL_MIN = {
     "_offsets": 100_000,  # buckets
     "_scatter_order": 500_000,
     "_scatter_state": 200_000,
+    "_unsort": 500_000,
 }
 PARALLEL_MODES = ("auto", "serial", "parallel")
 

@@ -39,9 +39,7 @@ def _cell_field(px, py, g: CellGrid, s: float, r: float, work: dict | None = Non
     u = _buffer(work, "u", 2 * n, np.float64).reshape(2, n)
     deg, energy, dmin, zeros = (_buffer(work, k, n, np.float64) for k in ("deg", "e", "d", "z"))
     cb = np.empty((g.nx, 5))
-    _cells(
-        px, py, g.start, g.nx, g.ny, s * s, r, 0.0, True, u[0], u[1], deg, energy, dmin, zeros, cb
-    )
+    _cells(px, py, g.start, g.nx, g.ny, s * s, r, 0.0, 1, u[0], u[1], deg, energy, dmin, zeros, cb)
     if zeros.max() > 1.0:  # itself, and another agent at distance 0
         raise _coincident(int(np.argmax(zeros > 1.0)))
     energy -= 0.5 * distance_energy.py_func(0.0, (r,))  # its own term (half of φ(0))

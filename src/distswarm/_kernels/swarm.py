@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ParameterError
-from ._compiled import _advance, _bounds, _cells, _scatter_state
+from ..errors import CoincidentAgentsError, ParameterError
+from ._compiled import _advance, _bounds, _cells, _scatter_state, _unsort
 from ._core import _Kernel
 from .fields import _cell_field, cell_field, fused_field
 from .grid import (
@@ -128,7 +128,7 @@ class CellSwarm:
         qx, qy, _ = self._spare
         cb = _buffer(self._work, "cb", 5 * g.nx, np.float64).reshape(g.nx, 5)
         none = self._work.setdefault("none", np.empty(0))
-        _cells(self.px, self.py, g.start, g.nx, g.ny, self.s**2, self.r, float(dt), False,
+        _cells(self.px, self.py, g.start, g.nx, g.ny, self.s**2, self.r, float(dt), 0,
                qx, qy, none, none, none, none, cb)  # fmt: skip
         self._moved(qx, qy)
         self.lo, self.hi = cb[:, :2].min(axis=0), cb[:, 2:4].max(axis=0)
@@ -140,13 +140,99 @@ class CellSwarm:
         self.sorted = False
 
 
+def _coincident_pair(x: np.ndarray, i: int) -> CoincidentAgentsError:
+    """The reference's error for agent ``i`` (caller's order) and the first agent at its
+    position."""
+    same = np.flatnonzero((x[:, 0] == x[i, 0]) & (x[:, 1] == x[i, 1]))
+    i, j = (int(v) for v in same[:2])
+    return CoincidentAgentsError(
+        f"agents {i} and {j} are coincident (distance 0.0): the direction between them "
+        "is undefined (thesis eq. 4.12)",
+        i,
+        j,
+    )
+
+
+def ordered_field(
+    x: np.ndarray, s: float, r: float, work: dict | None = None, *, around: int | None = None
+):
+    """The aggregation field ``u_i = −Σ_{j∈N_i} (d_ij − r)/d_ij (x_i − x_j)`` (thesis eq.
+    4.6) of trusted positions ``x`` (n, 2), returned in the caller's order.
+
+    The large-swarm step's path, for one call: the agents are counting-sorted into
+    cells (two passes), the field is one vectorised kernel over the cell order
+    (:func:`_cells`, no edge list) and comes back to the caller's order by one
+    scatter. A box too sparse for a dense grid takes :func:`fused_field` (hashed
+    cells, the caller's order); ``None`` when the agents span more than
+    :data:`MAX_CELL_SPAN` cells of ``s`` (the caller takes the k-d tree path).
+    ``work``: scratch arrays kept for the next call. ``around``: an agent whose
+    neighbours within ``s`` (``d² <= s²``, the s-disk graph's test) are also wanted;
+    the result is then ``(u, neighbours)``, the neighbours sorted, read off its 3 × 3
+    cells (``None`` on a hashed grid: the caller finds them).
+
+    Raises
+    ------
+    CoincidentAgentsError
+        If two agents coincide (as the reference :func:`~distswarm.swarm_control`).
+    """
+    n = x.shape[0]
+    work = {} if work is None else work
+    px = _buffer(work, "px", n, np.float64)
+    py = _buffer(work, "py", n, np.float64)
+    px[:], py[:] = x[:, 0], x[:, 1]
+    lo, hi, _ = _bounds(px, py)
+    geo = _geometry(lo, hi, s, n)
+    if geo is None:
+        return None
+    if not geo[3]:  # hashed: the general kernel reads the caller's order itself
+        try:
+            u = fused_field(x, s, r)[0]
+        except CoincidentAgentsError as err:
+            raise _coincident_pair(x, err.i) from None
+        return u if around is None else (u, None)
+    keys, hist, start = _sort_keys(px, py, lo, geo, work)
+    qx, qy = _buffer(work, "qx", n, np.float64), _buffer(work, "qy", n, np.float64)
+    ids = _buffer(work, "ids", n, np.int64)
+    order = _buffer(work, "arange", n, np.int64)
+    if work.get("arange_n") != n:
+        order[:] = np.arange(n)
+        work["arange_n"] = n
+    _scatter_state(keys, hist, px, py, order, qx, qy, ids)
+    _, nx, ny = geo[:3]
+    ox, oy = _buffer(work, "ox", n, np.float64), _buffer(work, "oy", n, np.float64)
+    zeros = _buffer(work, "zeros", n, np.float64)
+    none = work.setdefault("none", np.empty(0))
+    cb = _buffer(work, "cb", 5 * nx, np.float64).reshape(nx, 5)
+    _cells(qx, qy, start, nx, ny, s * s, r, 0.0, 2, ox, oy, none, none, none, zeros, cb)
+    if n and zeros.max() > 1.0:  # itself, and another agent at distance 0
+        raise _coincident_pair(x, int(ids[zeros > 1.0].min()))
+    u = np.empty((n, 2))
+    _unsort(ids, ox, oy, u)
+    if around is None:
+        return u
+    # the key arithmetic of _key_hist: the cell of `around`, then its 3 x 3 block's runs
+    inv = 1.0 / geo[0]
+    xa, ya = x[around, 0], x[around, 1]
+    cx, cy = int(np.int64((xa - lo[0]) * inv)), int(np.int64((ya - lo[1]) * inv))
+    y0, y1 = max(cy - 1, 0), min(cy + 1, ny - 1)
+    runs = [
+        np.arange(start[ax * ny + y0], start[ax * ny + y1 + 1])
+        for ax in range(max(cx - 1, 0), min(cx + 2, nx))
+    ]
+    p = np.concatenate(runs)
+    dx, dy = qx[p] - xa, qy[p] - ya
+    nb = np.sort(ids[p[dx * dx + dy * dy <= s * s]])
+    return u, nb[nb != around]
+
+
 def _every_kernel_call(x: np.ndarray, s: float, r: float) -> list:
     """Every compiled kernel called once or more on ``x``, as ``(kernel, copied args)``.
 
     Runs the pipelines that use them: :func:`cell_edges` and :func:`cell_field`
     (what ``simulate`` calls), :func:`fused_field` on two clusters far apart (the
-    hashed grid), and a :class:`CellSwarm` step, record field and advance (what
-    ``simulate_large`` calls). For the build tests and ``benchmarks/threads_bench.py``.
+    hashed grid), a :class:`CellSwarm` step, record field and advance (what
+    ``simulate_large`` calls) and :func:`ordered_field` (what ``control`` calls). For
+    the build tests and ``benchmarks/threads_bench.py``.
     """
     calls = []
     call = _Kernel.__call__
@@ -164,6 +250,7 @@ def _every_kernel_call(x: np.ndarray, s: float, r: float) -> list:
         sw = CellSwarm(x, s, r)
         sw.step(0.01)
         sw.advance(sw.field()[0], 0.01)
+        ordered_field(x, s, r)
     finally:
         _Kernel.__call__ = call
     return calls

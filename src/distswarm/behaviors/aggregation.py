@@ -13,6 +13,7 @@ from ..potentials import (
     PairPotential,
     agent_control,
     edge_energy,
+    grid_field,
     saturated_energy,
     swarm_control,
 )
@@ -59,6 +60,18 @@ class Behavior(Serialisable):
         """Velocity of every agent at time ``t``, shape (n, 2), over the given edges."""
         return swarm_control(self.pair_potential, x, edges)
 
+    def grid_field(self, x: np.ndarray, t: float = 0.0) -> np.ndarray | None:
+        """:meth:`field` over the s-disk graph of ``x`` without an edge list, or None.
+
+        The compiled cell-order path (:func:`~distswarm.potentials.grid_field`) where
+        the behaviour's field is the potential's own; None where it has none (the
+        reference backend, a potential without the aggregation kernel, a subclass
+        whose :meth:`field` differs and that does not override this).
+        """
+        if type(self).field is not Behavior.field:
+            return None
+        return grid_field(self.pair_potential, x)
+
     def check_state(self, x: np.ndarray) -> None:
         """Refuse an initial state this behaviour cannot run from (none here)."""
 
@@ -87,9 +100,17 @@ class Behavior(Serialisable):
 
     # -- public, validated API --------------------------------------------------
     def control(self, x, t: float = 0.0) -> np.ndarray:
-        """Swarm control at positions ``x`` (n, 2) and time ``t`` over the s-disk graph, (n, 2)."""
+        """Swarm control at positions ``x`` (n, 2) and time ``t`` over the s-disk graph, (n, 2).
+
+        In the caller's order. On the compiled backend the aggregation field runs on
+        the large-swarm kernel (cells, no edge list: :meth:`grid_field`); otherwise
+        over the edges (:meth:`edges`, :meth:`field`). The two agree to rounding.
+        """
         x = check_positions(x, min_agents=1)
-        return self.field(x, self.edges(x), float(t))
+        self.check_state(x)
+        t = float(t)
+        u = self.grid_field(x, t)
+        return self.field(x, self.edges(x), t) if u is None else u
 
     def agent_control(self, relative_positions) -> np.ndarray:
         """Control of one agent from the relative positions ``x_j − x_i`` it senses, shape (2,)."""

@@ -25,7 +25,7 @@ from .._compat import moved
 from .._validate import check_positive, check_rng
 from ..errors import ParameterError
 from ..params import LEADER_MODES
-from ..potentials import swarm_control
+from ..potentials import grid_field, swarm_control
 from .aggregation import Aggregation
 from .references import Ramp, Reference, Step, Waypoints, reference_from_params
 
@@ -123,6 +123,22 @@ class LeaderFollower(Aggregation):
     def field(self, x, edges, t=0.0):
         """Velocities (n, 2) at time t: eq. (5.2), (5.6) or (5.12) by ``mode``."""
         u = swarm_control(self.pair_potential, x, edges)
+        return self._lead(u, x, lambda: self.neighbors(edges), t)
+
+    def grid_field(self, x, t=0.0):
+        """:meth:`field` without an edge list (the aggregation field on the compiled
+        cell-order kernel, the leader's row set as in :meth:`field`), or None."""
+        if type(self).field is not LeaderFollower.field:
+            return None
+        out = grid_field(self.pair_potential, x, around=self.leader)
+        if out is None:
+            return None
+        u, nb = out
+        return self._lead(u, x, lambda: self._near_leader(x) if nb is None else nb, t)
+
+    def _lead(self, u, x, neighbours, t):
+        """The leader's row of ``u`` (the protocol's field) by ``mode``; ``neighbours()``
+        gives ``N_ℓ`` (called in feedback mode only)."""
         ref = self.reference.velocity(t)
         ell = self.leader
         if self.mode == "mixed":
@@ -130,8 +146,15 @@ class LeaderFollower(Aggregation):
         elif self.mode == "stubborn":
             u[ell] = ref
         else:
-            u[ell] = ref * (1.0 - self._psi(x, edges))
+            u[ell] = ref * (1.0 - self._psi_of(x, neighbours()))
         return u
+
+    def _near_leader(self, x) -> np.ndarray:
+        """``N_ℓ`` from the positions: the agents within ``s`` of the leader (the s-disk
+        graph's test, ``d² <= s²``), sorted."""
+        z = x - x[self.leader]
+        nb = np.flatnonzero(np.einsum("ij,ij->i", z, z) <= self.s * self.s)
+        return nb[nb != self.leader]
 
     def equilibrium_speed(self, u):
         """``max_i ‖u_i − u_ℓ‖``: zero when the swarm translates rigidly with its leader."""
@@ -149,7 +172,9 @@ class LeaderFollower(Aggregation):
         return np.sort(np.concatenate([edges[at[:, 0], 1], edges[at[:, 1], 0]]))
 
     def _psi(self, x, edges) -> float:
-        nb = self.neighbors(edges)
+        return self._psi_of(x, self.neighbors(edges))
+
+    def _psi_of(self, x, nb) -> float:
         if nb.size == 0:
             return 1.0 if self.isolated == "stop" else 0.0
         dist = float(np.linalg.norm(x[self.leader] - x[nb].mean(axis=0)))

@@ -1,0 +1,138 @@
+"""One compiled engine behind the public API (issue 15): each path against the reference
+backend (the s-disk graph from SciPy's k-d tree, the field in NumPy), on the swarm shapes
+where a cell list is most easily wrong."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from distswarm import Aggregation
+from distswarm import _kernels as kernels
+from distswarm.behaviors.leader import LeaderFollower, Ramp, Step, Waypoints
+from distswarm.errors import CoincidentAgentsError, ParameterError
+from distswarm.initial import lattice
+from distswarm.potentials import DistancePotential, swarm_control
+
+R, S, DT, STEPS = 1.0, 1.5, 0.05, 60
+
+
+def _shapes():
+    rng = np.random.default_rng(15)
+    side = np.sqrt(10_000 * np.pi * S * S / 6.0)
+    centres = rng.uniform(-20, 20, size=(4, 2))
+    return {
+        "uniform": rng.uniform(0.0, side, (10_000, 2)),
+        "triangular-lattice": lattice(3000, spacing=1.1, kind="triangular"),
+        "square-lattice-ties": lattice(2500, spacing=1.5, kind="square"),  # pairs at exactly s
+        "line": np.column_stack([np.arange(2000) * 1.2, np.zeros(2000)]),
+        # clusters sparse enough for a stable Euler step (dt · degree < 1 at their centres:
+        # an unstable step amplifies rounding and no two backends agree after 60 steps)
+        "clustered": centres[rng.integers(4, size=1600)] + rng.normal(scale=6.0, size=(1600, 2)),
+        "clusters-far-apart": np.concatenate(  # a hashed grid
+            [rng.normal(c, 5.0, (300, 2)) for c in ([0, 0], [1e5, -3e4], [-7e6, 2e6])]
+        ),
+    }
+
+
+SHAPES = _shapes()
+
+
+def _run(behavior, x, backend):
+    with kernels.use_backend(backend):
+        for k in range(STEPS):
+            x = x + DT * behavior.control(x, k * DT)
+    return x
+
+
+def _behaviours(n):
+    out = {"aggregation": Aggregation(r=R, s=S)}
+    refs = {"step": Step.polar(0.05, 0.3), "ramp": Ramp([0.01, 0.0], t0=0.5, t1=2.0)}
+    for mode in ("mixed", "stubborn", "feedback"):
+        for ref_name, ref in refs.items():
+            out[f"{mode}-{ref_name}"] = LeaderFollower(
+                r=R, s=S, leader=n // 2, mode=mode, reference=ref
+            )
+    out["feedback-waypoints-isolated"] = LeaderFollower(
+        r=R, s=S, leader=0, mode="feedback", isolated="reference",
+        reference=Waypoints([[5.0, 5.0], [0.0, 9.0]], speed=0.05),
+    )  # fmt: skip
+    return out
+
+
+@pytest.mark.parametrize("shape", list(SHAPES))
+def test_control_equals_the_reference_backend_after_60_steps(shape):
+    x0 = SHAPES[shape]
+    n = x0.shape[0]
+    for name, b in _behaviours(n).items():
+        if shape == "uniform" and name not in ("aggregation", "feedback-step", "mixed-ramp"):
+            continue  # the largest shape: three behaviours, to keep the test short
+        fast, ref = _run(b, x0, "numba"), _run(b, x0, "reference")
+        scale = max(1.0, float(np.abs(ref).max()))
+        assert np.abs(fast - ref).max() <= 1e-10 * scale, (shape, name)
+        assert not np.array_equal(ref, x0)  # something moved
+
+
+def test_control_in_a_crowded_cell_equals_the_reference():
+    """More candidates than a block buffers (the kernel reads the runs in place); one call,
+    since no Euler step is stable at a degree of ~1,500."""
+    x = np.random.default_rng(3).normal(0.0, 0.4, (1500, 2))
+    for b in (Aggregation(r=R, s=S), LeaderFollower(r=R, s=S, leader=7, mode="feedback",
+                                                   reference=Step.polar(0.1))):  # fmt: skip
+        fast = b.control(x, 1.0)
+        with kernels.use_backend("reference"):
+            ref = b.control(x, 1.0)
+        assert np.abs(fast - ref).max() <= 1e-12 * float(np.abs(ref).max())
+
+
+def test_control_takes_the_grid_path_and_returns_the_callers_order(monkeypatch):
+    """The grid path runs (not the edge list), and the rows are the caller's: a permuted
+    swarm gives the permuted field."""
+    x = SHAPES["uniform"][:3000]
+    agg = Aggregation(r=R, s=S)
+    calls = []
+    real = kernels.ordered_field
+
+    def spy(*args, **kw):
+        calls.append(args[0].shape[0])
+        return real(*args, **kw)
+
+    monkeypatch.setattr(kernels, "ordered_field", spy)
+    monkeypatch.setattr(Aggregation, "edges", lambda self, x: pytest.fail("edge list built"))
+    u = agg.control(x)
+    assert calls == [3000]
+    perm = np.random.default_rng(1).permutation(3000)
+    np.testing.assert_allclose(agg.control(x[perm]), u[perm], rtol=0, atol=1e-13)
+    monkeypatch.undo()
+    with kernels.use_backend("reference"):
+        e = agg.edges(x)
+        np.testing.assert_allclose(u, swarm_control(DistancePotential(R, S), x, e), atol=1e-12)
+
+
+def test_a_subclass_with_its_own_field_is_not_bypassed():
+    class Halved(Aggregation):
+        def field(self, x, edges, t=0.0):
+            return 0.5 * super().field(x, edges, t)
+
+    x = SHAPES["line"][:50]
+    np.testing.assert_allclose(
+        Halved(r=R, s=S).control(x), 0.5 * Aggregation(r=R, s=S).control(x), atol=1e-12
+    )
+
+
+def test_control_bad_input():
+    agg = Aggregation(r=R, s=S)
+    x = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 0.0], [3.5, 0.0]])
+    with pytest.raises(CoincidentAgentsError) as err:
+        agg.control(x)
+    assert re.search(r"agents? [12]\b", str(err.value)), str(err.value)  # the caller's index
+    with pytest.raises(ParameterError, match="leader"):
+        LeaderFollower(r=R, s=S, leader=5, mode="mixed", reference=Step.polar(0.1)).control(x[:2])
+    with pytest.raises(ParameterError):
+        agg.control(np.array([[0.0, np.nan], [1.0, 0.0]]))
+    # spread beyond a grid: the k-d tree path, the same field
+    far = np.array([[0.0, 0.0], [1.2, 0.0], [1e12, 0.0], [1e12 + 1.2, 0.0]])
+    assert kernels.ordered_field(far, S, R) is None
+    np.testing.assert_allclose(agg.control(far)[:2], [[0.2, 0.0], [-0.2, 0.0]], atol=1e-12)
