@@ -136,3 +136,56 @@ def test_control_bad_input():
     far = np.array([[0.0, 0.0], [1.2, 0.0], [1e12, 0.0], [1e12 + 1.2, 0.0]])
     assert kernels.ordered_field(far, S, R) is None
     np.testing.assert_allclose(agg.control(far)[:2], [[0.2, 0.0], [-0.2, 0.0]], atol=1e-12)
+
+
+def _discrete_reference(b, x0):
+    import warnings
+
+    from distswarm import simulate
+    from distswarm.sim.runner import DisconnectedStartWarning
+
+    with kernels.use_backend("reference"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", DisconnectedStartWarning)
+        return simulate(b, x0, method="discrete", dt=DT, t_final=STEPS * DT, tol=1e-300)
+
+
+@pytest.mark.parametrize("shape", ["uniform-small", "square-lattice-ties", "line", "clustered"])
+def test_simulate_large_runs_the_leader_as_the_reference_runner(shape):
+    """``simulate_large`` with a leader (the protocol's fused kernel, then the leader's row)
+    against ``simulate(method="discrete")`` on the reference backend: positions after 60
+    steps, and the recorded metrics."""
+    from distswarm.sim.large import simulate_large
+
+    x0 = SHAPES["uniform"][:2000] if shape == "uniform-small" else SHAPES[shape]
+    n = x0.shape[0]
+    every = shape in ("uniform-small", "square-lattice-ties")
+    for name, b in _behaviours(n).items():
+        if name == "aggregation" or (not every and name not in ("feedback-step", "mixed-ramp")):
+            continue
+        ref = _discrete_reference(b, x0)
+        res = simulate_large(b, x0, dt=DT, steps=STEPS, record_every=7)
+        assert ref.times.size == STEPS + 1 and res.status.value == "final_time", name
+        scale = max(1.0, float(np.abs(ref.positions[-1]).max()))
+        assert np.abs(res.final_positions - ref.positions[-1]).max() <= 1e-10 * scale, name
+        k = res.steps
+        np.testing.assert_array_equal(res.metrics["edge_count"], ref.edge_count[k])
+        np.testing.assert_allclose(res.metrics["potential"], ref.potential[k], rtol=1e-9)
+        np.testing.assert_allclose(res.metrics["max_speed"], ref.max_speed[k], rtol=1e-9)
+        np.testing.assert_allclose(res.centroid, ref.centroid[k], atol=1e-10 * scale)
+
+
+def test_simulate_large_stops_a_leader_run_at_the_rigid_translation():
+    """``tol`` on ``max_i ‖u_i − u_ℓ‖`` (the swarm translating with its feedback leader), as
+    ``simulate``: both stop at the same step, with every agent still moving at ~0.05."""
+    from distswarm import simulate
+    from distswarm.sim.large import simulate_large
+
+    x0 = lattice(12, spacing=1.1, kind="triangular")
+    b = LeaderFollower(r=R, s=S, leader=11, mode="feedback", reference=Step.polar(0.05))
+    with kernels.use_backend("reference"):
+        ref = simulate(b, x0, method="discrete", dt=DT, t_final=400, tol=2e-3, record_every=999)
+    res = simulate_large(b, x0, dt=DT, steps=8000, tol=2e-3)
+    assert ref.status.value == res.status.value == "converged"
+    assert res.steps[-1] == round(ref.times[-1] / DT) > 100
+    assert res.metrics["max_speed"][-1] > 10 * 2e-3  # not at rest: translating
+    np.testing.assert_allclose(res.final_positions, ref.positions[-1], atol=1e-12)

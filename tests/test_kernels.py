@@ -383,9 +383,16 @@ def test_simulate_large_bad_input():
         simulate_large(b, x0, dt=0.0, steps=5)
     from distswarm.behaviors import LeaderFollower, Step
 
-    lf = LeaderFollower(r=1.0, s=1.2, leader=0, mode="mixed", reference=Step([0.1, 0.0]))
-    with pytest.raises(ParameterError, match="aggregation protocol only"):
-        simulate_large(lf, x0, dt=0.1, steps=5)
+    class Other(LeaderFollower):  # another field: simulate's job
+        def field(self, x, edges, t=0.0):
+            return 2.0 * super().field(x, edges, t)
+
+    other = Other(r=1.0, s=1.2, leader=0, mode="mixed", reference=Step([0.1, 0.0]))
+    with pytest.raises(ParameterError, match="leader-follower control only"):
+        simulate_large(other, x0, dt=0.1, steps=5)
+    far = LeaderFollower(r=1.0, s=1.2, leader=50, mode="mixed", reference=Step([0.1, 0.0]))
+    with pytest.raises(ParameterError, match="leader must be in"):
+        simulate_large(far, x0, dt=0.1, steps=5)
     dense = np.random.default_rng(0).normal(0, 0.01, (3000, 2))
     with pytest.raises(kernels.DenseGraphError, match="GiB"):
         simulate_large(b, dense, dt=0.01, steps=5, max_pairs=1000)

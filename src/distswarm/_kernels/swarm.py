@@ -100,6 +100,25 @@ class CellSwarm:
             return _cell_field(self.px, self.py, g, self.s, self.r, self._work)
         return fused_field(self.x, self.s, self.r, g, in_cell_order=True)
 
+    def row_of(self, agent: int) -> int:
+        """The row (current order) holding original agent ``agent``."""
+        return int(np.flatnonzero(self.ids == agent)[0])
+
+    def near(self, row: int) -> np.ndarray:
+        """Rows (current order) of the agents within ``s`` of the one at ``row``
+        (``d² <= s²``, the s-disk graph's test), itself excluded, sorted. Sorts first."""
+        g = self.sort()
+        if g is None:
+            raise ParameterError(_spread_message(self.s))
+        xa, ya = self.px[row], self.py[row]
+        if g.dense:
+            rows = _rows_within(self.px, self.py, g.start, g.lo, g.cell, g.nx, g.ny, xa, ya, self.s)
+        else:  # hashed cells: a scan
+            dx, dy = self.px - xa, self.py - ya
+            rows = np.flatnonzero(dx * dx + dy * dy <= self.s * self.s)
+        rows = np.sort(rows)
+        return rows[rows != row]
+
     def advance(self, u: np.ndarray, dt: float) -> None:
         """``x += dt·u`` with a field ``u`` in the current order (from :meth:`field`)."""
         qx, qy, _ = self._spare
@@ -210,19 +229,27 @@ def ordered_field(
     _unsort(ids, ox, oy, u)
     if around is None:
         return u
-    # the key arithmetic of _key_hist: the cell of `around`, then its 3 x 3 block's runs
-    inv = 1.0 / geo[0]
-    xa, ya = x[around, 0], x[around, 1]
+    rows = _rows_within(qx, qy, start, lo, geo[0], nx, ny, x[around, 0], x[around, 1], s)
+    nb = np.sort(ids[rows])
+    return u, nb[nb != around]
+
+
+def _rows_within(px, py, start, lo, cell, nx, ny, xa, ya, s) -> np.ndarray:
+    """Rows of the cell-ordered positions ``px, py`` (a dense grid: ``start``, ``lo``,
+    ``cell``, ``nx``, ``ny``) within ``s`` of the point ``(xa, ya)`` in the grid's box
+    (``d² <= s²``, the s-disk graph's test; the point's own row included): its 3 × 3
+    cells, by the key arithmetic of ``_key_hist``."""
+    inv = 1.0 / cell
     cx, cy = int(np.int64((xa - lo[0]) * inv)), int(np.int64((ya - lo[1]) * inv))
     y0, y1 = max(cy - 1, 0), min(cy + 1, ny - 1)
-    runs = [
-        np.arange(start[ax * ny + y0], start[ax * ny + y1 + 1])
-        for ax in range(max(cx - 1, 0), min(cx + 2, nx))
-    ]
-    p = np.concatenate(runs)
-    dx, dy = qx[p] - xa, qy[p] - ya
-    nb = np.sort(ids[p[dx * dx + dy * dy <= s * s]])
-    return u, nb[nb != around]
+    p = np.concatenate(
+        [
+            np.arange(start[ax * ny + y0], start[ax * ny + y1 + 1])
+            for ax in range(max(cx - 1, 0), min(cx + 2, nx))
+        ]
+    )
+    dx, dy = px[p] - xa, py[p] - ya
+    return p[dx * dx + dy * dy <= s * s]
 
 
 def _every_kernel_call(x: np.ndarray, s: float, r: float) -> list:

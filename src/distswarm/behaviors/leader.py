@@ -139,15 +139,23 @@ class LeaderFollower(Aggregation):
     def _lead(self, u, x, neighbours, t):
         """The leader's row of ``u`` (the protocol's field) by ``mode``; ``neighbours()``
         gives ``N_ℓ`` (called in feedback mode only)."""
-        ref = self.reference.velocity(t)
         ell = self.leader
-        if self.mode == "mixed":
-            u[ell] += ref
-        elif self.mode == "stubborn":
-            u[ell] = ref
-        else:
-            u[ell] = ref * (1.0 - self._psi_of(x, neighbours()))
+        u[ell] = self.leader_velocity(u[ell], x[ell], lambda: x[neighbours()], t)
         return u
+
+    def leader_velocity(self, protocol, position, neighbour_positions, t) -> np.ndarray:
+        """The leader's velocity (2,) at time ``t``: eq. (5.2), (5.6) or (5.12) by ``mode``.
+
+        ``protocol``: its aggregation input ``−(A(x)ᵀδ)_ℓ``; ``position``: ``x_ℓ``;
+        ``neighbour_positions()``: the positions (k, 2) of ``N_ℓ`` (called in feedback
+        mode only). Trusted input: the runners' one place for the leader's law.
+        """
+        ref = self.reference.velocity(t)
+        if self.mode == "mixed":
+            return protocol + ref
+        if self.mode == "stubborn":
+            return np.array(ref, dtype=np.float64)
+        return ref * (1.0 - self._psi_at(position, neighbour_positions()))
 
     def _near_leader(self, x) -> np.ndarray:
         """``N_ℓ`` from the positions: the agents within ``s`` of the leader (the s-disk
@@ -172,12 +180,14 @@ class LeaderFollower(Aggregation):
         return np.sort(np.concatenate([edges[at[:, 0], 1], edges[at[:, 1], 0]]))
 
     def _psi(self, x, edges) -> float:
-        return self._psi_of(x, self.neighbors(edges))
+        return self._psi_at(x[self.leader], x[self.neighbors(edges)])
 
-    def _psi_of(self, x, nb) -> float:
-        if nb.size == 0:
+    def _psi_at(self, position, neighbour_positions) -> float:
+        """ψ of eq. (5.11) from ``x_ℓ`` and the positions of ``N_ℓ`` (the ``isolated``
+        rule when there are none)."""
+        if neighbour_positions.shape[0] == 0:
             return 1.0 if self.isolated == "stop" else 0.0
-        dist = float(np.linalg.norm(x[self.leader] - x[nb].mean(axis=0)))
+        dist = float(np.linalg.norm(position - neighbour_positions.mean(axis=0)))
         return (dist - self.r) / (self.s - self.r)
 
     def psi(self, x, edges=None) -> float:

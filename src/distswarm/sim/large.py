@@ -32,6 +32,7 @@ import numpy as np
 
 from .. import _kernels as kernels
 from .._io import atomic_write
+from .._serial import spec_or_error
 from .._validate import check_int, check_positions, check_positive, check_rng
 from ..errors import CoincidentAgentsError, ParameterError
 from ..graphs.proximity import proximity_edges
@@ -192,6 +193,18 @@ def _save_checkpoint(path: Path, x, ids, k, rec, snaps, snap_steps, params) -> N
     atomic_write(path, write)
 
 
+def _leader_velocity(lead, sw, p, protocol, t):
+    """The leader's velocity (eqs. 5.2, 5.6, 5.12) at row ``p`` of the cell-ordered swarm
+    ``sw`` (sorted), its neighbours read off its 3 × 3 cells."""
+    x_l = np.array([sw.px[p], sw.py[p]])
+
+    def neighbours():
+        rows = sw.near(p)
+        return np.column_stack([sw.px[rows], sw.py[rows]])
+
+    return lead.leader_velocity(protocol, x_l, neighbours, t)
+
+
 def simulate_large(
     behavior,
     x0,
@@ -211,8 +224,11 @@ def simulate_large(
 
     Parameters
     ----------
-    behavior : Aggregation
-        The protocol (its ``r`` and ``s``); behaviours with another field use
+    behavior : Aggregation or LeaderFollower
+        The protocol (its ``r`` and ``s``), or its leader-follower control (thesis
+        §5.3, every mode and reference: the leader's row set by its law after the
+        protocol's kernel; ``tol`` then tests ``max_i ‖u_i − u_ℓ‖``, the rigid
+        translation with the leader); behaviours with another field use
         :func:`distswarm.simulate`.
     x0 : array_like (n, 2)
         Initial positions (finite; n >= 2).
@@ -227,7 +243,8 @@ def simulate_large(
     components_every : int
         Connected components every k-th record (0: first and last only).
     tol : float
-        Stop when the maximum speed falls below it (0: never).
+        Stop when the maximum speed (with a leader: relative to the leader's) falls
+        below it (0: never).
     max_pairs : int
         Refuse a graph certain to have more edges (its cost per step is O(m)).
     checkpoint : path, optional
@@ -243,16 +260,22 @@ def simulate_large(
     LargeRunResult
     """
     from ..behaviors.aggregation import Aggregation
+    from ..behaviors.leader import LeaderFollower
 
-    if not isinstance(behavior, Aggregation) or type(behavior).field is not Aggregation.field:
+    lead = behavior if type(behavior) is LeaderFollower else None
+    if not isinstance(behavior, Aggregation) or (
+        lead is None and type(behavior).field is not Aggregation.field
+    ):
         raise ParameterError(
-            f"simulate_large runs the aggregation protocol only, got {type(behavior).__name__}; "
-            "use distswarm.simulate for other behaviours"
+            "simulate_large runs the aggregation protocol and its leader-follower control "
+            f"only, got {type(behavior).__name__}; use distswarm.simulate for other behaviours"
         )
     if not kernels._compiled():
         raise ParameterError("simulate_large needs the numba backend (use_backend('numba'))")
     x = check_positions(x0, name="x0", min_agents=2).copy()
     n = x.shape[0]
+    if lead is not None:
+        lead.check_state(x)
     dt = check_positive("dt", dt)
     steps = check_int("steps", steps, minimum=1)
     record_every = check_int("record_every", record_every, minimum=1)
@@ -274,6 +297,8 @@ def simulate_large(
         # the start itself: a checkpoint of another start (seed, density) is not resumed
         "x0_sha256": hashlib.sha256(np.ascontiguousarray(x, dtype=np.float64)).hexdigest(),
     }
+    if lead is not None:  # (an aggregation run's parameters stay those of 0.1.0 checkpoints)
+        params["behavior"] = spec_or_error(lead)
     rec: dict[str, list] = {k: [] for k in ("step", *METRICS, "cx", "cy", "components")}
     snaps: list[np.ndarray] = []
     snap_steps: list[int] = []
@@ -337,20 +362,41 @@ def simulate_large(
             try:
                 if k % record_every == 0 or k == steps or tol > 0:
                     u, deg, energy, dmin = sw.field()
+                    if lead is not None:
+                        p = sw.row_of(lead.leader)
+                        u[p] = _leader_velocity(lead, sw, p, u[p], k * dt)
+                        rel = u - u[p]  # the equilibrium: rigid translation with the leader
+                        speed_max = math.sqrt(float(np.einsum("ij,ij->i", rel, rel).max()))
                     speed2 = np.einsum("ij,ij->i", u, u)
-                    speed_max = math.sqrt(float(speed2.max()))
+                    if lead is None:
+                        speed_max = math.sqrt(float(speed2.max()))
                     done = speed_max < tol
                     if k % record_every == 0 or k == steps or done:
                         record(k, speed2, deg, energy, dmin, k == steps or done)
                     if done:
-                        status, message = Status.CONVERGED, f"max speed {speed_max:.3g} < tol"
+                        what = "max speed" if lead is None else "max speed relative to the leader"
+                        status, message = Status.CONVERGED, f"{what} {speed_max:.3g} < tol"
                         message += f" at step {k}"
                         break
                     if k == steps:
                         break
                     sw.advance(u, dt)
-                else:  # a step that records nothing: the Euler update fused into the kernel
+                elif lead is None:  # a step that records nothing: the Euler update fused
                     sw.step(dt)
+                else:  # the same, then the leader's row set by its own law
+                    sw.sort()
+                    p = sw.row_of(lead.leader)
+                    x_l = np.array([sw.px[p], sw.py[p]])
+                    mixed = lead.mode == "mixed"
+                    v = None if mixed else _leader_velocity(lead, sw, p, None, k * dt)
+                    sw.step(dt)
+                    if mixed:  # the kernel moved it by its protocol input: add the reference
+                        new = np.array([sw.px[p], sw.py[p]]) + dt * lead.reference.velocity(k * dt)
+                    else:
+                        new = x_l + dt * v
+                    sw.px[p], sw.py[p] = new
+                    sw.lo, sw.hi = np.minimum(sw.lo, new), np.maximum(sw.hi, new)
+                    sw.finite = sw.finite and bool(np.all(np.isfinite(new)))
             except CoincidentAgentsError as err:
                 status, message = Status.FAILED, f"step {k}: {err}"
                 break
