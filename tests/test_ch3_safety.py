@@ -99,18 +99,25 @@ def test_labelled_boundaries_are_brute_force_b_ep_boundaries(ratio):
         assert two_arcs == 0
 
 
-@pytest.mark.parametrize("ratio", [0.8, 1.2, 1.5])
-def test_evader_mode_is_the_evaders_own_decision(ratio):
-    """The mode the pursuer reads: the heading the evader's policy steers to, with the label
-    of the root it sits on and the turn the evader makes (within its gap)."""
-    rng = np.random.default_rng(7)
-    read = 0
-    for _ in range(600):
+def _pursuer_geometries(seed, tries, ratio):
+    """Pursuer positions in [−4, 4]² (farther than 1.6 from the evader at the origin), its
+    velocity at ``ratio`` v_e in a uniform direction, the evader's heading and φ0: of
+    ``tries`` draws, those kept, as ``(q_p, v_p, phi, phi0)``."""
+    rng = np.random.default_rng(seed)
+    for _ in range(tries):
         q_p = rng.uniform(-4, 4, 2)
         if np.hypot(*q_p) < 1.6:
             continue
         psi, phi, phi0 = rng.uniform(-math.pi, math.pi, 3)
-        v_p = ratio * np.array([math.cos(psi), math.sin(psi)])
+        yield q_p, ratio * np.array([math.cos(psi), math.sin(psi)]), phi, phi0
+
+
+@pytest.mark.parametrize("ratio", [0.8, 1.2, 1.5])
+def test_evader_mode_is_the_evaders_own_decision(ratio):
+    """The mode the pursuer reads: the heading the evader's policy steers to, with the label
+    of the root it sits on and the turn the evader makes (within its gap)."""
+    read = 0
+    for q_p, v_p, phi, phi0 in _pursuer_geometries(7, 600, ratio):
         arcs = collision_headings([0.0, 0.0], 1.0, q_p, v_p, 1.05)
         m = evader_mode([0.0, 0.0, phi], q_p, v_p, v_e=1.0, R=1.05, desired=phi0)
         if not arcs or (len(arcs) == 1 and arcs[0] == (-math.pi, math.pi)):
@@ -133,14 +140,8 @@ def test_evader_mode_told_a_side_turns_that_way_through_free_headings(ratio):
     """A random-side evader's mode (``side`` given): the target is a brute-force boundary of
     B_ep reached by turning that way from the current heading without crossing brute-force
     B_ep; from inside B_ep the side does not matter (the nearer end of the arc)."""
-    rng = np.random.default_rng(11)
     checked = {"cw": 0, "ccw": 0, "inside": 0}
-    for _ in range(500):
-        q_p = rng.uniform(-4, 4, 2)
-        if np.hypot(*q_p) < 1.6:
-            continue
-        psi, phi, phi0 = rng.uniform(-math.pi, math.pi, 3)
-        v_p = ratio * np.array([math.cos(psi), math.sin(psi)])
+    for q_p, v_p, phi, phi0 in _pursuer_geometries(11, 500, ratio):
         blocked = blocked_brute_force(np.zeros(2), 1.0, q_p[None], v_p[None], 1.05)
         det = evader_mode([0.0, 0.0, phi], q_p, v_p, v_e=1.0, R=1.05, desired=phi0)
         if det is None:

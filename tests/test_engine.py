@@ -100,7 +100,9 @@ def test_control_takes_the_grid_path_and_returns_the_callers_order(monkeypatch):
         return real(*args, **kw)
 
     monkeypatch.setattr(kernels, "ordered_field", spy)
-    monkeypatch.setattr(Aggregation, "edges", lambda self, x: pytest.fail("edge list built"))
+    import distswarm.behaviors.aggregation as module
+
+    monkeypatch.setattr(module, "proximity_edges", lambda *a: pytest.fail("edge list built"))
     u = agg.control(x)
     assert calls == [3000]
     perm = np.random.default_rng(1).permutation(3000)
@@ -142,10 +144,11 @@ def _discrete_reference(b, x0):
     import warnings
 
     from distswarm import simulate
-    from distswarm.sim.runner import DisconnectedStartWarning
+    from distswarm.sim.runner import DisconnectedStartWarning, StepSizeWarning
 
     with kernels.use_backend("reference"), warnings.catch_warnings():
         warnings.simplefilter("ignore", DisconnectedStartWarning)
+        warnings.simplefilter("ignore", StepSizeWarning)  # the densest clusters: both runners
         return simulate(b, x0, method="discrete", dt=DT, t_final=STEPS * DT, tol=1e-300)
 
 
@@ -188,4 +191,66 @@ def test_simulate_large_stops_a_leader_run_at_the_rigid_translation():
     assert ref.status.value == res.status.value == "converged"
     assert res.steps[-1] == round(ref.times[-1] / DT) > 100
     assert res.metrics["max_speed"][-1] > 10 * 2e-3  # not at rest: translating
+    np.testing.assert_allclose(res.final_positions, ref.positions[-1], atol=1e-12)
+
+
+def test_ties_at_s_and_near_coincident_agents_as_the_reference():
+    """A pair at exactly s off the axes (d² = s² in plain arithmetic: a fused multiply-add
+    would round it the other way) and agents 1e-170 apart (d² underflows to 0)."""
+    agg = Aggregation(r=R, s=S)
+    tie = np.array(
+        [[-12.359391262211858, -4.360791650958085], [-11.13289221867745, -3.4972523662644575]]
+    )
+    d = tie[1] - tie[0]
+    assert d @ d == S * S
+    for x in (tie, np.concatenate([tie, tie + np.array([1e5, 0.0])])):  # dense and hashed grids
+        with kernels.use_backend("reference"):
+            ref = agg.control(x)
+        assert np.abs(ref).max() > 0.1  # the tie is an edge
+        np.testing.assert_allclose(agg.control(x), ref, atol=1e-14)
+    for x in ([[0.0, 0.0], [1e-170, 0.0], [1.0, 0.0]], [[0, 0], [1e-170, 0], [1e7, 0], [1e7, 1]]):
+        with pytest.raises(CoincidentAgentsError, match="agents 0 and 1 are coincident"):
+            agg.control(np.asarray(x, dtype=float))
+
+
+def test_a_subclass_with_its_own_graph_is_not_bypassed():
+    class Wider(Aggregation):  # the graph at 2 s
+        def edges(self, x):
+            from distswarm.graphs.proximity import proximity_edges
+
+            return proximity_edges(x, 2 * self.s)
+
+    x = np.array([[0.0, 0.0], [2.0, 0.0]])  # beyond s, within 2 s
+    np.testing.assert_allclose(Wider(r=R, s=S).control(x), [[1.0, 0.0], [-1.0, 0.0]])
+
+
+def test_large_finite_positions_pass_without_a_warning():
+    import warnings
+
+    agg = Aggregation(r=R, s=S)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with np.errstate(over="raise"):
+            agg.control(np.array([[1.7e308, 0.0], [1.7e308, 1.0]]))
+
+
+def test_simulate_large_leader_waits_for_the_reference_and_leaves_the_box():
+    """``tol`` only after the reference's last jump (as ``simulate``); a stubborn leader at the
+    swarm's edge leaving its box at 2 per unit time between records."""
+    from distswarm.sim.large import simulate_large
+
+    x0 = lattice(30, spacing=R, kind="triangular")  # at rest: every pair at r or beyond s
+    late = LeaderFollower(r=R, s=S, leader=0, mode="feedback", reference=Step.polar(0.05, t0=2.0))
+    res = simulate_large(late, x0, dt=DT, steps=STEPS, tol=1e-9, record_every=7)
+    with kernels.use_backend("reference"):
+        from distswarm import simulate
+
+        ref = simulate(late, x0, method="discrete", dt=DT, t_final=STEPS * DT, tol=1e-9)
+    assert res.status.value == ref.status.value
+    np.testing.assert_allclose(res.final_positions, ref.positions[-1], atol=1e-12)
+    edge = int(np.argmax(x0[:, 0]))
+    out = LeaderFollower(r=R, s=S, leader=edge, mode="stubborn", reference=Step.polar(2.0))
+    ref = _discrete_reference(out, x0)
+    res = simulate_large(out, x0, dt=DT, steps=STEPS, record_every=25)
+    assert res.final_positions[edge, 0] > x0[:, 0].max() + 5.0
     np.testing.assert_allclose(res.final_positions, ref.positions[-1], atol=1e-12)

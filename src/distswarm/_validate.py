@@ -95,7 +95,9 @@ def check_positions(x, *, name: str = "x", min_agents: int = 1) -> np.ndarray:
     if arr.shape[0] < min_agents:
         raise ParameterError(f"{name} must hold at least {min_agents} agents, got n={arr.shape[0]}")
     # a non-finite entry makes the sum non-finite (a sum that overflows is checked in full)
-    if not np.isfinite(arr.sum()):
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = arr.sum()
+    if not np.isfinite(total):
         bad = ~np.isfinite(arr)
         if bad.any():
             i, c = np.argwhere(bad)[0]

@@ -16,8 +16,10 @@ import numpy as np
 from ._core import _agents, _kernel, nb, njit, prange
 
 _CHUNK = 256  # agents a parallel work item (each allocates its scratch once)
-#: the Euler step's kernel may reassociate sums and use a reciprocal (no approximate functions)
-_FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
+#: the Euler step's kernel may reassociate sums and use a reciprocal (no approximate functions);
+#: not "contract": a fused multiply-add in d² = dx² + dy² rounds a pair at exactly s the other
+#: way from the s-disk graph's test (the reference's, and the edge kernels')
+_FASTMATH = {"reassoc", "nsz", "arcp"}
 _MAX_FLOAT = float(np.finfo(np.float64).max)
 _BLOCK = 2  # cells up a column that the Euler kernel takes at once
 _CAP = 1024  # candidates it buffers for a block (a more crowded one reads them in place)

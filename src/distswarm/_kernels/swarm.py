@@ -160,9 +160,15 @@ class CellSwarm:
 
 
 def _coincident_pair(x: np.ndarray, i: int) -> CoincidentAgentsError:
-    """The reference's error for agent ``i`` (caller's order) and the first agent at its
-    position."""
-    same = np.flatnonzero((x[:, 0] == x[i, 0]) & (x[:, 1] == x[i, 1]))
+    """The reference's error for agent ``i`` (caller's order) and the first agent at
+    distance 0 from it (its squared distance 0 in floating point: an underflow counts, as
+    in the kernels and the reference)."""
+    dx, dy = x[:, 0] - x[i, 0], x[:, 1] - x[i, 1]
+    d2 = dx * dx + dy * dy
+    same = np.flatnonzero(d2 == 0.0)
+    if same.size < 2:  # the kernel's rounding differed: the nearest other agent
+        d2[i] = np.inf
+        same = np.sort([i, int(np.argmin(d2))])
     i, j = (int(v) for v in same[:2])
     return CoincidentAgentsError(
         f"agents {i} and {j} are coincident (distance 0.0): the direction between them "

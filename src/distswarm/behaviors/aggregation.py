@@ -66,9 +66,9 @@ class Behavior(Serialisable):
         The compiled cell-order path (:func:`~distswarm.potentials.grid_field`) where
         the behaviour's field is the potential's own; None where it has none (the
         reference backend, a potential without the aggregation kernel, a subclass
-        whose :meth:`field` differs and that does not override this).
+        whose :meth:`field` or :meth:`edges` differs and that does not override this).
         """
-        if type(self).field is not Behavior.field:
+        if type(self).field is not Behavior.field or type(self).edges is not Behavior.edges:
             return None
         return grid_field(self.pair_potential, x)
 

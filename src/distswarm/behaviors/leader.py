@@ -128,7 +128,10 @@ class LeaderFollower(Aggregation):
     def grid_field(self, x, t=0.0):
         """:meth:`field` without an edge list (the aggregation field on the compiled
         cell-order kernel, the leader's row set as in :meth:`field`), or None."""
-        if type(self).field is not LeaderFollower.field:
+        if (
+            type(self).field is not LeaderFollower.field
+            or type(self).edges is not Aggregation.edges
+        ):
             return None
         out = grid_field(self.pair_potential, x, around=self.leader)
         if out is None:

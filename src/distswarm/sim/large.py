@@ -244,7 +244,8 @@ def simulate_large(
         Connected components every k-th record (0: first and last only).
     tol : float
         Stop when the maximum speed (with a leader: relative to the leader's) falls
-        below it (0: never).
+        below it (0: never), from the reference's last breakpoint on (as
+        :func:`distswarm.simulate`).
     max_pairs : int
         Refuse a graph certain to have more edges (its cost per step is O(m)).
     checkpoint : path, optional
@@ -284,6 +285,10 @@ def simulate_large(
     checkpoint_every = check_int("checkpoint_every", checkpoint_every, minimum=0)
     tol = check_positive("tol", tol, allow_zero=True)
     r, s = behavior.pair_potential.r, behavior.s
+    # as simulate: convergence only after the reference's last jump (none for aggregation)
+    breaks = np.asarray(behavior.breakpoints(steps * dt), dtype=np.float64).ravel()
+    breaks = breaks[(breaks > 0.0) & (breaks < steps * dt)]
+    t_quiet = float(breaks.max()) if breaks.size else 0.0
     params = {
         "n": n,
         "r": r,
@@ -370,7 +375,7 @@ def simulate_large(
                     speed2 = np.einsum("ij,ij->i", u, u)
                     if lead is None:
                         speed_max = math.sqrt(float(speed2.max()))
-                    done = speed_max < tol
+                    done = speed_max < tol and k * dt >= t_quiet
                     if k % record_every == 0 or k == steps or done:
                         record(k, speed2, deg, energy, dmin, k == steps or done)
                     if done:
