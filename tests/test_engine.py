@@ -254,3 +254,41 @@ def test_simulate_large_leader_waits_for_the_reference_and_leaves_the_box():
     res = simulate_large(out, x0, dt=DT, steps=STEPS, record_every=25)
     assert res.final_positions[edge, 0] > x0[:, 0].max() + 5.0
     np.testing.assert_allclose(res.final_positions, ref.positions[-1], atol=1e-12)
+
+
+def test_the_discrete_runners_event_sets_against_numpy_and_the_kd_tree():
+    """Born and lost edges by binary search against NumPy's set differences, and collisions
+    from the s-disk edges against SciPy's k-d tree, on swarms with many of each."""
+    from scipy.spatial import cKDTree
+
+    from distswarm.graphs.proximity import proximity_edges
+    from distswarm.sim.runner import _collisions, _keys, _topology_events
+
+    class Rec:
+        def __init__(self):
+            self.got = []
+
+        def event(self, t, kind, i=-1, j=-1, message=""):
+            self.got.append((kind, i, j))
+
+    rng = np.random.default_rng(5)
+    for n in (2, 50, 3000):
+        x = rng.uniform(0, np.sqrt(n) * 1.5, (n, 2))
+        y = x + rng.normal(scale=0.3, size=x.shape)
+        a, b = proximity_edges(x, S), proximity_edges(y, S)
+        rec = Rec()
+        _, switched = _topology_events(rec, 0.0, a, b, True, n)
+        ka, kb = _keys(a, n), _keys(b, n)
+        born = [tuple(divmod(int(k), n)) for k in np.setdiff1d(kb, ka)]
+        lost = [tuple(divmod(int(k), n)) for k in np.setdiff1d(ka, kb)]
+        assert [(i, j) for kind, i, j in rec.got if kind == "edge_born"] == born
+        assert [(i, j) for kind, i, j in rec.got if kind == "edge_lost"] == lost
+        assert switched == len(born) + len(lost) == np.setxor1d(ka, kb).size
+        for dist in (0.2, 1.0, S):
+            r1, r2 = Rec(), Rec()
+            by_edges = _collisions(r1, 0.0, y, dist, set(), b, S)
+            by_tree = _collisions(r2, 0.0, y, dist, set())
+            assert by_edges == by_tree == set(map(tuple, cKDTree(y).query_pairs(dist)))
+            assert [g[1:] for g in r1.got] == [g[1:] for g in r2.got]
+        if n == 3000:
+            assert len(born) > 100 and len(lost) > 100 and len(by_edges) > 100

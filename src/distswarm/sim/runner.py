@@ -59,7 +59,12 @@ def _is_connected(n: int, edges: np.ndarray) -> bool:
     return _component_count(n, edges) == 1
 
 
-def _min_distance(x: np.ndarray) -> float:
+def _min_distance(x: np.ndarray, edges: np.ndarray | None = None) -> float:
+    """The closest pair's distance: over the s-disk ``edges`` when given and not empty (the
+    closest pair is then one of them), else by a k-d tree."""
+    if edges is not None and edges.shape[0]:
+        z = x[edges[:, 0]] - x[edges[:, 1]]
+        return float(np.sqrt(np.einsum("ij,ij->i", z, z).min()))
     d, _ = cKDTree(x).query(x, k=2)
     return float(d[:, 1].min())
 
@@ -67,9 +72,10 @@ def _min_distance(x: np.ndarray) -> float:
 class _Recorder:
     """Accumulates records and events; metrics are computed per record."""
 
-    def __init__(self, behavior, n: int):
+    def __init__(self, behavior, n: int, exact_graph: bool = False):
         self.b = behavior
         self.n = n
+        self.exact_graph = exact_graph  # the edges recorded are the s-disk graph itself
         self.t: list[float] = []
         self.x: list[np.ndarray] = []
         self.pot: list[float] = []
@@ -89,7 +95,7 @@ class _Recorder:
         self.cpot.append(self.b.continuous_energy(x, edges))
         self.m.append(int(edges.shape[0]))
         self.conn.append(bool(connected))
-        self.mind.append(_min_distance(x))
+        self.mind.append(_min_distance(x, edges if self.exact_graph else None))
         self.speed.append(float(np.sqrt(np.einsum("ij,ij->i", u, u)).max()))
 
     def event(self, t, kind, i=-1, j=-1, message=""):
@@ -126,19 +132,35 @@ def _keys(edges: np.ndarray, n: int) -> np.ndarray:
     return edges[:, 0] * n + edges[:, 1]
 
 
-def _topology_events(rec, t, old_edges, new_edges, was_connected: bool, n: int) -> bool:
-    """Record born / lost edges and connectivity changes; return the new connectivity."""
-    old_k, new_k = _keys(old_edges, n), _keys(new_edges, n)
-    for key in np.setdiff1d(new_k, old_k, assume_unique=True).tolist():
+def _sorted_keys(edges: np.ndarray, n: int) -> np.ndarray:
+    """:func:`_keys`, sorted (the edge lists here come sorted; checked, sorted if not)."""
+    k = _keys(edges, n)
+    return k if k.size < 2 or bool(np.all(k[1:] > k[:-1])) else np.unique(k)
+
+
+def _member(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """For sorted unique key arrays: which entries of ``a`` are in ``b`` (a binary search
+    each, no sort: ``np.setdiff1d`` sorts both arrays again)."""
+    if b.size == 0:
+        return np.zeros(a.size, dtype=bool)
+    return b[np.minimum(np.searchsorted(b, a), b.size - 1)] == a
+
+
+def _topology_events(rec, t, old_edges, new_edges, was_connected: bool, n: int):
+    """Record born / lost edges and connectivity changes; return the new connectivity and
+    the number of edges born or lost."""
+    old_k, new_k = _sorted_keys(old_edges, n), _sorted_keys(new_edges, n)
+    born, lost = new_k[~_member(new_k, old_k)], old_k[~_member(old_k, new_k)]
+    for key in born.tolist():
         rec.event(t, EventKind.EDGE_BORN, *divmod(key, n))
-    for key in np.setdiff1d(old_k, new_k, assume_unique=True).tolist():
+    for key in lost.tolist():
         rec.event(t, EventKind.EDGE_LOST, *divmod(key, n))
     connected = _is_connected(n, new_edges)
     if was_connected and not connected:
         rec.event(t, EventKind.CONNECTIVITY_LOST, message="the s-disk graph split")
     elif connected and not was_connected:
         rec.event(t, EventKind.CONNECTIVITY_REGAINED)
-    return connected
+    return connected, int(born.size + lost.size)
 
 
 def simulate(
@@ -256,7 +278,12 @@ def simulate(
         "n": int(x0.shape[0]),
         **(parameters or {}),
     }
-    rec = _Recorder(behavior, x0.shape[0])
+    # in discrete time the edges are the s-disk graph (unless the behaviour has its own
+    # graph); in continuous time, with hysteresis
+    from ..behaviors.aggregation import Behavior
+
+    exact = method == "discrete" and type(behavior).edges is Behavior.edges
+    rec = _Recorder(behavior, x0.shape[0], exact_graph=exact)
     edges = behavior.edges(x0)
     connected = _is_connected(x0.shape[0], edges)
     if not connected:
@@ -328,14 +355,14 @@ def _run_discrete(
         new_edges = behavior.edges(x)
         split = False
         if not np.array_equal(edges, new_edges):
-            n_switch += np.setxor1d(_keys(edges, n), _keys(new_edges, n)).size
             was = connected
-            connected = _topology_events(rec, t, edges, new_edges, connected, n)
+            connected, switched = _topology_events(rec, t, edges, new_edges, connected, n)
+            n_switch += switched
             split = was and not connected
         edges = new_edges
         if not warned_dt and edges.shape[0]:
             warned_dt = _check_step(rec, t, k, dt, edges, n)
-        colliding = _collisions(rec, t, x, collision_distance, colliding)
+        colliding = _collisions(rec, t, x, collision_distance, colliding, edges, behavior.s)
         try:
             u = behavior.field(x, edges, t)
         except CoincidentAgentsError as err:
@@ -378,11 +405,19 @@ def _check_step(rec, t, k, dt, edges, n) -> bool:
     return True
 
 
-def _collisions(rec, t, x, dist, colliding: set) -> set:
-    """Record a ``collision`` event for each pair that newly comes within ``dist``."""
+def _collisions(rec, t, x, dist, colliding: set, edges=None, s: float = 0.0) -> set:
+    """Record a ``collision`` event for each pair that newly comes within ``dist``.
+
+    The pairs from the current s-disk ``edges`` when ``dist <= s`` (every pair within
+    ``dist`` is one; ``d² <= dist²``, as the k-d tree's ``query_pairs``), else a k-d tree.
+    """
     if dist <= 0:
         return colliding
-    pairs = cKDTree(x).query_pairs(dist, output_type="ndarray")
+    if edges is not None and dist <= s:
+        z = x[edges[:, 0]] - x[edges[:, 1]]
+        pairs = edges[np.einsum("ij,ij->i", z, z) <= dist * dist]
+    else:
+        pairs = cKDTree(x).query_pairs(dist, output_type="ndarray")
     now = set(map(tuple, pairs.tolist()))
     for i, j in sorted(now - colliding):
         d = float(np.linalg.norm(x[i] - x[j]))
@@ -527,7 +562,7 @@ def _run_continuous(
             new_edges = np.stack(np.divmod(new_keys, n), axis=1).astype(np.int64)
             n_switch += flip.size
             was = connected
-            connected = _topology_events(rec, t, edges, new_edges, connected, n)
+            connected, _ = _topology_events(rec, t, edges, new_edges, connected, n)
             edges = new_edges
             rec.record(t, x, edges, connected)
             if stop_on_disconnect and was and not connected:
