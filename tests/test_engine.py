@@ -262,7 +262,7 @@ def test_the_discrete_runners_event_sets_against_numpy_and_the_kd_tree():
     from scipy.spatial import cKDTree
 
     from distswarm.graphs.proximity import proximity_edges
-    from distswarm.sim.runner import _collisions, _keys, _topology_events
+    from distswarm.sim.runner import _collisions, _is_connected, _keys, _topology_events
 
     class Rec:
         def __init__(self):
@@ -272,10 +272,18 @@ def test_the_discrete_runners_event_sets_against_numpy_and_the_kd_tree():
             self.got.append((kind, i, j))
 
     rng = np.random.default_rng(5)
-    for n in (2, 50, 3000):
+    for n in (2, 50, 3000, 400):
         x = rng.uniform(0, np.sqrt(n) * 1.5, (n, 2))
+        if n == 400:  # a connected graph (the lattice), for the shortcuts
+            x = lattice(400, spacing=1.1, kind="triangular")
         y = x + rng.normal(scale=0.3, size=x.shape)
         a, b = proximity_edges(x, S), proximity_edges(y, S)
+        # the connectivity shortcuts (only added / only removed) against a graph search
+        half = a[: len(a) // 2]
+        cases = [(a, b), (a, half), (half, a), (b, b[1:]), (b[1:], b), (half, half[1:])]
+        for old, new in cases:
+            conn, _ = _topology_events(Rec(), 0.0, old, new, _is_connected(n, old), n)
+            assert conn == _is_connected(n, new)
         rec = Rec()
         _, switched = _topology_events(rec, 0.0, a, b, True, n)
         ka, kb = _keys(a, n), _keys(b, n)

@@ -155,7 +155,12 @@ def _topology_events(rec, t, old_edges, new_edges, was_connected: bool, n: int):
         rec.event(t, EventKind.EDGE_BORN, *divmod(key, n))
     for key in lost.tolist():
         rec.event(t, EventKind.EDGE_LOST, *divmod(key, n))
-    connected = _is_connected(n, new_edges)
+    if was_connected and not lost.size:  # edges only added: still connected
+        connected = True
+    elif not was_connected and not born.size:  # edges only removed: still split
+        connected = False
+    else:
+        connected = _is_connected(n, new_edges)
     if was_connected and not connected:
         rec.event(t, EventKind.CONNECTIVITY_LOST, message="the s-disk graph split")
     elif connected and not was_connected:
