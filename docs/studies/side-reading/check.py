@@ -41,7 +41,6 @@ from scipy.stats import binomtest
 from distswarm.experiments.studies import study_spec
 from distswarm.experiments.tasks import TASKS, hijack_start
 from distswarm.pursuit import HijackingPursuer
-from distswarm.pursuit.modes import evader_mode
 from distswarm.sim.hijack import hijack_metrics, run_hijack
 
 HERE = Path(__file__).resolve().parent
@@ -71,10 +70,7 @@ class Recording(HijackingPursuer):
         return self.choose(t, e, q, v, det, info.get("side", 0.0))
 
     def told(self, t, e, q, v, side):
-        f = self.forcing
-        return evader_mode(
-            e, q, v, v_e=f.v_e, R=f.R_ev, desired=f.phi0, boundary=f.boundary, side=side
-        )
+        return HijackingPursuer.read_mode(self, t, e, q, v, side=side)
 
     def choose(self, t, e, q, v, det, side):
         return det

@@ -114,8 +114,7 @@ class CellSwarm:
         if g.dense:
             rows = _rows_within(self.px, self.py, g.start, g.lo, g.cell, g.nx, g.ny, xa, ya, self.s)
         else:  # hashed cells: a scan
-            dx, dy = self.px - xa, self.py - ya
-            rows = np.flatnonzero(dx * dx + dy * dy <= self.s * self.s)
+            rows = _within(self.px, self.py, np.arange(self.n), xa, ya, self.s)
         rows = np.sort(rows)
         return rows[rows != row]
 
@@ -193,7 +192,7 @@ def ordered_field(
     ``work``: scratch arrays kept for the next call. ``around``: an agent whose
     neighbours within ``s`` (``d² <= s²``, the s-disk graph's test) are also wanted;
     the result is then ``(u, neighbours)``, the neighbours sorted, read off its 3 × 3
-    cells (``None`` on a hashed grid: the caller finds them).
+    cells (on a hashed grid, by a scan).
 
     Raises
     ------
@@ -214,7 +213,10 @@ def ordered_field(
             u = fused_field(x, s, r)[0]
         except CoincidentAgentsError as err:
             raise _coincident_pair(x, err.i) from None
-        return u if around is None else (u, None)
+        if around is None:
+            return u
+        nb = _within(x[:, 0], x[:, 1], np.arange(n), x[around, 0], x[around, 1], s)
+        return u, nb[nb != around]
     keys, hist, start = _sort_keys(px, py, lo, geo, work)
     qx, qy = _buffer(work, "qx", n, np.float64), _buffer(work, "qy", n, np.float64)
     ids = _buffer(work, "ids", n, np.int64)
@@ -254,8 +256,14 @@ def _rows_within(px, py, start, lo, cell, nx, ny, xa, ya, s) -> np.ndarray:
             for ax in range(max(cx - 1, 0), min(cx + 2, nx))
         ]
     )
-    dx, dy = px[p] - xa, py[p] - ya
-    return p[dx * dx + dy * dy <= s * s]
+    return _within(px[p], py[p], p, xa, ya, s)
+
+
+def _within(px, py, rows, xa, ya, s) -> np.ndarray:
+    """The ``rows`` whose points ``(px, py)`` lie within ``s`` of ``(xa, ya)``: ``d² <= s²``,
+    the s-disk graph's test."""
+    dx, dy = px - xa, py - ya
+    return rows[dx * dx + dy * dy <= s * s]
 
 
 def _every_kernel_call(x: np.ndarray, s: float, r: float) -> list:

@@ -137,7 +137,7 @@ class LeaderFollower(Aggregation):
         if out is None:
             return None
         u, nb = out
-        return self._lead(u, x, lambda: self._near_leader(x) if nb is None else nb, t)
+        return self._lead(u, x, lambda: nb, t)
 
     def _lead(self, u, x, neighbours, t):
         """The leader's row of ``u`` (the protocol's field) by ``mode``; ``neighbours()``
@@ -159,13 +159,6 @@ class LeaderFollower(Aggregation):
         if self.mode == "stubborn":
             return np.array(ref, dtype=np.float64)
         return ref * (1.0 - self._psi_at(position, neighbour_positions()))
-
-    def _near_leader(self, x) -> np.ndarray:
-        """``N_ℓ`` from the positions: the agents within ``s`` of the leader (the s-disk
-        graph's test, ``d² <= s²``), sorted."""
-        z = x - x[self.leader]
-        nb = np.flatnonzero(np.einsum("ij,ij->i", z, z) <= self.s * self.s)
-        return nb[nb != self.leader]
 
     def equilibrium_speed(self, u):
         """``max_i ‖u_i − u_ℓ‖``: zero when the swarm translates rigidly with its leader."""

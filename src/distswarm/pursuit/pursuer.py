@@ -145,13 +145,14 @@ class HijackingPursuer:
         self.done = True  # never holds a run open
         self._prev_heading = None
 
-    def read_mode(self, t, evader_pose, position, velocity):
+    def read_mode(self, t, evader_pose, position, velocity, *, side=None):
         """The evader's mode the forcing MPC holds over its horizon at time ``t``.
 
         The deterministic decision read from the measured state
-        (:func:`~distswarm.pursuit.modes.evader_mode` with the evader's rule); a
-        subclass that models the evader otherwise (for example one that reads a
-        random-side evader's side, ``docs/studies/side-reading/``) overrides it.
+        (:func:`~distswarm.pursuit.modes.evader_mode` with the evader's rule; ``side``
+        the gap end, when known, as there); a subclass that models the evader
+        otherwise (for example one that reads a random-side evader's side,
+        ``docs/studies/side-reading/``) overrides it.
         """
         f = self.forcing
         return evader_mode(
@@ -162,6 +163,7 @@ class HijackingPursuer:
             R=f.R_ev,
             desired=f.phi0,
             boundary=f.boundary,
+            side=side,
         )
 
     def control(self, i, t, poses, velocities, dt, rng):

@@ -370,11 +370,12 @@ def simulate_large(
                     if lead is not None:
                         p = sw.row_of(lead.leader)
                         u[p] = _leader_velocity(lead, sw, p, u[p], k * dt)
-                        rel = u - u[p]  # the equilibrium: rigid translation with the leader
-                        speed_max = math.sqrt(float(np.einsum("ij,ij->i", rel, rel).max()))
                     speed2 = np.einsum("ij,ij->i", u, u)
                     if lead is None:
                         speed_max = math.sqrt(float(speed2.max()))
+                    else:  # the equilibrium: rigid translation with the leader (row p here)
+                        rel = u - u[p]
+                        speed_max = math.sqrt(float(np.einsum("ij,ij->i", rel, rel).max()))
                     done = speed_max < tol and k * dt >= t_quiet
                     if k % record_every == 0 or k == steps or done:
                         record(k, speed2, deg, energy, dmin, k == steps or done)
