@@ -64,11 +64,35 @@ def test_sparse_spread_uses_the_hash_table_and_little_memory():
 
 
 def test_too_spread_falls_back_to_the_kdtree():
+    # small swarms test all pairs (no grid, so no span limit); larger ones need the grid
     x = np.array([[0.0, 0.0], [0.5, 0.0], [1e12, 0.0], [1e12 + 0.5, 0.0]])
+    assert kernels.build_grid(x, 1.0) is None
+    np.testing.assert_array_equal(kernels.cell_edges(x, 1.0), [[0, 1], [2, 3]])
+    k = kernels.PAIRS_MAX + 1  # pairs (2i, 2i + 1), 0.5 apart, the pairs 1e12 apart
+    x = np.zeros((2 * k, 2))
+    x[0::2, 0] = x[1::2, 0] = np.arange(k) * 1e12
+    x[1::2, 0] += 0.5
     assert kernels.build_grid(x, 1.0) is None
     with pytest.raises(kernels.GridSpanError, match="too spread for cells"):
         kernels.cell_edges(x, 1.0)
-    np.testing.assert_array_equal(proximity_edges(x, 1.0), [[0, 1], [2, 3]])
+    pairs = np.column_stack([np.arange(0, 2 * k, 2), np.arange(1, 2 * k, 2)])
+    np.testing.assert_array_equal(proximity_edges(x, 1.0), pairs)
+
+
+@pytest.mark.parametrize("n", [kernels.PAIRS_MAX, kernels.PAIRS_MAX + 1])
+def test_both_sides_of_the_all_pairs_threshold(n):
+    """All pairs up to PAIRS_MAX agents, cells above: the same edges as the k-d tree on a
+    lattice with pairs at exactly s (ties), a tight cluster and a uniform swarm."""
+    rng = np.random.default_rng(n)
+    cases = [
+        (lattice(n, spacing=1.0, kind="square"), 1.0),
+        (lattice(n, spacing=0.7, kind="triangular"), 0.7),
+        (rng.normal(0, 1e-3, (n, 2)), 1.0),
+        (rng.uniform(0, 10, (n, 2)), 1.3),
+    ]
+    for x, s in cases:
+        assert x.shape[0] == n
+        np.testing.assert_array_equal(kernels.cell_edges(x, s), _kdtree_edges(x, s))
 
 
 @pytest.mark.parametrize("name", list(SWARMS))
@@ -238,7 +262,7 @@ def test_backend_switch_and_bad_name():
 
 @settings(max_examples=60, deadline=None)
 @given(
-    n=st.integers(0, 60),
+    n=st.integers(0, 400),  # both sides of kernels.PAIRS_MAX
     spread=st.sampled_from([0.5, 3.0, 50.0, 1e7]),
     s=st.floats(0.05, 5.0),
     seed=st.integers(0, 2**31),

@@ -124,6 +124,8 @@ _KERNELS: dict = {}  # compiled_gain -> its field kernel: compiled once, p given
 _CHECKED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # potential -> (state, field)
 _WARNED: set = set()  # (class, reason): each fallback is said once
 _GRID_WORK = threading.local()  # grid_field's scratch arrays, one set per thread
+_GAINS: dict = {}  # compiled_gain -> its Numba build
+_SEGMENTS: dict = {}  # compiled_gain -> the continuous runner's segment kernel with it
 
 
 def _compiled_path(potential: PairPotential):
@@ -189,6 +191,7 @@ def _build(potential: PairPotential, cls, p: tuple):
 
                 jitted = fn if isinstance(fn, numba.core.dispatcher.Dispatcher) else numba.njit(fn)
                 kernel = _KERNELS[fn] = kernels.custom_field(jitted)
+                _GAINS[fn] = jitted
 
             def field(x, edges):
                 return kernels.cell_field(x, edges, 0.0, gain=(kernel, p))
@@ -305,6 +308,26 @@ def grid_field(potential: PairPotential, x: np.ndarray, *, around: int | None = 
         work = _GRID_WORK.work = {}
     s, r = float(potential.cutoff), float(potential.gain_parameters()[0])
     return kernels.ordered_field(x, s, r, work, around=around)
+
+
+def segment_kernel(potential: PairPotential):
+    """``(kernel, p)``: the continuous runner's compiled segment integrator
+    (:func:`distswarm._kernels.custom_ode`) with this potential's gain and its parameters,
+    or None where its field has no compiled path (the reference backend, a gain that
+    does not compile or disagrees with :meth:`~PairPotential.gain`: then with
+    :func:`swarm_control`'s warning)."""
+    from . import _kernels as kernels
+
+    if not kernels._compiled() or _compiled_path(potential) is None:
+        return None
+    fn = type(potential).compiled_gain
+    p = tuple(float(v) for v in potential.gain_parameters())
+    if isinstance(fn, str):  # "aggregation": the kernels' own, cached on disk
+        return kernels._ode_run, p
+    kernel = _SEGMENTS.get(fn)
+    if kernel is None:
+        kernel = _SEGMENTS[fn] = kernels.custom_ode(_GAINS[fn])
+    return kernel, p
 
 
 def swarm_hessian(potential: PairPotential, x: np.ndarray, edges: np.ndarray) -> np.ndarray:

@@ -37,7 +37,19 @@ It imports nothing of distswarm above :mod:`distswarm.errors` and
 :mod:`distswarm._validate`.
 """
 
-from ._compiled import _CAP, _bounds, _cells, _edge_field, distance_energy, distance_gain
+from ._compiled import (
+    _CAP,
+    _bounds,
+    _cells,
+    _component_total,
+    _edge_field,
+    _edge_lengths,
+    _in_sorted,
+    _ode_run,
+    _ode_terms,
+    distance_energy,
+    distance_gain,
+)
 from ._core import (
     _BACKEND,
     _PARALLEL,
@@ -45,6 +57,7 @@ from ._core import (
     CELL_MARGIN,
     DEFAULT_MAX_EDGES,
     MAX_CELL_SPAN,
+    PAIRS_MAX,
     PARALLEL_MIN,
     PARALLEL_MODES,
     DenseGraphError,
@@ -58,7 +71,7 @@ from ._core import (
     use_backend,
     use_parallel,
 )
-from .fields import cell_field, custom_field, fused_field
+from .fields import cell_field, custom_field, custom_ode, fused_field, zero_edge
 from .grid import CellGrid, build_grid, cell_edges, check_density
 from .swarm import CellSwarm, _every_kernel_call, ordered_field
 
@@ -67,6 +80,7 @@ __all__ = [
     "CELL_MARGIN",
     "DEFAULT_MAX_EDGES",
     "MAX_CELL_SPAN",
+    "PAIRS_MAX",
     "PARALLEL_MIN",
     "PARALLEL_MODES",
     "CellGrid",

@@ -193,6 +193,67 @@ if nb is not None:
         return cnt
 
     @njit(cache=True)
+    def _pair_pass(x, s2, off, out, fill):
+        """:func:`_edge_pass` by all pairs (a small swarm: no grid to build, no row sort):
+        the same test, the same rows in the same order."""
+        n = x.shape[0]
+        cnt = np.zeros(n, np.int64)
+        for i in range(n):
+            k = off[i] if fill else 0
+            xi, yi = x[i, 0], x[i, 1]
+            for j in range(i + 1, n):
+                dx = xi - x[j, 0]
+                dy = yi - x[j, 1]
+                if dx * dx + dy * dy <= s2:
+                    if fill:
+                        out[k, 0] = i
+                        out[k, 1] = j
+                    k += 1
+            cnt[i] = k - (off[i] if fill else 0)
+        return cnt
+
+    @njit(cache=True)
+    def _component_total(n, edges):
+        """Connected components of the graph on n nodes (union-find, path halving)."""
+        parent = np.arange(n)
+        count = n
+        for k in range(edges.shape[0]):
+            a, b = edges[k, 0], edges[k, 1]
+            while parent[a] != a:
+                parent[a] = parent[parent[a]]
+                a = parent[a]
+            while parent[b] != b:
+                parent[b] = parent[parent[b]]
+                b = parent[b]
+            if a != b:
+                parent[max(a, b)] = min(a, b)
+                count -= 1
+        return count
+
+    @njit(cache=True)
+    def _in_sorted(a, b):
+        """For sorted unique int64 arrays: which entries of ``a`` are in ``b`` (a merge)."""
+        out = np.zeros(a.shape[0], np.bool_)
+        j = 0
+        for i in range(a.shape[0]):
+            while j < b.shape[0] and b[j] < a[i]:
+                j += 1
+            if j == b.shape[0]:
+                break
+            out[i] = b[j] == a[i]
+        return out
+
+    @njit(cache=True)
+    def _edge_lengths(x, edges):
+        """‖x_i − x_j‖ per edge (the einsum of the NumPy path: dx·dx + dy·dy, then sqrt)."""
+        d = np.empty(edges.shape[0])
+        for k in range(edges.shape[0]):
+            dx = x[edges[k, 0], 0] - x[edges[k, 1], 0]
+            dy = x[edges[k, 0], 1] - x[edges[k, 1], 1]
+            d[k] = math.sqrt(dx * dx + dy * dy)
+        return d
+
+    @njit(cache=True)
     def _candidate_bound(start, nx, ny, dense):
         """Upper bound on the pairs within 3 × 3 blocks of cells (all candidate pairs)."""
         total = 0.0
@@ -467,8 +528,658 @@ if nb is not None:
             ox[i] = px[i] + dt * u[i, 0]
             oy[i] = py[i] + dt * u[i, 1]
 
+    # -- the continuous runner's integrator (distswarm.sim.runner, issue 15) -----------------
+    # One segment of fixed topology: Dormand-Prince 8(5,3) with its 7th-order dense output,
+    # step-size control and event location as scipy.integrate.solve_ivp(method="DOP853",
+    # events=...) does them (the same algorithm and tolerances; the coefficients are SciPy's,
+    # passed in), on a flat state y = x.ravel(). The event functions are the runner's: the
+    # switch (a candidate pair crossing s, or the displacement guard), convergence, and
+    # collision.
+
+    @njit(cache=True)
+    def _ode_field(y, edges, p, u):
+        """u = −Σ k(d)(x_i − x_j) over edges ``i < j`` on flat y (the additions of
+        _edge_field's serial build, in its order); the first zero-length edge, or -1."""
+        u[:] = 0.0
+        bad = -1
+        cur = -1  # agent i of the run of edges (i, ·) now summed in registers
+        ax = ay = 0.0
+        for k in range(edges.shape[0]):
+            i, j = edges[k, 0], edges[k, 1]
+            if i != cur:  # (the same additions in the same order as u[i] -= f edge by edge)
+                if cur >= 0:
+                    u[2 * cur] = ax
+                    u[2 * cur + 1] = ay
+                cur = i
+                ax = u[2 * i]
+                ay = u[2 * i + 1]
+            zx = y[2 * i] - y[2 * j]
+            zy = y[2 * i + 1] - y[2 * j + 1]
+            d = math.sqrt(zx * zx + zy * zy)
+            if d > 0.0:
+                g = _GAIN(d, p)
+                fx, fy = zx * g, zy * g
+                u[2 * j] += fx
+                u[2 * j + 1] += fy
+                ax -= fx
+                ay -= fy
+            elif bad < 0:
+                bad = k
+        if cur >= 0:
+            u[2 * cur] = ax
+            u[2 * cur + 1] = ay
+        return bad
+
+    @njit(cache=True)
+    def _ode_rhs(y, edges, p, u):
+        """:func:`_ode_field`, checked: -1 fine, the edge's index for a zero-length edge,
+        -2 for a non-finite velocity (where the runner's right-hand side raises)."""
+        bad = _ode_field(y, edges, p, u)
+        if bad >= 0:
+            return bad
+        for k in range(u.shape[0]):
+            if not math.isfinite(u[k]):
+                return -2
+        return -1
+
+    @njit(cache=True)
+    def _ode_speed(u):
+        """max_i ‖u_i‖ (Behavior.equilibrium_speed) of a flat field."""
+        best = 0.0
+        for i in range(u.shape[0] // 2):
+            best = max(best, math.sqrt(u[2 * i] * u[2 * i] + u[2 * i + 1] * u[2 * i + 1]))
+        return best
+
+    @njit(cache=True)
+    def _ode_pairs(y, ci, cj, sign, s, hyst, x0, guard, coll):
+        """The switch function (min over candidates of sign·(d − s) + hyst, and the guard
+        ``guard − max displacement from x0``) and the collision function (closest
+        candidate's distance − coll), at flat y."""
+        g = np.inf
+        dmin = np.inf
+        for k in range(ci.shape[0]):
+            zx = y[2 * ci[k]] - y[2 * cj[k]]
+            zy = y[2 * ci[k] + 1] - y[2 * cj[k] + 1]
+            d = math.sqrt(zx * zx + zy * zy)
+            g = min(g, sign[k] * (d - s) + hyst)
+            dmin = min(dmin, d)
+        disp = 0.0
+        for i in range(y.shape[0] // 2):
+            zx = y[2 * i] - x0[2 * i]
+            zy = y[2 * i + 1] - x0[2 * i + 1]
+            disp = max(disp, math.sqrt(zx * zx + zy * zy))
+        return min(g, guard - disp), dmin - coll
+
+    @njit(cache=True)
+    def _ode_terms(y, ci, cj, sign, s, hyst):
+        """Per candidate pair at flat y: the switch term sign·(d − s) + hyst and d."""
+        g = np.empty(ci.shape[0])
+        d = np.empty(ci.shape[0])
+        for k in range(ci.shape[0]):
+            zx = y[2 * ci[k]] - y[2 * cj[k]]
+            zy = y[2 * ci[k] + 1] - y[2 * cj[k] + 1]
+            d[k] = math.sqrt(zx * zx + zy * zy)
+            g[k] = sign[k] * (d[k] - s) + hyst
+        return g, d
+
+    @njit(cache=True)
+    def _ode_dense(F, y_old, t_old, h, t, out):
+        """The DOP853 dense output of the last step at t (SciPy's Dop853DenseOutput)."""
+        x = (t - t_old) / h
+        out[:] = 0.0
+        q = F.shape[0]
+        for a in range(q):
+            out += F[q - 1 - a]
+            if a % 2 == 0:
+                out *= x
+            else:
+                out *= 1.0 - x
+        out += y_old
+
+    @njit(cache=True, inline="always")
+    def _ode_coord(F, y_old, x, k):
+        """Coordinate k of the dense output at x = (t − t_old)/h (as :func:`_ode_dense`)."""
+        v = 0.0
+        q = F.shape[0]
+        for a in range(q):
+            v += F[q - 1 - a, k]
+            v *= x if a % 2 == 0 else 1.0 - x
+        return v + y_old[k]
+
+    @njit(cache=True)
+    def _ode_value(kind, terms, agents, t, F, y_old, t_old, h, yt, u, edges, p, ev):
+        """Event function ``kind`` on the step's dense output at t: 1 convergence, ``max
+        speed − tol`` (the whole field; NaN where it fails); 0 switch and 2 collision as
+        the minimum over ``terms`` (from :func:`_ode_near`, with the ``agents`` they
+        involve, whose coordinates alone are interpolated into yt): for kind 0, term q <
+        len(ci) is the switch term sign·(d − s) + hyst of candidate pair q, term q >=
+        len(ci) the guard term ``guard − ‖x_a − x0_a‖`` of agent a = q − len(ci); for
+        kind 2, q is the collision term d − coll of pair q. ``ev``: (ci, cj, sign, s,
+        hyst, x0, guard, coll, quiet, tol)."""
+        ci, cj, sign, s, hyst, x0, guard, coll, quiet, tol = ev
+        if kind == 1:
+            if not quiet:
+                return 1.0
+            _ode_dense(F, y_old, t_old, h, t, yt)
+            if _ode_rhs(yt, edges, p, u) != -1:
+                return np.nan
+            return _ode_speed(u) - tol
+        x = (t - t_old) / h
+        for q in range(agents.shape[0]):
+            a = agents[q]
+            yt[2 * a] = _ode_coord(F, y_old, x, 2 * a)
+            yt[2 * a + 1] = _ode_coord(F, y_old, x, 2 * a + 1)
+        nc = ci.shape[0]
+        v = np.inf
+        for q in range(terms.shape[0]):
+            w = terms[q]
+            if w >= nc:
+                a = w - nc
+                zx = yt[2 * a] - x0[2 * a]
+                zy = yt[2 * a + 1] - x0[2 * a + 1]
+                v = min(v, guard - math.sqrt(zx * zx + zy * zy))
+                continue
+            i, j = ci[w], cj[w]
+            zx = yt[2 * i] - yt[2 * j]
+            zy = yt[2 * i + 1] - yt[2 * j + 1]
+            d = math.sqrt(zx * zx + zy * zy)
+            v = min(v, sign[w] * (d - s) + hyst if kind == 0 else d - coll)
+        return v
+
+    #: the maxima on [0, 1] of the interpolant's basis x, x(1−x), x²(1−x), x²(1−x)²,
+    #: x³(1−x)², x³(1−x)³, x⁴(1−x)³ (the Horner form of _ode_dense): |y(t) − y_old| is at
+    #: most Σ_k _BASIS_MAX[k]·|F_k| anywhere in the step
+    _BASIS_MAX = (1.0, 0.25, 4.0 / 27.0, 1.0 / 16.0, 108.0 / 3125.0, 1.0 / 64.0, 6912.0 / 823543.0)
+
+    @njit(cache=True)
+    def _ode_near(kind, y_old, F, ev):
+        """The terms of event ``kind`` (0 or 2) that can be the minimum of all of them
+        somewhere in the step: with R_q a bound on how far term q moves in the step (the
+        reach of its agents, from the interpolant's coefficients), a term whose lowest
+        value term_q − R_q exceeds the lowest highest value min_q (term_q + R_q) is never
+        the minimum. On the terms kept the event function is the same function (to
+        rounding, covered by the slack), so its zeros and Brent's iterates are too.
+        Returns the terms kept (numbered as in :func:`_ode_value`) and their agents."""
+        ci, cj, sign, s, hyst, x0, guard, coll = ev[:8]
+        nc = ci.shape[0]
+        n = y_old.shape[0] // 2
+        reach = np.empty(n)
+        for a in range(n):
+            dx = 0.0
+            dy = 0.0
+            for q in range(F.shape[0]):
+                dx += _BASIS_MAX[q] * abs(F[q, 2 * a])
+                dy += _BASIS_MAX[q] * abs(F[q, 2 * a + 1])
+            reach[a] = math.sqrt(dx * dx + dy * dy) * (1.0 + 1e-9)
+        m = nc + (n if kind == 0 else 0)
+        lo = np.empty(m)
+        top = np.inf
+        for q in range(nc):
+            zx = y_old[2 * ci[q]] - y_old[2 * cj[q]]
+            zy = y_old[2 * ci[q] + 1] - y_old[2 * cj[q] + 1]
+            d = math.sqrt(zx * zx + zy * zy)
+            term = sign[q] * (d - s) + hyst if kind == 0 else d - coll
+            r = reach[ci[q]] + reach[cj[q]]
+            lo[q] = term - r
+            top = min(top, term + r)
+        if kind == 0:
+            for a in range(n):
+                zx = y_old[2 * a] - x0[2 * a]
+                zy = y_old[2 * a + 1] - x0[2 * a + 1]
+                term = guard - math.sqrt(zx * zx + zy * zy)
+                lo[nc + a] = term - reach[a]
+                top = min(top, term + reach[a])
+        top += 1e-12 * (abs(top) + s)  # rounding of the terms
+        keep = np.empty(m, np.int64)
+        used = np.zeros(n, np.bool_)
+        k = 0
+        for q in range(m):
+            if lo[q] <= top:
+                keep[k] = q
+                k += 1
+                if q >= nc:
+                    used[q - nc] = True
+                else:
+                    used[ci[q]] = True
+                    used[cj[q]] = True
+        return keep[:k], np.flatnonzero(used)
+
+    @njit(cache=True)
+    def _ode_root(kind, terms, agents, a, b, F, y_old, t_old, h, yt, u, edges, p, ev, stats):
+        """Brent's method (Brent 1973, ch. 4) for a zero in [a, b] of event ``kind``
+        (:func:`_ode_value`), to the tolerance solve_ivp asks of brentq (4 machine
+        epsilons, absolute and relative). Counts its evaluations in stats[3]."""
+        eps = 2.220446049250313e-16
+        fa = _ode_value(kind, terms, agents, a, F, y_old, t_old, h, yt, u, edges, p, ev)
+        fb = _ode_value(kind, terms, agents, b, F, y_old, t_old, h, yt, u, edges, p, ev)
+        stats[3] += 2
+        if fa == 0.0:
+            return a
+        if fb == 0.0 or fa * fb > 0.0 or not (math.isfinite(fa) and math.isfinite(fb)):
+            return b  # the step's end (rounding of the dense output there)
+        c, fc = a, fa
+        d = e = b - a
+        for _ in range(100):
+            if (fb > 0.0) == (fc > 0.0):
+                c, fc = a, fa
+                d = e = b - a
+            if abs(fc) < abs(fb):
+                a, b, c = b, c, b
+                fa, fb, fc = fb, fc, fb
+            tol1 = 2.0 * eps * abs(b) + 2.0 * eps
+            xm = 0.5 * (c - b)
+            if abs(xm) <= tol1 or fb == 0.0:
+                return b
+            if abs(e) >= tol1 and abs(fa) > abs(fb):
+                s_ = fb / fa
+                if a == c:  # secant
+                    pp = 2.0 * xm * s_
+                    qq = 1.0 - s_
+                else:  # inverse quadratic interpolation
+                    qq = fa / fc
+                    r_ = fb / fc
+                    pp = s_ * (2.0 * xm * qq * (qq - r_) - (b - a) * (r_ - 1.0))
+                    qq = (qq - 1.0) * (r_ - 1.0) * (s_ - 1.0)
+                if pp > 0.0:
+                    qq = -qq
+                pp = abs(pp)
+                if 2.0 * pp < min(3.0 * xm * qq - abs(tol1 * qq), abs(e * qq)):
+                    e = d
+                    d = pp / qq
+                else:
+                    d = xm
+                    e = d
+            else:
+                d = xm
+                e = d
+            a, fa = b, fb
+            b += d if abs(d) > tol1 else (tol1 if xm > 0.0 else -tol1)
+            fb = _ode_value(kind, terms, agents, b, F, y_old, t_old, h, yt, u, edges, p, ev)
+            stats[3] += 1
+            if not math.isfinite(fb):
+                return b
+        return b
+
+    @njit(cache=True)
+    def _ode_norm(v, scale):
+        acc = 0.0
+        for k in range(v.shape[0]):
+            z = v[k] / scale[k]
+            acc += z * z
+        return math.sqrt(acc / v.shape[0])
+
+    @njit(cache=True)
+    def _ode_segment(y0, t0, t_end, rtol, atol, edges, p, ev, t_eval, co, out, stats):
+        """Integrate ẏ = field(y) over fixed ``edges`` from (t0, y0) towards t_end, stopping
+        at the first terminal event (switch or convergence), as solve_ivp would.
+
+        ``co``: SciPy's DOP853 tableau (A, B, C, E3, E5, D). ``t_eval``: the record times
+        in (t0, t_end]; their states are written to rows of ``out``. ``stats`` (int64, 4)
+        accumulates the accepted and rejected steps, the events located and the
+        evaluations of event functions that located them. Returns (status, records
+        written, time, state, terminal event, collision times, collision states, edge):
+        status 0 reached t_end, 1 a terminal event (0 switch, 1 convergence), -1 step
+        size too small, -2 a zero-length edge (its index in ``edges``; near ``time``),
+        -3 a non-finite velocity (near ``time``).
+        """
+        A, B, C, E3, E5, D = co
+        n2 = y0.shape[0]
+        K = np.empty((16, n2))
+        F = np.zeros((7, n2))
+        u = np.empty(n2)
+        yt = np.empty(n2)
+        y1 = np.empty(n2)
+        y = y0.copy()
+        y_new = np.empty(n2)
+        f = np.empty(n2)
+        ct = np.empty(8)
+        cy = np.empty((8, n2))
+        n_c = 0
+        n_out = 0
+        t = t0
+        r = _ode_rhs(y, edges, p, f)
+        if r != -1:
+            return (-2 if r >= 0 else -3), 0, t, y, -1, ct[:0], cy[:0], r
+        span = t_end - t0
+        # the first step (Hairer, Nørsett & Wanner, Sec. II.4; SciPy's select_initial_step)
+        for k in range(n2):
+            y1[k] = atol + abs(y[k]) * rtol  # the scale
+        d0 = _ode_norm(y, y1)
+        d1 = _ode_norm(f, y1)
+        h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+        h0 = min(h0, span)
+        for k in range(n2):
+            yt[k] = y[k] + h0 * f[k]
+        r = _ode_rhs(yt, edges, p, u)
+        if r != -1:
+            return (-2 if r >= 0 else -3), 0, t, y, -1, ct[:0], cy[:0], r
+        for k in range(n2):
+            u[k] -= f[k]
+        d2 = _ode_norm(u, y1) / h0
+        if d1 <= 1e-15 and d2 <= 1e-15:
+            h1 = max(1e-6, h0 * 1e-3)
+        else:
+            h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+        h_abs = min(100.0 * h0, h1, span)
+        quiet, tol = ev[8], ev[9]
+        g = np.empty(3)
+        g_new = np.empty(3)
+        g[0], g[2] = _ode_pairs(y, ev[0], ev[1], ev[2], ev[3], ev[4], ev[5], ev[6], ev[7])
+        g[1] = _ode_speed(f) - tol if quiet else 1.0  # convergence, from the field at y
+        i_eval = 0
+        no_terms = np.empty(0, np.int64)
+        exponent = -1.0 / 8.0  # -1 / (error estimator order + 1)
+        while True:
+            min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+            if h_abs < min_step:
+                h_abs = min_step
+            rejected = False
+            while True:  # one step, shrunk until accepted (SciPy's RungeKutta._step_impl)
+                if h_abs < min_step:
+                    return -1, n_out, t, y, -1, ct[:n_c], cy[:n_c], -1
+                t_new = min(t + h_abs, t_end)
+                h = t_new - t
+                h_abs = abs(h)
+                K[0] = f
+                for st in range(1, 13):
+                    w = y1 if st < 12 else y_new
+                    for k in range(n2):
+                        acc = 0.0
+                        if st < 12:
+                            for q in range(st):
+                                acc += K[q, k] * A[st, q]
+                            w[k] = y[k] + acc * h
+                        else:
+                            for q in range(12):
+                                acc += K[q, k] * B[q]
+                            w[k] = y[k] + h * acc
+                    r = _ode_rhs(w, edges, p, K[st])
+                    if r != -1:
+                        return (-2 if r >= 0 else -3), n_out, t, y, -1, ct[:n_c], cy[:n_c], r
+                e5 = 0.0
+                e3 = 0.0
+                for k in range(n2):
+                    sc = atol + max(abs(y[k]), abs(y_new[k])) * rtol
+                    a5 = 0.0
+                    a3 = 0.0
+                    for q in range(13):
+                        a5 += K[q, k] * E5[q]
+                        a3 += K[q, k] * E3[q]
+                    e5 += (a5 / sc) ** 2
+                    e3 += (a3 / sc) ** 2
+                if e5 == 0.0 and e3 == 0.0:
+                    err = 0.0
+                else:
+                    err = h_abs * e5 / math.sqrt((e5 + 0.01 * e3) * n2)
+                if err < 1.0:
+                    factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err**exponent)
+                    if rejected:
+                        factor = min(1.0, factor)
+                    h_abs *= factor
+                    break
+                h_abs *= max(0.2, 0.9 * err**exponent)
+                rejected = True
+                stats[1] += 1
+            stats[0] += 1
+            t_old = t
+            t = t_new
+            g_new[0], g_new[2] = _ode_pairs(
+                y_new, ev[0], ev[1], ev[2], ev[3], ev[4], ev[5], ev[6], ev[7]
+            )
+            g_new[1] = _ode_speed(K[12]) - tol if quiet else 1.0  # K[12]: the field at y_new
+            # the events of the step (direction -1: g from >= 0 to <= 0), located on its
+            # dense output, which is built on first need (three more stages)
+            dense = False
+            stop = -1
+            t_stop = t
+            roots = np.full(3, np.inf)
+            for kind in range(3):
+                if g[kind] >= 0.0 and g_new[kind] <= 0.0:
+                    if not dense:
+                        _ode_build_dense(K, F, A, C, D, y, y_new, f, t_old, h, edges, p, y1)
+                        dense = True
+                    terms, agents = (no_terms, no_terms) if kind == 1 else _ode_near(kind, y, F, ev)
+                    roots[kind] = _ode_root(
+                        kind, terms, agents, t_old, t, F, y, t_old, h, yt, u, edges, p, ev, stats
+                    )
+                    stats[2] += 1
+            if dense:
+                order = np.argsort(roots)
+                for a in range(3):
+                    kind = order[a]
+                    if roots[kind] == np.inf:
+                        break
+                    if kind < 2:  # terminal: the events after it are not reached
+                        stop = kind
+                        t_stop = roots[kind]
+                        break
+                    if n_c == ct.shape[0]:
+                        ct2 = np.empty(2 * n_c)
+                        cy2 = np.empty((2 * n_c, n2))
+                        ct2[:n_c] = ct
+                        cy2[:n_c] = cy
+                        ct, cy = ct2, cy2
+                    ct[n_c] = roots[kind]
+                    _ode_dense(F, y, t_old, h, roots[kind], cy[n_c])
+                    n_c += 1
+            g[:] = g_new
+            while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_stop:
+                if not dense:
+                    _ode_build_dense(K, F, A, C, D, y, y_new, f, t_old, h, edges, p, y1)
+                    dense = True
+                _ode_dense(F, y, t_old, h, t_eval[i_eval], out[n_out])
+                n_out += 1
+                i_eval += 1
+            if stop >= 0:
+                _ode_dense(F, y, t_old, h, t_stop, yt)
+                return 1, n_out, t_stop, yt.copy(), stop, ct[:n_c], cy[:n_c], -1
+            y, y_new = y_new, y
+            f[:] = K[12]
+            if t >= t_end:
+                return 0, n_out, t, y, -1, ct[:n_c], cy[:n_c], -1
+
+    @njit(cache=True)
+    def _ode_build_dense(K, F, A, C, D, y_old, y_new, f_old, t_old, h, edges, p, y1):
+        """The three extra stages and the interpolant's coefficients F (SciPy's
+        DOP853._dense_output_impl)."""
+        n2 = y_old.shape[0]
+        for st in range(13, 16):
+            for k in range(n2):
+                acc = 0.0
+                for q in range(st):
+                    acc += K[q, k] * A[st, q]
+                y1[k] = y_old[k] + acc * h
+            _ode_field(y1, edges, p, K[st])  # (SciPy does not check these)
+        for k in range(n2):
+            dy = y_new[k] - y_old[k]
+            F[0, k] = dy
+            F[1, k] = h * f_old[k] - dy
+            F[2, k] = 2.0 * dy - h * (K[12, k] + f_old[k])
+            for r_ in range(4):
+                acc = 0.0
+                for q in range(16):
+                    acc += D[r_, q] * K[q, k]
+                F[3 + r_, k] = h * acc
+
+    @njit(cache=True)
+    def _ode_grow(a, k):
+        """``a`` with room for index k (doubled when full)."""
+        if k < a.shape[0]:
+            return a
+        b = np.empty((2 * a.shape[0],) + a.shape[1:], a.dtype)  # noqa: RUF005 (Numba)
+        b[: a.shape[0]] = a
+        return b
+
+    @njit(cache=True)
+    def _ode_candidates(y, ci, cj, is_edge, n, r2):
+        """The candidate pairs at flat y (within r2 = (s + margin)², i < j, sorted: as
+        :func:`_pair_pass`), and which of them are edges now (the ``is_edge`` ones of the
+        old candidates ``ci, cj``, which hold every edge)."""
+        keys = np.empty(ci.shape[0], np.int64)
+        k = 0
+        for q in range(ci.shape[0]):
+            if is_edge[q]:
+                keys[k] = ci[q] * n + cj[q]
+                k += 1
+        cnt = 0
+        for i in range(n):
+            for j in range(i + 1, n):
+                dx = y[2 * i] - y[2 * j]
+                dy = y[2 * i + 1] - y[2 * j + 1]
+                if dx * dx + dy * dy <= r2:
+                    cnt += 1
+        ni = np.empty(cnt, np.int64)
+        nj = np.empty(cnt, np.int64)
+        flag = np.zeros(cnt, np.bool_)
+        c = 0
+        e = 0
+        for i in range(n):
+            for j in range(i + 1, n):
+                dx = y[2 * i] - y[2 * j]
+                dy = y[2 * i + 1] - y[2 * j + 1]
+                if dx * dx + dy * dy <= r2:
+                    ni[c] = i
+                    nj[c] = j
+                    key = i * n + j
+                    while e < k and keys[e] < key:
+                        e += 1
+                    flag[c] = e < k and keys[e] == key
+                    c += 1
+        return ni, nj, flag
+
+    @njit(cache=True)
+    def _ode_run(
+        y0, t0, t_end, rtol, atol, ci, cj, is_edge, p, ev, t_eval, co, max_sw, here, stats
+    ):
+        """The continuous runner's loop (distswarm.sim.runner._run_continuous) over segments
+        of :func:`_ode_segment`, each started as solve_ivp starts one (its initial-step
+        rule), until t_end, convergence, ``max_sw`` switch events, or a failure.
+
+        At a located switch event the candidates whose switch term is within hyst/2 of
+        zero flip (edge <-> not: none when the displacement guard fired), and the next
+        segment starts there over new candidates, the pairs within s + margin, built here
+        when ``here`` (all pairs: small swarms) or by the caller (the call returns after
+        each switch event). ``ev``: (s, hyst, guard, coll, tol, r2 = (s + margin)²).
+        Returns (status, the rows: times, switch-event number (−1 for a record time) and
+        states; the time and state reached; per switch event (offsets into flat arrays):
+        the flipped pairs' keys i·n + j and whether each was born, the keys of the pairs
+        within coll there; per collision located: time, key, distance and the switch
+        events before it; the bad edge; the candidates and flags reached), status 0
+        reached t_end, 1 converged, 3 ``max_sw`` switch events, 2 one switch event (not
+        ``here``), or the failure of :func:`_ode_segment` (−1, −2, −3).
+        """
+        s, hyst, guard, coll, tol, r2 = ev
+        n2 = y0.shape[0]
+        n = n2 // 2
+        rows = t_eval.shape[0] + max_sw
+        row_t = np.empty(rows)
+        row_sw = np.empty(rows, np.int64)
+        row_y = np.empty((rows, n2))
+        f_key = np.empty(16, np.int64)
+        f_born = np.empty(16, np.bool_)
+        f_off = np.zeros(max_sw + 1, np.int64)
+        c_key = np.empty(16, np.int64)
+        c_off = np.zeros(max_sw + 1, np.int64)
+        k_t = np.empty(8)
+        k_key = np.empty(8, np.int64)
+        k_d = np.empty(8)
+        k_sw = np.empty(8, np.int64)
+        n_rows = n_f = n_k = n_cl = 0
+        sw = 0
+        out = np.empty((t_eval.shape[0], n2))
+        t = t0
+        y = y0.copy()
+        i_eval = 0
+        while True:
+            nc = ci.shape[0]
+            sign = np.empty(nc)
+            m = 0
+            for q in range(nc):
+                sign[q] = -1.0 if is_edge[q] else 1.0
+                m += 1 if is_edge[q] else 0
+            edges = np.empty((m, 2), np.int64)
+            k = 0
+            for q in range(nc):
+                if is_edge[q]:
+                    edges[k, 0] = ci[q]
+                    edges[k, 1] = cj[q]
+                    k += 1
+            seg_ev = (ci, cj, sign, s, hyst, y.copy(), guard, coll, True, tol)
+            status, k, t_s, y_s, stop, c_t, c_y, bad = _ode_segment(
+                y, t, t_end, rtol, atol, edges, p, seg_ev, t_eval[i_eval:], co, out, stats
+            )
+            for q in range(k):
+                row_t[n_rows] = t_eval[i_eval + q]
+                row_sw[n_rows] = -1
+                row_y[n_rows] = out[q]
+                n_rows += 1
+            i_eval += k
+            for q in range(c_t.shape[0]):  # the closest candidate pair at each
+                _, d = _ode_terms(c_y[q], ci, cj, sign, s, hyst)
+                w = np.argmin(d)
+                k_t, k_key, k_d, k_sw = (
+                    _ode_grow(k_t, n_k),
+                    _ode_grow(k_key, n_k),
+                    _ode_grow(k_d, n_k),
+                    _ode_grow(k_sw, n_k),
+                )
+                k_t[n_k] = c_t[q]
+                k_key[n_k] = ci[w] * n + cj[w]
+                k_d[n_k] = d[w]
+                k_sw[n_k] = sw
+                n_k += 1
+            if status == 1 and stop == 0:  # a switch event
+                g, d = _ode_terms(y_s, ci, cj, sign, s, hyst)
+                for q in range(nc):
+                    if g[q] <= 0.5 * hyst:
+                        f_key, f_born = _ode_grow(f_key, n_f), _ode_grow(f_born, n_f)
+                        f_key[n_f] = ci[q] * n + cj[q]
+                        f_born[n_f] = not is_edge[q]
+                        is_edge[q] = not is_edge[q]
+                        n_f += 1
+                    if d[q] < coll:
+                        c_key = _ode_grow(c_key, n_cl)
+                        c_key[n_cl] = ci[q] * n + cj[q]
+                        n_cl += 1
+                row_t[n_rows] = t_s
+                row_sw[n_rows] = sw
+                row_y[n_rows] = y_s
+                n_rows += 1
+                sw += 1
+                f_off[sw] = n_f
+                c_off[sw] = n_cl
+                t = t_s
+                y = y_s
+                status = 3 if sw == max_sw else (0 if here else 2)
+                if status == 0:
+                    ci, cj, is_edge = _ode_candidates(y, ci, cj, is_edge, n, r2)
+                    continue
+            return (
+                status,
+                row_t[:n_rows],
+                row_sw[:n_rows],
+                row_y[:n_rows],
+                t_s,
+                y_s,
+                f_key[:n_f],
+                f_born[:n_f],
+                f_off[: sw + 1],
+                c_key[:n_cl],
+                c_off[: sw + 1],
+                k_t[:n_k],
+                k_key[:n_k],
+                k_d[:n_k],
+                k_sw[:n_k],
+                bad,
+                ci,
+                cj,
+                is_edge,
+            )
+
 else:  # pragma: no cover - without Numba: the names exist, the reference path runs
     _bounds = _hash = _key_hist = _offsets = _scatter_order = _scatter_state = None
-    _neighbour_buckets = _edge_pass = _candidate_bound = None
+    _neighbour_buckets = _edge_pass = _candidate_bound = _pair_pass = None
+    _component_total = _edge_lengths = _in_sorted = None
     distance_gain = distance_energy = _GAIN = _edge_field = _fused = None
     _terms = _agent_field = _agent_field_z = _agent_stats = _cells = _advance = _unsort = None
+    _ode_field = _ode_rhs = _ode_segment = _ode_terms = _ode_run = _ode_candidates = None

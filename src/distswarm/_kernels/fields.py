@@ -67,14 +67,19 @@ def cell_field(x: np.ndarray, edges: np.ndarray, r: float, *, gain=None) -> np.n
         kernel, p = gain
         bad = kernel(x, edges, p, u)
     if bad >= 0:
-        i, j = (int(v) for v in edges[bad])
-        raise CoincidentAgentsError(
-            f"agents {i} and {j} are coincident (distance 0.0): the direction between them "
-            "is undefined (thesis eq. 4.12)",
-            i,
-            j,
-        )
+        raise zero_edge(edges, bad)
     return u
+
+
+def zero_edge(edges: np.ndarray, bad: int) -> CoincidentAgentsError:
+    """The error for edge ``edges[bad]`` of length 0 (its agents coincide)."""
+    i, j = (int(v) for v in edges[bad])
+    return CoincidentAgentsError(
+        f"agents {i} and {j} are coincident (distance 0.0): the direction between them "
+        "is undefined (thesis eq. 4.12)",
+        i,
+        j,
+    )
 
 
 def custom_field(gain):
@@ -89,6 +94,32 @@ def custom_field(gain):
         fn.__code__, {**fn.__globals__, "_GAIN": gain}, fn.__name__ + "_custom", fn.__defaults__
     )
     return njit(twin)
+
+
+#: the continuous runner's kernels that call the gain, directly or through each other
+_ODE_CHAIN = (
+    "_ode_field",
+    "_ode_rhs",
+    "_ode_value",
+    "_ode_root",
+    "_ode_build_dense",
+    "_ode_segment",
+    "_ode_run",
+)
+
+
+def custom_ode(gain):
+    """The continuous runner's kernel (``_ode_run``) with radial gain ``gain``
+    in place of :func:`distance_gain`, as :func:`custom_field`: each kernel of the chain
+    that reaches the gain is rebuilt with globals in which the gain and the other rebuilt
+    kernels replace the originals; serial, compiled on first call, not cached on disk.
+    """
+    module = _edge_field.py.__globals__  # the namespace of ._compiled
+    glob = {**module, "_GAIN": gain}
+    for name in _ODE_CHAIN:
+        fn = module[name].py_func
+        glob[name] = njit(types.FunctionType(fn.__code__, glob, name + "_custom", fn.__defaults__))
+    return glob["_ode_run"]
 
 
 def fused_field(

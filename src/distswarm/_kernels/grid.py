@@ -13,12 +13,14 @@ from ._compiled import (
     _edge_pass,
     _key_hist,
     _offsets,
+    _pair_pass,
     _scatter_order,
 )
 from ._core import (
     CELL_MARGIN,
     DEFAULT_MAX_EDGES,
     MAX_CELL_SPAN,
+    PAIRS_MAX,
     DenseGraphError,
     GridSpanError,
     nb,
@@ -156,7 +158,8 @@ def cell_edges(x: np.ndarray, s: float, *, max_edges: int = DEFAULT_MAX_EDGES) -
     """Edges of the s-disk graph of trusted positions by the compiled cell list.
 
     Same result as the k-d tree reference (pairs ``i < j`` with ``‖x_i − x_j‖ <= s``,
-    sorted lexicographically). Time and memory O(n + m).
+    sorted lexicographically). Time and memory O(n + m); up to :data:`PAIRS_MAX` agents
+    all pairs are tested instead (no grid).
 
     Raises
     ------
@@ -170,6 +173,17 @@ def cell_edges(x: np.ndarray, s: float, *, max_edges: int = DEFAULT_MAX_EDGES) -
     n = x.shape[0]
     if n < 2:
         return np.zeros((0, 2), dtype=np.int64)
+    if n <= PAIRS_MAX:  # all pairs: no grid (its span limit does not apply)
+        s2 = s * s
+        cnt = _pair_pass(x, s2, np.zeros(1, np.int64), np.zeros((0, 2), np.int64), False)
+        m = int(cnt.sum())
+        if m > max_edges:
+            raise _dense_error(s, n, m, max_edges, "has")
+        off = np.zeros(n + 1, np.int64)
+        np.cumsum(cnt, out=off[1:])
+        out = np.empty((m, 2), np.int64)
+        _pair_pass(x, s2, off, out, True)
+        return out
     g = build_grid(x, s)
     if g is None:  # the caller (distswarm.graphs) falls back to its k-d tree
         raise GridSpanError(_spread_message(s))

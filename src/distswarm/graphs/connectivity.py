@@ -19,7 +19,12 @@ def _adjacency(n: int, edges: np.ndarray) -> sp.csr_array:
 
 
 def _component_count(n: int, edges: np.ndarray) -> int:
-    """Number of connected components of trusted input."""
+    """Number of connected components of trusted input (compiled union-find, or SciPy's
+    csgraph on the reference backend)."""
+    from .. import _kernels as kernels
+
+    if kernels._compiled():
+        return int(kernels._component_total(n, np.ascontiguousarray(edges, dtype=np.int64)))
     return int(_cc(_adjacency(n, edges), directed=False, return_labels=False))
 
 

@@ -35,6 +35,7 @@ from .._version import __version__
 from ..errors import CoincidentAgentsError, ParameterError
 from ..graphs.connectivity import _component_count
 from ..graphs.proximity import proximity_edges
+from ._ode import NonFiniteVelocity, segments
 from .result import Event, EventKind, SimulationResult, Status
 
 __all__ = ["DisconnectedStartWarning", "StepSizeWarning", "simulate"]
@@ -59,23 +60,46 @@ def _is_connected(n: int, edges: np.ndarray) -> bool:
     return _component_count(n, edges) == 1
 
 
-def _min_distance(x: np.ndarray, edges: np.ndarray | None = None) -> float:
-    """The closest pair's distance: over the s-disk ``edges`` when given and not empty (the
-    closest pair is then one of them), else by a k-d tree."""
-    if edges is not None and edges.shape[0]:
-        z = x[edges[:, 0]] - x[edges[:, 1]]
-        return float(np.sqrt(np.einsum("ij,ij->i", z, z).min()))
+def _edge_lengths(x: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Each edge's length (compiled unless the reference backend is on: the same values)."""
+    from .. import _kernels as kernels
+
+    if kernels._compiled():
+        return kernels._edge_lengths(x, edges)
+    z = x[edges[:, 0]] - x[edges[:, 1]]
+    return np.sqrt(np.einsum("ij,ij->i", z, z))
+
+
+def _min_distance(x: np.ndarray) -> float:
+    """The closest pair's distance, by a k-d tree."""
     d, _ = cKDTree(x).query(x, k=2)
     return float(d[:, 1].min())
 
 
 class _Recorder:
-    """Accumulates records and events; metrics are computed per record."""
+    """Accumulates records and events; metrics are computed per record.
 
-    def __init__(self, behavior, n: int, exact_graph: bool = False):
+    ``graph_below``: every pair closer than this is an edge of the recorded graph, so a
+    shorter edge is the closest pair (no k-d tree): ``inf`` for the s-disk graph itself
+    (discrete time: if there is an edge the closest pair is one), ``s·(1 − 10⁻⁶)`` for the
+    continuous runner's graph (a pair that is not an edge and comes within ``s − 10⁻⁹ s``
+    is a located switch), 0 for a behaviour with its own graph.
+    """
+
+    def __init__(self, behavior, n: int, graph_below: float = 0.0):
+        from ..behaviors.aggregation import Behavior
+
         self.b = behavior
         self.n = n
-        self.exact_graph = exact_graph  # the edges recorded are the s-disk graph itself
+        self.graph_below = graph_below
+        cls = type(behavior)
+        # the energies of the base class: both from the edge lengths computed once
+        self.plain = (
+            cls.energy is Behavior.energy and cls.continuous_energy is Behavior.continuous_energy
+        )
+        if self.plain:
+            pp = behavior.pair_potential
+            self.phi_s = float(pp.energy(pp.cutoff))
         self.t: list[float] = []
         self.x: list[np.ndarray] = []
         self.pot: list[float] = []
@@ -91,11 +115,25 @@ class _Recorder:
             u = self.b.field(x, edges, t)
         self.t.append(float(t))
         self.x.append(x.copy())
-        self.pot.append(self.b.energy(x, edges))
-        self.cpot.append(self.b.continuous_energy(x, edges))
-        self.m.append(int(edges.shape[0]))
+        m = int(edges.shape[0])
+        closest = np.inf
+        if self.plain:  # Behavior.energy / continuous_energy (edge_energy, saturated_energy)
+            pot = 0.0
+            if m:
+                d = _edge_lengths(x, edges)
+                pot = float(self.b.pair_potential.energy(d).sum())
+                closest = float(d.min())
+            self.pot.append(pot)
+            self.cpot.append(pot + (self.n * (self.n - 1) // 2 - m) * self.phi_s)
+        else:
+            self.pot.append(self.b.energy(x, edges))
+            self.cpot.append(self.b.continuous_energy(x, edges))
+            if m and self.graph_below > 0:
+                z = x[edges[:, 0]] - x[edges[:, 1]]
+                closest = float(np.sqrt(np.einsum("ij,ij->i", z, z).min()))
+        self.m.append(m)
         self.conn.append(bool(connected))
-        self.mind.append(_min_distance(x, edges if self.exact_graph else None))
+        self.mind.append(closest if closest < self.graph_below else _min_distance(x))
         self.speed.append(float(np.sqrt(np.einsum("ij,ij->i", u, u)).max()))
 
     def event(self, t, kind, i=-1, j=-1, message=""):
@@ -139,18 +177,27 @@ def _sorted_keys(edges: np.ndarray, n: int) -> np.ndarray:
 
 
 def _member(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """For sorted unique key arrays: which entries of ``a`` are in ``b`` (a binary search
-    each, no sort: ``np.setdiff1d`` sorts both arrays again)."""
+    """For sorted unique key arrays: which entries of ``a`` are in ``b`` (a compiled merge,
+    or a binary search each on the reference backend; no sort: ``np.setdiff1d`` sorts both
+    arrays again)."""
+    from .. import _kernels as kernels
+
     if b.size == 0:
         return np.zeros(a.size, dtype=bool)
+    if kernels._compiled():
+        return kernels._in_sorted(a, b)
     return b[np.minimum(np.searchsorted(b, a), b.size - 1)] == a
 
 
-def _topology_events(rec, t, old_edges, new_edges, was_connected: bool, n: int):
+def _topology_events(rec, t, old_edges, new_edges, was_connected: bool, n: int, changes=None):
     """Record born / lost edges and connectivity changes; return the new connectivity and
-    the number of edges born or lost."""
-    old_k, new_k = _sorted_keys(old_edges, n), _sorted_keys(new_edges, n)
-    born, lost = new_k[~_member(new_k, old_k)], old_k[~_member(old_k, new_k)]
+    the number of edges born or lost. ``changes``: the sorted keys (:func:`_keys`) of the
+    edges born and lost, where the caller knows them (else from the two edge lists)."""
+    if changes is None:
+        old_k, new_k = _sorted_keys(old_edges, n), _sorted_keys(new_edges, n)
+        born, lost = new_k[~_member(new_k, old_k)], old_k[~_member(old_k, new_k)]
+    else:
+        born, lost = changes
     for key in born.tolist():
         rec.event(t, EventKind.EDGE_BORN, *divmod(key, n))
     for key in lost.tolist():
@@ -287,8 +334,11 @@ def simulate(
     # graph); in continuous time, with hysteresis
     from ..behaviors.aggregation import Behavior
 
-    exact = method == "discrete" and type(behavior).edges is Behavior.edges
-    rec = _Recorder(behavior, x0.shape[0], exact_graph=exact)
+    if type(behavior).edges is not Behavior.edges:
+        below = 0.0
+    else:
+        below = np.inf if method == "discrete" else behavior.s * (1.0 - 1e-6)
+    rec = _Recorder(behavior, x0.shape[0], graph_below=below)
     edges = behavior.edges(x0)
     connected = _is_connected(x0.shape[0], edges)
     if not connected:
@@ -470,10 +520,31 @@ def _run_continuous(
     rec.record(0.0, x, edges, connected, u0)
     if t_quiet == 0.0 and behavior.equilibrium_speed(u0) < tol:
         return Status.CONVERGED, "equilibrium speed < tol at t=0", edges
+    integrate = segments(behavior, solver)  # the compiled path, or None: solve_ivp
+    if integrate is not None:
+        return _run_compiled(
+            integrate,
+            x,
+            edges,
+            connected,
+            rec,
+            s,
+            margin,
+            hyst,
+            grid,
+            t_final,
+            tol,
+            rtol,
+            atol,
+            collision_distance,
+            max_events,
+            stop_on_disconnect,
+            progress,
+        )
 
     while True:
         cand = proximity_edges(x, s + margin)
-        is_edge = np.isin(_keys(cand, n), _keys(edges, n), assume_unique=True)
+        is_edge = _member(_keys(cand, n), _sorted_keys(edges, n))
         sign = np.where(is_edge, -1.0, 1.0)  # term = s - d for edges, d - s otherwise
         ci, cj = cand[:, 0], cand[:, 1]
         x_start = x.copy()
@@ -559,24 +630,133 @@ def _run_continuous(
             return Status.CONVERGED, f"equilibrium speed < tol={tol:g} at t={t:g}", edges
         t = float(sol.t_events[0][-1])
         x = sol.y_events[0][-1].reshape(n, 2).copy()
-        g, _ = terms(x.ravel())
+        g, d_now = terms(x.ravel())
         flip = np.flatnonzero(g <= 0.5 * hyst)
         if flip.size:
-            flipped = _keys(cand[flip], n)
+            flipped = _keys(cand[flip], n)  # sorted, as the candidates
             new_keys = np.setxor1d(_keys(edges, n), flipped, assume_unique=True)
             new_edges = np.stack(np.divmod(new_keys, n), axis=1).astype(np.int64)
             n_switch += flip.size
             was = connected
-            connected, _ = _topology_events(rec, t, edges, new_edges, connected, n)
+            born = sign[flip] > 0  # a candidate that was not an edge
+            changes = (flipped[born], flipped[~born])
+            connected, _ = _topology_events(rec, t, edges, new_edges, connected, n, changes)
             edges = new_edges
             rec.record(t, x, edges, connected)
             if stop_on_disconnect and was and not connected:
                 return Status.DISCONNECTED, f"the s-disk graph split at t={t:g}", edges
         if collision_distance > 0:
-            d_now = terms(x.ravel())[1]
             close = np.flatnonzero(d_now < collision_distance).tolist()
             colliding = {(int(ci[k]), int(cj[k])) for k in close}
         if n_switch > max_events:
             return Status.MAX_EVENTS, f"more than {max_events} topology switches by t={t:g}", edges
         if t >= t_final:
             return Status.FINAL_TIME, f"reached t_final={t_final:g}", edges
+
+
+#: switch events the compiled path handles in one call before the runner replays them
+_SWITCHES_PER_CALL = 4096
+
+
+def _run_compiled(
+    integrate,
+    x,
+    edges,
+    connected,
+    rec,
+    s,
+    margin,
+    hyst,
+    grid,
+    t_final,
+    tol,
+    rtol,
+    atol,
+    collision_distance,
+    max_events,
+    stop_on_disconnect,
+    progress,
+):
+    """:func:`_run_continuous` on the compiled path (:mod:`._ode`), for a behaviour with
+    no breakpoints: the same segments (candidates, switch, guard, convergence and
+    collision functions, each segment started as solve_ivp starts it), and the same
+    events and records, replayed from what each call logged."""
+    from .._kernels import PAIRS_MAX
+
+    n = x.shape[0]
+    t = 0.0
+    n_switch = 0
+    colliding: set = set()
+    keys = _sorted_keys(edges, n)
+    here = n <= PAIRS_MAX  # new candidates in the kernel (all pairs), else by cells here
+    r = s + margin
+    ev = (s, hyst, 0.5 * margin, collision_distance, tol, r * r)
+    cd = collision_distance > 0  # collision events at all
+    while True:
+        cand = proximity_edges(x, r)
+        is_edge = _member(_keys(cand, n), keys)
+        budget = 1 if stop_on_disconnect else min(_SWITCHES_PER_CALL, max_events + 1 - n_switch)
+        try:
+            sol = integrate(
+                x, t, t_final, cand, is_edge, ev, grid[grid > t], rtol, atol, budget, here
+            )
+        except CoincidentAgentsError as err:
+            rec.event(t, EventKind.FAILURE, err.i, err.j, str(err))
+            return Status.FAILED, f"after t={t:g}: {err}", edges
+        except NonFiniteVelocity as err:
+            rec.event(t, EventKind.FAILURE, message=str(err))
+            return Status.FAILED, str(err), edges
+        c = 0  # the next collision to replay
+        for tk, k, yk in zip(sol.row_t.tolist(), sol.row_sw.tolist(), sol.row_y, strict=True):
+            xk = yk.reshape(n, 2)
+            if k < 0:  # a record time
+                rec.record(tk, xk, edges, connected)
+                continue
+            while cd and c < sol.coll_t.size and sol.coll_sw[c] <= k:  # before this switch
+                c = _replay_collision(rec, sol, c, n, colliding)
+            a, b = sol.flip_off[k], sol.flip_off[k + 1]
+            if b > a:
+                flipped, born = sol.flip_key[a:b], sol.flip_born[a:b]
+                new_keys = np.setxor1d(keys, flipped, assume_unique=True)
+                new_edges = np.stack(np.divmod(new_keys, n), axis=1).astype(np.int64)
+                n_switch += b - a
+                was = connected
+                changes = (flipped[born], flipped[~born])
+                connected, _ = _topology_events(rec, tk, edges, new_edges, connected, n, changes)
+                edges, keys = new_edges, new_keys
+                rec.record(tk, xk, edges, connected)
+                if stop_on_disconnect and was and not connected:
+                    return Status.DISCONNECTED, f"the s-disk graph split at t={tk:g}", edges
+            if collision_distance > 0:  # the pairs within it now: no new collision for them
+                close = sol.close_key[sol.close_off[k] : sol.close_off[k + 1]].tolist()
+                colliding = {divmod(key, n) for key in close}
+            if n_switch > max_events:
+                msg = f"more than {max_events} topology switches by t={tk:g}"
+                return Status.MAX_EVENTS, msg, edges
+        while cd and c < sol.coll_t.size:
+            c = _replay_collision(rec, sol, c, n, colliding)
+        if progress is not None:
+            progress(float(sol.row_t[-1]) if sol.row_t.size else t)
+        if sol.status == -1:
+            rec.event(t, EventKind.FAILURE, message=sol.message)
+            return Status.FAILED, f"solver failed after t={t:g}: {sol.message}", edges
+        if sol.status == 0:
+            return Status.FINAL_TIME, f"reached t_final={t_final:g}", edges
+        t = float(sol.t)
+        x = sol.y.reshape(n, 2).copy()
+        if sol.status == 1:
+            if not (rec.t and rec.t[-1] == t):
+                rec.record(t, x, edges, connected)
+            return Status.CONVERGED, f"equilibrium speed < tol={tol:g} at t={t:g}", edges
+        if t >= t_final:
+            return Status.FINAL_TIME, f"reached t_final={t_final:g}", edges
+
+
+def _replay_collision(rec, sol, c: int, n: int, colliding: set) -> int:
+    """Collision ``c`` of a compiled call: an event unless its pair is already within the
+    distance; returns ``c + 1``."""
+    pair = divmod(int(sol.coll_key[c]), n)
+    if pair not in colliding:
+        rec.event(float(sol.coll_t[c]), EventKind.COLLISION, *pair, f"distance {sol.coll_d[c]:.3g}")
+        colliding.add(pair)
+    return c + 1
