@@ -939,9 +939,10 @@ if nb is not None:
                         _ode_build_dense(K, F, A, C, D, y, y_new, f, t_old, h, edges, p, y1)
                         dense = True
                     terms, agents = (no_terms, no_terms) if kind == 1 else _ode_near(kind, y, F, ev)
-                    roots[kind] = _ode_root(
+                    root = _ode_root(
                         kind, terms, agents, t_old, t, F, y, t_old, h, yt, u, edges, p, ev, stats
                     )
+                    roots[kind] = min(max(root, t_old), t)  # in the step, whatever the rounding
                     stats[2] += 1
             if dense:
                 order = np.argsort(roots)
