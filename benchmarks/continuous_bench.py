@@ -85,9 +85,7 @@ def main() -> None:
     print("|" + " --- |" * len(cols))
     for seed in args.seeds:
         row = run(args.n, args.ratio, seed)
-        cells = [
-            f"{row[c]:.3g}" if isinstance(row[c], float) else str(row[c]) for c in cols
-        ]
+        cells = [f"{row[c]:.3g}" if isinstance(row[c], float) else str(row[c]) for c in cols]
         print("| " + " | ".join(cells) + " |", flush=True)
 
 
