@@ -7,7 +7,11 @@ Two time models (thesis §1.1):
   piecewise over intervals of fixed topology. Each topology switch (a pair
   crossing distance ``s``) is located as a root of an event function and the
   integration restarts there with the new edge set, so the right-hand side the
-  solver sees is always smooth.
+  solver sees is always smooth. For a behaviour whose field is its potential's
+  compiled field (no time dependence), with the default solver, the same loop
+  runs compiled (:mod:`distswarm.sim._ode`: the same method, step control,
+  initial-step rule, dense output and event tolerance, the switches handled
+  inside the kernel); otherwise, and on the reference backend, ``solve_ivp``.
 * ``method="discrete"``: ``x[k+1] = x[k] + Δt·u(x[k])`` (eq. 1.2 with
   ``g = Δt·u``), the s-disk graph rebuilt at every step.
 
@@ -261,7 +265,9 @@ def simulate(
     rtol, atol : float
         Solver tolerances (continuous time).
     solver : str
-        A :func:`scipy.integrate.solve_ivp` method name.
+        A :func:`scipy.integrate.solve_ivp` method name. ``"DOP853"`` (the default)
+        runs compiled where the behaviour's field is its potential's compiled field
+        (see the module docstring), ``solve_ivp`` otherwise.
     collision_distance : float, optional
         Distance below which two agents count as colliding (a ``collision``
         event); default ``0.05 r`` for behaviours with a desired distance
