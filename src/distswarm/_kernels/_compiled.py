@@ -647,7 +647,7 @@ if nb is not None:
         return v + y_old[k]
 
     @njit(cache=True)
-    def _ode_value(kind, terms, agents, t, F, y_old, t_old, h, yt, u, edges, p, ev):
+    def _ode_value(kind, terms, agents, t, F, y_old, t_old, h, yt, u, edges, p, ev, fail):
         """Event function ``kind`` on the step's dense output at t: 1 convergence, ``max
         speed − tol`` (the whole field; NaN where it fails); 0 switch and 2 collision as
         the minimum over ``terms`` (from :func:`_ode_near`, with the ``agents`` they
@@ -655,13 +655,15 @@ if nb is not None:
         len(ci) is the switch term sign·(d − s) + hyst of candidate pair q, term q >=
         len(ci) the guard term ``guard − ‖x_a − x0_a‖`` of agent a = q − len(ci); for
         kind 2, q is the collision term d − coll of pair q. ``ev``: (ci, cj, sign, s,
-        hyst, x0, guard, coll, quiet, tol)."""
+        hyst, x0, guard, coll, quiet, tol). A failed field writes (its code, t) to ``fail``."""
         ci, cj, sign, s, hyst, x0, guard, coll, quiet, tol = ev
         if kind == 1:
             if not quiet:
                 return 1.0
             _ode_dense(F, y_old, t_old, h, t, yt)
-            if _ode_rhs(yt, edges, p, u) != -1:
+            r = _ode_rhs(yt, edges, p, u)
+            if r != -1:
+                fail[0], fail[1] = r, t
                 return np.nan
             return _ode_speed(u) - tol
         x = (t - t_old) / h
@@ -745,13 +747,13 @@ if nb is not None:
         return keep[:k], np.flatnonzero(used)
 
     @njit(cache=True)
-    def _ode_root(kind, terms, agents, a, b, F, y_old, t_old, h, yt, u, edges, p, ev, stats):
+    def _ode_root(kind, terms, agents, a, b, F, y_old, t_old, h, yt, u, edges, p, ev, stats, fail):
         """Brent's method (Brent 1973, ch. 4) for a zero in [a, b] of event ``kind``
         (:func:`_ode_value`), to the tolerance solve_ivp asks of brentq (4 machine
         epsilons, absolute and relative). Counts its evaluations in stats[3]."""
         eps = 2.220446049250313e-16
-        fa = _ode_value(kind, terms, agents, a, F, y_old, t_old, h, yt, u, edges, p, ev)
-        fb = _ode_value(kind, terms, agents, b, F, y_old, t_old, h, yt, u, edges, p, ev)
+        fa = _ode_value(kind, terms, agents, a, F, y_old, t_old, h, yt, u, edges, p, ev, fail)
+        fb = _ode_value(kind, terms, agents, b, F, y_old, t_old, h, yt, u, edges, p, ev, fail)
         stats[3] += 2
         if fa == 0.0:
             return a
@@ -794,7 +796,7 @@ if nb is not None:
                 e = d
             a, fa = b, fb
             b += d if abs(d) > tol1 else (tol1 if xm > 0.0 else -tol1)
-            fb = _ode_value(kind, terms, agents, b, F, y_old, t_old, h, yt, u, edges, p, ev)
+            fb = _ode_value(kind, terms, agents, b, F, y_old, t_old, h, yt, u, edges, p, ev, fail)
             stats[3] += 1
             if not math.isfinite(fb):
                 return b
@@ -809,18 +811,21 @@ if nb is not None:
         return math.sqrt(acc / v.shape[0])
 
     @njit(cache=True)
-    def _ode_segment(y0, t0, t_end, rtol, atol, edges, p, ev, t_eval, co, out, stats):
+    def _ode_segment(y0, t0, t_end, rtol, atol, edges, p, ev, t_eval, co, out, stats, fail):
         """Integrate ẏ = field(y) over fixed ``edges`` from (t0, y0) towards t_end, stopping
         at the first terminal event (switch or convergence), as solve_ivp would.
 
         ``co``: SciPy's DOP853 tableau (A, B, C, E3, E5, D). ``t_eval``: the record times
-        in (t0, t_end]; their states are written to rows of ``out``. ``stats`` (int64, 4)
-        accumulates the accepted and rejected steps, the events located and the
-        evaluations of event functions that located them. Returns (status, records
-        written, time, state, terminal event, collision times, collision states, edge):
-        status 0 reached t_end, 1 a terminal event (0 switch, 1 convergence), -1 step
-        size too small, -2 a zero-length edge (its index in ``edges``; near ``time``),
-        -3 a non-finite velocity (near ``time``).
+        in (t0, t_end]; their states are written to rows of ``out`` (grown as needed).
+        ``stats`` (int64, 4) accumulates the accepted and rejected steps, the events
+        located and the evaluations of event functions that located them. A field that
+        fails (any stage, the dense output's, the convergence event's, as the runner's
+        right-hand side raises for each) writes its code and time to ``fail``. Returns
+        (status, records written, time, state, terminal event, collision times,
+        collision states, the rows): status 0 reached t_end, 1 a terminal event (0
+        switch, 1 convergence), -1 step size too small, -2 a zero-length edge (its index
+        in ``edges`` in fail[0], the time in fail[1]), -3 a non-finite velocity (at
+        fail[1]).
         """
         A, B, C, E3, E5, D = co
         n2 = y0.shape[0]
@@ -839,7 +844,8 @@ if nb is not None:
         t = t0
         r = _ode_rhs(y, edges, p, f)
         if r != -1:
-            return (-2 if r >= 0 else -3), 0, t, y, -1, ct[:0], cy[:0], r
+            fail[0], fail[1] = r, t
+            return (-2 if r >= 0 else -3), 0, t, y, -1, ct[:0], cy[:0], out
         span = t_end - t0
         # the first step (Hairer, Nørsett & Wanner, Sec. II.4; SciPy's select_initial_step)
         for k in range(n2):
@@ -852,7 +858,8 @@ if nb is not None:
             yt[k] = y[k] + h0 * f[k]
         r = _ode_rhs(yt, edges, p, u)
         if r != -1:
-            return (-2 if r >= 0 else -3), 0, t, y, -1, ct[:0], cy[:0], r
+            fail[0], fail[1] = r, t + h0
+            return (-2 if r >= 0 else -3), 0, t, y, -1, ct[:0], cy[:0], out
         for k in range(n2):
             u[k] -= f[k]
         d2 = _ode_norm(u, y1) / h0
@@ -876,7 +883,7 @@ if nb is not None:
             rejected = False
             while True:  # one step, shrunk until accepted (SciPy's RungeKutta._step_impl)
                 if h_abs < min_step:
-                    return -1, n_out, t, y, -1, ct[:n_c], cy[:n_c], -1
+                    return -1, n_out, t, y, -1, ct[:n_c], cy[:n_c], out
                 t_new = min(t + h_abs, t_end)
                 h = t_new - t
                 h_abs = abs(h)
@@ -895,7 +902,8 @@ if nb is not None:
                             w[k] = y[k] + h * acc
                     r = _ode_rhs(w, edges, p, K[st])
                     if r != -1:
-                        return (-2 if r >= 0 else -3), n_out, t, y, -1, ct[:n_c], cy[:n_c], r
+                        fail[0], fail[1] = r, t + (C[st] if st < 12 else 1.0) * h
+                        return (-2 if r >= 0 else -3), n_out, t, y, -1, ct[:n_c], cy[:n_c], out
                 e5 = 0.0
                 e3 = 0.0
                 for k in range(n2):
@@ -936,12 +944,33 @@ if nb is not None:
             for kind in range(3):
                 if g[kind] >= 0.0 and g_new[kind] <= 0.0:
                     if not dense:
-                        _ode_build_dense(K, F, A, C, D, y, y_new, f, t_old, h, edges, p, y1)
-                        dense = True
+                        dense = _ode_build_dense(
+                            K, F, A, C, D, y, y_new, f, t_old, h, edges, p, y1, fail
+                        )
+                        if not dense:
+                            return int(fail[2]), n_out, t_old, y, -1, ct[:n_c], cy[:n_c], out
                     terms, agents = (no_terms, no_terms) if kind == 1 else _ode_near(kind, y, F, ev)
                     root = _ode_root(
-                        kind, terms, agents, t_old, t, F, y, t_old, h, yt, u, edges, p, ev, stats
+                        kind,
+                        terms,
+                        agents,
+                        t_old,
+                        t,
+                        F,
+                        y,
+                        t_old,
+                        h,
+                        yt,
+                        u,
+                        edges,
+                        p,
+                        ev,
+                        stats,
+                        fail,
                     )
+                    if fail[0] != -1.0:  # the convergence event's field failed
+                        code = -2 if fail[0] >= 0 else -3
+                        return code, n_out, t_old, y, -1, ct[:n_c], cy[:n_c], out
                     roots[kind] = min(max(root, t_old), t)  # in the step, whatever the rounding
                     stats[2] += 1
             if dense:
@@ -966,23 +995,29 @@ if nb is not None:
             g[:] = g_new
             while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_stop:
                 if not dense:
-                    _ode_build_dense(K, F, A, C, D, y, y_new, f, t_old, h, edges, p, y1)
-                    dense = True
+                    dense = _ode_build_dense(
+                        K, F, A, C, D, y, y_new, f, t_old, h, edges, p, y1, fail
+                    )
+                    if not dense:
+                        return int(fail[2]), n_out, t_old, y, -1, ct[:n_c], cy[:n_c], out
+                out = _ode_grow(out, n_out)
                 _ode_dense(F, y, t_old, h, t_eval[i_eval], out[n_out])
                 n_out += 1
                 i_eval += 1
             if stop >= 0:
                 _ode_dense(F, y, t_old, h, t_stop, yt)
-                return 1, n_out, t_stop, yt.copy(), stop, ct[:n_c], cy[:n_c], -1
+                return 1, n_out, t_stop, yt.copy(), stop, ct[:n_c], cy[:n_c], out
             y, y_new = y_new, y
             f[:] = K[12]
             if t >= t_end:
-                return 0, n_out, t, y, -1, ct[:n_c], cy[:n_c], -1
+                return 0, n_out, t, y, -1, ct[:n_c], cy[:n_c], out
 
     @njit(cache=True)
-    def _ode_build_dense(K, F, A, C, D, y_old, y_new, f_old, t_old, h, edges, p, y1):
+    def _ode_build_dense(K, F, A, C, D, y_old, y_new, f_old, t_old, h, edges, p, y1, fail):
         """The three extra stages and the interpolant's coefficients F (SciPy's
-        DOP853._dense_output_impl)."""
+        DOP853._dense_output_impl). False where a stage's field fails (the runner's
+        right-hand side raises there too): its code and time in fail[0:2], the
+        segment's status in fail[2]."""
         n2 = y_old.shape[0]
         for st in range(13, 16):
             for k in range(n2):
@@ -990,7 +1025,10 @@ if nb is not None:
                 for q in range(st):
                     acc += K[q, k] * A[st, q]
                 y1[k] = y_old[k] + acc * h
-            _ode_field(y1, edges, p, K[st])  # (SciPy does not check these)
+            r = _ode_rhs(y1, edges, p, K[st])
+            if r != -1:
+                fail[0], fail[1], fail[2] = r, t_old + C[st] * h, (-2 if r >= 0 else -3)
+                return False
         for k in range(n2):
             dy = y_new[k] - y_old[k]
             F[0, k] = dy
@@ -1001,6 +1039,7 @@ if nb is not None:
                 for q in range(16):
                     acc += D[r_, q] * K[q, k]
                 F[3 + r_, k] = h * acc
+        return True
 
     @njit(cache=True)
     def _ode_grow(a, k):
@@ -1065,17 +1104,20 @@ if nb is not None:
         states; the time and state reached; per switch event (offsets into flat arrays):
         the flipped pairs' keys i·n + j and whether each was born, the keys of the pairs
         within coll there; per collision located: time, key, distance and the switch
-        events before it; the bad edge; the candidates and flags reached), status 0
+        events before it; the candidates and flags reached; the failing segment's start,
+        the failure's code (the edge's index for a zero-length one) and time), status 0
         reached t_end, 1 converged, 3 ``max_sw`` switch events, 2 one switch event (not
-        ``here``), or the failure of :func:`_ode_segment` (−1, −2, −3).
+        ``here``), or the failure of :func:`_ode_segment` (−1, −2, −3), with everything
+        logged before it. Buffers grow as needed (nothing sized by the record grid).
         """
         s, hyst, guard, coll, tol, r2 = ev
         n2 = y0.shape[0]
         n = n2 // 2
-        rows = t_eval.shape[0] + max_sw
+        rows = min(t_eval.shape[0] + max_sw, 64)
         row_t = np.empty(rows)
         row_sw = np.empty(rows, np.int64)
         row_y = np.empty((rows, n2))
+        fail = np.empty(3)
         f_key = np.empty(16, np.int64)
         f_born = np.empty(16, np.bool_)
         f_off = np.zeros(max_sw + 1, np.int64)
@@ -1087,7 +1129,7 @@ if nb is not None:
         k_sw = np.empty(8, np.int64)
         n_rows = n_f = n_k = n_cl = 0
         sw = 0
-        out = np.empty((t_eval.shape[0], n2))
+        out = np.empty((min(t_eval.shape[0], 64), n2))
         t = t0
         y = y0.copy()
         i_eval = 0
@@ -1106,10 +1148,13 @@ if nb is not None:
                     edges[k, 1] = cj[q]
                     k += 1
             seg_ev = (ci, cj, sign, s, hyst, y.copy(), guard, coll, True, tol)
-            status, k, t_s, y_s, stop, c_t, c_y, bad = _ode_segment(
-                y, t, t_end, rtol, atol, edges, p, seg_ev, t_eval[i_eval:], co, out, stats
+            fail[0], fail[1], fail[2] = -1.0, np.nan, 0.0
+            status, k, t_s, y_s, stop, c_t, c_y, out = _ode_segment(
+                y, t, t_end, rtol, atol, edges, p, seg_ev, t_eval[i_eval:], co, out, stats, fail
             )
             for q in range(k):
+                row_t, row_sw = _ode_grow(row_t, n_rows), _ode_grow(row_sw, n_rows)
+                row_y = _ode_grow(row_y, n_rows)
                 row_t[n_rows] = t_eval[i_eval + q]
                 row_sw[n_rows] = -1
                 row_y[n_rows] = out[q]
@@ -1142,6 +1187,8 @@ if nb is not None:
                         c_key = _ode_grow(c_key, n_cl)
                         c_key[n_cl] = ci[q] * n + cj[q]
                         n_cl += 1
+                row_t, row_sw = _ode_grow(row_t, n_rows), _ode_grow(row_sw, n_rows)
+                row_y = _ode_grow(row_y, n_rows)
                 row_t[n_rows] = t_s
                 row_sw[n_rows] = sw
                 row_y[n_rows] = y_s
@@ -1171,10 +1218,12 @@ if nb is not None:
                 k_key[:n_k],
                 k_d[:n_k],
                 k_sw[:n_k],
-                bad,
                 ci,
                 cj,
                 is_edge,
+                t,
+                int(fail[0]),
+                fail[1],
             )
 
 else:  # pragma: no cover - without Numba: the names exist, the reference path runs

@@ -21,10 +21,6 @@ import numpy as np
 TOO_SMALL_STEP = "Required step size is less than spacing between numbers."
 
 
-class NonFiniteVelocity(Exception):
-    """The field gave a non-finite velocity inside a segment."""
-
-
 def _tableau():
     from scipy.integrate._ivp import dop853_coefficients as c  # SciPy's DOP853 coefficients
 
@@ -67,8 +63,6 @@ def segments(behavior, solver: str):
         ``here``. ``stats``: an int64 array of 4 that the kernel's counts are added to
         (steps accepted and rejected, events located, event-function evaluations to
         locate them)."""
-        from .._kernels import zero_edge
-
         y0 = np.ascontiguousarray(x, dtype=np.float64).ravel()
         out = kernel(
             y0,
@@ -89,13 +83,9 @@ def segments(behavior, solver: str):
         )
         names = (
             "status row_t row_sw row_y t y flip_key flip_born flip_off close_key close_off "
-            "coll_t coll_key coll_d coll_sw bad ci cj is_edge"
+            "coll_t coll_key coll_d coll_sw ci cj is_edge t_segment bad t_fail"
         ).split()
         res = SimpleNamespace(**dict(zip(names, out, strict=True)))
-        if res.status == -2:  # the failing segment's edges: the candidates flagged then
-            raise zero_edge(np.column_stack([res.ci, res.cj])[res.is_edge], res.bad)
-        if res.status == -3:
-            raise NonFiniteVelocity(f"non-finite velocity at t={res.t:g}")
         res.message = TOO_SMALL_STEP if res.status == -1 else ""
         return res
 

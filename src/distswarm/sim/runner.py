@@ -39,7 +39,7 @@ from .._version import __version__
 from ..errors import CoincidentAgentsError, ParameterError
 from ..graphs.connectivity import _component_count
 from ..graphs.proximity import proximity_edges
-from ._ode import NonFiniteVelocity, segments
+from ._ode import segments
 from .result import Event, EventKind, SimulationResult, Status
 
 __all__ = ["DisconnectedStartWarning", "StepSizeWarning", "simulate"]
@@ -511,8 +511,8 @@ def _run_continuous(
     margin = 0.2 * s  # candidate pairs: within s + margin at the segment start
     hyst = 1e-9 * s  # a switch is declared when a pair crosses s by this much
     grid = np.arange(1, math.floor(t_final / record_dt + 1e-9) + 1) * record_dt
-    if grid.size == 0 or grid[-1] < t_final:
-        grid = np.append(grid, t_final)
+    # t_final itself ends the grid (k·record_dt may round past it: 3 × 0.1 > 0.3)
+    grid = np.append(grid[grid < t_final - 1e-9 * record_dt], t_final)
     grid = np.union1d(grid, breaks)  # a record at each breakpoint ends its segment
     stops = np.append(breaks, t_final)
     t_quiet = float(breaks[-1]) if breaks.size else 0.0
@@ -702,23 +702,21 @@ def _run_compiled(
         cand = proximity_edges(x, r)
         is_edge = _member(_keys(cand, n), keys)
         budget = 1 if stop_on_disconnect else min(_SWITCHES_PER_CALL, max_events + 1 - n_switch)
-        try:
-            sol = integrate(
-                x, t, t_final, cand, is_edge, ev, grid[grid > t], rtol, atol, budget, here
-            )
-        except CoincidentAgentsError as err:
-            rec.event(t, EventKind.FAILURE, err.i, err.j, str(err))
-            return Status.FAILED, f"after t={t:g}: {err}", edges
-        except NonFiniteVelocity as err:
-            rec.event(t, EventKind.FAILURE, message=str(err))
-            return Status.FAILED, str(err), edges
+        sol = integrate(x, t, t_final, cand, is_edge, ev, grid[grid > t], rtol, atol, budget, here)
+        rows, colls = sol.row_t.size, sol.coll_t.size
+        if sol.status in (-2, -3):  # solve_ivp raises: nothing of the failing segment is kept
+            entries = np.flatnonzero(sol.row_sw >= 0)
+            rows = int(entries[-1]) + 1 if entries.size else 0
+            colls = int(np.count_nonzero(sol.coll_sw < entries.size))
         c = 0  # the next collision to replay
-        for tk, k, yk in zip(sol.row_t.tolist(), sol.row_sw.tolist(), sol.row_y, strict=True):
+        for tk, k, yk in zip(
+            sol.row_t[:rows].tolist(), sol.row_sw[:rows].tolist(), sol.row_y[:rows], strict=True
+        ):
             xk = yk.reshape(n, 2)
             if k < 0:  # a record time
                 rec.record(tk, xk, edges, connected)
                 continue
-            while cd and c < sol.coll_t.size and sol.coll_sw[c] <= k:  # before this switch
+            while cd and c < colls and sol.coll_sw[c] <= k:  # before this switch event
                 c = _replay_collision(rec, sol, c, n, colliding)
             a, b = sol.flip_off[k], sol.flip_off[k + 1]
             if b > a:
@@ -739,13 +737,24 @@ def _run_compiled(
             if n_switch > max_events:
                 msg = f"more than {max_events} topology switches by t={tk:g}"
                 return Status.MAX_EVENTS, msg, edges
-        while cd and c < sol.coll_t.size:
+        while cd and c < colls:
             c = _replay_collision(rec, sol, c, n, colliding)
         if progress is not None:
-            progress(float(sol.row_t[-1]) if sol.row_t.size else t)
+            progress(float(sol.row_t[rows - 1]) if rows else t)
+        t_seg = float(sol.t_segment)  # where the last segment started: solve_ivp's t
+        if sol.status == -2:
+            from .._kernels import zero_edge
+
+            err = zero_edge(edges, sol.bad)
+            rec.event(t_seg, EventKind.FAILURE, err.i, err.j, str(err))
+            return Status.FAILED, f"after t={t_seg:g}: {err}", edges
+        if sol.status == -3:
+            msg = f"non-finite velocity at t={sol.t_fail:g}"
+            rec.event(t_seg, EventKind.FAILURE, message=msg)
+            return Status.FAILED, msg, edges
         if sol.status == -1:
-            rec.event(t, EventKind.FAILURE, message=sol.message)
-            return Status.FAILED, f"solver failed after t={t:g}: {sol.message}", edges
+            rec.event(t_seg, EventKind.FAILURE, message=sol.message)
+            return Status.FAILED, f"solver failed after t={t_seg:g}: {sol.message}", edges
         if sol.status == 0:
             return Status.FINAL_TIME, f"reached t_final={t_final:g}", edges
         t = float(sol.t)
