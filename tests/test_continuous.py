@@ -84,8 +84,15 @@ def _starts(count, seed, sizes):
         yield Aggregation(r=1.0, s=ratio), x0, coll
 
 
-def test_the_compiled_path_is_taken():
+def test_the_compiled_path_is_taken(monkeypatch):
     assert _ode.segments(Aggregation(r=1.0, s=1.5), "DOP853") is not None
+    x0 = ds.random_connected(6, r=1.0, s=1.5, rng=np.random.default_rng(0))
+    assert simulate(Aggregation(r=1.0, s=1.5), x0, t_final=1.0).parameters["integrator"] == (
+        "compiled"
+    )
+    res = _reference(monkeypatch, Aggregation(r=1.0, s=1.5), x0, t_final=1.0)
+    assert res.parameters["integrator"] == "solve_ivp"
+    assert "integrator" not in simulate(Aggregation(r=1.0, s=1.5), x0, method="discrete").parameters
     assert _ode.segments(Aggregation(r=1.0, s=1.5), "RK45") is None  # another solver: SciPy
     with kernels.use_backend("reference"):
         assert _ode.segments(Aggregation(r=1.0, s=1.5), "DOP853") is None

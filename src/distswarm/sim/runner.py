@@ -290,7 +290,8 @@ def simulate(
     SimulationResult
         ``status`` is ``converged``, ``final_time``, ``failed`` (with the
         step/time and cause in ``message``), ``max_events`` or
-        ``disconnected``.
+        ``disconnected``. In continuous time ``parameters["integrator"]`` says
+        which path ran: ``"compiled"`` or ``"solve_ivp"``.
 
     Warns
     -----
@@ -336,6 +337,10 @@ def simulate(
         "n": int(x0.shape[0]),
         **(parameters or {}),
     }
+    # the compiled continuous path, or None: solve_ivp (recorded with the run)
+    integrate = segments(behavior, solver) if method == "continuous" else None
+    if method == "continuous":
+        params["integrator"] = "compiled" if integrate is not None else "solve_ivp"
     # in discrete time the edges are the s-disk graph (unless the behaviour has its own
     # graph); in continuous time, with hysteresis
     from ..behaviors.aggregation import Behavior
@@ -353,6 +358,7 @@ def simulate(
         rec.event(0.0, EventKind.DISCONNECTED_START, message=msg)
     run = _run_continuous if method == "continuous" else _run_discrete
     opts = dict(
+        integrate=integrate,
         t_final=t_final,
         dt=dt,
         tol=tol,
@@ -504,6 +510,7 @@ def _run_continuous(
     stop_on_disconnect,
     breaks,
     progress,
+    integrate,
     **_,
 ):
     n = x.shape[0]
@@ -526,8 +533,7 @@ def _run_continuous(
     rec.record(0.0, x, edges, connected, u0)
     if t_quiet == 0.0 and behavior.equilibrium_speed(u0) < tol:
         return Status.CONVERGED, "equilibrium speed < tol at t=0", edges
-    integrate = segments(behavior, solver)  # the compiled path, or None: solve_ivp
-    if integrate is not None:
+    if integrate is not None:  # the compiled path (else solve_ivp, below)
         return _run_compiled(
             integrate,
             x,
