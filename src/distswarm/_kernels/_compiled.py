@@ -983,12 +983,7 @@ if nb is not None:
                         stop = kind
                         t_stop = roots[kind]
                         break
-                    if n_c == ct.shape[0]:
-                        ct2 = np.empty(2 * n_c)
-                        cy2 = np.empty((2 * n_c, n2))
-                        ct2[:n_c] = ct
-                        cy2[:n_c] = cy
-                        ct, cy = ct2, cy2
+                    ct, cy = _ode_grow(ct, n_c), _ode_grow(cy, n_c)
                     ct[n_c] = roots[kind]
                     _ode_dense(F, y, t_old, h, roots[kind], cy[n_c])
                     n_c += 1
@@ -1052,40 +1047,18 @@ if nb is not None:
 
     @njit(cache=True)
     def _ode_candidates(y, ci, cj, is_edge, n, r2):
-        """The candidate pairs at flat y (within r2 = (s + margin)², i < j, sorted: as
-        :func:`_pair_pass`), and which of them are edges now (the ``is_edge`` ones of the
-        old candidates ``ci, cj``, which hold every edge)."""
-        keys = np.empty(ci.shape[0], np.int64)
-        k = 0
-        for q in range(ci.shape[0]):
-            if is_edge[q]:
-                keys[k] = ci[q] * n + cj[q]
-                k += 1
-        cnt = 0
-        for i in range(n):
-            for j in range(i + 1, n):
-                dx = y[2 * i] - y[2 * j]
-                dy = y[2 * i + 1] - y[2 * j + 1]
-                if dx * dx + dy * dy <= r2:
-                    cnt += 1
-        ni = np.empty(cnt, np.int64)
-        nj = np.empty(cnt, np.int64)
-        flag = np.zeros(cnt, np.bool_)
-        c = 0
-        e = 0
-        for i in range(n):
-            for j in range(i + 1, n):
-                dx = y[2 * i] - y[2 * j]
-                dy = y[2 * i + 1] - y[2 * j + 1]
-                if dx * dx + dy * dy <= r2:
-                    ni[c] = i
-                    nj[c] = j
-                    key = i * n + j
-                    while e < k and keys[e] < key:
-                        e += 1
-                    flag[c] = e < k and keys[e] == key
-                    c += 1
-        return ni, nj, flag
+        """The candidate pairs at flat y (within r2 = (s + margin)², i < j, sorted: the
+        rows of :func:`_pair_pass`), and which of them are edges now (the ``is_edge`` ones
+        of the old candidates ``ci, cj``, which hold every edge)."""
+        x = y.reshape(n, 2)
+        cnt = _pair_pass(x, r2, np.zeros(1, np.int64), np.zeros((0, 2), np.int64), False)
+        off = np.zeros(n + 1, np.int64)
+        off[1:] = np.cumsum(cnt)
+        pairs = np.empty((off[n], 2), np.int64)
+        _pair_pass(x, r2, off, pairs, True)
+        edge_keys = (ci * n + cj)[is_edge]  # sorted, as the old candidates
+        keys = pairs[:, 0] * n + pairs[:, 1]
+        return pairs[:, 0].copy(), pairs[:, 1].copy(), _in_sorted(keys, edge_keys)
 
     @njit(cache=True)
     def _ode_run(

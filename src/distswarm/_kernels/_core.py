@@ -33,8 +33,8 @@ CELL_MARGIN = 1e-7
 #: above this many cells across the box (coordinates too spread for the margin), use the k-d tree
 MAX_CELL_SPAN = 1e8
 #: up to this many agents :func:`cell_edges` tests all pairs (no grid, no row sort): faster
-#: than the cell list at every size and density measured up to n = 400 (2-13x at n = 100,
-#: 2-14x at n = 400; benchmarks/README.md, issue 15)
+#: than the cell list at every size and density measured up to n = 400 (3-7x at n = 100,
+#: 2-18x at n = 400; benchmarks/README.md, "All pairs for small swarms")
 PAIRS_MAX = 256
 #: default refusal threshold of :func:`cell_edges`: 2^28 edges, 4 GiB of int64 pairs
 DEFAULT_MAX_EDGES = 1 << 28

@@ -174,30 +174,27 @@ def cell_edges(x: np.ndarray, s: float, *, max_edges: int = DEFAULT_MAX_EDGES) -
     if n < 2:
         return np.zeros((0, 2), dtype=np.int64)
     if n <= PAIRS_MAX:  # all pairs: no grid (its span limit does not apply)
-        s2 = s * s
-        cnt = _pair_pass(x, s2, np.zeros(1, np.int64), np.zeros((0, 2), np.int64), False)
-        m = int(cnt.sum())
-        if m > max_edges:
-            raise _dense_error(s, n, m, max_edges, "has")
-        off = np.zeros(n + 1, np.int64)
-        np.cumsum(cnt, out=off[1:])
-        out = np.empty((m, 2), np.int64)
-        _pair_pass(x, s2, off, out, True)
-        return out
+        return _listed(lambda *a: _pair_pass(x, s * s, *a), s, n, max_edges)
     g = build_grid(x, s)
     if g is None:  # the caller (distswarm.graphs) falls back to its k-d tree
         raise GridSpanError(_spread_message(s))
     check_density(x, s, g, max_edges)
-    s2 = s * s
     args = _grid_args(g)
-    cnt = _edge_pass(x, *args, s2, np.zeros(1, np.int64), np.zeros((0, 2), np.int64), False)
+    return _listed(lambda *a: _edge_pass(x, *args, s * s, *a), s, n, max_edges)
+
+
+def _listed(edge_pass, s: float, n: int, max_edges: int) -> np.ndarray:
+    """The edge list from a kernel ``edge_pass(off, out, fill)`` run twice: counting each
+    agent's neighbours j > i, then (after refusing more than ``max_edges``) writing them
+    from row ``off[i]`` on."""
+    cnt = edge_pass(np.zeros(1, np.int64), np.zeros((0, 2), np.int64), False)
     m = int(cnt.sum())
     if m > max_edges:
         raise _dense_error(s, n, m, max_edges, "has")
     off = np.zeros(n + 1, np.int64)
     np.cumsum(cnt, out=off[1:])
     out = np.empty((m, 2), np.int64)
-    _edge_pass(x, *args, s2, off, out, True)
+    edge_pass(off, out, True)
     return out
 
 

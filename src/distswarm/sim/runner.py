@@ -356,7 +356,10 @@ def simulate(
         msg = "the initial s-disk graph is disconnected"
         warnings.warn(msg, DisconnectedStartWarning, stacklevel=2)
         rec.event(0.0, EventKind.DISCONNECTED_START, message=msg)
-    run = _run_continuous if method == "continuous" else _run_discrete
+    if method == "discrete":
+        run = _run_discrete
+    else:
+        run = _run_continuous if integrate is None else _run_compiled
     opts = dict(
         integrate=integrate,
         t_final=t_final,
@@ -492,6 +495,31 @@ def _collisions(rec, t, x, dist, colliding: set, edges=None, s: float = 0.0) -> 
     return now
 
 
+_MARGIN = 0.2  # continuous time: candidates within (1 + _MARGIN)·s; the guard at half of it
+_HYST = 1e-9  # continuous time: a switch is declared _HYST·s past the sensing circle
+
+
+def _record_grid(t_final: float, record_dt: float, breaks: np.ndarray) -> np.ndarray:
+    """Continuous time's record times: every ``record_dt``, each breakpoint (it ends a
+    segment), and ``t_final`` last (k·record_dt may round past it: 3 × 0.1 > 0.3)."""
+    grid = np.arange(1, math.floor(t_final / record_dt + 1e-9) + 1) * record_dt
+    grid = np.append(grid[grid < t_final - 1e-9 * record_dt], t_final)
+    return np.union1d(grid, breaks)
+
+
+def _continuous_start(behavior, x, edges, connected, rec, tol, t_quiet):
+    """The first record of a continuous run; ``(status, message, edges)`` where the run
+    ends there (a coincidence, or already at rest with no breakpoint ahead), else None."""
+    try:
+        u0 = behavior.field(x, edges, 0.0)
+    except CoincidentAgentsError as err:
+        return Status.FAILED, f"t=0: {err}", edges
+    rec.record(0.0, x, edges, connected, u0)
+    if t_quiet == 0.0 and behavior.equilibrium_speed(u0) < tol:
+        return Status.CONVERGED, "equilibrium speed < tol at t=0", edges
+    return None
+
+
 def _run_continuous(
     behavior,
     x,
@@ -510,49 +538,21 @@ def _run_continuous(
     stop_on_disconnect,
     breaks,
     progress,
-    integrate,
     **_,
 ):
     n = x.shape[0]
     s = behavior.s
-    margin = 0.2 * s  # candidate pairs: within s + margin at the segment start
-    hyst = 1e-9 * s  # a switch is declared when a pair crosses s by this much
-    grid = np.arange(1, math.floor(t_final / record_dt + 1e-9) + 1) * record_dt
-    # t_final itself ends the grid (k·record_dt may round past it: 3 × 0.1 > 0.3)
-    grid = np.append(grid[grid < t_final - 1e-9 * record_dt], t_final)
-    grid = np.union1d(grid, breaks)  # a record at each breakpoint ends its segment
+    margin = _MARGIN * s  # candidate pairs: within s + margin at the segment start
+    hyst = _HYST * s  # a switch is declared when a pair crosses s by this much
+    grid = _record_grid(t_final, record_dt, breaks)
     stops = np.append(breaks, t_final)
     t_quiet = float(breaks[-1]) if breaks.size else 0.0
     t = 0.0
     n_switch = 0
     colliding: set = set()
-    try:
-        u0 = behavior.field(x, edges, 0.0)
-    except CoincidentAgentsError as err:
-        return Status.FAILED, f"t=0: {err}", edges
-    rec.record(0.0, x, edges, connected, u0)
-    if t_quiet == 0.0 and behavior.equilibrium_speed(u0) < tol:
-        return Status.CONVERGED, "equilibrium speed < tol at t=0", edges
-    if integrate is not None:  # the compiled path (else solve_ivp, below)
-        return _run_compiled(
-            integrate,
-            x,
-            edges,
-            connected,
-            rec,
-            s,
-            margin,
-            hyst,
-            grid,
-            t_final,
-            tol,
-            rtol,
-            atol,
-            collision_distance,
-            max_events,
-            stop_on_disconnect,
-            progress,
-        )
+    done = _continuous_start(behavior, x, edges, connected, rec, tol, t_quiet)
+    if done is not None:
+        return done
 
     while True:
         cand = proximity_edges(x, s + margin)
@@ -671,23 +671,24 @@ _SWITCHES_PER_CALL = 4096
 
 
 def _run_compiled(
-    integrate,
+    behavior,
     x,
     edges,
     connected,
     rec,
-    s,
-    margin,
-    hyst,
-    grid,
+    *,
+    integrate,
     t_final,
     tol,
+    record_dt,
     rtol,
     atol,
     collision_distance,
     max_events,
     stop_on_disconnect,
+    breaks,
     progress,
+    **_,
 ):
     """:func:`_run_continuous` on the compiled path (:mod:`._ode`), for a behaviour with
     no breakpoints: the same segments (candidates, switch, guard, convergence and
@@ -695,7 +696,13 @@ def _run_compiled(
     events and records, replayed from what each call logged."""
     from .._kernels import PAIRS_MAX
 
+    done = _continuous_start(behavior, x, edges, connected, rec, tol, 0.0)  # no breakpoints
+    if done is not None:
+        return done
     n = x.shape[0]
+    s = behavior.s
+    margin, hyst = _MARGIN * s, _HYST * s
+    grid = _record_grid(t_final, record_dt, breaks)
     t = 0.0
     n_switch = 0
     colliding: set = set()
