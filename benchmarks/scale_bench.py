@@ -19,7 +19,16 @@ Implementations:
   same kernel, returned in the caller's order; validation included);
 * ``distswarm-leader``: ``LeaderFollower.control(x)`` with a feedback leader (eq.
   5.12): the same field and the leader's row;
-* ``distswarm-edges``: the default path of :func:`distswarm.simulate` (compiled
+* ``distswarm-large``: a whole :func:`distswarm.sim.large.simulate_large` run of
+  ``RUN_STEPS`` steps recording every 10 (start-up, records and all), the rate over the
+  run;
+* ``distswarm-simulate``: the same run by :func:`distswarm.simulate` (``method="discrete"``,
+  ``events="counted"``: the engine with the edges born and lost counted per record;
+  validation of the start, connectivity at the records and the final edge list included);
+* ``distswarm-custom``: ``Behavior(potential).control(x)`` for a user-defined potential
+  with a compiled gain (``k(d) = 1.5(d − r)/d + 0.05``): the edge list and the field
+  over it with the user's gain;
+* ``distswarm-edges``: the full-events path of :func:`distswarm.simulate` (compiled
   cell-list edge list, then the compiled field over it);
 * ``scipy-ckdtree``: the reference path (``cKDTree.query_pairs`` + NumPy
   ``bincount``), i.e. ``DISTSWARM_BACKEND=reference``;
@@ -51,14 +60,20 @@ from pathlib import Path
 R, S, DEGREE, DT = 1.0, 1.2, 6.0, 0.05
 METHODS = (
     "distswarm-fused",
+    "distswarm-large",
+    "distswarm-simulate",
     "distswarm-control",
     "distswarm-leader",
+    "distswarm-custom",
     "distswarm-edges",
     "scipy-ckdtree",
     "numpy-allpairs",
     "jax-md",
 )
 ALLPAIRS_MAX = 10_000
+#: methods timed as one whole run of RUN_STEPS steps (records every 10), not step by step
+RUNS = ("distswarm-large", "distswarm-simulate")
+RUN_STEPS = 100
 
 
 def start(n: int, seed: int = 0):
@@ -85,12 +100,14 @@ def make_step(method: str, x):
 
         step.original_order = sw.positions
         return step
-    if method in ("distswarm-control", "distswarm-leader"):
+    if method in ("distswarm-control", "distswarm-leader", "distswarm-custom"):
         import distswarm as ds
         from distswarm.behaviors.leader import LeaderFollower, Step
 
         if method == "distswarm-control":  # the call users make, on the caller's order
             b = ds.Aggregation(r=R, s=S)
+        elif method == "distswarm-custom":
+            b = ds.Behavior(_spring()(R, S))
         else:  # a feedback leader (eq. 5.12): the field plus the leader's row
             b = LeaderFollower(r=R, s=S, leader=0, mode="feedback", reference=Step.polar(0.05))
 
@@ -126,6 +143,45 @@ def make_step(method: str, x):
 
         return step
     raise ValueError(method)
+
+
+def _spring():
+    """A user's potential with a compiled gain (as in tests/test_continuous.py)."""
+    import distswarm as ds
+
+    class SpringPotential(ds.DistancePotential):
+        @staticmethod
+        def compiled_gain(d, p):
+            return 1.5 * (d - p[0]) / d + 0.05
+
+        def energy(self, d):
+            return 0.75 * (d - self.r) ** 2 + 0.025 * d * d
+
+        def derivative(self, d):
+            return 1.5 * (d - self.r) + 0.05 * d
+
+    return SpringPotential
+
+
+def make_run(method: str, x, steps: int):
+    """``run() -> final positions``: one whole run of ``steps`` steps, records every 10."""
+    import warnings
+
+    import distswarm as ds
+    from distswarm.sim.large import simulate_large
+
+    b = ds.Aggregation(r=R, s=S)
+
+    def run():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # (the uniform start is not connected)
+            if method == "distswarm-large":
+                return simulate_large(b, x, dt=DT, steps=steps, record_every=10).final_positions
+            res = ds.simulate(b, x, method="discrete", t_final=steps * DT, dt=DT, record_every=10,
+                              max_events=10**12, events="counted")  # fmt: skip
+            return res.final_positions
+
+    return run
 
 
 def make_jaxmd_step(x):
@@ -196,6 +252,8 @@ def peak_rss_mib() -> float:
 def worker(method: str, n: int, min_seconds: float, max_steps: int) -> dict:
     """Time one implementation at one n (run in a fresh process)."""
     x = start(n)
+    if method in RUNS:
+        return _time_run(method, n, x)
     t0 = time.perf_counter()
     step = make_jaxmd_step(x) if method == "jax-md" else make_step(method, x)
     y = step(x)  # first step: compile / JIT / allocation
@@ -225,6 +283,31 @@ def worker(method: str, n: int, min_seconds: float, max_steps: int) -> dict:
         "first_step_seconds": first,
         "peak_rss_mib": peak_rss_mib(),
         "finite": ok,
+    }
+
+
+def _time_run(method: str, n: int, x) -> dict:
+    """A whole run of RUN_STEPS steps after a 2-step run that compiles."""
+    import numpy as np
+
+    t0 = time.perf_counter()
+    make_run(method, x, 2)()
+    first = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    y = make_run(method, x, RUN_STEPS)()
+    el = time.perf_counter() - t1
+    return {
+        "method": method,
+        "n": n,
+        "steps": RUN_STEPS,
+        "seconds": el,
+        "seconds_per_step": el / RUN_STEPS,
+        "mean_seconds_per_step": el / RUN_STEPS,
+        "agent_steps_per_second": n * RUN_STEPS / el,
+        "mean_agent_steps_per_second": n * RUN_STEPS / el,
+        "first_step_seconds": first,
+        "peak_rss_mib": peak_rss_mib(),
+        "finite": bool(np.all(np.isfinite(y))),
     }
 
 
@@ -258,6 +341,8 @@ def check_same(n: int = 5_000, steps: int = 5, peer_python: str | None = None) -
         if m == "distswarm-fused":  # its state is kept in cell order
             y = st.original_order()
         out[m] = float(np.abs(y - ref).max())
+    for m in RUNS:
+        out[m] = float(np.abs(make_run(m, x, steps)() - ref).max())
     if peer_python:
         import tempfile
 

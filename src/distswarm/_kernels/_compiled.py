@@ -116,11 +116,14 @@ if nb is not None:
                 hist[c, k] += 1
 
     @_kernel(_agents)
-    def _scatter_state(keys, hist, xs, ys, ids, px, py, pids):
-        """The state itself moved into bucket order (no ``order`` array, no gather)."""
+    def _scatter_state(keys, hist, xs, ys, ids, px, py, pids, qs, rs, qx, qy):
+        """The state itself moved into bucket order (no ``order`` array, no gather); with
+        ``qs, rs`` of length n (else empty), a second pair of coordinates moved with it into
+        ``qx, qy`` (the counted runner's previous positions)."""
         n = keys.shape[0]
         chunks = hist.shape[0]
         size = (n + chunks - 1) // chunks
+        carry = qs.shape[0] == n
         for c in prange(chunks):
             for i in range(c * size, min(n, (c + 1) * size)):
                 k = keys[i]
@@ -129,6 +132,9 @@ if nb is not None:
                 px[p] = xs[i]
                 py[p] = ys[i]
                 pids[p] = ids[i]
+                if carry:
+                    qx[p] = qs[i]
+                    qy[p] = rs[i]
 
     @njit(cache=True, inline="always")
     def _neighbour_buckets(px, py, lox, loy, inv, nx, ny, dense, mask, out):
@@ -212,22 +218,48 @@ if nb is not None:
             cnt[i] = k - (off[i] if fill else 0)
         return cnt
 
+    @njit(cache=True, inline="always")
+    def _unite(parent, a, b):
+        """Union-find with path halving: join the sets of ``a`` and ``b``; 1 if they were two."""
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        while parent[b] != b:
+            parent[b] = parent[parent[b]]
+            b = parent[b]
+        if a == b:
+            return 0
+        parent[max(a, b)] = min(a, b)
+        return 1
+
     @njit(cache=True)
     def _component_total(n, edges):
         """Connected components of the graph on n nodes (union-find, path halving)."""
         parent = np.arange(n)
         count = n
         for k in range(edges.shape[0]):
-            a, b = edges[k, 0], edges[k, 1]
-            while parent[a] != a:
-                parent[a] = parent[parent[a]]
-                a = parent[a]
-            while parent[b] != b:
-                parent[b] = parent[parent[b]]
-                b = parent[b]
-            if a != b:
-                parent[max(a, b)] = min(a, b)
-                count -= 1
+            count -= _unite(parent, edges[k, 0], edges[k, 1])
+        return count
+
+    @njit(cache=True)
+    def _cell_components(px, py, start, nx, ny, s2):
+        """Connected components of the s-disk graph (``d² <= s²``) of positions in the cell
+        order of a dense grid: union-find over each agent's 3 × 3 cells (pairs j > i), no
+        edge list."""
+        n = px.shape[0]
+        parent = np.arange(n)
+        count = n
+        for cx in range(nx):
+            for cy in range(ny):
+                for i in range(start[cx * ny + cy], start[cx * ny + cy + 1]):
+                    xi, yi = px[i], py[i]
+                    for ax in range(max(cx - 1, 0), min(cx + 2, nx)):
+                        j0 = start[ax * ny + max(cy - 1, 0)]
+                        j1 = start[ax * ny + min(cy + 1, ny - 1) + 1]
+                        for j in range(max(j0, i + 1), j1):
+                            dx, dy = xi - px[j], yi - py[j]
+                            if dx * dx + dy * dy <= s2:
+                                count -= _unite(parent, i, j)
         return count
 
     @njit(cache=True)
@@ -422,8 +454,52 @@ if nb is not None:
             z += 1.0 if d2 == 0.0 else 0.0
         return ux, uy, z
 
+    @njit(cache=True, inline="always")
+    def _begun(d2, e2, s2, c2, c2p):
+        """A pair now at squared distance ``d2``, at ``e2`` a step before: ``(edge born,
+        collision begun)`` as 0/1: within ``s`` now and not before (``d² <= s²``, the s-disk
+        graph's test), within the collision distance now (``d² <= c2``) and not before
+        (``<= c2p``)."""
+        born = 1.0 if (d2 <= s2 and e2 > s2) else 0.0
+        hit = 1.0 if (d2 <= c2 and e2 > c2p) else 0.0
+        return born, hit
+
+    @njit(cache=True, inline="always", fastmath=_FASTMATH)
+    def _agent_counted(xi, yi, qi, ri, cx, cy, cqx, cqy, j0, j1, s2, r, c2, c2p):
+        """:func:`_agent_field_z` with the neighbours within ``s`` (itself included) and,
+        against the previous positions ``(qi, ri)`` and ``cqx, cqy``, the edges born and
+        collisions begun (:func:`_begun`), in one vectorised loop."""
+        ux, uy, c, b, h, z = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        for j in range(j0, j1):
+            dx, dy = xi - cx[j], yi - cy[j]
+            g, _, d2, near = _terms(dx, dy, s2, r)
+            ux -= g * dx
+            uy -= g * dy
+            ex, ey = qi - cqx[j], ri - cqy[j]
+            born, hit = _begun(d2, ex * ex + ey * ey, s2, c2, c2p)
+            c += 1.0 if near else 0.0
+            b += born
+            h += hit
+            z += 1.0 if d2 == 0.0 else 0.0
+        return ux, uy, c, b, h, z
+
+    @njit(cache=True, inline="always", fastmath=_FASTMATH)
+    def _agent_begun(xi, yi, qi, ri, cx, cy, cqx, cqy, j0, j1, s2, c2, c2p):
+        """The edges born and collisions begun of :func:`_agent_counted` alone."""
+        b, h = 0.0, 0.0
+        for j in range(j0, j1):
+            dx, dy = xi - cx[j], yi - cy[j]
+            ex, ey = qi - cqx[j], ri - cqy[j]
+            born, hit = _begun(dx * dx + dy * dy, ex * ex + ey * ey, s2, c2, c2p)
+            b += born
+            h += hit
+        return b, h
+
     @_kernel(_agents, by_size=True, fastmath=_FASTMATH)
-    def _cells(px, py, start, nx, ny, s2, r, dt, stats, ox, oy, deg, energy, dmin, zeros, cb):
+    def _cells(
+        px, py, start, nx, ny, s2, r, dt, stats,
+        ox, oy, deg, energy, dmin, zeros, cb, qx, qy, c2, c2p,
+    ):  # fmt: skip
         """The aggregation field (eq. 4.6) of positions ``px, py`` in the cell order of a
         dense grid, straight from the grid.
 
@@ -436,6 +512,16 @@ if nb is not None:
         distance 0 (1: itself only). ``stats`` 2 (the field alone, for ``control``):
         ``ox, oy`` receive ``u`` and ``zeros`` as for 1; nothing else is written.
 
+        ``stats`` 3 and 4 count, against the previous step's positions ``qx, qy`` (same
+        order), the edges born and the collisions begun (:func:`_begun`, with ``c2`` and
+        ``c2p``): each pair twice, once from each end. 3 is the Euler step of 0 and writes
+        per column in ``cb`` (nx, 11): the bounds and non-finite count (0-4), the largest
+        ``‖u‖²`` (5), the neighbours within ``s`` summed (6, each agent itself included)
+        and their largest count (7), the edges born (8), the collisions begun (9), the
+        largest count of candidates at distance 0 (10: 1 is itself only). 4 is the
+        statistics of 1 with columns 8 and 9 of ``cb`` (11 wide). Other modes leave
+        ``qx, qy`` unread (they may be empty).
+
         Work goes by blocks of :data:`_BLOCK` cells up a column (one thread a column):
         the block's candidates (3 columns × its rows ± 1, three contiguous runs of
         ``p``) are copied once into a small buffer and each of its agents runs one
@@ -445,11 +531,15 @@ if nb is not None:
         nothing that moves more than the last bits.
         """
         nblk = (ny + _BLOCK - 1) // _BLOCK
+        counted = stats >= 3
         for cx in prange(nx):
             bx = np.empty(_CAP)
             by = np.empty(_CAP)
+            bqx = np.empty(_CAP if counted else 0)
+            bqy = np.empty(_CAP if counted else 0)
             a0, a1 = max(cx - 1, 0), min(cx + 2, nx)
             lox, loy, hix, hiy, bad = np.inf, np.inf, -np.inf, -np.inf, 0.0
+            v2, csum, cmax, born, hits, zmax = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
             for blk in range(nblk):
                 cy0 = blk * _BLOCK
                 cy1 = min(cy0 + _BLOCK, ny)  # the block: rows [cy0, cy1) of column cx
@@ -467,9 +557,54 @@ if nb is not None:
                         j0, j1 = start[ax * ny + y0], start[ax * ny + y1 + 1]
                         bx[k : k + j1 - j0] = px[j0:j1]
                         by[k : k + j1 - j0] = py[j0:j1]
+                        if counted:
+                            bqx[k : k + j1 - j0] = qx[j0:j1]
+                            bqy[k : k + j1 - j0] = qy[j0:j1]
                         k += j1 - j0
                 for i in range(i0, i1):
                     xi, yi = px[i], py[i]
+                    if stats == 4:  # the statistics of 1, then the counts
+                        if buffered:
+                            ux, uy, c, e, z, best = _agent_stats(xi, yi, bx, by, 0, k, s2, r)
+                            b, h = _agent_begun(
+                                xi, yi, qx[i], qy[i], bx, by, bqx, bqy, 0, k, s2, c2, c2p
+                            )
+                        else:
+                            ux, uy, c, e, z, best, b, h = 0.0, 0.0, 0.0, 0.0, 0.0, np.inf, 0.0, 0.0
+                            for ax in range(a0, a1):
+                                j0, j1 = start[ax * ny + y0], start[ax * ny + y1 + 1]
+                                t = _agent_stats(xi, yi, px, py, j0, j1, s2, r)
+                                ux, uy, c, e, z = ux + t[0], uy + t[1], c + t[2], e + t[3], z + t[4]
+                                best = min(best, t[5])
+                                t3 = _agent_begun(
+                                    xi, yi, qx[i], qy[i], px, py, qx, qy, j0, j1, s2, c2, c2p
+                                )
+                                b, h = b + t3[0], h + t3[1]
+                        ox[i], oy[i] = ux, uy
+                        deg[i], energy[i], zeros[i], dmin[i] = c, e, z, math.sqrt(best)
+                        born += b
+                        hits += h
+                        continue
+                    if stats == 3:  # the Euler step of 0, counted
+                        if buffered:
+                            ux, uy, c, b, h, z = _agent_counted(
+                                xi, yi, qx[i], qy[i], bx, by, bqx, bqy, 0, k, s2, r, c2, c2p
+                            )
+                        else:
+                            ux, uy, c, b, h, z = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+                            for ax in range(a0, a1):
+                                j0, j1 = start[ax * ny + y0], start[ax * ny + y1 + 1]
+                                t4 = _agent_counted(
+                                    xi, yi, qx[i], qy[i], px, py, qx, qy, j0, j1, s2, r, c2, c2p
+                                )
+                                ux, uy, c = ux + t4[0], uy + t4[1], c + t4[2]
+                                b, h, z = b + t4[3], h + t4[4], z + t4[5]
+                        v2 = max(v2, ux * ux + uy * uy)
+                        csum += c
+                        cmax = max(cmax, c)
+                        born += b
+                        hits += h
+                        zmax = max(zmax, z)
                     if stats == 2:
                         if buffered:
                             ux, uy, z = _agent_field_z(xi, yi, bx, by, 0, k, s2, r)
@@ -494,14 +629,15 @@ if nb is not None:
                         ox[i], oy[i] = ux, uy
                         deg[i], energy[i], zeros[i], dmin[i] = c, e, z, math.sqrt(best)
                         continue
-                    if buffered:
-                        ux, uy = _agent_field(xi, yi, bx, by, 0, k, s2, r)
-                    else:
-                        ux, uy = 0.0, 0.0
-                        for ax in range(a0, a1):
-                            j0, j1 = start[ax * ny + y0], start[ax * ny + y1 + 1]
-                            t = _agent_field(xi, yi, px, py, j0, j1, s2, r)
-                            ux, uy = ux + t[0], uy + t[1]
+                    if stats == 0:  # (3 has its field from the counted loop)
+                        if buffered:
+                            ux, uy = _agent_field(xi, yi, bx, by, 0, k, s2, r)
+                        else:
+                            ux, uy = 0.0, 0.0
+                            for ax in range(a0, a1):
+                                j0, j1 = start[ax * ny + y0], start[ax * ny + y1 + 1]
+                                t = _agent_field(xi, yi, px, py, j0, j1, s2, r)
+                                ux, uy = ux + t[0], uy + t[1]
                     vx, vy = xi + dt * ux, yi + dt * uy
                     ox[i] = vx
                     oy[i] = vy
@@ -512,6 +648,9 @@ if nb is not None:
                     else:
                         bad += 1.0
             cb[cx, 0], cb[cx, 1], cb[cx, 2], cb[cx, 3], cb[cx, 4] = lox, loy, hix, hiy, bad
+            if counted:
+                cb[cx, 5], cb[cx, 6], cb[cx, 7], cb[cx, 10] = v2, csum, cmax, zmax
+                cb[cx, 8], cb[cx, 9] = born, hits
 
     @_kernel(_agents)
     def _unsort(ids, ox, oy, u):

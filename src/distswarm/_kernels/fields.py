@@ -30,20 +30,29 @@ def _coincident(i) -> CoincidentAgentsError:
     )
 
 
-def _cell_field(px, py, g: CellGrid, s: float, r: float, work: dict | None = None):
+def _cell_field(
+    px, py, g: CellGrid, s: float, r: float, work: dict | None = None, *, prev=None, c2=0.0, c2p=0.0
+):
     """:func:`fused_field` for positions in the cell order of a dense grid ``g``.
 
     ``work``: scratch arrays reused from call to call (the results are views into them).
+    ``prev``: the previous positions ``(qx, qy)`` in the same order; then also the edges
+    born and collisions begun against them (``_cells`` mode 4, with ``c2``, ``c2p``),
+    summed over the agents (each pair twice), after the four arrays.
     """
     n = px.shape[0]
     u = _buffer(work, "u", 2 * n, np.float64).reshape(2, n)
     deg, energy, dmin, zeros = (_buffer(work, k, n, np.float64) for k in ("deg", "e", "d", "z"))
-    cb = np.empty((g.nx, 5))
-    _cells(px, py, g.start, g.nx, g.ny, s * s, r, 0.0, 1, u[0], u[1], deg, energy, dmin, zeros, cb)
+    cb = np.empty((g.nx, 5 if prev is None else 11))
+    qx, qy = (np.empty(0), np.empty(0)) if prev is None else prev
+    mode = 1 if prev is None else 4
+    _cells(px, py, g.start, g.nx, g.ny, s * s, r, 0.0, mode, u[0], u[1], deg, energy, dmin, zeros,
+           cb, qx, qy, float(c2), float(c2p))  # fmt: skip
     if zeros.max() > 1.0:  # itself, and another agent at distance 0
         raise _coincident(int(np.argmax(zeros > 1.0)))
     energy -= 0.5 * distance_energy.py_func(0.0, (r,))  # its own term (half of φ(0))
-    return u.T, deg.astype(np.int64) - 1, energy, dmin
+    out = (u.T, deg.astype(np.int64) - 1, energy, dmin)
+    return out if prev is None else (*out, float(cb[:, 8].sum()), float(cb[:, 9].sum()))
 
 
 def cell_field(x: np.ndarray, edges: np.ndarray, r: float, *, gain=None) -> np.ndarray:

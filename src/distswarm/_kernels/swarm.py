@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import CoincidentAgentsError, ParameterError
-from ._compiled import _advance, _bounds, _cells, _scatter_state, _unsort
+from ._compiled import _advance, _bounds, _cell_components, _cells, _scatter_state, _unsort
 from ._core import _Kernel
 from .fields import _cell_field, cell_field, fused_field
 from .grid import (
@@ -38,9 +38,22 @@ class CellSwarm:
         The protocol's sensing radius and target distance.
     ids : ndarray (n,), optional
         Original indices of the rows of ``x`` (a resumed run); default ``arange(n)``.
+    track : bool
+        Keep the positions before each step (:attr:`prev`), carried through every sort:
+        what :meth:`counted_step` and :meth:`counted_field` count edges born and
+        collisions begun against (the counted runner of :func:`distswarm.simulate`).
+        Until the first step they are the current positions.
     """
 
-    def __init__(self, x: np.ndarray, s: float, r: float, ids: np.ndarray | None = None):
+    def __init__(
+        self,
+        x: np.ndarray,
+        s: float,
+        r: float,
+        ids: np.ndarray | None = None,
+        *,
+        track: bool = False,
+    ):
         n = x.shape[0]
         self.s, self.r, self.n = float(s), float(r), n
         self.px, self.py = np.ascontiguousarray(x[:, 0]), np.ascontiguousarray(x[:, 1])
@@ -52,6 +65,9 @@ class CellSwarm:
         self.sorted = False
         self._work: dict = {}
         self._identity = None
+        #: the previous step's positions in the current order (``track``), else None
+        self.prev = (self.px.copy(), self.py.copy()) if track else None
+        self._prev_spare = (np.empty(n), np.empty(n)) if track else None
 
     @property
     def x(self) -> np.ndarray:
@@ -78,7 +94,14 @@ class CellSwarm:
             return None
         keys, hist, start = _sort_keys(self.px, self.py, self.lo, geo, self._work)
         qx, qy, qids = self._spare
-        _scatter_state(keys, hist, self.px, self.py, self.ids, qx, qy, qids)
+        if self.prev is None:
+            none = self._work.setdefault("none", np.empty(0))
+            _scatter_state(keys, hist, self.px, self.py, self.ids, qx, qy, qids,
+                           none, none, none, none)  # fmt: skip
+        else:  # the previous positions moved with the state
+            (ax, ay), (bx, by) = self.prev, self._prev_spare
+            _scatter_state(keys, hist, self.px, self.py, self.ids, qx, qy, qids, ax, ay, bx, by)
+            self.prev, self._prev_spare = (bx, by), (ax, ay)
         self._spare = (self.px, self.py, self.ids)
         self.px, self.py, self.ids = qx, qy, qids
         cell, nx, ny, dense, _, mask = geo
@@ -147,13 +170,69 @@ class CellSwarm:
         cb = _buffer(self._work, "cb", 5 * g.nx, np.float64).reshape(g.nx, 5)
         none = self._work.setdefault("none", np.empty(0))
         _cells(self.px, self.py, g.start, g.nx, g.ny, self.s**2, self.r, float(dt), 0,
-               qx, qy, none, none, none, none, cb)  # fmt: skip
-        self._moved(qx, qy)
+               qx, qy, none, none, none, none, cb, none, none, 0.0, 0.0)  # fmt: skip
+        self.take(cb)
+
+    def counted_step(self, dt: float, c2: float, c2p: float) -> np.ndarray | None:
+        """The Euler step of :meth:`step` on a dense grid, counting against :attr:`prev`
+        (``track``): the per-column table of ``_cells`` mode 3 (nx, 11: bounds, the largest
+        ``‖u‖²``, neighbour counts, edges born and collisions begun, each pair from both
+        ends, within ``d² <= c2`` now and not ``<= c2p`` before). The new positions are
+        held until :meth:`take` (a runner that stops here keeps the current ones). None,
+        with nothing done, on a hashed grid. Coincident agents are counted (column 10),
+        not raised.
+        """
+        g = self.sort()
+        if g is None:
+            raise ParameterError(_spread_message(self.s))
+        if not g.dense:
+            return None
+        qx, qy, _ = self._spare
+        cb = _buffer(self._work, "cb11", 11 * g.nx, np.float64).reshape(g.nx, 11)
+        none = self._work.setdefault("none", np.empty(0))
+        _cells(self.px, self.py, g.start, g.nx, g.ny, self.s**2, self.r, float(dt), 3,
+               qx, qy, none, none, none, none, cb, *self.prev, float(c2), float(c2p))  # fmt: skip
+        return cb
+
+    def take(self, cb: np.ndarray) -> None:
+        """Take the positions the last :meth:`step` or :meth:`counted_step` computed, with the
+        bounds and finiteness of its table ``cb``."""
+        self._moved(*self._spare[:2])
         self.lo, self.hi = cb[:, :2].min(axis=0), cb[:, 2:4].max(axis=0)
         self.finite = not cb[:, 4].any()
 
+    def counted_field(self, c2: float, c2p: float):
+        """:meth:`field` on a dense grid with the counts of :meth:`counted_step`:
+        ``(u, degree, energy, nearest, born, begun)``, the last two summed over the agents
+        (each pair twice). None, with nothing done, on a hashed grid.
+
+        Raises
+        ------
+        CoincidentAgentsError
+            If two agents coincide.
+        """
+        g = self.sort()
+        if g is None:
+            raise ParameterError(_spread_message(self.s))
+        if not g.dense:
+            return None
+        return _cell_field(self.px, self.py, g, self.s, self.r, self._work,
+                           prev=self.prev, c2=c2, c2p=c2p)  # fmt: skip
+
+    def components(self) -> int | None:
+        """Connected components of the s-disk graph now (``d² <= s²``), by union-find over
+        the cells (no edge list); None, with nothing done, on a hashed grid."""
+        g = self.sort()
+        if g is None or not g.dense:
+            return None
+        return int(_cell_components(self.px, self.py, g.start, g.nx, g.ny, self.s**2))
+
     def _moved(self, qx, qy) -> None:
-        self._spare = (self.px, self.py, self._spare[2])
+        if self.prev is None:
+            self._spare = (self.px, self.py, self._spare[2])
+        else:  # the positions now become the previous ones
+            self._spare = (*self.prev, self._spare[2])
+            self.prev = (self.px, self.py)
         self.px, self.py = qx, qy
         self.sorted = False
 
@@ -224,13 +303,14 @@ def ordered_field(
     if work.get("arange_n") != n:
         order[:] = np.arange(n)
         work["arange_n"] = n
-    _scatter_state(keys, hist, px, py, order, qx, qy, ids)
+    none = work.setdefault("none", np.empty(0))
+    _scatter_state(keys, hist, px, py, order, qx, qy, ids, none, none, none, none)
     _, nx, ny = geo[:3]
     ox, oy = _buffer(work, "ox", n, np.float64), _buffer(work, "oy", n, np.float64)
     zeros = _buffer(work, "zeros", n, np.float64)
-    none = work.setdefault("none", np.empty(0))
     cb = _buffer(work, "cb", 5 * nx, np.float64).reshape(nx, 5)
-    _cells(qx, qy, start, nx, ny, s * s, r, 0.0, 2, ox, oy, none, none, none, zeros, cb)
+    _cells(qx, qy, start, nx, ny, s * s, r, 0.0, 2, ox, oy, none, none, none, zeros, cb,
+           none, none, 0.0, 0.0)  # fmt: skip
     if n and zeros.max() > 1.0:  # itself, and another agent at distance 0
         raise _coincident_pair(x, int(ids[zeros > 1.0].min()))
     u = np.empty((n, 2))

@@ -6,7 +6,9 @@ MATLAB (``ncread``), ``ncdump`` or any HDF5 tool. Layout:
 * dimensions ``time``, ``agent``, ``coord`` (``x``, ``y``), ``event``, ``edge``;
 * per-time variables ``positions`` (time, agent, coord), ``potential``,
   ``continuous_potential``, ``edge_count``, ``connected``, ``min_distance``,
-  ``max_speed``, ``centroid`` (time, coord);
+  ``max_speed``, ``centroid`` (time, coord), and the counts since the previous
+  record ``edges_born``, ``edges_lost``, ``collisions`` (absent from older files,
+  which load with them None);
 * events as ``event_time``, ``event_kind``, ``event_i``, ``event_j``,
   ``event_message``; the final graph as ``final_edges`` (edge, end);
 * the attributes of every run file (:mod:`distswarm.records`: ``format``
@@ -50,6 +52,11 @@ class SimulationResult(RecordedRun):
     centroid : ndarray (T, 2)
     final_edges : ndarray (m, 2)
         The graph in force at the last record.
+    edges_born, edges_lost, collisions : ndarray (T,) int, or None
+        The edges born, edges lost and collisions begun since the record before (at the
+        first record: at its time). With ``parameters["events"] == "counted"`` these
+        counts are all the run kept of them (no per-edge events); otherwise they are
+        the events binned by record. None in files written before they were recorded.
     method : str
     events, status, message, parameters, seed, version, system, params
         As every :class:`~distswarm.records.RecordedRun`; ``parameters["behavior"]``
@@ -69,6 +76,9 @@ class SimulationResult(RecordedRun):
     centroid: np.ndarray
     final_edges: np.ndarray
     method: str = "continuous"
+    edges_born: np.ndarray | None = None
+    edges_lost: np.ndarray | None = None
+    collisions: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -115,6 +125,9 @@ class SimulationResult(RecordedRun):
             "centroid": (("time", "coord"), self.centroid),
             "final_edges": (("edge", "end"), self.final_edges.astype(np.int64).reshape(-1, 2)),
         }
+        for name in _COUNTS:
+            if getattr(self, name) is not None:
+                data[name] = ("time", np.asarray(getattr(self, name), np.int64))
         coords = {"time": self.times, "coord": ["x", "y"], "agent": np.arange(self.n)}
         return data, coords, {"method": self.method}
 
@@ -123,6 +136,9 @@ class SimulationResult(RecordedRun):
         ds["potential"].attrs["description"] = "sum of 0.5*(d-r)^2 over current edges (eq. 4.8)"
         ds["continuous_potential"].attrs["description"] = "all-pairs saturated potential"
         ds["connected"].attrs["description"] = "1 if the s-disk graph is connected"
+        for name, text in _COUNTS.items():
+            if name in ds:
+                ds[name].attrs["description"] = text + " since the previous record"
         return ds
 
     @classmethod
@@ -143,8 +159,17 @@ class SimulationResult(RecordedRun):
             centroid=ds["centroid"].values,
             final_edges=ds["final_edges"].values.astype(np.int64).reshape(-1, 2),
             method=str(ds.attrs["method"]),
+            **{k: ds[k].values.astype(np.int64) for k in _COUNTS if k in ds},
             **common,
         )
+
+
+#: the per-record counts and their descriptions in the file
+_COUNTS = {
+    "edges_born": "edges born",
+    "edges_lost": "edges lost",
+    "collisions": "collisions begun",
+}
 
 
 def load(path) -> SimulationResult:

@@ -45,6 +45,11 @@ from .result import Event, EventKind, SimulationResult, Status
 __all__ = ["DisconnectedStartWarning", "StepSizeWarning", "simulate"]
 
 _METHODS = ("continuous", "discrete")
+_EVENTS = ("auto", "full", "counted")
+#: from this many agents, ``events="auto"`` counts the edges born and lost in discrete time
+#: (``benchmarks/README.md``, "Counted events": the counted runner is faster from a few
+#: thousand agents on; the full lists stay the default for the thesis' swarm sizes)
+COUNTED_MIN = 20_000
 _SOLVERS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
 
 
@@ -113,6 +118,9 @@ class _Recorder:
         self.mind: list[float] = []
         self.speed: list[float] = []
         self.events: list[Event] = []
+        #: per record, the edges born, edges lost and collisions begun since the one before,
+        #: where the runner counts them (the counted runner); else from the events
+        self.counts: list[tuple[int, int, int]] | None = None
 
     def record(self, t: float, x: np.ndarray, edges: np.ndarray, connected: bool, u=None):
         if u is None:
@@ -135,10 +143,43 @@ class _Recorder:
             if m and self.graph_below > 0:
                 z = x[edges[:, 0]] - x[edges[:, 1]]
                 closest = float(np.sqrt(np.einsum("ij,ij->i", z, z).min()))
-        self.m.append(m)
+        closest = closest if closest < self.graph_below else _min_distance(x)
+        speed = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
+        self._append(m, connected, closest, speed)
+
+    def record_summary(self, t, x, m, connected, pot, closest, speed, counts):
+        """A record of the counted runner, from the kernel's statistics: ``m`` edges, the
+        potential ``pot`` over them, the closest pair within ``s`` (``inf``: none, then a
+        k-d tree), the largest speed, and ``counts`` (born, lost, begun) since the last
+        record. For :class:`~distswarm.behaviors.aggregation.Behavior`'s own energies."""
+        self.t.append(float(t))
+        self.x.append(x)
+        self.pot.append(float(pot))
+        self.cpot.append(float(pot) + (self.n * (self.n - 1) // 2 - m) * self.phi_s)
+        self.counts = [] if self.counts is None else self.counts
+        self.counts.append(tuple(int(c) for c in counts))
+        self._append(m, connected, closest if np.isfinite(closest) else _min_distance(x), speed)
+
+    def _append(self, m, connected, closest, speed):
+        self.m.append(int(m))
         self.conn.append(bool(connected))
-        self.mind.append(closest if closest < self.graph_below else _min_distance(x))
-        self.speed.append(float(np.sqrt(np.einsum("ij,ij->i", u, u)).max()))
+        self.mind.append(float(closest))
+        self.speed.append(float(speed))
+
+    def _counts(self) -> np.ndarray:
+        """(records, 3): the edges born, edges lost and collisions begun in each interval
+        ``(t_{i-1}, t_i]`` (at ``t_0``, those at ``t_0``): counted, or from the events."""
+        if self.counts is not None:
+            return np.array(self.counts, dtype=np.int64).reshape(-1, 3)
+        out = np.zeros((len(self.t), 3), np.int64)
+        kinds = (EventKind.EDGE_BORN, EventKind.EDGE_LOST, EventKind.COLLISION)
+        times = np.array(self.t)
+        for col, kind in enumerate(kinds):
+            ev = np.array([e.time for e in self.events if e.kind == kind])
+            if ev.size and times.size:
+                at = np.minimum(np.searchsorted(times, ev, side="left"), times.size - 1)
+                out[:, col] = np.bincount(at, minlength=times.size)
+        return out
 
     def event(self, t, kind, i=-1, j=-1, message=""):
         self.events.append(Event(float(t), EventKind(kind), int(i), int(j), message))
@@ -147,6 +188,7 @@ class _Recorder:
         self, status, message, method, params, seed, final_edges, system
     ) -> SimulationResult:
         pos = np.array(self.x).reshape(-1, self.n, 2)
+        counts = self._counts()
         return SimulationResult(
             times=np.array(self.t),
             positions=pos,
@@ -159,6 +201,9 @@ class _Recorder:
             centroid=pos.mean(axis=1),
             events=list(self.events),
             final_edges=np.asarray(final_edges, dtype=np.int64).reshape(-1, 2),
+            edges_born=counts[:, 0],
+            edges_lost=counts[:, 1],
+            collisions=counts[:, 2],
             status=Status(status),
             message=message,
             method=method,
@@ -235,6 +280,7 @@ def simulate(
     collision_distance: float | None = None,
     max_events: int = 100_000,
     stop_on_disconnect: bool = False,
+    events: str = "auto",
     seed: int | None = None,
     parameters: dict | None = None,
     progress: Callable[[float], None] | None = None,
@@ -277,7 +323,20 @@ def simulate(
         Stop with status ``max_events`` after this many topology switches.
     stop_on_disconnect : bool
         Stop with status ``disconnected`` as soon as the s-disk graph splits
-        (for searches that only ask whether connectivity is kept).
+        (for searches that only ask whether connectivity is kept; with counted
+        events, at the first record that finds it split).
+    events : {"auto", "full", "counted"}
+        Discrete time: ``"full"`` lists every edge born and lost and every collision
+        as an event, and follows connectivity at every step; ``"counted"`` runs the
+        large-swarm engine (cells, no edge list, no k-d tree; the aggregation protocol
+        and its leader-follower control on the compiled backend) and keeps only the
+        counts per record (``edges_born``, ``edges_lost``, ``collisions`` of the
+        result) and the connectivity at the records (a split and a rejoin between
+        two records go unseen; ``connectivity_lost`` / ``_regained`` events carry the
+        record's time). The positions, potentials, speeds and counts are those of
+        ``"full"``. ``"auto"`` (default): counted from :data:`COUNTED_MIN` agents where
+        the behaviour runs on the engine and ``collision_distance <= s``, else full.
+        ``parameters["events"]`` says which ran. Continuous time: always full.
     seed : int, optional
         Recorded for provenance (the seed that made ``x0``).
     parameters : dict, optional
@@ -319,6 +378,9 @@ def simulate(
     collision_distance = check_positive("collision_distance", collision_distance, allow_zero=True)
     seed = check_seed(seed)
     stop_on_disconnect = bool(stop_on_disconnect)
+    if events not in _EVENTS:
+        raise ParameterError(f"events must be one of {_EVENTS}, got events={events!r}")
+    counted = _counted(behavior, method, events, x0.shape[0], collision_distance)
 
     params = {
         "behavior": spec_or_error(behavior),
@@ -334,6 +396,7 @@ def simulate(
         "collision_distance": collision_distance,
         "max_events": max_events,
         "stop_on_disconnect": stop_on_disconnect,
+        "events": "counted" if counted else "full",
         "n": int(x0.shape[0]),
         **(parameters or {}),
     }
@@ -350,14 +413,12 @@ def simulate(
     else:
         below = np.inf if method == "discrete" else behavior.s * (1.0 - 1e-6)
     rec = _Recorder(behavior, x0.shape[0], graph_below=below)
-    edges = behavior.edges(x0)
-    connected = _is_connected(x0.shape[0], edges)
-    if not connected:
-        msg = "the initial s-disk graph is disconnected"
-        warnings.warn(msg, DisconnectedStartWarning, stacklevel=2)
-        rec.event(0.0, EventKind.DISCONNECTED_START, message=msg)
+    edges = connected = None  # (the counted runner finds them on its engine)
+    if not counted:
+        edges = behavior.edges(x0)
+        connected = _start(rec, _is_connected(x0.shape[0], edges))
     if method == "discrete":
-        run = _run_discrete
+        run = _run_counted if counted else _run_discrete
     else:
         run = _run_continuous if integrate is None else _run_compiled
     opts = dict(
@@ -379,6 +440,50 @@ def simulate(
     status, message, final_edges = run(behavior, x0, edges, connected, rec, **opts)
     system = getattr(behavior, "system", "swarm")
     return rec.result(status, message, method, params, seed, final_edges, system)
+
+
+def _start(rec, connected: bool, stacklevel: int = 3) -> bool:
+    """Warn (at the caller of ``simulate``: ``stacklevel`` frames up) and record where the
+    initial graph is disconnected; ``connected``."""
+    if not connected:
+        msg = "the initial s-disk graph is disconnected"
+        warnings.warn(msg, DisconnectedStartWarning, stacklevel=stacklevel)
+        rec.event(0.0, EventKind.DISCONNECTED_START, message=msg)
+    return connected
+
+
+def _on_engine(behavior) -> bool:
+    """Whether the behaviour's discrete step is the engine's: the aggregation protocol or its
+    leader-follower control, those classes themselves (a subclass may change anything)."""
+    from ..behaviors.aggregation import Aggregation
+    from ..behaviors.leader import LeaderFollower
+
+    return type(behavior) in (Aggregation, LeaderFollower)
+
+
+def _counted(behavior, method, events, n, collision_distance) -> bool:
+    """Whether the run keeps counted events (see ``simulate``'s ``events``)."""
+    from .. import _kernels as kernels
+
+    if events == "full" or method != "discrete":
+        if events == "counted":
+            raise ParameterError("events='counted' is for method='discrete' only")
+        return False
+    why = None
+    if not _on_engine(behavior):
+        why = f"the engine runs Aggregation and LeaderFollower only, not {type(behavior).__name__}"
+    elif not kernels._compiled():
+        why = "the engine needs the numba backend"
+    elif collision_distance > behavior.s:
+        why = (
+            f"collisions are counted within the cells of s={behavior.s:g} only, got "
+            f"collision_distance={collision_distance:g} > s"
+        )
+    if events == "counted":
+        if why is not None:
+            raise ParameterError(f"events='counted': {why}")
+        return True
+    return why is None and n >= COUNTED_MIN
 
 
 def _breakpoints(behavior, t_final: float) -> np.ndarray:
@@ -409,7 +514,7 @@ def _run_discrete(
     steps = math.ceil(t_final / dt - 1e-9)
     n_switch = 0
     colliding: set = set()
-    warned_dt = bool(edges.shape[0]) and _check_step(rec, 0.0, 0, dt, edges, n)
+    warned_dt = bool(edges.shape[0]) and _check_step(rec, 0.0, 0, dt, _max_degree(edges, n))
     try:
         u = behavior.field(x, edges)
     except CoincidentAgentsError as err:
@@ -431,7 +536,7 @@ def _run_discrete(
             split = was and not connected
         edges = new_edges
         if not warned_dt and edges.shape[0]:
-            warned_dt = _check_step(rec, t, k, dt, edges, n)
+            warned_dt = _check_step(rec, t, k, dt, _max_degree(edges, n))
         colliding = _collisions(rec, t, x, collision_distance, colliding, edges, behavior.s)
         try:
             u = behavior.field(x, edges, t)
@@ -455,15 +560,213 @@ def _run_discrete(
     return Status.FINAL_TIME, f"reached t_final={t_final:g} after {steps} steps", edges
 
 
-def _check_step(rec, t, k, dt, edges, n) -> bool:
-    """Warn (once) when ``dt >= 1/max degree``.
+def _run_counted(
+    behavior,
+    x,
+    edges,
+    connected,
+    rec,
+    *,
+    t_final,
+    dt,
+    tol,
+    record_every,
+    collision_distance,
+    max_events,
+    stop_on_disconnect,
+    breaks,
+    progress,
+    **_,
+):
+    """:func:`_run_discrete` on the large-swarm engine, with counted events.
+
+    The state is a :class:`~distswarm._kernels.CellSwarm` that keeps the previous step's
+    positions. A step between records is one kernel call (``_cells`` mode 3: the field,
+    the Euler step, and the edges born and collisions begun against the previous
+    positions, each pair seen from both ends); a record step, or any step of a leader,
+    the statistics kernel (mode 4) and the update. Edges lost are ``born − Δm``.
+    Connectivity is evaluated at the records only, and only where it can have changed
+    since the last (union-find over the cells). The steps are those of
+    :func:`_run_discrete` (``x + dt·u``), so the positions agree with it to the last
+    bits of the field's sums.
+    """
+    from .. import _kernels as kernels
+    from ..behaviors.leader import LeaderFollower
+    from .large import _leader_velocity
+
+    n = x.shape[0]
+    lead = behavior if isinstance(behavior, LeaderFollower) else None
+    s, r = behavior.s, behavior.pair_potential.r
+    t_quiet = float(breaks[-1]) if breaks.size else 0.0
+    steps = math.ceil(t_final / dt - 1e-9)
+    c2 = collision_distance**2 if collision_distance > 0 else -1.0  # (-1: none counted)
+    sw = kernels.CellSwarm(x, s, r, track=True)
+    since = np.zeros(3, np.int64)  # edges born, lost, collisions begun since the last record
+    n_switch = 0
+
+    def field(t, c2p):
+        """Mode 4 at the current state: ``(u, deg, energy, dmin, born, hits)``, the field
+        with the leader's row, the counts twice per pair (and once per agent itself where
+        ``c2p < 0``); a hashed grid: the field from it, the counts from edge lists."""
+        out = sw.counted_field(c2, c2p)
+        if out is None:
+            u, deg, energy, dmin = sw.field()
+            out = (u, deg, energy, dmin, *_begun_by_edges(sw, c2, c2p))
+        u = np.array(out[0])  # (a view of the kernel's scratch)
+        if lead is not None:
+            p = sw.row_of(lead.leader)
+            u[p] = _leader_velocity(lead, sw, p, u[p], t)
+        return (u, *out[1:])
+
+    def record(t, u, deg, energy, dmin):
+        """Record the current state; whether the graph was found split since the last."""
+        nonlocal connected
+        m = int(deg.sum()) // 2
+        was = connected
+        if (was and since[1]) or (not was and since[0]):  # it can have changed
+            comps = sw.components()
+            if comps is None:  # a hashed grid
+                comps = _component_count(n, behavior.edges(sw.positions()))
+            connected = comps == 1
+        if was and not connected:
+            msg = "the s-disk graph split (found at this record; events counted)"
+            rec.event(t, EventKind.CONNECTIVITY_LOST, message=msg)
+        elif connected and not was:
+            rec.event(t, EventKind.CONNECTIVITY_REGAINED)
+        closest = float(dmin.min()) if m else np.inf
+        speed = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
+        rec.record_summary(t, sw.positions(), m, connected, energy.sum(), closest, speed, since)
+        since[:] = 0
+        return was and not connected
+
+    try:
+        u, deg, energy, dmin, _, _ = field(0.0, c2)  # (no counts: the previous = the current)
+    except CoincidentAgentsError:
+        return Status.FAILED, f"step 0 (t=0): {_coincidence(x, behavior)}", behavior.edges(x)
+    m_prev = int(deg.sum()) // 2
+    comps = sw.components()
+    if comps is None:  # a hashed grid
+        comps = _component_count(n, behavior.edges(x))
+    connected = _start(rec, comps == 1, stacklevel=4)
+    warned_dt = bool(m_prev) and _check_step(rec, 0.0, 0, dt, int(deg.max()))
+    record(0.0, u, deg, energy, dmin)
+    cb = None  # the Euler kernel's table of the step it computed (else u is the field)
+    for k in range(1, steps + 1):
+        t = k * dt
+        if cb is not None:
+            sw.take(cb)
+        else:
+            sw.advance(u, dt)
+        if not sw.finite:
+            rec.event(t, EventKind.FAILURE, message=f"non-finite state at step {k}")
+            return Status.FAILED, f"non-finite state at step {k} (t={t:g})", _final(sw, behavior)
+        # at the first step every pair within the collision distance is new (as in
+        # _collisions, which starts from no colliding pair)
+        c2p = -1.0 if k == 1 else c2
+        planned = k % record_every == 0 or k == steps
+        cb = None if planned or lead is not None else sw.counted_step(dt, c2, c2p)
+        try:
+            if cb is not None:
+                if cb[:, 10].max() > 1.0:  # itself, and another agent at distance 0
+                    raise _coincidence(sw.positions(), behavior)
+                m = (round(cb[:, 6].sum()) - n) // 2
+                born, hits = cb[:, 8].sum(), cb[:, 9].sum()
+                speed = math.sqrt(float(cb[:, 5].max()))
+                deg_max = int(cb[:, 7].max()) - 1
+            else:
+                u, deg, energy, dmin, born, hits = field(t, c2p)
+                m = int(deg.sum()) // 2
+                speed = behavior.equilibrium_speed(u)
+                deg_max = int(deg.max())
+        except CoincidentAgentsError:
+            x_k = sw.positions()
+            err = _coincidence(x_k, behavior)  # named in the caller's order, as the full runner
+            e = behavior.edges(x_k)
+            pot = float(behavior.pair_potential.energy(_edge_lengths(x_k, e)).sum())
+            rec.record_summary(t, x_k, e.shape[0], connected, pot, 0.0, 0.0, since)
+            return Status.FAILED, f"step {k} (t={t:g}): {err}", e
+        if c2p < 0 < c2:  # (c2 is -1 where no collision is counted)
+            hits -= n  # each agent is within the distance of itself, counted once
+        born, hits = round(born) // 2, round(hits) // 2
+        lost = born - (m - m_prev)
+        m_prev = m
+        since += (born, lost, hits)
+        n_switch += born + lost
+        if not warned_dt and m:
+            warned_dt = _check_step(rec, t, k, dt, deg_max)
+        done = speed < tol and t >= t_quiet
+        stop = n_switch > max_events
+        split = False
+        if done or stop or planned:
+            if cb is not None:  # a stop found by the Euler kernel: the statistics now
+                u, deg, energy, dmin, _, _ = field(t, c2p)
+            split = record(t, u, deg, energy, dmin)
+        if progress is not None and k % 100 == 0:
+            progress(t)
+        if done:
+            msg = f"equilibrium speed {speed:.3g} < tol at step {k} (t={t:g})"
+            return Status.CONVERGED, msg, _final(sw, behavior)
+        if stop:
+            msg = f"more than {max_events} topology switches"
+            return Status.MAX_EVENTS, msg, _final(sw, behavior)
+        if split and stop_on_disconnect:
+            msg = f"the s-disk graph split by step {k} (t={t:g}; found at this record)"
+            return Status.DISCONNECTED, msg, _final(sw, behavior)
+    msg = f"reached t_final={t_final:g} after {steps} steps"
+    return Status.FINAL_TIME, msg, _final(sw, behavior)
+
+
+def _final(sw, behavior) -> np.ndarray:
+    """The s-disk graph of the engine's state (the run's ``final_edges``)."""
+    return behavior.edges(sw.positions())
+
+
+def _coincidence(x: np.ndarray, behavior) -> CoincidentAgentsError:
+    """The error the field over edges raises for these positions (the first edge of
+    length 0), as the full runner reports it."""
+    from .._kernels import zero_edge
+
+    e = behavior.edges(x)
+    return zero_edge(e, int(np.flatnonzero(_edge_lengths(x, e) == 0.0)[0]))
+
+
+def _begun_by_edges(sw, c2: float, c2p: float) -> tuple[float, float]:
+    """The counts of ``_cells`` mode 4 from edge lists (a hashed grid): the edges born and
+    collisions begun between the engine's previous and current positions, twice per pair,
+    plus one per agent where ``c2p < 0 < c2`` (the kernel counts each agent with itself)."""
+    from .. import _kernels as kernels
+
+    n = sw.n
+    prev = np.empty((n, 2))
+    prev[sw.ids, 0], prev[sw.ids, 1] = sw.prev
+    now = sw.positions()
+    s = sw.s
+    e_now, e_prev = kernels.cell_edges(now, s), kernels.cell_edges(prev, s)
+    k_now, k_prev = _sorted_keys(e_now, n), _sorted_keys(e_prev, n)
+    born = int((~_member(k_now, k_prev)).sum())
+    near = k_now[_squared_lengths(now, e_now) <= c2]
+    before = k_prev[_squared_lengths(prev, e_prev) <= c2p]
+    hits = int((~_member(near, before)).sum())
+    return 2.0 * born, 2.0 * hits + (n if c2p < 0 < c2 else 0)
+
+
+def _squared_lengths(x: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    z = x[edges[:, 0]] - x[edges[:, 1]]
+    return z[:, 0] * z[:, 0] + z[:, 1] * z[:, 1]
+
+
+def _max_degree(edges: np.ndarray, n: int) -> int:
+    return int(np.bincount(edges.ravel(), minlength=n).max())
+
+
+def _check_step(rec, t, k, dt, deg: int) -> bool:
+    """Warn (once) when ``dt >= 1/max degree`` (``deg``).
 
     For edges no shorter than r/2 the Hessian of the aggregation potential has
     spectral radius at most ``2·max degree``, so Euler (eq. 1.2) is stable for
     ``dt < 1/max degree``; above that it may oscillate and chatter at the
     sensing circle. The bound is sufficient, not necessary.
     """
-    deg = int(np.bincount(edges.ravel(), minlength=n).max())
     if dt * deg < 1.0:
         return False
     msg = (
