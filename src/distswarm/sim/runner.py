@@ -46,9 +46,10 @@ __all__ = ["DisconnectedStartWarning", "StepSizeWarning", "simulate"]
 
 _METHODS = ("continuous", "discrete")
 _EVENTS = ("auto", "full", "counted")
-#: from this many agents, ``events="auto"`` counts the edges born and lost in discrete time
-#: (``benchmarks/README.md``, "Counted events": the counted runner is faster from a few
-#: thousand agents on; the full lists stay the default for the thesis' swarm sizes)
+#: from this many agents, ``events="auto"`` counts the edges born and lost in discrete time.
+#: The counted runner is faster at every size measured (``benchmarks/README.md``, "Counted
+#: events": 2.3-3.6x at 10^3, 5.2x at 5·10^3, 6.2x at 2·10^4 agents); below this the
+#: per-edge events, which swarms of the thesis' sizes are read by, stay the default
 COUNTED_MIN = 20_000
 _SOLVERS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
 
