@@ -9,7 +9,7 @@ import re
 import numpy as np
 import pytest
 
-from distswarm import Aggregation
+from distswarm import Aggregation, Behavior
 from distswarm import _kernels as kernels
 from distswarm.behaviors.leader import LeaderFollower, Ramp, Step, Waypoints
 from distswarm.errors import CoincidentAgentsError, ParameterError
@@ -111,6 +111,51 @@ def test_control_takes_the_grid_path_and_returns_the_callers_order(monkeypatch):
     with kernels.use_backend("reference"):
         e = agg.edges(x)
         np.testing.assert_allclose(u, swarm_control(DistancePotential(R, S), x, e), atol=1e-12)
+
+
+class SpringPotential(DistancePotential):
+    """A user's potential with a compiled gain: k(d) = 0.8(d − r)/d + 0.02 (aggregation with
+    a pull; weaker than 1, so the shapes' Euler steps stay stable)."""
+
+    @staticmethod
+    def compiled_gain(d, p):
+        return 0.8 * (d - p[0]) / d + 0.02
+
+    def energy(self, d):
+        return 0.4 * (d - self.r) ** 2 + 0.01 * d * d
+
+    def derivative(self, d):
+        return 0.8 * (d - self.r) + 0.02 * d
+
+
+def test_a_user_compiled_potential_runs_on_the_cells_as_the_reference(monkeypatch):
+    """From CUSTOM_CELLS_MIN agents (lowered here) a user's compiled gain runs on the cell
+    kernel rebuilt with it: equal to the reference backend after 60 steps (the shapes
+    under the parallel threshold: the serial build compiles once for all); below the
+    threshold, and on a hashed grid, over an edge list."""
+    from distswarm import potentials
+
+    b = Behavior(SpringPotential(R, S))
+    monkeypatch.setattr(potentials, "CUSTOM_CELLS_MIN", 0)
+    calls = []
+    real = kernels.ordered_field
+    monkeypatch.setattr(
+        kernels, "ordered_field", lambda *a, **k: calls.append(k.get("gain")) or real(*a, **k)
+    )
+    for shape in ("square-lattice-ties", "line", "clustered"):
+        x0 = SHAPES[shape]
+        fast, ref = _run(b, x0, "numba"), _run(b, x0, "reference")
+        assert calls and calls[-1] is not None  # the cells, with the user's kernel
+        scale = max(1.0, float(np.abs(ref).max()))
+        assert np.abs(fast - ref).max() <= 1e-10 * scale, shape
+        assert not np.array_equal(ref, x0)
+    far = SHAPES["clusters-far-apart"]  # a hashed grid: the edge list
+    assert b.grid_field(far) is None
+    with kernels.use_backend("reference"):
+        ref = b.control(far)
+    np.testing.assert_allclose(b.control(far), ref, rtol=0, atol=1e-12)
+    monkeypatch.setattr(potentials, "CUSTOM_CELLS_MIN", 10**9)
+    assert b.grid_field(SHAPES["line"]) is None  # below the threshold: over edges
 
 
 def test_a_subclass_with_its_own_field_is_not_bypassed():

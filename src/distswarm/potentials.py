@@ -126,6 +126,12 @@ _WARNED: set = set()  # (class, reason): each fallback is said once
 _GRID_WORK = threading.local()  # grid_field's scratch arrays, one set per thread
 _GAINS: dict = {}  # compiled_gain -> its Numba build
 _SEGMENTS: dict = {}  # compiled_gain -> the continuous runner's segment kernel with it
+_CELLS: dict = {}  # compiled_gain -> the cell kernel built with it (control(x))
+#: from this many agents a user's compiled gain runs on the cell kernel rebuilt with it;
+#: below, over an edge list. The rebuild compiles once per gain and process, not cached on
+#: disk (8 s serial, 31-36 s parallel here); it pays back after ~1,000 calls at 10^5
+#: agents (38 -> 6 ms a call) and ~60 at 10^6 (650 -> 65 ms): benchmarks/README.md
+CUSTOM_CELLS_MIN = 100_000
 
 
 def _compiled_path(potential: PairPotential):
@@ -288,10 +294,14 @@ def grid_field(potential: PairPotential, x: np.ndarray, *, around: int | None = 
     """The field of :func:`swarm_control` over the s-disk graph of ``x`` without an edge list,
     in the caller's order, or None where there is no such path.
 
-    The aggregation potential's (eq. 4.6) on the compiled backend: the agents sorted into
-    cells, one kernel, the result back in the caller's order
-    (:func:`distswarm._kernels.ordered_field`); None for the reference backend, another
-    potential (its field goes over edges) or agents spread too far for a grid.
+    The aggregation potential's (eq. 4.6), or any potential whose compiled gain compiles
+    and agrees with :meth:`~PairPotential.gain` (the kernel rebuilt with it,
+    :func:`distswarm._kernels.custom_cells`), on the compiled backend: the agents sorted
+    into cells, one kernel, the result back in the caller's order
+    (:func:`distswarm._kernels.ordered_field`); None for the reference backend, a
+    potential without a compiled gain (its field goes over edges), agents spread too far
+    for a grid, or a user's gain on a hashed grid or below :data:`CUSTOM_CELLS_MIN`
+    agents.
     ``around``: also the neighbours of that agent, ``(u, neighbours)`` (see
     :func:`~distswarm._kernels.ordered_field`). The scratch arrays are kept for the
     next call, one set per thread (about 80 bytes an agent of the largest swarm the
@@ -299,15 +309,23 @@ def grid_field(potential: PairPotential, x: np.ndarray, *, around: int | None = 
     """
     from . import _kernels as kernels
 
-    if not kernels._compiled() or type(potential).compiled_gain != "aggregation":
-        return None
-    if _compiled_path(potential) is None:
+    if not kernels._compiled() or _compiled_path(potential) is None:
         return None
     work = getattr(_GRID_WORK, "work", None)
     if work is None:
         work = _GRID_WORK.work = {}
-    s, r = float(potential.cutoff), float(potential.gain_parameters()[0])
-    return kernels.ordered_field(x, s, r, work, around=around)
+    fn = type(potential).compiled_gain
+    p = tuple(float(v) for v in potential.gain_parameters())
+    gain = None
+    if not isinstance(fn, str):  # a user's gain: the cell kernel built with it
+        if x.shape[0] < CUSTOM_CELLS_MIN:
+            return None
+        kernel = _CELLS.get(fn)
+        if kernel is None:
+            kernel = _CELLS[fn] = kernels.custom_cells(_GAINS[fn])
+        gain = (kernel, p)
+    s = float(potential.cutoff)
+    return kernels.ordered_field(x, s, p[0], work, around=around, gain=gain)
 
 
 def segment_kernel(potential: PairPotential):

@@ -71,7 +71,7 @@ from ._core import (
     use_backend,
     use_parallel,
 )
-from .fields import cell_field, custom_field, custom_ode, fused_field, zero_edge
+from .fields import cell_field, custom_cells, custom_field, custom_ode, fused_field, zero_edge
 from .grid import CellGrid, build_grid, cell_edges, check_density
 from .swarm import CellSwarm, _every_kernel_call, ordered_field
 

@@ -393,45 +393,47 @@ if nb is not None:
         return bad[0]
 
     @njit(cache=True, inline="always", fastmath=_FASTMATH)
-    def _terms(dx, dy, s2, r):
-        """For a candidate at offset (dx, dy): ``(g, d, d², near)``, g = (d − r)/d (eq. 4.6)
-        when within ``s`` (``near``), else 0.
+    def _terms(dx, dy, s2, p):
+        """For a candidate at offset (dx, dy): ``(g, d, d², near)``, g = ``_GAIN(d, p)``
+        (the aggregation law's (d − r)/d, eq. 4.6, with ``p = (r,)``; a user's compiled
+        gain in a :func:`~distswarm._kernels.custom_cells` build) when within ``s``
+        (``near``) and not at distance 0, else 0.
 
         Branch-free so that LLVM vectorises the loops calling it; at ``d = 0`` (an
-        agent and itself) the offset is 0 and the term vanishes.
+        agent and itself, or a coincident one) the term is 0.
         """
         d2 = dx * dx + dy * dy
         d = math.sqrt(d2)
         near = d2 <= s2
-        g = distance_gain(max(d, 1e-300), (r,))
-        return (g if near else 0.0), d, d2, near
+        g = _GAIN(max(d, 1e-300), p)
+        return (g if near and d2 > 0.0 else 0.0), d, d2, near
 
     @njit(cache=True, inline="always", fastmath=_FASTMATH)
-    def _agent_field(xi, yi, cx, cy, j0, j1, s2, r):
+    def _agent_field(xi, yi, cx, cy, j0, j1, s2, p):
         """``u`` (eq. 4.6) at (xi, yi) from the candidates ``j0 <= j < j1`` of ``cx, cy``: one
         vectorised loop (no branch, no reduction LLVM cannot vectorise)."""
         ux = 0.0
         uy = 0.0
         for j in range(j0, j1):
             dx, dy = xi - cx[j], yi - cy[j]
-            g = _terms(dx, dy, s2, r)[0]
+            g = _terms(dx, dy, s2, p)[0]
             ux -= g * dx
             uy -= g * dy
         return ux, uy
 
     @njit(cache=True, inline="always", fastmath=_FASTMATH)
-    def _agent_stats(xi, yi, cx, cy, j0, j1, s2, r):
+    def _agent_stats(xi, yi, cx, cy, j0, j1, s2, p):
         """:func:`_agent_field` with the neighbours within ``s``, Σ (d − r)²/4 over them and
         the candidates at distance 0 (the agent itself included), then the closest d² of
         another one within ``s`` (a second, scalar loop: a min would stop the vector one)."""
         ux, uy, c, e, z = 0.0, 0.0, 0.0, 0.0, 0.0
         for j in range(j0, j1):
             dx, dy = xi - cx[j], yi - cy[j]
-            g, d, d2, near = _terms(dx, dy, s2, r)
+            g, d, d2, near = _terms(dx, dy, s2, p)
             ux -= g * dx
             uy -= g * dy
             c += 1.0 if near else 0.0
-            e += 0.5 * distance_energy(d, (r,)) if near else 0.0
+            e += 0.5 * distance_energy(d, p) if near else 0.0
             z += 1.0 if d2 == 0.0 else 0.0
         best = np.inf
         for j in range(j0, j1):
@@ -442,13 +444,13 @@ if nb is not None:
         return ux, uy, c, e, z, best
 
     @njit(cache=True, inline="always", fastmath=_FASTMATH)
-    def _agent_field_z(xi, yi, cx, cy, j0, j1, s2, r):
+    def _agent_field_z(xi, yi, cx, cy, j0, j1, s2, p):
         """:func:`_agent_field` and the candidates at distance 0 (the agent itself included),
         in the same vectorised loop."""
         ux, uy, z = 0.0, 0.0, 0.0
         for j in range(j0, j1):
             dx, dy = xi - cx[j], yi - cy[j]
-            g, _, d2, _ = _terms(dx, dy, s2, r)
+            g, _, d2, _ = _terms(dx, dy, s2, p)
             ux -= g * dx
             uy -= g * dy
             z += 1.0 if d2 == 0.0 else 0.0
@@ -465,14 +467,14 @@ if nb is not None:
         return born, hit
 
     @njit(cache=True, inline="always", fastmath=_FASTMATH)
-    def _agent_counted(xi, yi, qi, ri, cx, cy, cqx, cqy, j0, j1, s2, r, c2, c2p):
+    def _agent_counted(xi, yi, qi, ri, cx, cy, cqx, cqy, j0, j1, s2, p, c2, c2p):
         """:func:`_agent_field_z` with the neighbours within ``s`` (itself included) and,
         against the previous positions ``(qi, ri)`` and ``cqx, cqy``, the edges born and
         collisions begun (:func:`_begun`), in one vectorised loop."""
         ux, uy, c, b, h, z = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
         for j in range(j0, j1):
             dx, dy = xi - cx[j], yi - cy[j]
-            g, _, d2, near = _terms(dx, dy, s2, r)
+            g, _, d2, near = _terms(dx, dy, s2, p)
             ux -= g * dx
             uy -= g * dy
             ex, ey = qi - cqx[j], ri - cqy[j]
@@ -497,13 +499,15 @@ if nb is not None:
 
     @_kernel(_agents, by_size=True, fastmath=_FASTMATH)
     def _cells(
-        px, py, start, nx, ny, s2, r, dt, stats,
+        px, py, start, nx, ny, s2, p, dt, stats,
         ox, oy, deg, energy, dmin, zeros, cb, qx, qy, c2, c2p,
     ):  # fmt: skip
         """The aggregation field (eq. 4.6) of positions ``px, py`` in the cell order of a
-        dense grid, straight from the grid.
+        dense grid, straight from the grid; ``p`` the gain's parameters (``(r,)``; a
+        :func:`~distswarm._kernels.custom_cells` build calls a user's gain with its own,
+        and only in mode 2).
 
-        ``stats`` 0, the Euler step (eq. 1.2): ``ox, oy`` receive ``p + dt·u`` and
+        ``stats`` 0, the Euler step (eq. 1.2): ``ox, oy`` receive ``x + dt·u`` and
         ``cb`` (nx, 5) each column's bounds of it and its non-finite count; coincident
         agents add no term and are not reported. ``stats`` 1: ``ox, oy`` receive
         ``u``; ``deg`` the neighbours within ``s`` (itself included), ``energy``
@@ -524,7 +528,7 @@ if nb is not None:
 
         Work goes by blocks of :data:`_BLOCK` cells up a column (one thread a column):
         the block's candidates (3 columns × its rows ± 1, three contiguous runs of
-        ``p``) are copied once into a small buffer and each of its agents runs one
+        rows) are copied once into a small buffer and each of its agents runs one
         vectorised loop over the buffer (AVX2 here; the runs alone are too short for
         the vector body); a block with more than :data:`_CAP` candidates reads the
         runs in place. Sums may be reassociated and divisions done by a reciprocal,
@@ -565,7 +569,7 @@ if nb is not None:
                     xi, yi = px[i], py[i]
                     if stats == 4:  # the statistics of 1, then the counts
                         if buffered:
-                            ux, uy, c, e, z, best = _agent_stats(xi, yi, bx, by, 0, k, s2, r)
+                            ux, uy, c, e, z, best = _agent_stats(xi, yi, bx, by, 0, k, s2, p)
                             b, h = _agent_begun(
                                 xi, yi, qx[i], qy[i], bx, by, bqx, bqy, 0, k, s2, c2, c2p
                             )
@@ -573,7 +577,7 @@ if nb is not None:
                             ux, uy, c, e, z, best, b, h = 0.0, 0.0, 0.0, 0.0, 0.0, np.inf, 0.0, 0.0
                             for ax in range(a0, a1):
                                 j0, j1 = start[ax * ny + y0], start[ax * ny + y1 + 1]
-                                t = _agent_stats(xi, yi, px, py, j0, j1, s2, r)
+                                t = _agent_stats(xi, yi, px, py, j0, j1, s2, p)
                                 ux, uy, c, e, z = ux + t[0], uy + t[1], c + t[2], e + t[3], z + t[4]
                                 best = min(best, t[5])
                                 t3 = _agent_begun(
@@ -588,14 +592,14 @@ if nb is not None:
                     if stats == 3:  # the Euler step of 0, counted
                         if buffered:
                             ux, uy, c, b, h, z = _agent_counted(
-                                xi, yi, qx[i], qy[i], bx, by, bqx, bqy, 0, k, s2, r, c2, c2p
+                                xi, yi, qx[i], qy[i], bx, by, bqx, bqy, 0, k, s2, p, c2, c2p
                             )
                         else:
                             ux, uy, c, b, h, z = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
                             for ax in range(a0, a1):
                                 j0, j1 = start[ax * ny + y0], start[ax * ny + y1 + 1]
                                 t4 = _agent_counted(
-                                    xi, yi, qx[i], qy[i], px, py, qx, qy, j0, j1, s2, r, c2, c2p
+                                    xi, yi, qx[i], qy[i], px, py, qx, qy, j0, j1, s2, p, c2, c2p
                                 )
                                 ux, uy, c = ux + t4[0], uy + t4[1], c + t4[2]
                                 b, h, z = b + t4[3], h + t4[4], z + t4[5]
@@ -607,23 +611,23 @@ if nb is not None:
                         zmax = max(zmax, z)
                     if stats == 2:
                         if buffered:
-                            ux, uy, z = _agent_field_z(xi, yi, bx, by, 0, k, s2, r)
+                            ux, uy, z = _agent_field_z(xi, yi, bx, by, 0, k, s2, p)
                         else:
                             ux, uy, z = 0.0, 0.0, 0.0
                             for ax in range(a0, a1):
                                 j0, j1 = start[ax * ny + y0], start[ax * ny + y1 + 1]
-                                t2 = _agent_field_z(xi, yi, px, py, j0, j1, s2, r)
+                                t2 = _agent_field_z(xi, yi, px, py, j0, j1, s2, p)
                                 ux, uy, z = ux + t2[0], uy + t2[1], z + t2[2]
                         ox[i], oy[i], zeros[i] = ux, uy, z
                         continue
                     if stats == 1:
                         if buffered:
-                            ux, uy, c, e, z, best = _agent_stats(xi, yi, bx, by, 0, k, s2, r)
+                            ux, uy, c, e, z, best = _agent_stats(xi, yi, bx, by, 0, k, s2, p)
                         else:  # a crowded block: the three runs in place
                             ux, uy, c, e, z, best = 0.0, 0.0, 0.0, 0.0, 0.0, np.inf
                             for ax in range(a0, a1):
                                 j0, j1 = start[ax * ny + y0], start[ax * ny + y1 + 1]
-                                t = _agent_stats(xi, yi, px, py, j0, j1, s2, r)
+                                t = _agent_stats(xi, yi, px, py, j0, j1, s2, p)
                                 ux, uy, c, e, z = ux + t[0], uy + t[1], c + t[2], e + t[3], z + t[4]
                                 best = min(best, t[5])
                         ox[i], oy[i] = ux, uy
@@ -631,12 +635,12 @@ if nb is not None:
                         continue
                     if stats == 0:  # (3 has its field from the counted loop)
                         if buffered:
-                            ux, uy = _agent_field(xi, yi, bx, by, 0, k, s2, r)
+                            ux, uy = _agent_field(xi, yi, bx, by, 0, k, s2, p)
                         else:
                             ux, uy = 0.0, 0.0
                             for ax in range(a0, a1):
                                 j0, j1 = start[ax * ny + y0], start[ax * ny + y1 + 1]
-                                t = _agent_field(xi, yi, px, py, j0, j1, s2, r)
+                                t = _agent_field(xi, yi, px, py, j0, j1, s2, p)
                                 ux, uy = ux + t[0], uy + t[1]
                     vx, vy = xi + dt * ux, yi + dt * uy
                     ox[i] = vx

@@ -132,13 +132,14 @@ class _Kernel:
 
     ``size(*args)`` is the work size compared with ``PARALLEL_MIN[name]``. Each build
     compiles on its first call (a small swarm never compiles the parallel one) and
-    is cached on disk under its own name. ``by_size`` (a kernel whose builds differ
+    is cached on disk under its own name (``cache=False``: not cached, for builds with
+    other globals). ``by_size`` (a kernel whose builds differ
     in the last bits, :func:`_cells`): choose by size alone, not by the thread
     count too, so that a run's bits do not depend on ``NUMBA_NUM_THREADS`` (the
     parallel build gives the same bits on any number of threads).
     """
 
-    def __init__(self, fn, size, *, by_size=False, **opts):
+    def __init__(self, fn, size, *, by_size=False, cache=True, **opts):
         self.name = fn.__name__
         self.py = fn  #: the Python function, for builds with other globals (custom_field)
         self.size = size
@@ -147,8 +148,8 @@ class _Kernel:
             fn.__code__, fn.__globals__, fn.__name__ + "_serial", fn.__defaults__, fn.__closure__
         )
         twin.__qualname__ = fn.__qualname__ + "_serial"  # its own cache file
-        self.serial = njit(cache=True, **opts)(twin)
-        self.parallel = njit(cache=True, parallel=True, **opts)(fn)
+        self.serial = njit(cache=cache, **opts)(twin)
+        self.parallel = njit(cache=cache, parallel=True, **opts)(fn)
         self.__doc__ = fn.__doc__
 
     def runs_parallel(self, size: int) -> bool:

@@ -8,10 +8,8 @@ import types
 import numpy as np
 
 from ..errors import CoincidentAgentsError, ParameterError
-from ._compiled import _cells, _edge_field, _fused, distance_energy
-from ._core import (
-    njit,
-)
+from ._compiled import _FASTMATH, _cells, _edge_field, _fused, distance_energy
+from ._core import _agents, _Kernel, njit
 from .grid import (
     CellGrid,
     _buffer,
@@ -46,8 +44,8 @@ def _cell_field(
     cb = np.empty((g.nx, 5 if prev is None else 11))
     qx, qy = (np.empty(0), np.empty(0)) if prev is None else prev
     mode = 1 if prev is None else 4
-    _cells(px, py, g.start, g.nx, g.ny, s * s, r, 0.0, mode, u[0], u[1], deg, energy, dmin, zeros,
-           cb, qx, qy, float(c2), float(c2p))  # fmt: skip
+    _cells(px, py, g.start, g.nx, g.ny, s * s, (r,), 0.0, mode, u[0], u[1], deg, energy, dmin,
+           zeros, cb, qx, qy, float(c2), float(c2p))  # fmt: skip
     if zeros.max() > 1.0:  # itself, and another agent at distance 0
         raise _coincident(int(np.argmax(zeros > 1.0)))
     energy -= 0.5 * distance_energy.py_func(0.0, (r,))  # its own term (half of φ(0))
@@ -115,6 +113,36 @@ _ODE_CHAIN = (
     "_ode_segment",
     "_ode_run",
 )
+
+
+#: the cell kernel and the inlined functions between it and the gain
+_CELLS_CHAIN = (
+    "_terms",
+    "_agent_field",
+    "_agent_stats",
+    "_agent_field_z",
+    "_agent_counted",
+)
+
+
+def custom_cells(gain):
+    """The cell kernel ``_cells`` with radial gain ``gain`` in place of
+    :func:`distance_gain` (for ``control(x)`` of a user's potential: its mode 2, the
+    field and the coincidence count; the energies of modes 1 and 4 stay the
+    aggregation law's), rebuilt as :func:`custom_ode` rebuilds its chain: the inlined
+    functions between it and the gain with the gain in their globals, then the kernel's
+    serial and parallel builds, compiled on first call and not cached on disk (a cache
+    file is keyed by the source, not the gain).
+    """
+    module = _edge_field.py.__globals__
+    glob = {**module, "_GAIN": gain}
+    for name in _CELLS_CHAIN:
+        fn = module[name].py_func
+        twin = types.FunctionType(fn.__code__, glob, name + "_custom", fn.__defaults__)
+        glob[name] = njit(inline="always", fastmath=_FASTMATH)(twin)
+    fn = module["_cells"].py
+    twin = types.FunctionType(fn.__code__, glob, "_cells", fn.__defaults__)
+    return _Kernel(twin, _agents, by_size=True, cache=False, fastmath=_FASTMATH)
 
 
 def custom_ode(gain):

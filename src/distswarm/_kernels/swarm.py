@@ -169,7 +169,7 @@ class CellSwarm:
         qx, qy, _ = self._spare
         cb = _buffer(self._work, "cb", 5 * g.nx, np.float64).reshape(g.nx, 5)
         none = self._work.setdefault("none", np.empty(0))
-        _cells(self.px, self.py, g.start, g.nx, g.ny, self.s**2, self.r, float(dt), 0,
+        _cells(self.px, self.py, g.start, g.nx, g.ny, self.s**2, (self.r,), float(dt), 0,
                qx, qy, none, none, none, none, cb, none, none, 0.0, 0.0)  # fmt: skip
         self.take(cb)
 
@@ -190,7 +190,7 @@ class CellSwarm:
         qx, qy, _ = self._spare
         cb = _buffer(self._work, "cb11", 11 * g.nx, np.float64).reshape(g.nx, 11)
         none = self._work.setdefault("none", np.empty(0))
-        _cells(self.px, self.py, g.start, g.nx, g.ny, self.s**2, self.r, float(dt), 3,
+        _cells(self.px, self.py, g.start, g.nx, g.ny, self.s**2, (self.r,), float(dt), 3,
                qx, qy, none, none, none, none, cb, *self.prev, float(c2), float(c2p))  # fmt: skip
         return cb
 
@@ -257,7 +257,13 @@ def _coincident_pair(x: np.ndarray, i: int) -> CoincidentAgentsError:
 
 
 def ordered_field(
-    x: np.ndarray, s: float, r: float, work: dict | None = None, *, around: int | None = None
+    x: np.ndarray,
+    s: float,
+    r: float,
+    work: dict | None = None,
+    *,
+    around: int | None = None,
+    gain=None,
 ):
     """The aggregation field ``u_i = −Σ_{j∈N_i} (d_ij − r)/d_ij (x_i − x_j)`` (thesis eq.
     4.6) of trusted positions ``x`` (n, 2), returned in the caller's order.
@@ -271,7 +277,10 @@ def ordered_field(
     ``work``: scratch arrays kept for the next call. ``around``: an agent whose
     neighbours within ``s`` (``d² <= s²``, the s-disk graph's test) are also wanted;
     the result is then ``(u, neighbours)``, the neighbours sorted, read off its 3 × 3
-    cells (on a hashed grid, by a scan).
+    cells (on a hashed grid, by a scan). ``gain``: ``(kernel, p)``, a
+    :func:`~distswarm._kernels.custom_cells` build and its gain's parameters, for a
+    user's compiled gain in place of the aggregation law's (``r`` unused); None on a
+    hashed grid (its kernel inlines the aggregation law).
 
     Raises
     ------
@@ -286,6 +295,8 @@ def ordered_field(
     lo, hi, _ = _bounds(px, py)
     geo = _geometry(lo, hi, s, n)
     if geo is None:
+        return None
+    if not geo[3] and gain is not None:
         return None
     if not geo[3]:  # hashed: the general kernel reads the caller's order itself
         try:
@@ -309,7 +320,8 @@ def ordered_field(
     ox, oy = _buffer(work, "ox", n, np.float64), _buffer(work, "oy", n, np.float64)
     zeros = _buffer(work, "zeros", n, np.float64)
     cb = _buffer(work, "cb", 5 * nx, np.float64).reshape(nx, 5)
-    _cells(qx, qy, start, nx, ny, s * s, r, 0.0, 2, ox, oy, none, none, none, zeros, cb,
+    cells, p = (_cells, (float(r),)) if gain is None else gain
+    cells(qx, qy, start, nx, ny, s * s, p, 0.0, 2, ox, oy, none, none, none, zeros, cb,
            none, none, 0.0, 0.0)  # fmt: skip
     if n and zeros.max() > 1.0:  # itself, and another agent at distance 0
         raise _coincident_pair(x, int(ids[zeros > 1.0].min()))
