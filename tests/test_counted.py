@@ -105,7 +105,9 @@ def test_counted_run_equals_the_full_run_on_the_reference_backend(shape, monkeyp
     full = _run(b, x0, "full", backend="reference")
     by_edges = []  # the hashed grid's fallback, spied on
     real = runner._begun_by_edges
-    monkeypatch.setattr(runner, "_begun_by_edges", lambda *a: by_edges.append(1) or real(*a))
+    monkeypatch.setattr(
+        runner, "_begun_by_edges", lambda *a, **k: by_edges.append(1) or real(*a, **k)
+    )
     counted = _run(b, x0, "counted")
     assert bool(by_edges) == (shape == "clusters-far-apart")
     assert full.parameters["events"] == "full" and counted.parameters["events"] == "counted"
@@ -123,7 +125,36 @@ def test_counted_run_equals_the_full_run_on_the_reference_backend(shape, monkeyp
     # the counted run lists no edge or collision event, the full one lists each it counted
     kinds = {e.kind for e in counted.events}
     assert not kinds & {EventKind.EDGE_BORN, EventKind.EDGE_LOST, EventKind.COLLISION}
-    assert len(full.events_of("edge_born")) == full.edges_born.sum()
+
+
+def test_a_leader_run_converges_at_the_full_runs_step():
+    """The equilibrium speed is relative to the leader's row wherever the sort put it (a
+    reviewer's case: agent 0 sorted into row 3, the leader's index)."""
+    x = np.array(
+        [
+            [5.884806406615654, 4.3476252727428015],
+            [3.2652729540563015, 1.413722053602102],
+            [3.639787023585596, 2.155629032517134],
+            [3.534001425826343, 1.5661534915238657],
+        ]
+    )
+    ref = Ramp([0.05, 0.02], t0=0.1, t1=0.8)
+    b = LeaderFollower(r=1, s=2, leader=3, mode="mixed", reference=ref, isolated="reference")
+    kw = dict(dt=0.1, t_final=3.0, tol=0.05)
+    full, counted = _run(b, x, "full", "reference", **kw), _run(b, x, "counted", **kw)
+    _assert_same_run(full, counted)
+    assert counted.status == "converged" and full.message == counted.message
+
+
+def test_agents_spread_beyond_any_grid_run_over_edges():
+    rng = np.random.default_rng(4)
+    far = rng.normal(0, 0.5, (5, 2)) + np.array([3e8, 0.0])
+    x = np.concatenate([rng.normal(0, 0.5, (5, 2)), far])  # more than 1e8 cells across
+    b = Aggregation(r=R, s=S)
+    full, counted = _run(b, x, "full", "reference"), _run(b, x, "counted")
+    _assert_same_run(full, counted)
+    lead = LeaderFollower(r=R, s=S, leader=2, mode="feedback", reference=Step.polar(0.05))
+    _assert_same_run(_run(lead, x, "full", "reference"), _run(lead, x, "counted"))
 
 
 def test_leader_follower_counted_equals_the_full_run():
@@ -179,13 +210,17 @@ def test_counted_stops_as_the_full_run():
         assert full.status == counted.status == status
         if status != "disconnected":  # (the counted message says it was found at a record)
             assert full.message == counted.message
-    # two agents that one step puts on top of each other: u = (d - r)/d·(x_j - x_i)
-    two = np.array([[0.0, 0.0], [1.5, 0.0]])
-    kw = dict(dt=1.5, t_final=3.0)
-    full = _run(Aggregation(r=1.0, s=2.0), two, "full", "reference", **kw)
-    counted = _run(Aggregation(r=1.0, s=2.0), two, "counted", **kw)
-    assert full.status == counted.status == "failed"
-    assert full.message == counted.message and "coincident" in counted.message
+    # two agents that one step puts on top of each other: u = (d - r)/d·(x_j - x_i); the
+    # failing step's counts and connectivity recorded as the full runner records them
+    for x in ([[0.0, 0.0], [1.5, 0.0]], [[0, 0], [1.5, 0], [0.75, 2.3], [0.75, 2.9]]):
+        kw = dict(dt=1.5, t_final=6.0)
+        full = _run(Aggregation(r=1.0, s=2.0), np.array(x, float), "full", "reference", **kw)
+        counted = _run(Aggregation(r=1.0, s=2.0), np.array(x, float), "counted", **kw)
+        assert full.status == counted.status == "failed"
+        assert full.message == counted.message and "coincident" in counted.message
+        _assert_same_run(full, counted)
+        kinds = [e.kind for e in full.events if e.kind.startswith("connectivity")]
+        assert kinds == [e.kind for e in counted.events if e.kind.startswith("connectivity")]
     # a step to infinity: x + dt·u overflows at step 1 (agents 0.3 apart repel at ‖u‖ > 1)
     blow = lattice(50, spacing=0.3, kind="square")
     kw = dict(dt=1.7e308, t_final=1.75e308)
@@ -193,6 +228,8 @@ def test_counted_stops_as_the_full_run():
     counted = _run(b, blow, "counted", **kw)
     assert full.status == counted.status == "failed"
     assert full.message == counted.message and "non-finite state at step 1" in counted.message
+    np.testing.assert_array_equal(full.final_edges, counted.final_edges)  # the last finite graph
+    assert full.final_edges.shape[0] > 0
     assert [e.kind for e in full.events] == [e.kind for e in counted.events]
 
 

@@ -179,13 +179,11 @@ class CellSwarm:
         ``‖u‖²``, neighbour counts, edges born and collisions begun, each pair from both
         ends, within ``d² <= c2`` now and not ``<= c2p`` before). The new positions are
         held until :meth:`take` (a runner that stops here keeps the current ones). None,
-        with nothing done, on a hashed grid. Coincident agents are counted (column 10),
-        not raised.
+        with nothing done, on a hashed grid or where the agents span too many cells for
+        any grid. Coincident agents are counted (column 10), not raised.
         """
         g = self.sort()
-        if g is None:
-            raise ParameterError(_spread_message(self.s))
-        if not g.dense:
+        if g is None or not g.dense:
             return None
         qx, qy, _ = self._spare
         cb = _buffer(self._work, "cb11", 11 * g.nx, np.float64).reshape(g.nx, 11)
@@ -204,7 +202,8 @@ class CellSwarm:
     def counted_field(self, c2: float, c2p: float):
         """:meth:`field` on a dense grid with the counts of :meth:`counted_step`:
         ``(u, degree, energy, nearest, born, begun)``, the last two summed over the agents
-        (each pair twice). None, with nothing done, on a hashed grid.
+        (each pair twice). None, with nothing done, on a hashed grid or where the agents
+        span too many cells for any grid.
 
         Raises
         ------
@@ -212,9 +211,7 @@ class CellSwarm:
             If two agents coincide.
         """
         g = self.sort()
-        if g is None:
-            raise ParameterError(_spread_message(self.s))
-        if not g.dense:
+        if g is None or not g.dense:
             return None
         return _cell_field(self.px, self.py, g, self.s, self.r, self._work,
                            prev=self.prev, c2=c2, c2p=c2p)  # fmt: skip

@@ -169,7 +169,8 @@ class _Recorder:
 
     def _counts(self) -> np.ndarray:
         """(records, 3): the edges born, edges lost and collisions begun in each interval
-        ``(t_{i-1}, t_i]`` (at ``t_0``, those at ``t_0``): counted, or from the events."""
+        ``(t_{i-1}, t_i]`` (at ``t_0``, those at ``t_0``; none after the last record):
+        counted, or from the events."""
         if self.counts is not None:
             return np.array(self.counts, dtype=np.int64).reshape(-1, 3)
         out = np.zeros((len(self.t), 3), np.int64)
@@ -178,8 +179,8 @@ class _Recorder:
         for col, kind in enumerate(kinds):
             ev = np.array([e.time for e in self.events if e.kind == kind])
             if ev.size and times.size:
-                at = np.minimum(np.searchsorted(times, ev, side="left"), times.size - 1)
-                out[:, col] = np.bincount(at, minlength=times.size)
+                at = np.searchsorted(times, ev, side="left")
+                out[:, col] = np.bincount(at[at < times.size], minlength=times.size)
         return out
 
     def event(self, t, kind, i=-1, j=-1, message=""):
@@ -587,9 +588,11 @@ def _run_counted(
     positions, each pair seen from both ends); a record step, or any step of a leader,
     the statistics kernel (mode 4) and the update. Edges lost are ``born − Δm``.
     Connectivity is evaluated at the records only, and only where it can have changed
-    since the last (union-find over the cells). The steps are those of
-    :func:`_run_discrete` (``x + dt·u``), so the positions agree with it to the last
-    bits of the field's sums.
+    since the last (union-find over the cells). A hashed grid, or a swarm too spread for
+    any grid, takes the steps over edge lists (the behaviour's own edges and field, the
+    counts by :func:`_begun_by_edges`). The steps are those of :func:`_run_discrete`
+    (``x + dt·u``), so the positions agree with it to the last bits of the field's sums
+    (and stay close where the step is stable).
     """
     from .. import _kernels as kernels
     from ..behaviors.leader import LeaderFollower
@@ -604,29 +607,48 @@ def _run_counted(
     sw = kernels.CellSwarm(x, s, r, track=True)
     since = np.zeros(3, np.int64)  # edges born, lost, collisions begun since the last record
     n_switch = 0
+    m_prev = 0
 
     def field(t, c2p):
-        """Mode 4 at the current state: ``(u, deg, energy, dmin, born, hits)``, the field
-        with the leader's row, the counts twice per pair (and once per agent itself where
-        ``c2p < 0``); a hashed grid: the field from it, the counts from edge lists."""
+        """The state now, by the statistics kernel (mode 4): ``(u, m, pot, closest, speed,
+        deg_max, born, hits)``: the field in the engine's order with the leader's row, the
+        edge count, the potential, the closest pair within s (inf: none), the equilibrium
+        speed, the largest degree, and the counts twice per pair (and once per agent
+        itself where ``c2p < 0``). Over edge lists where there is no dense grid."""
         out = sw.counted_field(c2, c2p)
         if out is None:
-            u, deg, energy, dmin = sw.field()
-            out = (u, deg, energy, dmin, *_begun_by_edges(sw, c2, c2p))
-        u = np.array(out[0])  # (a view of the kernel's scratch)
-        if lead is not None:
+            return _field_by_edges(sw, behavior, t, c2, c2p)
+        u, deg, energy, dmin, born, hits = out
+        u = np.array(u)  # (a view of the kernel's scratch)
+        if lead is None:
+            speed = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
+        else:  # the leader's row by its law; the speed relative to it (equilibrium_speed)
             p = sw.row_of(lead.leader)
             u[p] = _leader_velocity(lead, sw, p, u[p], t)
-        return (u, *out[1:])
+            rel = u - u[p]
+            speed = float(np.sqrt(np.einsum("ij,ij->i", rel, rel)).max())
+        m = int(deg.sum()) // 2
+        closest = float(dmin.min()) if m else np.inf
+        return u, m, float(energy.sum()), closest, speed, int(deg.max()), born, hits
 
-    def record(t, u, deg, energy, dmin):
+    def count(m, born, hits, c2p):
+        """The counts of a step into ``since``; the topology switches it made."""
+        nonlocal m_prev
+        if c2p < 0 < c2:  # (c2 is -1 where no collision is counted)
+            hits -= n  # each agent is within the distance of itself, counted once
+        born, hits = round(born) // 2, round(hits) // 2
+        lost = born - (m - m_prev)
+        m_prev = m
+        since[:] += (born, lost, hits)
+        return born + lost
+
+    def record(t, u, m, pot, closest):
         """Record the current state; whether the graph was found split since the last."""
         nonlocal connected
-        m = int(deg.sum()) // 2
         was = connected
         if (was and since[1]) or (not was and since[0]):  # it can have changed
             comps = sw.components()
-            if comps is None:  # a hashed grid
+            if comps is None:  # no dense grid
                 comps = _component_count(n, behavior.edges(sw.positions()))
             connected = comps == 1
         if was and not connected:
@@ -634,23 +656,21 @@ def _run_counted(
             rec.event(t, EventKind.CONNECTIVITY_LOST, message=msg)
         elif connected and not was:
             rec.event(t, EventKind.CONNECTIVITY_REGAINED)
-        closest = float(dmin.min()) if m else np.inf
-        speed = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
-        rec.record_summary(t, sw.positions(), m, connected, energy.sum(), closest, speed, since)
+        speed = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max()) if u is not None else 0.0
+        rec.record_summary(t, sw.positions(), m, connected, pot, closest, speed, since)
         since[:] = 0
         return was and not connected
 
     try:
-        u, deg, energy, dmin, _, _ = field(0.0, c2)  # (no counts: the previous = the current)
+        u, m_prev, pot, closest, _, deg_max, _, _ = field(0.0, c2)  # (no counts at t = 0)
     except CoincidentAgentsError:
         return Status.FAILED, f"step 0 (t=0): {_coincidence(x, behavior)}", behavior.edges(x)
-    m_prev = int(deg.sum()) // 2
     comps = sw.components()
-    if comps is None:  # a hashed grid
+    if comps is None:  # no dense grid
         comps = _component_count(n, behavior.edges(x))
     connected = _start(rec, comps == 1, stacklevel=4)
-    warned_dt = bool(m_prev) and _check_step(rec, 0.0, 0, dt, int(deg.max()))
-    record(0.0, u, deg, energy, dmin)
+    warned_dt = bool(m_prev) and _check_step(rec, 0.0, 0, dt, deg_max)
+    record(0.0, u, m_prev, pot, closest)
     cb = None  # the Euler kernel's table of the step it computed (else u is the field)
     for k in range(1, steps + 1):
         t = k * dt
@@ -658,9 +678,10 @@ def _run_counted(
             sw.take(cb)
         else:
             sw.advance(u, dt)
-        if not sw.finite:
+        if not sw.finite:  # (the graph of the last finite state stays the run's)
             rec.event(t, EventKind.FAILURE, message=f"non-finite state at step {k}")
-            return Status.FAILED, f"non-finite state at step {k} (t={t:g})", _final(sw, behavior)
+            msg = f"non-finite state at step {k} (t={t:g})"
+            return Status.FAILED, msg, _previous_edges(sw, behavior)
         # at the first step every pair within the collision distance is new (as in
         # _collisions, which starts from no colliding pair)
         c2p = -1.0 if k == 1 else c2
@@ -669,30 +690,22 @@ def _run_counted(
         try:
             if cb is not None:
                 if cb[:, 10].max() > 1.0:  # itself, and another agent at distance 0
-                    raise _coincidence(sw.positions(), behavior)
+                    raise CoincidentAgentsError("coincident agents", -1, -1)
                 m = (round(cb[:, 6].sum()) - n) // 2
                 born, hits = cb[:, 8].sum(), cb[:, 9].sum()
                 speed = math.sqrt(float(cb[:, 5].max()))
                 deg_max = int(cb[:, 7].max()) - 1
             else:
-                u, deg, energy, dmin, born, hits = field(t, c2p)
-                m = int(deg.sum()) // 2
-                speed = behavior.equilibrium_speed(u)
-                deg_max = int(deg.max())
-        except CoincidentAgentsError:
+                u, m, pot, closest, speed, deg_max, born, hits = field(t, c2p)
+        except CoincidentAgentsError:  # recorded as the full runner records it, then stop
             x_k = sw.positions()
-            err = _coincidence(x_k, behavior)  # named in the caller's order, as the full runner
+            err = _coincidence(x_k, behavior)  # named in the caller's order
             e = behavior.edges(x_k)
+            count(e.shape[0], *_begun_by_edges(sw, behavior, c2, c2p), c2p)
             pot = float(behavior.pair_potential.energy(_edge_lengths(x_k, e)).sum())
-            rec.record_summary(t, x_k, e.shape[0], connected, pot, 0.0, 0.0, since)
+            record(t, None, e.shape[0], pot, 0.0)
             return Status.FAILED, f"step {k} (t={t:g}): {err}", e
-        if c2p < 0 < c2:  # (c2 is -1 where no collision is counted)
-            hits -= n  # each agent is within the distance of itself, counted once
-        born, hits = round(born) // 2, round(hits) // 2
-        lost = born - (m - m_prev)
-        m_prev = m
-        since += (born, lost, hits)
-        n_switch += born + lost
+        n_switch += count(m, born, hits, c2p)
         if not warned_dt and m:
             warned_dt = _check_step(rec, t, k, dt, deg_max)
         done = speed < tol and t >= t_quiet
@@ -700,8 +713,8 @@ def _run_counted(
         split = False
         if done or stop or planned:
             if cb is not None:  # a stop found by the Euler kernel: the statistics now
-                u, deg, energy, dmin, _, _ = field(t, c2p)
-            split = record(t, u, deg, energy, dmin)
+                u, m, pot, closest = field(t, c2p)[:4]
+            split = record(t, u, m, pot, closest)
         if progress is not None and k % 100 == 0:
             progress(t)
         if done:
@@ -722,6 +735,19 @@ def _final(sw, behavior) -> np.ndarray:
     return behavior.edges(sw.positions())
 
 
+def _previous(sw) -> np.ndarray:
+    """The engine's previous positions (``track``) in the caller's order."""
+    out = np.empty((sw.n, 2))
+    out[sw.ids, 0], out[sw.ids, 1] = sw.prev
+    return out
+
+
+def _previous_edges(sw, behavior) -> np.ndarray:
+    """The s-disk graph of the state before the last step (a run stopped by a non-finite
+    step keeps the graph of its last finite state, as the full runner)."""
+    return behavior.edges(_previous(sw))
+
+
 def _coincidence(x: np.ndarray, behavior) -> CoincidentAgentsError:
     """The error the field over edges raises for these positions (the first edge of
     length 0), as the full runner reports it."""
@@ -731,21 +757,37 @@ def _coincidence(x: np.ndarray, behavior) -> CoincidentAgentsError:
     return zero_edge(e, int(np.flatnonzero(_edge_lengths(x, e) == 0.0)[0]))
 
 
-def _begun_by_edges(sw, c2: float, c2p: float) -> tuple[float, float]:
-    """The counts of ``_cells`` mode 4 from edge lists (a hashed grid): the edges born and
-    collisions begun between the engine's previous and current positions, twice per pair,
-    plus one per agent where ``c2p < 0 < c2`` (the kernel counts each agent with itself)."""
-    from .. import _kernels as kernels
+def _field_by_edges(sw, behavior, t: float, c2: float, c2p: float):
+    """The counted runner's state where there is no dense grid (a hashed grid, or agents
+    too spread for one): what its ``field`` returns, from the behaviour's own edges and
+    field in the caller's order (the leader's row included), the field put back into the
+    engine's order."""
+    x = sw.positions()
+    e = behavior.edges(x)
+    u = behavior.field(x, e, t)
+    m = e.shape[0]
+    d = _edge_lengths(x, e)
+    pot = float(behavior.pair_potential.energy(d).sum())
+    deg_max = _max_degree(e, sw.n) if m else 0
+    born, hits = _begun_by_edges(sw, behavior, c2, c2p, now=(x, e))
+    closest = float(d.min()) if m else np.inf
+    speed = behavior.equilibrium_speed(u)
+    return u[sw.ids], m, pot, closest, speed, deg_max, born, hits
 
+
+def _begun_by_edges(sw, behavior, c2: float, c2p: float, now=None) -> tuple[float, float]:
+    """The counts of ``_cells`` mode 4 from edge lists: the edges born and collisions begun
+    between the engine's previous and current positions, twice per pair, plus one per
+    agent where ``c2p < 0 < c2`` (the kernel counts each agent with itself). ``now``: the
+    current positions and edges, where the caller has them."""
     n = sw.n
-    prev = np.empty((n, 2))
-    prev[sw.ids, 0], prev[sw.ids, 1] = sw.prev
-    now = sw.positions()
-    s = sw.s
-    e_now, e_prev = kernels.cell_edges(now, s), kernels.cell_edges(prev, s)
+    prev = _previous(sw)
+    x, e_now = (sw.positions(), None) if now is None else now
+    e_now = behavior.edges(x) if e_now is None else e_now
+    e_prev = behavior.edges(prev)
     k_now, k_prev = _sorted_keys(e_now, n), _sorted_keys(e_prev, n)
     born = int((~_member(k_now, k_prev)).sum())
-    near = k_now[_squared_lengths(now, e_now) <= c2]
+    near = k_now[_squared_lengths(x, e_now) <= c2]
     before = k_prev[_squared_lengths(prev, e_prev) <= c2p]
     hits = int((~_member(near, before)).sum())
     return 2.0 * born, 2.0 * hits + (n if c2p < 0 < c2 else 0)
