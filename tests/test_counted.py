@@ -127,6 +127,21 @@ def test_counted_run_equals_the_full_run_on_the_reference_backend(shape, monkeyp
     assert not kinds & {EventKind.EDGE_BORN, EventKind.EDGE_LOST, EventKind.COLLISION}
 
 
+def test_a_crowded_block_counts_in_place():
+    """More candidates than a block buffers (the kernel reads the runs in place): two steps
+    (no Euler step is stable at this degree), counts against brute force."""
+    x0 = np.random.default_rng(8).uniform(0, 2.5, (1300, 2))
+    b = Aggregation(r=R, s=S)
+    kw = dict(t_final=2 * DT / 100, dt=DT / 100)
+    full, counted = _run(b, x0, "full", "reference", **kw), _run(b, x0, "counted", **kw)
+    _assert_same_run(full, counted)
+    np.testing.assert_array_equal(
+        np.column_stack([counted.edges_born, counted.edges_lost, counted.collisions]),
+        _brute_counts(counted.positions, S, 0.35),
+    )
+    assert counted.collisions[1] > 0
+
+
 def test_a_leader_run_converges_at_the_full_runs_step():
     """The equilibrium speed is relative to the leader's row wherever the sort put it (a
     reviewer's case: agent 0 sorted into row 3, the leader's index)."""
