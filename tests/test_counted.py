@@ -21,7 +21,7 @@ from distswarm.behaviors.leader import LeaderFollower, Ramp, Step
 from distswarm.errors import ParameterError
 from distswarm.initial import lattice
 from distswarm.potentials import DistancePotential
-from distswarm.sim import EventKind, runner
+from distswarm.sim import EventKind, _engine, runner
 from distswarm.sim.large import uniform_start
 
 R, S, DT = 1.0, 1.5, 0.05
@@ -104,9 +104,9 @@ def test_counted_run_equals_the_full_run_on_the_reference_backend(shape, monkeyp
     b = Aggregation(r=R, s=S)
     full = _run(b, x0, "full", backend="reference")
     by_edges = []  # the hashed grid's fallback, spied on
-    real = runner._begun_by_edges
+    real = _engine.begun_by_edges
     monkeypatch.setattr(
-        runner, "_begun_by_edges", lambda *a, **k: by_edges.append(1) or real(*a, **k)
+        _engine, "begun_by_edges", lambda *a, **k: by_edges.append(1) or real(*a, **k)
     )
     counted = _run(b, x0, "counted")
     assert bool(by_edges) == (shape == "clusters-far-apart")

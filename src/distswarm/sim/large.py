@@ -2,7 +2,9 @@
 
 :func:`simulate_large` is the discrete-time runner (the Euler step of eq. 1.2,
 ``x(k+1) = x(k) + dt·u(x(k))`` with ``u`` of eq. 4.6) stripped of everything that
-grows with n in Python. Its state is a :class:`distswarm._kernels.CellSwarm`:
+grows with n in Python: a recording mode of the large-swarm engine
+(:class:`distswarm.sim._engine.Engine`, which :func:`distswarm.simulate` also runs
+with ``events="counted"``). Its state is a :class:`distswarm._kernels.CellSwarm`:
 coordinates kept in cell order (memory locality), re-sorted into cells in two
 passes over reused buffers each step, then one kernel call: the vectorised Euler
 step between records, the field with per-agent statistics
@@ -37,6 +39,7 @@ from .._validate import check_int, check_positions, check_positive, check_rng
 from ..errors import CoincidentAgentsError, ParameterError
 from ..graphs.proximity import proximity_edges
 from ..records import RecordedRun, Status
+from ._engine import Engine
 
 __all__ = ["LargeRunResult", "load_large", "simulate_large", "uniform_start"]
 
@@ -193,18 +196,6 @@ def _save_checkpoint(path: Path, x, ids, k, rec, snaps, snap_steps, params) -> N
     atomic_write(path, write)
 
 
-def _leader_velocity(lead, sw, p, protocol, t):
-    """The leader's velocity (eqs. 5.2, 5.6, 5.12) at row ``p`` of the cell-ordered swarm
-    ``sw`` (sorted), its neighbours read off its 3 × 3 cells."""
-    x_l = np.array([sw.px[p], sw.py[p]])
-
-    def neighbours():
-        rows = sw.near(p)
-        return np.column_stack([sw.px[rows], sw.py[rows]])
-
-    return lead.leader_velocity(protocol, x_l, neighbours, t)
-
-
 def simulate_large(
     behavior,
     x0,
@@ -323,7 +314,8 @@ def simulate_large(
             rec = {key: z[f"rec_{key}"].tolist() for key in rec}
             snaps, snap_steps = list(z["snaps"]), z["snap_steps"].tolist()
 
-    sw = kernels.CellSwarm(x, s, r, ids)
+    eng = Engine(behavior, x, ids)  # the engine of simulate's counted runner, without counts
+    sw = eng.sw
     n_records = len(rec["step"])
 
     def record(k, speed2, deg, energy, dmin, last):
@@ -366,19 +358,12 @@ def simulate_large(
                 kernels.check_density(sw.x, s, sw.grid, max_pairs)
             try:
                 if k % record_every == 0 or k == steps or tol > 0:
-                    u, deg, energy, dmin = sw.field()
-                    if lead is not None:
-                        p = sw.row_of(lead.leader)
-                        u[p] = _leader_velocity(lead, sw, p, u[p], k * dt)
-                    speed2 = np.einsum("ij,ij->i", u, u)
-                    if lead is None:
-                        speed_max = math.sqrt(float(speed2.max()))
-                    else:  # the equilibrium: rigid translation with the leader (row p here)
-                        rel = u - u[p]
-                        speed_max = math.sqrt(float(np.einsum("ij,ij->i", rel, rel).max()))
+                    st = eng.stats(k * dt)  # (with a leader, its speed relative to the leader)
+                    speed_max = st.speed
                     done = speed_max < tol and k * dt >= t_quiet
                     if k % record_every == 0 or k == steps or done:
-                        record(k, speed2, deg, energy, dmin, k == steps or done)
+                        speed2 = np.einsum("ij,ij->i", st.u, st.u)
+                        record(k, speed2, st.deg, st.energy, st.dmin, k == steps or done)
                     if done:
                         what = "max speed" if lead is None else "max speed relative to the leader"
                         status, message = Status.CONVERGED, f"{what} {speed_max:.3g} < tol"
@@ -386,23 +371,9 @@ def simulate_large(
                         break
                     if k == steps:
                         break
-                    sw.advance(u, dt)
-                elif lead is None:  # a step that records nothing: the Euler update fused
-                    sw.step(dt)
-                else:  # the same, then the leader's row set by its own law
-                    sw.sort()
-                    p = sw.row_of(lead.leader)
-                    x_l = np.array([sw.px[p], sw.py[p]])
-                    mixed = lead.mode == "mixed"
-                    v = None if mixed else _leader_velocity(lead, sw, p, None, k * dt)
-                    sw.step(dt)
-                    if mixed:  # the kernel moved it by its protocol input: add the reference
-                        new = np.array([sw.px[p], sw.py[p]]) + dt * lead.reference.velocity(k * dt)
-                    else:
-                        new = x_l + dt * v
-                    sw.px[p], sw.py[p] = new
-                    sw.lo, sw.hi = np.minimum(sw.lo, new), np.maximum(sw.hi, new)
-                    sw.finite = sw.finite and bool(np.all(np.isfinite(new)))
+                    eng.advance(st.u, dt)
+                else:  # a step that records nothing: the Euler update fused (and the leader's)
+                    eng.step(dt, k * dt)
             except CoincidentAgentsError as err:
                 status, message = Status.FAILED, f"step {k}: {err}"
                 break

@@ -580,56 +580,30 @@ def _run_counted(
     progress,
     **_,
 ):
-    """:func:`_run_discrete` on the large-swarm engine, with counted events.
+    """:func:`_run_discrete` on the large-swarm engine (:class:`~distswarm.sim._engine.Engine`
+    with ``track``), with counted events.
 
-    The state is a :class:`~distswarm._kernels.CellSwarm` that keeps the previous step's
-    positions. A step between records is one kernel call (``_cells`` mode 3: the field,
-    the Euler step, and the edges born and collisions begun against the previous
-    positions, each pair seen from both ends); a record step, or any step of a leader,
-    the statistics kernel (mode 4) and the update. Edges lost are ``born − Δm``.
-    Connectivity is evaluated at the records only, and only where it can have changed
-    since the last (union-find over the cells). A hashed grid, or a swarm too spread for
-    any grid, takes the steps over edge lists (the behaviour's own edges and field, the
-    counts by :func:`_begun_by_edges`). The steps are those of :func:`_run_discrete`
+    A step between records is one kernel call (``_cells`` mode 3: the field, the Euler
+    step, and the edges born and collisions begun against the previous positions, each
+    pair seen from both ends); a record step, or any step of a leader, the statistics
+    kernel (mode 4) and the update. Edges lost are ``born − Δm``. Connectivity is
+    evaluated at the records only, and only where it can have changed since the last
+    (union-find over the cells). Where there is no dense grid the steps go over the
+    behaviour's own edges and field. The steps are those of :func:`_run_discrete`
     (``x + dt·u``), so the positions agree with it to the last bits of the field's sums
     (and stay close where the step is stable).
     """
-    from .. import _kernels as kernels
-    from ..behaviors.leader import LeaderFollower
-    from .large import _leader_velocity
+    from ._engine import Engine, begun_by_edges
 
     n = x.shape[0]
-    lead = behavior if isinstance(behavior, LeaderFollower) else None
-    s, r = behavior.s, behavior.pair_potential.r
     t_quiet = float(breaks[-1]) if breaks.size else 0.0
     steps = math.ceil(t_final / dt - 1e-9)
     c2 = collision_distance**2 if collision_distance > 0 else -1.0  # (-1: none counted)
-    sw = kernels.CellSwarm(x, s, r, track=True)
+    eng = Engine(behavior, x, track=True)
+    sw = eng.sw
     since = np.zeros(3, np.int64)  # edges born, lost, collisions begun since the last record
     n_switch = 0
     m_prev = 0
-
-    def field(t, c2p):
-        """The state now, by the statistics kernel (mode 4): ``(u, m, pot, closest, speed,
-        deg_max, born, hits)``: the field in the engine's order with the leader's row, the
-        edge count, the potential, the closest pair within s (inf: none), the equilibrium
-        speed, the largest degree, and the counts twice per pair (and once per agent
-        itself where ``c2p < 0``). Over edge lists where there is no dense grid."""
-        out = sw.counted_field(c2, c2p)
-        if out is None:
-            return _field_by_edges(sw, behavior, t, c2, c2p)
-        u, deg, energy, dmin, born, hits = out
-        u = np.array(u)  # (a view of the kernel's scratch)
-        if lead is None:
-            speed = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
-        else:  # the leader's row by its law; the speed relative to it (equilibrium_speed)
-            p = sw.row_of(lead.leader)
-            u[p] = _leader_velocity(lead, sw, p, u[p], t)
-            rel = u - u[p]
-            speed = float(np.sqrt(np.einsum("ij,ij->i", rel, rel)).max())
-        m = int(deg.sum()) // 2
-        closest = float(dmin.min()) if m else np.inf
-        return u, m, float(energy.sum()), closest, speed, int(deg.max()), born, hits
 
     def count(m, born, hits, c2p):
         """The counts of a step into ``since``; the topology switches it made."""
@@ -642,51 +616,59 @@ def _run_counted(
         since[:] += (born, lost, hits)
         return born + lost
 
-    def record(t, u, m, pot, closest):
-        """Record the current state; whether the graph was found split since the last."""
+    def record(t, st=None, m=0, pot=0.0):
+        """Record the current state (``st`` from the statistics kernel; None: a failed
+        step, with ``m`` edges and potential ``pot``, speed 0 and the closest pair at 0);
+        whether the graph was found split since the last record."""
         nonlocal connected
         was = connected
         if (was and since[1]) or (not was and since[0]):  # it can have changed
             comps = sw.components()
             if comps is None:  # no dense grid
-                comps = _component_count(n, behavior.edges(sw.positions()))
+                comps = _component_count(n, behavior.edges(eng.positions()))
             connected = comps == 1
         if was and not connected:
             msg = "the s-disk graph split (found at this record; events counted)"
             rec.event(t, EventKind.CONNECTIVITY_LOST, message=msg)
         elif connected and not was:
             rec.event(t, EventKind.CONNECTIVITY_REGAINED)
-        speed = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max()) if u is not None else 0.0
-        rec.record_summary(t, sw.positions(), m, connected, pot, closest, speed, since)
+        if st is None:
+            closest, speed = 0.0, 0.0
+        else:
+            m, pot = int(st.deg.sum()) // 2, float(st.energy.sum())
+            closest = float(st.dmin.min()) if m else np.inf
+            speed = float(np.sqrt(np.einsum("ij,ij->i", st.u, st.u)).max())
+        rec.record_summary(t, eng.positions(), m, connected, pot, closest, speed, since)
         since[:] = 0
         return was and not connected
 
     try:
-        u, m_prev, pot, closest, _, deg_max, _, _ = field(0.0, c2)  # (no counts at t = 0)
+        st = eng.stats(0.0, c2, c2)  # (no counts at t = 0: the previous are the current)
     except CoincidentAgentsError:
         return Status.FAILED, f"step 0 (t=0): {_coincidence(x, behavior)}", behavior.edges(x)
+    m_prev = int(st.deg.sum()) // 2
     comps = sw.components()
     if comps is None:  # no dense grid
         comps = _component_count(n, behavior.edges(x))
     connected = _start(rec, comps == 1, stacklevel=4)
-    warned_dt = bool(m_prev) and _check_step(rec, 0.0, 0, dt, deg_max)
-    record(0.0, u, m_prev, pot, closest)
-    cb = None  # the Euler kernel's table of the step it computed (else u is the field)
+    warned_dt = bool(m_prev) and _check_step(rec, 0.0, 0, dt, int(st.deg.max()))
+    record(0.0, st)
+    cb = None  # the Euler kernel's table of the step it computed (else st.u is the field)
     for k in range(1, steps + 1):
         t = k * dt
         if cb is not None:
-            sw.take(cb)
+            eng.take(cb)
         else:
-            sw.advance(u, dt)
+            eng.advance(st.u, dt)
         if not sw.finite:  # (the graph of the last finite state stays the run's)
             rec.event(t, EventKind.FAILURE, message=f"non-finite state at step {k}")
             msg = f"non-finite state at step {k} (t={t:g})"
-            return Status.FAILED, msg, _previous_edges(sw, behavior)
+            return Status.FAILED, msg, behavior.edges(eng.previous())
         # at the first step every pair within the collision distance is new (as in
         # _collisions, which starts from no colliding pair)
         c2p = -1.0 if k == 1 else c2
         planned = k % record_every == 0 or k == steps
-        cb = None if planned or lead is not None else sw.counted_step(dt, c2, c2p)
+        cb = None if planned else eng.propose(dt, c2, c2p)
         try:
             if cb is not None:
                 if cb[:, 10].max() > 1.0:  # itself, and another agent at distance 0
@@ -696,14 +678,16 @@ def _run_counted(
                 speed = math.sqrt(float(cb[:, 5].max()))
                 deg_max = int(cb[:, 7].max()) - 1
             else:
-                u, m, pot, closest, speed, deg_max, born, hits = field(t, c2p)
+                st = eng.stats(t, c2, c2p)
+                m, born, hits, speed = int(st.deg.sum()) // 2, st.born, st.hits, st.speed
+                deg_max = int(st.deg.max())
         except CoincidentAgentsError:  # recorded as the full runner records it, then stop
-            x_k = sw.positions()
+            x_k = eng.positions()
             err = _coincidence(x_k, behavior)  # named in the caller's order
             e = behavior.edges(x_k)
-            count(e.shape[0], *_begun_by_edges(sw, behavior, c2, c2p), c2p)
+            count(e.shape[0], *begun_by_edges(eng, c2, c2p), c2p)
             pot = float(behavior.pair_potential.energy(_edge_lengths(x_k, e)).sum())
-            record(t, None, e.shape[0], pot, 0.0)
+            record(t, None, e.shape[0], pot)
             return Status.FAILED, f"step {k} (t={t:g}): {err}", e
         n_switch += count(m, born, hits, c2p)
         if not warned_dt and m:
@@ -713,39 +697,21 @@ def _run_counted(
         split = False
         if done or stop or planned:
             if cb is not None:  # a stop found by the Euler kernel: the statistics now
-                u, m, pot, closest = field(t, c2p)[:4]
-            split = record(t, u, m, pot, closest)
+                st = eng.stats(t, c2, c2p)
+            split = record(t, st)
         if progress is not None and k % 100 == 0:
             progress(t)
         if done:
             msg = f"equilibrium speed {speed:.3g} < tol at step {k} (t={t:g})"
-            return Status.CONVERGED, msg, _final(sw, behavior)
+            return Status.CONVERGED, msg, behavior.edges(eng.positions())
         if stop:
             msg = f"more than {max_events} topology switches"
-            return Status.MAX_EVENTS, msg, _final(sw, behavior)
+            return Status.MAX_EVENTS, msg, behavior.edges(eng.positions())
         if split and stop_on_disconnect:
             msg = f"the s-disk graph split by step {k} (t={t:g}; found at this record)"
-            return Status.DISCONNECTED, msg, _final(sw, behavior)
+            return Status.DISCONNECTED, msg, behavior.edges(eng.positions())
     msg = f"reached t_final={t_final:g} after {steps} steps"
-    return Status.FINAL_TIME, msg, _final(sw, behavior)
-
-
-def _final(sw, behavior) -> np.ndarray:
-    """The s-disk graph of the engine's state (the run's ``final_edges``)."""
-    return behavior.edges(sw.positions())
-
-
-def _previous(sw) -> np.ndarray:
-    """The engine's previous positions (``track``) in the caller's order."""
-    out = np.empty((sw.n, 2))
-    out[sw.ids, 0], out[sw.ids, 1] = sw.prev
-    return out
-
-
-def _previous_edges(sw, behavior) -> np.ndarray:
-    """The s-disk graph of the state before the last step (a run stopped by a non-finite
-    step keeps the graph of its last finite state, as the full runner)."""
-    return behavior.edges(_previous(sw))
+    return Status.FINAL_TIME, msg, behavior.edges(eng.positions())
 
 
 def _coincidence(x: np.ndarray, behavior) -> CoincidentAgentsError:
@@ -755,47 +721,6 @@ def _coincidence(x: np.ndarray, behavior) -> CoincidentAgentsError:
 
     e = behavior.edges(x)
     return zero_edge(e, int(np.flatnonzero(_edge_lengths(x, e) == 0.0)[0]))
-
-
-def _field_by_edges(sw, behavior, t: float, c2: float, c2p: float):
-    """The counted runner's state where there is no dense grid (a hashed grid, or agents
-    too spread for one): what its ``field`` returns, from the behaviour's own edges and
-    field in the caller's order (the leader's row included), the field put back into the
-    engine's order."""
-    x = sw.positions()
-    e = behavior.edges(x)
-    u = behavior.field(x, e, t)
-    m = e.shape[0]
-    d = _edge_lengths(x, e)
-    pot = float(behavior.pair_potential.energy(d).sum())
-    deg_max = _max_degree(e, sw.n) if m else 0
-    born, hits = _begun_by_edges(sw, behavior, c2, c2p, now=(x, e))
-    closest = float(d.min()) if m else np.inf
-    speed = behavior.equilibrium_speed(u)
-    return u[sw.ids], m, pot, closest, speed, deg_max, born, hits
-
-
-def _begun_by_edges(sw, behavior, c2: float, c2p: float, now=None) -> tuple[float, float]:
-    """The counts of ``_cells`` mode 4 from edge lists: the edges born and collisions begun
-    between the engine's previous and current positions, twice per pair, plus one per
-    agent where ``c2p < 0 < c2`` (the kernel counts each agent with itself). ``now``: the
-    current positions and edges, where the caller has them."""
-    n = sw.n
-    prev = _previous(sw)
-    x, e_now = (sw.positions(), None) if now is None else now
-    e_now = behavior.edges(x) if e_now is None else e_now
-    e_prev = behavior.edges(prev)
-    k_now, k_prev = _sorted_keys(e_now, n), _sorted_keys(e_prev, n)
-    born = int((~_member(k_now, k_prev)).sum())
-    near = k_now[_squared_lengths(x, e_now) <= c2]
-    before = k_prev[_squared_lengths(prev, e_prev) <= c2p]
-    hits = int((~_member(near, before)).sum())
-    return 2.0 * born, 2.0 * hits + (n if c2p < 0 < c2 else 0)
-
-
-def _squared_lengths(x: np.ndarray, edges: np.ndarray) -> np.ndarray:
-    z = x[edges[:, 0]] - x[edges[:, 1]]
-    return z[:, 0] * z[:, 0] + z[:, 1] * z[:, 1]
 
 
 def _max_degree(edges: np.ndarray, n: int) -> int:
