@@ -11,6 +11,7 @@ defined here once for both.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -21,13 +22,17 @@ from .. import _kernels as kernels
 class Stats(NamedTuple):
     """The engine's state at one step, in its (cell) order."""
 
-    u: np.ndarray  #: (n, 2) the field, the leader's row by its law
+    u: np.ndarray  #: (n, 2) the field, the leader's row by its law (may view scratch)
     deg: np.ndarray  #: (n,) neighbours within s
     energy: np.ndarray  #: (n,) shares of the potential over the edges (eq. 4.8; they sum to it)
-    dmin: np.ndarray  #: (n,) the nearest other agent within s (inf: none)
+    #: (n,) the nearest other agent within s, inf if none (on a hashed grid without
+    #: ``track``: the nearest in its 3 × 3 cells, which may be beyond s)
+    dmin: np.ndarray
+    pot: float  #: the potential over the edges (eq. 4.8)
     speed: float  #: the equilibrium speed: max ‖u_i‖, or max ‖u_i − u_ℓ‖ with a leader
     born: float  #: edges born since the previous step, twice per pair (tracking; else 0)
-    hits: float  #: collisions begun, twice per pair (+ once per agent where c2p < 0)
+    #: collisions begun, twice per pair, and once per agent where ``c2p < 0 < c2``
+    hits: float
 
 
 class Engine:
@@ -73,15 +78,14 @@ class Engine:
             u, deg, energy, dmin = sw.field()
         else:
             return _by_edges(self, t, c2, c2p)
-        u = np.array(u)  # (a view of the kernel's scratch)
         if self.lead is None:
-            speed = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
+            speed = math.sqrt(float(np.einsum("ij,ij->i", u, u).max()))
         else:  # the leader's row by its law; the speed relative to it (equilibrium_speed)
             p = sw.row_of(self.lead.leader)
             u[p] = self._leader(p, u[p], t)
             rel = u - u[p]
-            speed = float(np.sqrt(np.einsum("ij,ij->i", rel, rel)).max())
-        return Stats(u, deg, energy, dmin, speed, born, hits)
+            speed = math.sqrt(float(np.einsum("ij,ij->i", rel, rel).max()))
+        return Stats(u, deg, energy, dmin, float(energy.sum()), speed, born, hits)
 
     def step(self, dt: float, t: float) -> None:
         """One Euler step that keeps nothing of the field (``simulate_large`` between
@@ -178,7 +182,8 @@ def _by_edges(engine: Engine, t: float, c2: float, c2p: float) -> Stats:
     if sw.prev is not None:
         born, hits = begun_by_edges(engine, c2, c2p, now=(x, e))
     p = sw.ids
-    return Stats(u[p], deg[p], energy[p], dmin[p], b.equilibrium_speed(u), born, hits)
+    pot = float(b.pair_potential.energy(d).sum())  # (the full runner's sum, in its order)
+    return Stats(u[p], deg[p], energy[p], dmin[p], pot, b.equilibrium_speed(u), born, hits)
 
 
 def begun_by_edges(engine: Engine, c2: float, c2p: float, now=None) -> tuple[float, float]:

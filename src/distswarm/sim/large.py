@@ -318,14 +318,14 @@ def simulate_large(
     sw = eng.sw
     n_records = len(rec["step"])
 
-    def record(k, speed2, deg, energy, dmin, last):
+    def record(k, speed2, deg, pot, dmin, last):
         nonlocal n_records
         if rec["step"] and rec["step"][-1] == k:  # resumed from the final checkpoint
             return
         speed = np.sqrt(speed2)
         rec["step"].append(k)
         rec["edge_count"].append(int(deg.sum()) // 2)
-        rec["potential"].append(float(energy.sum()))
+        rec["potential"].append(pot)
         rec["max_speed"].append(float(speed.max()))
         rec["mean_speed"].append(float(speed.mean()))
         rec["max_degree"].append(int(deg.max()))
@@ -363,7 +363,7 @@ def simulate_large(
                     done = speed_max < tol and k * dt >= t_quiet
                     if k % record_every == 0 or k == steps or done:
                         speed2 = np.einsum("ij,ij->i", st.u, st.u)
-                        record(k, speed2, st.deg, st.energy, st.dmin, k == steps or done)
+                        record(k, speed2, st.deg, st.pot, st.dmin, k == steps or done)
                     if done:
                         what = "max speed" if lead is None else "max speed relative to the leader"
                         status, message = Status.CONVERGED, f"{what} {speed_max:.3g} < tol"

@@ -635,7 +635,7 @@ def _run_counted(
         if st is None:
             closest, speed = 0.0, 0.0
         else:
-            m, pot = int(st.deg.sum()) // 2, float(st.energy.sum())
+            m, pot = int(st.deg.sum()) // 2, st.pot
             closest = float(st.dmin.min()) if m else np.inf
             speed = float(np.sqrt(np.einsum("ij,ij->i", st.u, st.u)).max())
         rec.record_summary(t, eng.positions(), m, connected, pot, closest, speed, since)
