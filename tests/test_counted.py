@@ -23,6 +23,7 @@ from distswarm.initial import lattice
 from distswarm.potentials import DistancePotential
 from distswarm.sim import EventKind, _engine, runner
 from distswarm.sim.large import uniform_start
+from distswarm.sim.metrics import run_metrics
 
 R, S, DT = 1.0, 1.5, 0.05
 
@@ -122,6 +123,13 @@ def test_counted_run_equals_the_full_run_on_the_reference_backend(shape, monkeyp
         np.column_stack([counted.edges_born, counted.edges_lost, counted.collisions]),
         _brute_counts(counted.positions, S, 0.35),
     )
+    if not ties:  # what summaries report: the switches from the counts, not the events
+        assert (
+            counted.edge_switches
+            == full.edge_switches
+            == len(full.events_of("edge_born") + full.events_of("edge_lost"))
+        )
+        assert run_metrics(counted, rigidity=False)["edge_switches"] == counted.edge_switches
     # the counted run lists no edge or collision event, the full one lists each it counted
     kinds = {e.kind for e in counted.events}
     assert not kinds & {EventKind.EDGE_BORN, EventKind.EDGE_LOST, EventKind.COLLISION}

@@ -78,7 +78,7 @@ def _edge_potential(res, sc, agg):
     tol = TOLERANCES["potential_increase"] * max(1.0, float(res.potential[0]))
     ups = int(np.sum(d > tol))
     inc = float(np.max(d, initial=0.0))
-    switches = len(res.events_of(EventKind.EDGE_BORN)) + len(res.events_of(EventKind.EDGE_LOST))
+    switches = res.edge_switches
     return Claim(
         sc.name,
         "Lemma 2 (as printed, current edges)",

@@ -56,7 +56,7 @@ def run_metrics(result: SimulationResult, *, rigidity: bool = True) -> dict:
         "final_max_speed": float(result.max_speed[-1]),
         "records": int(result.times.size),
         "events": dict(events),
-        "edge_switches": events["edge_born"] + events["edge_lost"],
+        "edge_switches": result.edge_switches,
         "connectivity_losses": events["connectivity_lost"],
     }
     if rigidity and n <= 2000:

@@ -86,6 +86,14 @@ class SimulationResult(RecordedRun):
         return int(self.positions.shape[1])
 
     @property
+    def edge_switches(self) -> int:
+        """Edges born plus edges lost over the run: from the per-record counts (a counted
+        run lists no edge events), else from the events (files without the counts)."""
+        if self.edges_born is not None and self.edges_lost is not None:
+            return int(self.edges_born.sum() + self.edges_lost.sum())
+        return len(self.events_of("edge_born")) + len(self.events_of("edge_lost"))
+
+    @property
     def final_positions(self) -> np.ndarray:
         """Positions at the last record, shape (n, 2)."""
         return self.positions[-1]
