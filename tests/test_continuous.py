@@ -30,6 +30,7 @@ from distswarm.potentials import CompiledPathWarning
 from distswarm.sim import _ode
 from distswarm.sim import runner as R
 from distswarm.sim.result import Status
+from user_potentials import SpringPotential
 
 
 def _reference(monkeypatch, *args, **kwargs):
@@ -165,20 +166,6 @@ class AttractingPotential(ds.DistancePotential):
 
     def derivative(self, d):
         return 1.0 / d
-
-
-class SpringPotential(ds.DistancePotential):
-    """k(d) = 1.5(d − r)/d + 0.05: a user's compiled gain (aggregation with a pull)."""
-
-    @staticmethod
-    def compiled_gain(d, p):
-        return 1.5 * (d - p[0]) / d + 0.05
-
-    def energy(self, d):
-        return 0.75 * (d - self.r) ** 2 + 0.025 * d * d
-
-    def derivative(self, d):
-        return 1.5 * (d - self.r) + 0.05 * d
 
 
 def test_a_user_compiled_potential(monkeypatch):

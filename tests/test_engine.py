@@ -15,6 +15,7 @@ from distswarm.behaviors.leader import LeaderFollower, Ramp, Step, Waypoints
 from distswarm.errors import CoincidentAgentsError, ParameterError
 from distswarm.initial import lattice
 from distswarm.potentials import DistancePotential, swarm_control
+from user_potentials import SpringPotential
 
 R, S, DT, STEPS = 1.0, 1.5, 0.05, 60
 
@@ -113,21 +114,6 @@ def test_control_takes_the_grid_path_and_returns_the_callers_order(monkeypatch):
         np.testing.assert_allclose(u, swarm_control(DistancePotential(R, S), x, e), atol=1e-12)
 
 
-class SpringPotential(DistancePotential):
-    """A user's potential with a compiled gain: k(d) = 0.8(d − r)/d + 0.02 (aggregation with
-    a pull; weaker than 1, so the shapes' Euler steps stay stable)."""
-
-    @staticmethod
-    def compiled_gain(d, p):
-        return 0.8 * (d - p[0]) / d + 0.02
-
-    def energy(self, d):
-        return 0.4 * (d - self.r) ** 2 + 0.01 * d * d
-
-    def derivative(self, d):
-        return 0.8 * (d - self.r) + 0.02 * d
-
-
 def test_a_user_compiled_potential_runs_on_the_cells_as_the_reference(monkeypatch):
     """From CUSTOM_CELLS_MIN agents (lowered here) a user's compiled gain runs on the cell
     kernel rebuilt with it: equal to the reference backend after 60 steps (the shapes
@@ -135,7 +121,8 @@ def test_a_user_compiled_potential_runs_on_the_cells_as_the_reference(monkeypatc
     threshold, and on a hashed grid, over an edge list."""
     from distswarm import potentials
 
-    b = Behavior(SpringPotential(R, S))
+    # a weaker law than test_continuous's (a < 1): the shapes' Euler steps stay stable
+    b = Behavior(SpringPotential(R, S, a=0.8, b=0.02))
     monkeypatch.setattr(potentials, "CUSTOM_CELLS_MIN", 0)
     calls = []
     real = kernels.ordered_field

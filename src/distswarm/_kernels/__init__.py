@@ -92,6 +92,7 @@ __all__ = [
     "cell_edges",
     "cell_field",
     "check_density",
+    "custom_cells",
     "custom_field",
     "distance_energy",
     "distance_gain",
