@@ -38,9 +38,13 @@ __all__ = [
     "ENCOUNTER_POLICIES",
     "LEADER_MODES",
     "SYSTEMS",
+    "VicsekParams",
     "AggregationParams",
+    "ConsensusParams",
     "CriticalSpeedParams",
     "EncounterParams",
+    "FlockingParams",
+    "GuidanceParams",
     "HijackParams",
     "LargeSwarmParams",
     "LeaderFollowerParams",
@@ -610,6 +614,179 @@ class LargeSwarmParams(Params):
         return self.s_over_r * self.r
 
 
+# -- Ch. 2: the baselines the thesis compares against (not the thesis' own laws) ----------
+
+
+@_system("consensus")
+class ConsensusParams(Params):
+    """Linear consensus, thesis eqs. (2.6)-(2.7), on the s-disk graph or on the start's graph."""
+
+    n: int = param(12, "number of agents", minimum=2)
+    r: float = param(
+        1.0,
+        "the length scale of the comparison: the footprint is 0.05 r (as for aggregation)",
+        unit="length",
+        minimum=0,
+        exclusive=True,
+    )
+    s_over_r: float = _s_over_r(1.2)
+    graph: str = param(
+        "s-disk",
+        "the switching s-disk graph, or the start's s-disk graph kept fixed",
+        choices=("s-disk", "fixed"),
+    )
+    method: str = param(
+        "continuous",
+        "continuous time, eq. (2.7), with located switches, or its Euler step",
+        choices=("continuous", "discrete"),
+    )
+    dt: float = param(
+        0.05,
+        "discrete step; in continuous time the recording interval",
+        unit="time",
+        minimum=0,
+        exclusive=True,
+    )
+    t_final: float = param(100.0, "final time", unit="time", minimum=0, exclusive=True)
+    tol: float = param(
+        1e-6, "stop when the largest speed max_i |u_i| falls below tol", minimum=0, exclusive=True
+    )
+
+    @property
+    def s(self) -> float:
+        """The sensing radius s = s_over_r · r."""
+        return self.s_over_r * self.r
+
+
+@_system("vicsek")
+class VicsekParams(Params):
+    """Vicsek et al. (1995): self-driven particles in a periodic box (not the thesis' law)."""
+
+    n: int = param(400, "number of particles N", minimum=1)
+    density: float = param(
+        4.0,
+        "particles per unit area rho = N / L^2 (sets the box side L)",
+        minimum=0,
+        exclusive=True,
+    )
+    radius: float = param(1.0, "interaction radius R", unit="length", minimum=0, exclusive=True)
+    speed: float = param(0.03, "the particles' constant speed v", unit="length/step", minimum=0)
+    eta: float = param(
+        2.0,
+        "noise width eta: headings get uniform noise in [-eta/2, eta/2]",
+        unit="rad",
+        minimum=0,
+        maximum=2 * math.pi,
+    )
+    steps: int = param(2000, "update steps (dt = 1)", minimum=1)
+    record_every: int = param(10, "record the order parameter every this many steps", minimum=1)
+    positions_every: int = param(
+        1, "keep positions at every k-th record (0: the first and last only)", minimum=0
+    )
+    backend: str = param(
+        "auto",
+        "the compiled cell-list step (numba), the naive O(N^2) reference, or auto (numba where "
+        "available)",
+        choices=("auto", "numba", "reference"),
+    )
+
+
+@_system("flocking")
+class FlockingParams(Params):
+    """Olfati-Saber (2006), Algorithms 1 and 2: double-integrator flocking (not the thesis')."""
+
+    n: int = param(50, "number of agents", minimum=2)
+    d: float = param(
+        7.0, "the alpha-lattice's desired distance d", unit="length", minimum=0, exclusive=True
+    )
+    r_over_d: float = param(
+        1.2,
+        "interaction range over d: r = r_over_d * d (the paper's kappa = 1.2)",
+        minimum=1,
+        exclusive=True,
+    )
+    epsilon: float = param(0.1, "the sigma-norm's epsilon", minimum=0, exclusive=True)
+    a: float = param(5.0, "phi's a (0 < a <= b)", minimum=0, exclusive=True)
+    b: float = param(5.0, "phi's b", minimum=0, exclusive=True)
+    h: float = param(
+        0.2, "the bump function rho_h's h, in (0, 1)", minimum=0, maximum=1, exclusive=True
+    )
+    gamma: bool = param(True, "Algorithm 2: add the gamma-agent's navigational feedback")
+    c1: float = param(0.2, "gamma-agent position gain c1", minimum=0, exclusive=True)
+    c2: float | None = param(None, "gamma-agent velocity gain c2 (none: 2 sqrt(c1))")
+    gamma_speed: float = param(
+        1.0, "the gamma-agent's constant speed along x", unit="length/time", minimum=0
+    )
+    spread: float = param(
+        20.0,
+        "standard deviation of the Gaussian start positions",
+        unit="length",
+        minimum=0,
+        exclusive=True,
+    )
+    start: str = param(
+        "random",
+        "Gaussian positions with velocities uniform in [-2, -1]^2 (the paper's), or a random "
+        "connected start at rest (the comparison study's)",
+        choices=("random", "connected"),
+    )
+    dt: float = param(
+        0.01, "integration step (semi-implicit Euler)", unit="time", minimum=0, exclusive=True
+    )
+    t_final: float = param(60.0, "final time", unit="time", minimum=0, exclusive=True)
+    record_every: int = param(20, "record every this many steps", minimum=1)
+
+    @property
+    def r(self) -> float:
+        """The interaction range r = r_over_d · d."""
+        return self.r_over_d * self.d
+
+    def _check(self) -> None:
+        if not self.a <= self.b:
+            raise ParameterError(f"a must be <= b={self.b:g}, got a={self.a!r}")
+        if self.c2 is not None and not self.c2 > 0:
+            raise ParameterError(f"c2 must be > 0, got c2={self.c2!r}")
+
+
+@_system("guidance")
+class GuidanceParams(Params):
+    """Probabilistic guidance, thesis eqs. (2.2)-(2.5): a Metropolis-Hastings chain over bins."""
+
+    agents: int = param(1000, "number of agents N", minimum=1)
+    rows: int = param(10, "bins down the grid", minimum=1)
+    cols: int = param(10, "bins across the grid", minimum=2)
+    target: str = param(
+        "ring", "the target distribution pi over the bins", choices=("ring", "blob", "uniform")
+    )
+    keep_out: str = param(
+        "wall",
+        "keep-out bins: none, or a wall over the middle half of the middle column",
+        choices=("none", "wall"),
+    )
+    start: str = param(
+        "corner",
+        "every agent in the bottom-left bin, or uniform over the allowed bins",
+        choices=("corner", "uniform"),
+    )
+    laziness: float = param(
+        0.0,
+        "extra probability of proposing to stay: K = (1 - l) K + l I, 0 <= l < 1",
+        minimum=0,
+    )
+    steps: int = param(400, "chain steps", minimum=1)
+    remove_at: int = param(
+        0, "remove the agents in the top half of the grid at this step (0: never)", minimum=0
+    )
+
+    def _check(self) -> None:
+        if not self.laziness < 1:
+            raise ParameterError(f"laziness must be < 1, got laziness={self.laziness!r}")
+        if self.remove_at >= self.steps:
+            raise ParameterError(
+                f"remove_at must be < steps={self.steps}, got remove_at={self.remove_at!r}"
+            )
+
+
 #: Every system's parameter class by its name (``distswarm run <name>``).
 SYSTEMS: dict[str, type[Params]] = {
     c.system: c
@@ -620,6 +797,10 @@ SYSTEMS: dict[str, type[Params]] = {
         HijackParams,
         EncounterParams,
         LargeSwarmParams,
+        ConsensusParams,
+        VicsekParams,
+        FlockingParams,
+        GuidanceParams,
     )
 }
 

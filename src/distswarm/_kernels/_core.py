@@ -50,6 +50,9 @@ PARALLEL_MIN = {
     "_advance": 300_000,
     "_bounds": 500_000,
     "_cells": 3_000,
+    "_vicsek_cells": 3_000,  # agents (not measured: as _cells)
+    "_vicsek_pairs": 3_000,
+    "_vicsek_gather": 100_000,
     "_edge_field": 200_000,  # edges
     "_edge_pass": 3_000,
     "_fused": 1_000,

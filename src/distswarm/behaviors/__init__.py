@@ -1,6 +1,7 @@
 """Distance-based behaviours built on :mod:`distswarm.potentials`."""
 
 from .aggregation import Aggregation, Behavior
+from .consensus import Consensus, ConsensusPotential, FixedGraphConsensus
 from .controllability import (
     controllability,
     controllable_subspace,
@@ -16,6 +17,9 @@ __all__ = [
     "LEADER_RULES",
     "Aggregation",
     "Behavior",
+    "Consensus",
+    "ConsensusPotential",
+    "FixedGraphConsensus",
     "LeaderFollower",
     "Ramp",
     "Reference",

@@ -17,6 +17,7 @@ FORMATS = (
     "distswarm-large",
     "distswarm-localization",
     "distswarm-navigation",
+    "distswarm-baseline",
 )
 
 
@@ -32,6 +33,8 @@ def _reader(name: str) -> type[RecordedRun]:
         from .localization import LocalizationResult as cls
     elif name == "distswarm-navigation":
         from .navigation import NavigationRun as cls
+    elif name == "distswarm-baseline":
+        from .baselines import BaselineRun as cls
     else:
         raise KeyError(name)
     return cls

@@ -813,6 +813,11 @@ def _run_continuous(
 ):
     n = x.shape[0]
     s = behavior.s
+    from ..behaviors.aggregation import Behavior
+
+    # a behaviour with its own graph (a fixed one) has no switches; candidates still
+    # locate collisions
+    switching = type(behavior).edges is Behavior.edges
     margin = _MARGIN * s  # candidate pairs: within s + margin at the segment start
     hyst = _HYST * s  # a switch is declared when a pair crosses s by this much
     grid = _record_grid(t_final, record_dt, breaks)
@@ -846,7 +851,7 @@ def _run_continuous(
             return sign * (d - s) + hyst, d
 
         def switch(_t, y, x_start=x_start):
-            g = terms(y)[0]
+            g = terms(y)[0] if switching else np.empty(0)
             disp = np.linalg.norm(y.reshape(n, 2) - x_start, axis=1).max()
             return min(g.min(initial=np.inf), 0.5 * margin - disp)
 
@@ -914,7 +919,7 @@ def _run_continuous(
         t = float(sol.t_events[0][-1])
         x = sol.y_events[0][-1].reshape(n, 2).copy()
         g, d_now = terms(x.ravel())
-        flip = np.flatnonzero(g <= 0.5 * hyst)
+        flip = np.flatnonzero(g <= 0.5 * hyst) if switching else np.empty(0, dtype=np.int64)
         if flip.size:
             flipped = _keys(cand[flip], n)  # sorted, as the candidates
             new_keys = np.setxor1d(_keys(edges, n), flipped, assume_unique=True)

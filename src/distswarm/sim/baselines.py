@@ -1,0 +1,488 @@
+"""Runs of the Ch. 2 baselines: Vicsek, Olfati-Saber flocking, probabilistic guidance
+(consensus runs on :func:`distswarm.simulate`: :func:`run_consensus`).
+
+:class:`BaselineRun` is their recorded run (format ``distswarm-baseline/2``):
+
+* ``time`` (T,) and per-record series ``series_<name>`` (time): e.g. Vicsek's
+  ``order`` v_a, flocking's ``deviation_energy``, guidance's ``distance``;
+* frames along ``frame`` at ``frame_time``: ``positions`` (frame, agent, coord),
+  ``velocities``, ``heading`` (frame, agent), ``bin`` (frame, agent), those the
+  system has;
+* constants ``array_<name>`` with dimensions ``<name>_0``, ``<name>_1`` ...
+  (guidance's target ``pi``, chain ``M`` and ``keep_out`` mask);
+* the attributes of every run file (:mod:`distswarm.records`) and ``box`` (the
+  periodic box side; 0 when none).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validate import check_int, check_seed
+from ..errors import ParameterError
+from ..params import ConsensusParams, FlockingParams, GuidanceParams, VicsekParams
+from ..records import RecordedRun
+
+__all__ = [
+    "BaselineRun",
+    "baseline_metrics",
+    "run_consensus",
+    "run_flocking",
+    "run_guidance",
+    "run_vicsek",
+]
+
+_FRAMES = ("positions", "velocities", "heading", "bin")
+
+
+@dataclass
+class BaselineRun(RecordedRun):
+    """One run of a Ch. 2 baseline (T records, F frames, n agents): see the module."""
+
+    FORMAT = "distswarm-baseline"
+    READS = (2,)
+
+    times: np.ndarray  #: (T,)
+    series: dict  #: name -> (T,) float
+    frame_times: np.ndarray  #: (F,)
+    positions: np.ndarray | None = None  #: (F, n, 2)
+    velocities: np.ndarray | None = None  #: (F, n, 2)
+    heading: np.ndarray | None = None  #: (F, n)
+    bins: np.ndarray | None = None  #: (F, n) int
+    arrays: dict = field(default_factory=dict)  #: name -> ndarray (constants)
+    box: float = 0.0  #: periodic box side (0: none)
+
+    @property
+    def n(self) -> int:
+        for a in (self.positions, self.heading, self.bins):
+            if a is not None:
+                return int(a.shape[1])
+        return int(self.parameters.get("n", self.parameters.get("agents", 0)))
+
+    def _layout(self):
+        data = {f"series_{k}": ("time", np.asarray(v, dtype=float)) for k, v in self.series.items()}
+        frames = {
+            "positions": (("frame", "agent", "coord"), self.positions),
+            "velocities": (("frame", "agent", "coord"), self.velocities),
+            "heading": (("frame", "agent"), self.heading),
+            "bin": (("frame", "agent"), self.bins),
+        }
+        data.update({k: v for k, v in frames.items() if v[1] is not None})
+        for k, v in self.arrays.items():
+            v = np.asarray(v)
+            data[f"array_{k}"] = (tuple(f"{k}_{i}" for i in range(v.ndim)), v)
+        coords = {"time": self.times, "frame_time": ("frame", self.frame_times)}
+        if self.positions is not None or self.velocities is not None:
+            coords["coord"] = ["x", "y"]
+        return data, coords, {"box": float(self.box)}
+
+    @classmethod
+    def _from_layout(cls, ds, version, common):
+        def get(name):
+            return ds[name].values if name in ds else None
+
+        series = {k[7:]: ds[k].values for k in ds.data_vars if k.startswith("series_")}
+        arrays = {k[6:]: ds[k].values for k in ds.data_vars if k.startswith("array_")}
+        b = get("bin")
+        return cls(
+            times=ds["time"].values,
+            series=series,
+            frame_times=ds["frame_time"].values,
+            positions=get("positions"),
+            velocities=get("velocities"),
+            heading=get("heading"),
+            bins=None if b is None else b.astype(np.int64),
+            arrays=arrays,
+            box=float(ds.attrs.get("box", 0.0)),
+            **common,
+        )
+
+
+def _check_params(params, cls):
+    if params is None:
+        return cls()
+    if not isinstance(params, cls):
+        raise ParameterError(
+            f"params must be a distswarm.params.{cls.__name__}, got {type(params).__name__}"
+        )
+    return params
+
+
+def _record_steps(steps: int, every: int) -> np.ndarray:
+    """The steps recorded: 0, every ``every``-th, and the last."""
+    return np.union1d(np.arange(0, steps + 1, every), [steps])
+
+
+# -- consensus ---------------------------------------------------------------------------
+
+
+def run_consensus(params: ConsensusParams | None = None, *, seed: int = 0, x0=None, progress=None):
+    """Consensus, thesis eqs. (2.6)-(2.7), from the aggregation protocol's random connected start.
+
+    Parameters
+    ----------
+    params : ConsensusParams, optional
+        n, r, s/r, the graph (``"s-disk"`` switching, or ``"fixed"``: the start's
+        s-disk graph kept), the time model, dt, t_final, tol.
+    seed : int, keyword-only
+        ``numpy.random.default_rng(seed)`` draws the start
+        (:func:`distswarm.random_connected`), as ``distswarm run aggregation --seed``.
+    x0 : array_like, shape (n, 2), optional, keyword-only
+        A start of the caller's instead.
+    progress : callable, optional, keyword-only
+        Passed to :func:`distswarm.simulate`.
+
+    Returns
+    -------
+    SimulationResult
+        Of system ``"consensus"``; collisions counted below ``0.05 r``, the
+        aggregation runs' footprint.
+    """
+    from ..behaviors import Consensus, FixedGraphConsensus
+    from ..graphs.proximity import proximity_edges
+    from ..initial import as_positions, random_connected
+    from .runner import simulate
+
+    p = _check_params(params, ConsensusParams)
+    seed = check_seed(seed)
+    if x0 is None:
+        x0 = random_connected(p.n, r=p.r, s=p.s, rng=np.random.default_rng(seed))
+    else:
+        x0 = as_positions(x0)
+    if p.graph == "fixed":
+        behavior = FixedGraphConsensus(s=p.s, edges=proximity_edges(x0, p.s))
+    else:
+        behavior = Consensus(s=p.s)
+    res = simulate(
+        behavior,
+        x0,
+        method=p.method,
+        dt=p.dt,
+        t_final=p.t_final,
+        tol=p.tol,
+        collision_distance=0.05 * p.r,
+        seed=seed,
+        parameters={"r": p.r, "s": p.s, "s_over_r": p.s_over_r, "graph": p.graph},
+        progress=progress,
+    )
+    from dataclasses import replace
+
+    res.params = replace(p, n=int(x0.shape[0]))
+    return res
+
+
+# -- Vicsek ------------------------------------------------------------------------------
+
+
+def run_vicsek(params: VicsekParams | None = None, *, seed: int = 0, progress=None) -> BaselineRun:
+    """Vicsek et al. (1995) from uniform positions and headings in the periodic box.
+
+    Parameters
+    ----------
+    params : VicsekParams, optional
+        N, density ρ (box side ``L = √(N/ρ)``), R, v, η, steps, recording.
+    seed : int, keyword-only
+        ``numpy.random.default_rng(seed)`` draws the start, then each step's noise.
+    progress : callable, optional, keyword-only
+        Called with the step now and then.
+
+    Returns
+    -------
+    BaselineRun
+        Series ``order`` (v_a, their eq. 3); frames of positions and headings
+        (every ``positions_every``-th record, or the first and last).
+    """
+    from ..behaviors.vicsek import order_parameter, vicsek_step
+
+    p = _check_params(params, VicsekParams)
+    seed = check_seed(seed)
+    rng = np.random.default_rng(seed)
+    L = math.sqrt(p.n / p.density)
+    x = rng.uniform(0.0, L, size=(p.n, 2))
+    th = rng.uniform(-math.pi, math.pi, size=p.n)
+    rec = _record_steps(p.steps, p.record_every)
+    order = np.empty(rec.size)
+    frame_rec = np.arange(rec.size)[:: p.positions_every] if p.positions_every else np.array([0])
+    frame_rec = np.union1d(frame_rec, [rec.size - 1])
+    fx, fth, ft = [], [], []
+    k = 0
+    for step in range(p.steps + 1):
+        if step == rec[k]:
+            order[k] = order_parameter(th)
+            if k in frame_rec:
+                fx.append(x.copy())
+                fth.append(th.copy())
+                ft.append(float(step))
+            k += 1
+        if step == p.steps:
+            break
+        x, th = vicsek_step(
+            x, th, box=L, radius=p.radius, speed=p.speed, eta=p.eta, rng=rng, backend=p.backend
+        )
+        if progress is not None and step % 100 == 0:
+            progress(float(step))
+    return BaselineRun(
+        times=rec.astype(float),
+        series={"order": order},
+        frame_times=np.array(ft),
+        positions=np.array(fx),
+        heading=np.array(fth),
+        box=L,
+        parameters={**p.to_dict(), "box": L},
+        seed=seed,
+        message=f"ran {p.steps} steps",
+        system="vicsek",
+        params=p,
+    )
+
+
+# -- flocking ----------------------------------------------------------------------------
+
+
+def run_flocking(params: FlockingParams | None = None, *, seed: int = 0, x0=None, progress=None):
+    """Olfati-Saber's Algorithm 1 or 2 on double integrators, semi-implicit Euler steps.
+
+    Parameters
+    ----------
+    params : FlockingParams, optional
+        The protocol (d, r = r_over_d·d, ε, a, b, h, γ-agent and its gains), the
+        start, dt, t_final, recording.
+    seed : int, keyword-only
+        ``numpy.random.default_rng(seed)`` draws the start: Gaussian positions of
+        std ``spread`` and velocities uniform in [−2, −1]² (the paper's), or
+        :func:`distswarm.random_connected` with ``r = d``, ``s = r`` at rest.
+    x0 : array_like, shape (n, 2), optional, keyword-only
+        Start positions of the caller's (at rest).
+    progress : callable, optional, keyword-only
+        Called with the time now and then.
+
+    Returns
+    -------
+    BaselineRun
+        Series ``deviation_energy`` (eq. 7 over d²), ``velocity_mismatch``,
+        ``connectivity`` (rank L / (n − 1)), ``min_distance``, ``cohesion``
+        (largest distance from the centroid), ``max_speed`` (of ‖u_i‖) and
+        ``effort`` (∫ Σ‖u_i‖² dt so far); frames of positions and velocities at
+        every record; with the γ-agent, its path as arrays ``gamma_q``, ``gamma_p``.
+    """
+    from ..behaviors.flocking import Flocking, deviation_energy, relative_connectivity
+    from ..behaviors.flocking import velocity_mismatch
+    from ..initial import as_positions, random_connected
+
+    p = _check_params(params, FlockingParams)
+    seed = check_seed(seed)
+    rng = np.random.default_rng(seed)
+    law = Flocking.from_params(p)
+    if x0 is not None:
+        q = as_positions(x0).copy()
+        v = np.zeros_like(q)
+    elif p.start == "connected":
+        q = random_connected(p.n, r=p.d, s=p.r, rng=rng)
+        v = np.zeros_like(q)
+    else:
+        q = rng.normal(scale=p.spread, size=(p.n, 2))
+        v = rng.uniform(-2.0, -1.0, size=(p.n, 2))
+    n = q.shape[0]
+    steps = check_int("steps", math.ceil(p.t_final / p.dt - 1e-9), minimum=1)
+    rec = _record_steps(steps, p.record_every)
+    qr = q.mean(axis=0)
+    pr = np.array([p.gamma_speed, 0.0])
+    names = (
+        "deviation_energy",
+        "velocity_mismatch",
+        "connectivity",
+        "min_distance",
+        "cohesion",
+        "max_speed",
+        "effort",
+    )
+    series = {k: np.empty(rec.size) for k in names}
+    frames_q, frames_p, gq = [], [], []
+    effort = 0.0
+    k = 0
+    u = law.control(q, v, (qr, pr))
+    for step in range(steps + 1):
+        if step == rec[k]:
+            series["deviation_energy"][k] = deviation_energy(q, d=p.d, r=p.r)
+            series["velocity_mismatch"][k] = velocity_mismatch(v)
+            series["connectivity"][k] = relative_connectivity(q, r=p.r)
+            series["min_distance"][k] = _min_distance(q)
+            series["cohesion"][k] = float(np.linalg.norm(q - q.mean(axis=0), axis=1).max())
+            series["max_speed"][k] = float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
+            series["effort"][k] = effort
+            frames_q.append(q.copy())
+            frames_p.append(v.copy())
+            gq.append(qr.copy())
+            k += 1
+        if step == steps:
+            break
+        effort += p.dt * float(np.einsum("ij,ij->", u, u))
+        v = v + p.dt * u
+        q = q + p.dt * v
+        qr = qr + p.dt * pr
+        u = law.control(q, v, (qr, pr))
+        if not np.all(np.isfinite(u)):
+            raise ParameterError(f"non-finite control at step {step + 1}: lower dt={p.dt:g}")
+        if progress is not None and step % 200 == 0:
+            progress((step + 1) * p.dt)
+    t = rec * p.dt
+    arrays = {"gamma_q": np.array(gq)} if p.gamma else {}
+    return BaselineRun(
+        times=t,
+        series=series,
+        frame_times=t.copy(),
+        positions=np.array(frames_q),
+        velocities=np.array(frames_p),
+        arrays=arrays,
+        parameters={**p.to_dict(), "n": n, "r": p.r, "c2_used": law.c2, "steps": steps},
+        seed=seed,
+        message=f"ran {steps} steps of dt={p.dt:g}",
+        system="flocking",
+        params=p if n == p.n else _replace(p, n=n),
+    )
+
+
+def _replace(p, **kw):
+    from dataclasses import replace
+
+    return replace(p, **kw)
+
+
+def _min_distance(q) -> float:
+    from scipy.spatial import cKDTree
+
+    if q.shape[0] < 2:
+        return math.inf
+    d, _ = cKDTree(q).query(q, k=2)
+    return float(d[:, 1].min())
+
+
+# -- guidance ----------------------------------------------------------------------------
+
+
+def guidance_setup(p: GuidanceParams):
+    """``(pi, keep_out, M)`` of a :class:`~distswarm.params.GuidanceParams`."""
+    from ..behaviors.guidance import grid_proposal, grid_target, keep_out_mask
+    from ..behaviors.guidance import metropolis_hastings
+
+    mask = keep_out_mask(p.rows, p.cols, p.keep_out)
+    pi = grid_target(p.rows, p.cols, p.target, mask)
+    K = grid_proposal(p.rows, p.cols, mask, p.laziness)
+    return pi, mask, metropolis_hastings(pi, K)
+
+
+def run_guidance(params: GuidanceParams | None = None, *, seed: int = 0, progress=None):
+    """Probabilistic guidance (thesis eqs. 2.2-2.5): N agents each following the chain.
+
+    Parameters
+    ----------
+    params : GuidanceParams, optional
+        Grid, target, keep-out bins, start, laziness, steps and the removal.
+    seed : int, keyword-only
+        ``numpy.random.default_rng(seed)`` draws the start (``"uniform"``) and
+        every transition.
+    progress : callable, optional, keyword-only
+        Called with the step now and then.
+
+    Returns
+    -------
+    BaselineRun
+        Series ``distance`` (total variation ½‖h − π‖₁ of the swarm's histogram
+        h), ``predicted`` (the same of ``Mᵗ x₀``, the density of eq. 2.5, x₀
+        the start's histogram, renormalised after a removal), ``agents``;
+        frames of every agent's bin every 10 steps; arrays ``pi``,
+        ``keep_out``, ``M``.
+    """
+    from ..behaviors.guidance import GuidanceChain
+
+    p = _check_params(params, GuidanceParams)
+    seed = check_seed(seed)
+    rng = np.random.default_rng(seed)
+    pi, mask, M = guidance_setup(p)
+    chain = GuidanceChain(M)
+    m = pi.size
+    allowed = np.flatnonzero(~mask)
+    if p.start == "corner":
+        bins = np.zeros(p.agents, dtype=np.int64)
+    else:
+        bins = rng.choice(allowed, size=p.agents)
+    dist, pred, count = [], [], []
+    frames, ft = [], []
+    x = np.bincount(bins, minlength=m) / bins.size
+    for step in range(p.steps + 1):
+        if p.remove_at and step == p.remove_at:
+            keep = bins // p.cols < p.rows // 2  # the bottom half's agents stay
+            bins = bins[keep]
+            if bins.size == 0:
+                raise ParameterError("remove_at removed every agent: none in the bottom half")
+            x = np.bincount(bins, minlength=m) / bins.size
+        h = np.bincount(bins, minlength=m) / bins.size
+        dist.append(0.5 * np.abs(h - pi).sum())
+        pred.append(0.5 * np.abs(x - pi).sum())
+        count.append(bins.size)
+        if step % 10 == 0 or step == p.steps:
+            row = np.full(p.agents, -1, dtype=np.int64)  # -1: removed
+            row[: bins.size] = bins
+            frames.append(row)
+            ft.append(float(step))
+        if step == p.steps:
+            break
+        bins = chain.step(bins, rng)
+        x = M @ x
+        if progress is not None and step % 50 == 0:
+            progress(float(step))
+    return BaselineRun(
+        times=np.arange(p.steps + 1, dtype=float),
+        series={
+            "distance": np.array(dist),
+            "predicted": np.array(pred),
+            "agents": np.array(count, dtype=float),
+        },
+        frame_times=np.array(ft),
+        bins=np.array(frames),
+        arrays={"pi": pi, "keep_out": mask.astype(np.int8), "M": M},
+        parameters={**p.to_dict(), "lambda2": chain.second_eigenvalue(pi > 0)},
+        seed=seed,
+        message=f"ran {p.steps} steps",
+        system="guidance",
+        params=p,
+    )
+
+
+def baseline_metrics(res) -> dict:
+    """The scalars ``distswarm run`` reports for a baseline run (dispatched on its system)."""
+    s = res.series
+    if res.system == "vicsek":
+        va = s["order"]
+        half = va[va.size // 2 :]
+        return {
+            "order_final": float(va[-1]),
+            "order_mean_second_half": float(half.mean()),
+            "order_std_second_half": float(half.std()),
+            "box": float(res.box),
+        }
+    if res.system == "flocking":
+        return {k: float(v[-1]) for k, v in s.items()} | {
+            "deviation_energy_start": float(s["deviation_energy"][0]),
+            "min_distance_over_run": float(s["min_distance"].min()),
+            "connected_final": bool(s["connectivity"][-1] == 1.0),
+        }
+    if res.system == "guidance":
+        return {
+            "distance_final": float(s["distance"][-1]),
+            "predicted_final": float(s["predicted"][-1]),
+            "lambda2": float(res.parameters["lambda2"]),
+            "agents_final": int(s["agents"][-1]),
+            "floor": _tv_floor(res.arrays["pi"], int(s["agents"][-1])),
+        }
+    raise ParameterError(f"no baseline metrics for a run of system {res.system!r}")
+
+
+def _tv_floor(pi, N: int) -> float:
+    """The expected total variation of the histogram of N independent draws from π
+    (normal approximation: ½ Σ_i √(2π_i(1−π_i)/(πN)))."""
+    pi = np.asarray(pi, dtype=float)
+    return float(0.5 * np.sum(np.sqrt(2.0 * pi * (1.0 - pi) / (math.pi * N))))
