@@ -38,7 +38,6 @@ __all__ = [
     "ENCOUNTER_POLICIES",
     "LEADER_MODES",
     "SYSTEMS",
-    "VicsekParams",
     "AggregationParams",
     "ConsensusParams",
     "CriticalSpeedParams",
@@ -51,6 +50,7 @@ __all__ = [
     "LocalizationParams",
     "ParamInfo",
     "Params",
+    "VicsekParams",
     "param",
 ]
 
@@ -752,7 +752,7 @@ class FlockingParams(Params):
 class GuidanceParams(Params):
     """Probabilistic guidance, thesis eqs. (2.2)-(2.5): a Metropolis-Hastings chain over bins."""
 
-    agents: int = param(1000, "number of agents N", minimum=1)
+    agents: int = param(10_000, "number of agents N", minimum=1)
     rows: int = param(10, "bins down the grid", minimum=1)
     cols: int = param(10, "bins across the grid", minimum=2)
     target: str = param(

@@ -17,10 +17,11 @@ from ._core import _agents, _kernel, nb, prange
 __all__ = ["flocking_edges", "periodic_cells", "vicsek_mean", "vicsek_step"]
 
 
-def periodic_cells(box: float, radius: float) -> int:
-    """Cells across a periodic box of side ``box`` whose side is at least ``radius``
-    (0: fewer than 3, where the 3 × 3 block would wrap onto itself: all pairs instead)."""
-    k = int(math.floor(box / radius)) if radius > 0 else 0
+def periodic_cells(box: float, radius: float, n: int) -> int:
+    """Cells across a periodic box of side ``box`` whose side is at least ``radius``, at most
+    about ``2√n`` (a sparse box needs no more cells than points); 0: fewer than 3, where
+    the 3 × 3 block would wrap onto itself (all pairs instead)."""
+    k = min(math.floor(box / radius), 2 * math.isqrt(n) + 3) if radius > 0 else 0
     while k > 0 and box / k < radius:  # rounding: never a cell narrower than the radius
         k -= 1
     return k if k >= 3 else 0
@@ -195,7 +196,7 @@ def vicsek_step(x, theta, box, radius, speed, noise) -> np.ndarray:
     theta = np.ascontiguousarray(theta, dtype=np.float64)
     noise = np.ascontiguousarray(noise, dtype=np.float64)
     n = xs.shape[0]
-    k = periodic_cells(box, radius)
+    k = periodic_cells(box, radius, n)
     if k == 0:  # all pairs: the reference's minimum image
         c, s = np.cos(theta), np.sin(theta)
         out_c, out_s = np.empty(n), np.empty(n)

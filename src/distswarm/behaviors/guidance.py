@@ -90,7 +90,7 @@ def grid_proposal(rows: int, cols: int, keep_out=None, laziness: float = 0.0) ->
     return (1.0 - laziness) * K + laziness * np.eye(m)
 
 
-def metropolis_hastings(pi, K) -> np.ndarray:
+def metropolis_hastings(pi, K, keep_out=None) -> np.ndarray:
     """The Metropolis-Hastings chain ``M`` with stationary ``π`` from proposal ``K``.
 
     Parameters
@@ -100,6 +100,8 @@ def metropolis_hastings(pi, K) -> np.ndarray:
     K : array_like, shape (m, m)
         Column-stochastic proposal, ``K_ij`` = P(propose i | at j), with
         ``K_ij > 0`` iff ``K_ji > 0`` between bins of positive mass.
+    keep_out : array_like of bool, shape (m,), optional
+        Bins no agent may end in: ``pi`` must put no mass there.
 
     Returns
     -------
@@ -111,7 +113,8 @@ def metropolis_hastings(pi, K) -> np.ndarray:
     Raises
     ------
     ParameterError
-        If ``pi`` is not a distribution, ``K`` is not column-stochastic, or the
+        If ``pi`` is not a distribution or puts mass on a keep-out bin, ``K`` is not
+        column-stochastic, or the
         support of ``pi`` is not one class of ``K`` (π unreachable from some bin of it).
     """
     pi = np.asarray(pi, dtype=float)
@@ -123,6 +126,13 @@ def metropolis_hastings(pi, K) -> np.ndarray:
         raise ParameterError(f"pi must be non-negative and finite, got min(pi)={pi.min()!r}")
     if abs(pi.sum() - 1.0) > 1e-9:
         raise ParameterError(f"pi must sum to 1, got sum(pi)={pi.sum()!r}")
+    if keep_out is not None:
+        bad = np.flatnonzero(np.asarray(keep_out, dtype=bool) & (pi > 0))
+        if bad.size:
+            raise ParameterError(
+                f"pi puts mass on keep-out bin(s) {', '.join(map(str, bad[:5].tolist()))}"
+                f" (pi[{bad[0]}]={pi[bad[0]]!r}): the target must be 0 there"
+            )
     if K.min() < 0 or np.abs(K.sum(axis=0) - 1.0).max() > 1e-9:
         raise ParameterError("K must be column-stochastic (non-negative, columns sum to 1)")
     sup = pi > 0

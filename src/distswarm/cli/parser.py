@@ -9,11 +9,15 @@ from .._version import __version__
 from ..errors import DistswarmError
 from ..params import (
     AggregationParams,
+    ConsensusParams,
     EncounterParams,
+    FlockingParams,
+    GuidanceParams,
     HijackParams,
     LargeSwarmParams,
     LeaderFollowerParams,
     LocalizationParams,
+    VicsekParams,
 )
 from ._common import _chosen_subparser, _show_warning, _system_parser, _unrecognized
 from .files import cmd_check, cmd_plot, cmd_scenarios
@@ -21,6 +25,7 @@ from .reproduce import cmd_reproduce
 from .run import (
     cmd_run,
     cmd_run_avoidance,
+    cmd_run_baseline,
     cmd_run_large,
     cmd_run_leader,
     cmd_run_localization,
@@ -111,6 +116,41 @@ def build_parser() -> argparse.ArgumentParser:
     avo.add_argument(
         "--encounters", type=int, default=1, help="how many, seeds seed, seed+1, ... (default: 1)"
     )
+    for cls, what, seed, positions in (
+        (
+            ConsensusParams,
+            "linear consensus, thesis eqs. (2.6)-(2.7) (Ch. 2 baseline)",
+            "seed of the random connected start",
+            True,
+        ),
+        (
+            VicsekParams,
+            "Vicsek et al. (1995) self-driven particles (Ch. 2 baseline)",
+            "seed of the start and the noise",
+            False,
+        ),
+        (
+            FlockingParams,
+            "Olfati-Saber (2006) flocking, Algorithms 1-2 (Ch. 2 baseline)",
+            "seed of the start",
+            True,
+        ),
+        (
+            GuidanceParams,
+            "probabilistic guidance with an M-H chain, eqs. (2.2)-(2.5) (Ch. 2 baseline)",
+            "seed of the start and the transitions",
+            False,
+        ),
+    ):
+        _system_parser(
+            rsub,
+            cls,
+            func=cmd_run_baseline,
+            help=what,
+            seed=seed,
+            positions=positions,
+            parents=[_outputs],
+        )
 
     rep = sub.add_parser(
         "reproduce",

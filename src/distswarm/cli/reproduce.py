@@ -111,6 +111,14 @@ def cmd_reproduce(args) -> int:
             _, claims = _reproduce_pursuit(sc, out, not args.no_figures)
             all_claims.extend(claims)
             continue
+        if sc.behavior == "baseline":
+            from ..scenarios.baselines import run_baseline_scenario
+
+            res, claims = run_baseline_scenario(sc)
+            failed += not res.success
+            all_claims.extend(claims)
+            _write_run(out / sc.name, res, _summary(res, claims), not args.no_figures)
+            continue
         res, claims, behavior = run_scenario(sc)
         failed += not res.success
         groups.setdefault(sc.group, []).append((sc, behavior, res))

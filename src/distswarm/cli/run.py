@@ -365,3 +365,56 @@ def cmd_run_avoidance(args) -> int:
         _print_claims(claims)
         print(_saved(args).replace(" run.nc", " the first run's run.nc", 1))
     return 0
+
+
+def cmd_run_baseline(args) -> int:
+    """``distswarm run consensus|vicsek|flocking|guidance``: a Ch. 2 baseline."""
+    from ..sim import baselines as runs
+
+    cfg, other = _gather(args)
+    system = args.system_params
+    p = system.from_dict(cfg)
+    seed = other.get("seed", 0)
+    total = {
+        "consensus": getattr(p, "t_final", 0.0),
+        "vicsek": float(getattr(p, "steps", 0)),
+        "flocking": getattr(p, "t_final", 0.0),
+        "guidance": float(getattr(p, "steps", 0)),
+    }[system.system]
+    unit = "time" if system.system in ("consensus", "flocking") else "step"
+    bar, update = _progress_bar(total, system.system, unit, quiet=args.json)
+    try:
+        kw = {"x0": _positions(other, cfg)} if "positions" in other else {}
+        if kw:
+            p = system.from_dict(cfg)  # n from the positions file
+        res = getattr(runs, f"run_{system.system}")(p, seed=seed, progress=update, **kw)
+    finally:
+        bar.close()
+
+    def headline(summary):
+        m = summary["metrics"]
+        if system.system == "consensus":
+            return (
+                f"consensus on the {p.graph} graph: min distance over the run "
+                f"{m['min_distance']:.3g}, edges {m['edges']}, connected {m['connected']}"
+            )
+        if system.system == "vicsek":
+            return (
+                f"N={p.n}, L={m['box']:.4g}, eta={p.eta:g}: v_a {m['order_final']:.3f} at the "
+                f"end, {m['order_mean_second_half']:.3f} ± {m['order_std_second_half']:.3f} "
+                "over the second half"
+            )
+        if system.system == "flocking":
+            return (
+                f"deviation energy {m['deviation_energy_start']:.3g} -> "
+                f"{m['deviation_energy']:.3g} (over d^2), velocity mismatch "
+                f"{m['velocity_mismatch']:.3g}, connectivity {m['connectivity']:.3g}, "
+                f"closest pair over the run {m['min_distance_over_run']:.3g}"
+            )
+        return (
+            f"{m['agents_final']} agents: distance to pi {m['distance_final']:.3g} "
+            f"(the density of eq. 2.5: {m['predicted_final']:.3g}; 1/sqrt(N) floor "
+            f"{m['floor']:.3g}); |lambda_2| = {m['lambda2']:.5g}"
+        )
+
+    return _report(args, res, headline, status=True)

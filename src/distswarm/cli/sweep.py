@@ -30,11 +30,20 @@ def _write_sweep_summary(spec, table, out: Path, figures: bool, title: str) -> b
         fig = plot_localization_study(summary, base=LOCALIZATION_BASE, title=title)
         save_figure(fig, out / "summary.png")
     elif figures:
-        from ..viz import STUDY_PANELS, SWEEP_PANELS, plot_sweep_summary, save_figure
+        from ..viz import (
+            BASELINE_PANELS,
+            STUDY_PANELS,
+            SWEEP_PANELS,
+            plot_sweep_summary,
+            save_figure,
+        )
 
-        panels = STUDY_PANELS.get(spec.name, SWEEP_PANELS)
-        fig = plot_sweep_summary(summary, x=x, line=line, panels=panels, title=title)
-        save_figure(fig, out / "summary.png")
+        panels = STUDY_PANELS.get(spec.name) or BASELINE_PANELS.get(spec.task, SWEEP_PANELS)
+        columns = TASKS[spec.task].schema
+        panels = tuple(pn for pn in panels if pn[0] in columns)  # a task's own columns only
+        if panels:
+            fig = plot_sweep_summary(summary, x=x, line=line, panels=panels, title=title)
+            save_figure(fig, out / "summary.png")
     return True
 
 

@@ -16,17 +16,22 @@ import numpy as np
 from .._validate import check_type
 from ..params import (
     AggregationParams,
+    ConsensusParams,
     CriticalSpeedParams,
     EncounterParams,
+    FlockingParams,
+    GuidanceParams,
     HijackParams,
     LeaderFollowerParams,
     LocalizationParams,
+    VicsekParams,
 )
 
 __all__ = [
     "TASKS",
     "TaskKind",
     "aggregation_task",
+    "baseline_task",
     "critical_speed_task",
     "encounter_task",
     "hijack_task",
@@ -547,6 +552,89 @@ def encounter_task(params: dict, seed: int) -> dict:
     return {"status": "ok", **{k: m[k] for k in ENCOUNTER_SCHEMA if k in m}}
 
 
+BASELINE_SCHEMAS = {
+    "consensus": {
+        "status": "string",
+        "converged": "boolean",
+        "connected_kept": "boolean",
+        "min_distance": "Float64",
+        "collisions": "Int64",
+        "final_spread": "Float64",
+        "final_time": "Float64",
+    },
+    "vicsek": {
+        "status": "string",
+        "order_final": "Float64",
+        "order_mean_second_half": "Float64",
+        "order_std_second_half": "Float64",
+    },
+    "flocking": {
+        "status": "string",
+        "deviation_energy": "Float64",
+        "velocity_mismatch": "Float64",
+        "connectivity": "Float64",
+        "min_distance_over_run": "Float64",
+        "cohesion": "Float64",
+        "effort": "Float64",
+    },
+    "guidance": {
+        "status": "string",
+        "distance_final": "Float64",
+        "predicted_final": "Float64",
+        "floor": "Float64",
+        "lambda2": "Float64",
+    },
+}
+
+
+def baseline_task(system: str):
+    """The sweep task of a Ch. 2 baseline ``system`` (consensus, vicsek, flocking, guidance):
+    one run of ``distswarm run <system> --seed SEED`` with the row's parameters, and its
+    metrics (the columns of ``BASELINE_SCHEMAS[system]``).
+
+    Parameters
+    ----------
+    system : str
+        A key of ``BASELINE_SCHEMAS``.
+
+    Returns
+    -------
+    callable
+        ``task(params, seed) -> dict``: ``params`` every key of the task kind's
+        defaults, checked by the system's parameter dataclass; ``seed`` seeds the run.
+    """
+    from ..params import SYSTEMS
+
+    cls = SYSTEMS[system]
+    schema = BASELINE_SCHEMAS[system]
+
+    def task(params: dict, seed: int) -> dict:
+        from ..sim import baselines
+
+        p = cls.from_dict(dict(params))
+        res = getattr(baselines, f"run_{system}")(p, seed=seed)
+        if system == "consensus":
+            from ..sim.metrics import run_metrics
+
+            m = run_metrics(res)
+            x = res.positions[-1]
+            return {
+                "status": res.status.value,
+                "converged": res.status.value == "converged",
+                "connected_kept": m["connected"],
+                "min_distance": float(res.min_distance.min()),
+                "collisions": len(res.events_of("collision")),
+                "final_spread": float(np.linalg.norm(x - x.mean(axis=0), axis=1).max()),
+                "final_time": float(res.times[-1]),
+            }
+        m = baselines.baseline_metrics(res)
+        return {"status": "ok", **{k: m[k] for k in schema if k in m}}
+
+    task.__name__ = f"{system}_task"
+    task.__qualname__ = task.__name__
+    return task
+
+
 def _kind(name, func, system, keys, schema, extras=None) -> TaskKind:
     """A task kind whose parameters are ``keys`` of the system's dataclass (their
     defaults and types read from it, so that a sweep row replays with
@@ -609,4 +697,14 @@ TASKS: dict[str, TaskKind] = {
         ("policy", "intruders", "t_final", "dt"),
         ENCOUNTER_SCHEMA,
     ),
+    **{
+        cls.system: _kind(
+            cls.system,
+            baseline_task(cls.system),
+            cls,
+            tuple(k for k in cls.info() if k != "backend"),
+            BASELINE_SCHEMAS[cls.system],
+        )
+        for cls in (ConsensusParams, VicsekParams, FlockingParams, GuidanceParams)
+    },
 }

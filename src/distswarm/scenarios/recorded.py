@@ -62,6 +62,14 @@ def run_title(res) -> str:
         return str(p["scenario"]["title"])
     if system in ("aggregation", "leader-follower", "swarm"):
         return f"{system}, n = {res.n}"
+    if system == "consensus":
+        return f"consensus ({p.get('graph', 's-disk')} graph), n = {res.n}"
+    if system == "vicsek":
+        return f"Vicsek, N = {p['n']}, eta = {p['eta']:g}"
+    if system == "flocking":
+        return f"Olfati-Saber flocking, n = {res.n}" + (", gamma-agent" if p["gamma"] else "")
+    if system == "guidance":
+        return f"probabilistic guidance, N = {p['agents']}, {p['target']} target"
     if system == "localization":
         return f"{p['measurements']} bumps, N = {p['agents']}"
     if system == "pursuit":
@@ -100,7 +108,11 @@ def run_metrics_of(res, behavior=None) -> dict:
         If ``res.system`` is none of the known systems.
     """
     system = res.system
-    if system in ("aggregation", "leader-follower", "swarm"):
+    if system in ("vicsek", "flocking", "guidance"):
+        from ..sim.baselines import baseline_metrics
+
+        return {"metrics": baseline_metrics(res)}
+    if system in ("aggregation", "leader-follower", "swarm", "consensus"):
         from ..sim.metrics import leader_metrics, run_metrics
 
         out = {"metrics": run_metrics(res)}
@@ -169,6 +181,12 @@ def run_claims(res, behavior=None) -> list[Claim]:
         If ``res.system`` is none of the known systems.
     """
     system = res.system
+    if system in ("consensus", "vicsek", "flocking", "guidance"):
+        from .baselines import baseline_claims
+
+        recorded = res.parameters.get("scenario")
+        name = str(recorded.get("name", "run")) if isinstance(recorded, dict) else "run"
+        return baseline_claims(res, name)
     if system in ("aggregation", "leader-follower", "swarm"):
         sc = scenario_of(res)
         return [] if sc is None else check_claims(res, sc, behavior or res.behavior())

@@ -252,11 +252,13 @@ SCENARIOS: dict[str, Scenario] = {
 
 
 def all_scenarios() -> dict:
-    """Every registered scenario: the swarm runs, the Ch. 6 localization runs, the Ch. 3 runs."""
+    """Every registered scenario: the swarm runs, the Ch. 6 localization runs, the Ch. 3 runs,
+    the Ch. 2 baselines."""
+    from .baselines import BASELINE_SCENARIOS
     from .localization import LOCALIZATION_SCENARIOS
     from .pursuit import PURSUIT_SCENARIOS
 
-    return {**SCENARIOS, **LOCALIZATION_SCENARIOS, **PURSUIT_SCENARIOS}
+    return {**SCENARIOS, **LOCALIZATION_SCENARIOS, **PURSUIT_SCENARIOS, **BASELINE_SCENARIOS}
 
 
 def get_scenario(name: str):

@@ -268,8 +268,12 @@ def run_flocking(params: FlockingParams | None = None, *, seed: int = 0, x0=None
         ``effort`` (∫ Σ‖u_i‖² dt so far); frames of positions and velocities at
         every record; with the γ-agent, its path as arrays ``gamma_q``, ``gamma_p``.
     """
-    from ..behaviors.flocking import Flocking, deviation_energy, relative_connectivity
-    from ..behaviors.flocking import velocity_mismatch
+    from ..behaviors.flocking import (
+        Flocking,
+        deviation_energy,
+        relative_connectivity,
+        velocity_mismatch,
+    )
     from ..initial import as_positions, random_connected
 
     p = _check_params(params, FlockingParams)
@@ -365,13 +369,12 @@ def _min_distance(q) -> float:
 
 def guidance_setup(p: GuidanceParams):
     """``(pi, keep_out, M)`` of a :class:`~distswarm.params.GuidanceParams`."""
-    from ..behaviors.guidance import grid_proposal, grid_target, keep_out_mask
-    from ..behaviors.guidance import metropolis_hastings
+    from ..behaviors.guidance import grid_proposal, grid_target, keep_out_mask, metropolis_hastings
 
     mask = keep_out_mask(p.rows, p.cols, p.keep_out)
     pi = grid_target(p.rows, p.cols, p.target, mask)
     K = grid_proposal(p.rows, p.cols, mask, p.laziness)
-    return pi, mask, metropolis_hastings(pi, K)
+    return pi, mask, metropolis_hastings(pi, K, mask)
 
 
 def run_guidance(params: GuidanceParams | None = None, *, seed: int = 0, progress=None):

@@ -38,6 +38,7 @@ from .swarm import (
     scenario_group_figure,
 )
 from .sweeps import (
+    BASELINE_PANELS,
     COST_PANELS,
     CRITICAL_PANELS,
     HIJACK_PANELS,
@@ -49,6 +50,7 @@ from .sweeps import (
 )
 
 __all__ = [
+    "BASELINE_PANELS",
     "COST_PANELS",
     "CRITICAL_PANELS",
     "HIJACK_PANELS",

@@ -22,7 +22,7 @@ def plot_recorded(res, *, behavior=None, title: str | None = None) -> Figure:
     system = res.system
     if system == "leader-follower":
         return plot_leader_run(res, behavior or res.behavior(), title=title)
-    if system in ("aggregation", "swarm"):
+    if system in ("aggregation", "swarm", "consensus"):
         return plot_run(res, title=title)
     if system == "localization":
         return plot_localization(res, title=title)
@@ -34,6 +34,10 @@ def plot_recorded(res, *, behavior=None, title: str | None = None) -> Figure:
         return plot_navigation(res, title=title)
     if system == "large":
         return plot_large(res, title=title)
+    if system in ("vicsek", "flocking", "guidance"):
+        from . import baselines
+
+        return getattr(baselines, f"plot_{system}")(res, title=title)
     from ..errors import ParameterError
 
     raise ParameterError(f"no figure for a run of system {system!r}")

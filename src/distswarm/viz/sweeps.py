@@ -58,6 +58,31 @@ COST_PANELS = (
 )
 
 
+#: panels of the Ch. 2 baselines' sweeps, by task
+BASELINE_PANELS = {
+    "vicsek": (
+        ("order_mean_second_half", "Vicsek v_a, mean over the second half", "spread"),
+        ("order_std_second_half", "its fluctuation (std)", "spread"),
+    ),
+    "consensus": (
+        ("connected_kept", "fraction of runs that keep connectivity", "frac"),
+        ("min_distance", "minimum distance over the run", "spread"),
+        ("final_spread", "largest distance from the average at the end", "spread"),
+        ("collisions", "collisions begun (below 0.05 r)", "spread"),
+    ),
+    "flocking": (
+        ("deviation_energy", "deviation energy at the end (over d²)", "spread"),
+        ("connectivity", "relative connectivity at the end", "spread"),
+        ("min_distance_over_run", "closest pair over the run", "spread"),
+        ("effort", "control effort ∫ Σ‖u‖² dt", "median"),
+    ),
+    "guidance": (
+        ("distance_final", "total variation to π at the end", "spread"),
+        ("floor", "the 1/√N floor", "spread"),
+    ),
+}
+
+
 STUDY_PANELS = {
     "critical-speed": CRITICAL_PANELS,
     "leader-step": STEP_PANELS,
