@@ -167,7 +167,7 @@ def test_task_replays_from_its_seed(serial_small, capsys, tmp_path):
             dict(task="aggregation", grid={"sover": [1.2]}),
             r"unknown parameter\(s\) sover for task 'aggregation'; valid: n, r, s_over_r",
         ),
-        (dict(task="flocking"), r"unknown task 'flocking'; known: aggregation"),
+        (dict(task="swarmalator"), r"unknown task 'swarmalator'; known: aggregation"),
         (dict(task="aggregation", grid={"n": []}), r"grid.n must be a non-empty list"),
         (dict(task="aggregation", grid={"n": 6}), r"grid.n must be a non-empty list, got n=6"),
         (dict(task="aggregation"), r"empty grid"),

@@ -381,6 +381,20 @@ def _every_kernel_call(x: np.ndarray, s: float, r: float) -> list:
         sw.step(0.01)
         sw.advance(sw.field()[0], 0.01)
         ordered_field(x, s, r)
+        from .baselines import vicsek_step
+
+        box = float(np.ptp(x, axis=0).max()) + s
+        theta = np.linspace(-np.pi, np.pi, x.shape[0], endpoint=False)
+        vicsek_step(x - x.min(axis=0), theta, box, s, 0.03, np.zeros(x.shape[0]))
+        small = x[: min(x.shape[0], 50)]
+        vicsek_step(
+            small - small.min(axis=0),
+            theta[: small.shape[0]],
+            2.0 * s,
+            s,
+            0.03,
+            np.zeros(small.shape[0]),
+        )
     finally:
         _Kernel.__call__ = call
     return calls

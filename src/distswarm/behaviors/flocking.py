@@ -44,7 +44,19 @@ __all__ = [
 
 
 def sigma_norm(z, epsilon: float) -> np.ndarray:
-    """``‖z‖_σ = (√(1 + ε‖z‖²) − 1)/ε`` (Olfati-Saber 2006, eq. 8) over the last axis."""
+    """``‖z‖_σ = (√(1 + ε‖z‖²) − 1)/ε`` (Olfati-Saber 2006, eq. 8) over the last axis.
+
+    Parameters
+    ----------
+    z : array_like, shape (..., 2)
+        Vectors.
+    epsilon : float
+        ε > 0.
+
+    Returns
+    -------
+    ndarray, shape (...)
+    """
     z = np.asarray(z, dtype=float)
     return (np.sqrt(1.0 + epsilon * np.sum(z * z, axis=-1)) - 1.0) / epsilon
 
@@ -54,7 +66,20 @@ def _sigma_scalar(d, epsilon):
 
 
 def bump(z, h: float) -> np.ndarray:
-    """The bump function ``ρ_h(z)`` (eq. 10), ``0 < h < 1``."""
+    """The bump function ``ρ_h(z)`` (eq. 10).
+
+    Parameters
+    ----------
+    z : array_like
+        Arguments (σ-norms over r_α, for φ_α and a_ij).
+    h : float
+        In (0, 1): ρ_h is 1 below h and 0 above 1.
+
+    Returns
+    -------
+    ndarray
+        ``ρ_h(z)`` elementwise, in [0, 1].
+    """
     z = np.asarray(z, dtype=float)
     out = np.where(z < h, 1.0, 0.5 * (1.0 + np.cos(np.pi * (z - h) / (1.0 - h))))
     return np.where(z > 1.0, 0.0, out)
@@ -206,21 +231,58 @@ def _pairs(q, r):
 
 def deviation_energy(q, *, d: float, r: float) -> float:
     """Olfati-Saber's deviation energy ``E(q) = Σ_{(i,j)∈E} (‖q_j − q_i‖ − d)² / (|E| + 1)``
-    (eq. 7, each edge once), normalised by d²: 0 on an α-lattice."""
+    (eq. 7, each edge once), normalised by d²: 0 on an α-lattice.
+
+    Parameters
+    ----------
+    q : array_like, shape (n, 2)
+        Positions.
+    d : float, keyword-only
+        The lattice distance.
+    r : float, keyword-only
+        Interaction range: the edges are the pairs closer than r.
+
+    Returns
+    -------
+    float
+    """
     e, dist = _pairs(np.asarray(q, dtype=float), r)
     return float(np.sum((dist - d) ** 2) / (e.shape[0] + 1) / d**2)
 
 
 def velocity_mismatch(p) -> float:
-    """``K = ½ Σ_i ‖p_i − p̄‖²`` per agent (the kinetic energy of the motion relative to the
-    centre, eq. 49), divided by n."""
+    """``K = ½ Σ_i ‖p_i − p̄‖²`` (the kinetic energy of the motion relative to the centre),
+    divided by n.
+
+    Parameters
+    ----------
+    p : array_like, shape (n, 2)
+        Velocities.
+
+    Returns
+    -------
+    float
+    """
     p = np.asarray(p, dtype=float)
     v = p - p.mean(axis=0)
     return float(0.5 * np.sum(v * v) / p.shape[0])
 
 
 def relative_connectivity(q, *, r: float) -> float:
-    """``rank L(q) / (n − 1)`` of the graph ``‖q_j − q_i‖ < r`` (1: connected)."""
+    """``rank L(q) / (n − 1)`` of the graph ``‖q_j − q_i‖ < r`` (1: connected).
+
+    Parameters
+    ----------
+    q : array_like, shape (n, 2)
+        Positions.
+    r : float, keyword-only
+        Interaction range.
+
+    Returns
+    -------
+    float
+        In [0, 1]; 1 for n < 2.
+    """
     from scipy.sparse import coo_array
     from scipy.sparse.csgraph import connected_components
 

@@ -29,10 +29,19 @@ __all__ = [
 
 
 def keep_out_mask(rows: int, cols: int, kind: str) -> np.ndarray:
-    """Keep-out bins of a ``rows × cols`` grid, row-major, shape (rows·cols,) bool.
+    """Keep-out bins of a ``rows × cols`` grid, row-major.
 
-    ``"none"``; ``"wall"``: the middle column's middle half of the rows (an obstacle
-    the agents go around).
+    Parameters
+    ----------
+    rows, cols : int
+        The grid.
+    kind : {"none", "wall"}
+        ``"wall"``: the middle column's middle half of the rows (an obstacle the
+        agents go around).
+
+    Returns
+    -------
+    ndarray of bool, shape (rows·cols,)
     """
     mask = np.zeros((rows, cols), dtype=bool)
     if kind == "wall":
@@ -45,9 +54,21 @@ def keep_out_mask(rows: int, cols: int, kind: str) -> np.ndarray:
 
 
 def grid_target(rows: int, cols: int, kind: str, keep_out: np.ndarray) -> np.ndarray:
-    """A target distribution over the allowed bins of a grid, shape (rows·cols,).
+    """A target distribution over the allowed bins of a grid.
 
-    ``"uniform"``; ``"ring"``: weight ``exp(−(ρ − R)²/(2w²))`` of the distance ρ of a
+    Parameters
+    ----------
+    rows, cols : int
+        The grid.
+    kind : {"ring", "blob", "uniform"}
+        The shape, below.
+    keep_out : ndarray of bool, shape (rows·cols,)
+        Bins given no mass.
+
+    Returns
+    -------
+    ndarray, shape (rows·cols,)
+        ``"uniform"``; ``"ring"``: weight ``exp(−(ρ − R)²/(2w²))`` of the distance ρ of a
     bin's centre from the grid's centre, ``R`` a third of the smaller side, ``w`` a
     tenth of it, plus 1 % uniform; ``"blob"``: a Gaussian around the top-right
     quarter's centre, plus 1 % uniform. Zero on keep-out bins; sums to 1.
@@ -72,7 +93,21 @@ def grid_target(rows: int, cols: int, kind: str, keep_out: np.ndarray) -> np.nda
 def grid_proposal(rows: int, cols: int, keep_out=None, laziness: float = 0.0) -> np.ndarray:
     """The proposal ``K``: from an allowed bin, uniform over itself and its allowed
     4-neighbours (column-stochastic, ``K_ij`` = P(propose i | at j)), mixed with the
-    identity by ``laziness``; keep-out columns are the identity. Shape (m, m), dense."""
+    identity by ``laziness``; keep-out columns are the identity.
+
+    Parameters
+    ----------
+    rows, cols : int
+        The grid, row-major bins.
+    keep_out : array_like of bool, shape (rows·cols,), optional
+        Bins never proposed (default none).
+    laziness : float
+        ``K = (1 − l) K + l I``, 0 <= l < 1 (default 0).
+
+    Returns
+    -------
+    ndarray, shape (m, m)
+    """
     m = rows * cols
     bad = np.zeros(m, dtype=bool) if keep_out is None else np.asarray(keep_out, dtype=bool)
     K = np.zeros((m, m))
@@ -123,15 +158,15 @@ def metropolis_hastings(pi, K, keep_out=None) -> np.ndarray:
     if pi.ndim != 1 or K.shape != (m, m):
         raise ParameterError(f"K must be (m, m) for pi of shape (m,), got {K.shape}, {pi.shape}")
     if not np.all(np.isfinite(pi)) or pi.min() < 0:
-        raise ParameterError(f"pi must be non-negative and finite, got min(pi)={pi.min()!r}")
+        raise ParameterError(f"pi must be non-negative and finite, got min(pi)={float(pi.min())!r}")
     if abs(pi.sum() - 1.0) > 1e-9:
-        raise ParameterError(f"pi must sum to 1, got sum(pi)={pi.sum()!r}")
+        raise ParameterError(f"pi must sum to 1, got sum(pi)={float(pi.sum())!r}")
     if keep_out is not None:
         bad = np.flatnonzero(np.asarray(keep_out, dtype=bool) & (pi > 0))
         if bad.size:
             raise ParameterError(
                 f"pi puts mass on keep-out bin(s) {', '.join(map(str, bad[:5].tolist()))}"
-                f" (pi[{bad[0]}]={pi[bad[0]]!r}): the target must be 0 there"
+                f" (pi[{bad[0]}]={float(pi[bad[0]])!r}): the target must be 0 there"
             )
     if K.min() < 0 or np.abs(K.sum(axis=0) - 1.0).max() > 1e-9:
         raise ParameterError("K must be column-stochastic (non-negative, columns sum to 1)")
@@ -187,7 +222,7 @@ class GuidanceChain:
             c[-1] = 1.0
             self.cum[j, : idx.size] = c
 
-    def step(self, bins, rng) -> np.ndarray:
+    def step(self, bins, *, rng) -> np.ndarray:
         """Each agent's next bin, drawn from ``M[:, bins[a]]`` independently, shape (N,)."""
         rng = check_rng(rng)
         bins = np.asarray(bins, dtype=np.int64)

@@ -125,6 +125,17 @@ def _compiled(backend: str) -> bool:
 
 
 def order_parameter(theta) -> float:
-    """Vicsek's ``v_a = |Σ_i (cos θ_i, sin θ_i)| / N`` (their eq. 3), in [0, 1]."""
+    """Vicsek's ``v_a = |Σ_i (cos θ_i, sin θ_i)| / N`` (their eq. 3).
+
+    Parameters
+    ----------
+    theta : array_like, shape (N,)
+        Headings.
+
+    Returns
+    -------
+    float
+        In [0, 1]: 1 when all move alike, about 1/√N for random headings.
+    """
     theta = np.asarray(theta, dtype=float)
     return float(np.hypot(np.cos(theta).sum(), np.sin(theta).sum()) / theta.size)

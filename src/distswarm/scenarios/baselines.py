@@ -78,8 +78,20 @@ class BaselineScenario:
 
 
 def run_baseline_scenario(sc: BaselineScenario):
-    """Run a baseline scenario: ``(run, claims)``; a Vicsek curve's run is its largest N
-    at the smallest η, and the curve is in ``run.parameters["curve"]``."""
+    """Run a baseline scenario and check its claims.
+
+    Parameters
+    ----------
+    sc : BaselineScenario
+        The scenario.
+
+    Returns
+    -------
+    run : SimulationResult or BaselineRun
+        With the scenario in ``run.parameters["scenario"]``; a Vicsek curve's run is
+        its largest N at the smallest η, and the curve is in ``run.parameters["curve"]``.
+    claims : list of Claim
+    """
     from ..sim.baselines import run_consensus, run_flocking, run_guidance, run_vicsek
 
     p = sc.parameters()
@@ -102,8 +114,22 @@ def run_baseline_scenario(sc: BaselineScenario):
 
 
 def vicsek_curve(p: VicsekParams, sizes, etas, *, seed: int = 0) -> dict:
-    """v_a against η for each N (Vicsek et al. 1995, Fig. 2a): ``{"eta": [...], "N": {N:
-    [mean v_a over the second half of each run]}}``, one run per point, seed ``seed``."""
+    """v_a against η for each N (Vicsek et al. 1995, Fig. 2a), one run per point.
+
+    Parameters
+    ----------
+    p : VicsekParams
+        Everything but N and η.
+    sizes, etas : sequence
+        The N and η of the curve.
+    seed : int, keyword-only
+        Every run's seed.
+
+    Returns
+    -------
+    dict
+        ``{"eta": [...], "N": {"N": [mean v_a over the second half of each run]}}``.
+    """
     from dataclasses import replace
 
     from ..sim.baselines import run_vicsek
@@ -126,6 +152,13 @@ def vicsek_exponent(etas, va, *, band=(0.1, 0.95)) -> dict:
     inside ``band``: the scaling region between saturation near 1 and the
     finite-size floor ``≈ 1/√N`` of a disordered swarm; ``A``, ``η_c`` and ``β``
     are free.
+
+    Parameters
+    ----------
+    etas, va : array_like, shape (k,)
+        The curve.
+    band : tuple of float, keyword-only
+        The v_a range fitted (default 0.1 to 0.95).
 
     Returns
     -------
@@ -168,7 +201,20 @@ def vicsek_exponent(etas, va, *, band=(0.1, 0.95)) -> dict:
 
 
 def baseline_claims(res, name: str = "run") -> list[Claim]:
-    """The claims one baseline run can check (dispatched on ``res.system``)."""
+    """The claims one baseline run can check (dispatched on ``res.system``).
+
+    Parameters
+    ----------
+    res : SimulationResult or BaselineRun
+        A consensus, Vicsek, flocking or guidance run.
+    name : str
+        The scenario name the claims carry.
+
+    Returns
+    -------
+    list of Claim
+        Empty for a Vicsek run without a recorded v_a(η) curve.
+    """
     system = res.system
     if system == "consensus":
         return _consensus_claims(res, name)

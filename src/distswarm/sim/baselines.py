@@ -433,7 +433,7 @@ def run_guidance(params: GuidanceParams | None = None, *, seed: int = 0, progres
             ft.append(float(step))
         if step == p.steps:
             break
-        bins = chain.step(bins, rng)
+        bins = chain.step(bins, rng=rng)
         x = M @ x
         if progress is not None and step % 50 == 0:
             progress(float(step))
@@ -456,7 +456,26 @@ def run_guidance(params: GuidanceParams | None = None, *, seed: int = 0, progres
 
 
 def baseline_metrics(res) -> dict:
-    """The scalars ``distswarm run`` reports for a baseline run (dispatched on its system)."""
+    """The scalars ``distswarm run`` reports for a baseline run (dispatched on its system).
+
+    Parameters
+    ----------
+    res : BaselineRun
+        A Vicsek, flocking or guidance run (a consensus run reports
+        :func:`distswarm.sim.metrics.run_metrics`).
+
+    Returns
+    -------
+    dict
+        Vicsek: the final v_a and its mean and std over the second half; flocking:
+        the series' last values and the start's deviation energy; guidance: the
+        final distance to π, the density's, ``|λ₂|`` and the 1/√N floor.
+
+    Raises
+    ------
+    ParameterError
+        For a run of another system.
+    """
     s = res.series
     if res.system == "vicsek":
         va = s["order"]

@@ -10,7 +10,19 @@ __all__ = ["plot_flocking", "plot_guidance", "plot_vicsek"]
 
 def plot_vicsek(res, *, title: str = "") -> Figure:
     """The last frame's headings (arrows) and v_a over time; with a recorded v_a(η) curve
-    (the Fig. 2a scenario), the curve for each N."""
+    (the Fig. 2a scenario), the curve for each N.
+
+    Parameters
+    ----------
+    res : BaselineRun
+        The run.
+    title : str, keyword-only
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     curve = res.parameters.get("curve")
     fig = Figure(figsize=(12 if curve else 9, 4.2), layout="constrained")
     axes = fig.subplots(1, 3 if curve else 2)
@@ -50,7 +62,19 @@ def plot_vicsek(res, *, title: str = "") -> Figure:
 
 def plot_flocking(res, *, title: str = "") -> Figure:
     """Paths and the last frame with its velocities; deviation energy, velocity mismatch
-    and connectivity over time."""
+    and connectivity over time.
+
+    Parameters
+    ----------
+    res : BaselineRun
+        The run.
+    title : str, keyword-only
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig = Figure(figsize=(11, 4.2), layout="constrained")
     a, b = fig.subplots(1, 2)
     q = res.positions
@@ -79,7 +103,19 @@ def plot_flocking(res, *, title: str = "") -> Figure:
 
 def plot_guidance(res, *, title: str = "") -> Figure:
     """The target π, the swarm's last histogram, and the distance to π against the
-    density of eq. (2.5) and the 1/√N floor (a Fig. 2.1 analogue)."""
+    density of eq. (2.5) and the 1/√N floor (a Fig. 2.1 analogue).
+
+    Parameters
+    ----------
+    res : BaselineRun
+        The run.
+    title : str, keyword-only
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     p = res.parameters
     rows, cols = int(p["rows"]), int(p["cols"])
     pi = np.asarray(res.arrays["pi"]).reshape(rows, cols)
