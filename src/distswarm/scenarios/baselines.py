@@ -497,7 +497,7 @@ _NOTE_C = (
 _NOTE_V = (
     "Vicsek et al.'s Fig. 2a: ρ = 4, v = 0.03, R = 1 as theirs; N = 40, 100, 400 (theirs "
     "to 10⁴), 1,500 steps a run with v_a averaged over the second half and one seed a "
-    "point are ours (the full curve: distswarm sweep --study vicsek)."
+    "point are ours (N = 4,000 and the exponent: docs/baselines.md)."
 )
 _NOTE_F = (
     "Olfati-Saber's §VIII parameters (d = 7, r = 1.2 d, ε = 0.1, a = b = 5, h = 0.2); n = 50 "
