@@ -35,10 +35,12 @@ from .errors import ParameterError
 
 __all__ = [
     "ADDED_FIELDS",
+    "COMPARISON_METHODS",
     "ENCOUNTER_POLICIES",
     "LEADER_MODES",
     "SYSTEMS",
     "AggregationParams",
+    "ComparisonParams",
     "ConsensusParams",
     "CriticalSpeedParams",
     "EncounterParams",
@@ -785,6 +787,37 @@ class GuidanceParams(Params):
             raise ParameterError(
                 f"remove_at must be < steps={self.steps}, got remove_at={self.remove_at!r}"
             )
+
+
+#: The laws of the comparison study (issue 16, item 6): the thesis' protocol and the
+#: Ch. 2 baselines that run from the same start with the same sensing range.
+COMPARISON_METHODS = ("aggregation", "consensus", "flocking", "flocking-gamma")
+
+
+@_system("comparison")
+class ComparisonParams(Params):
+    """One run of the comparison study: a law from the aggregation runs' random connected
+    start, with the same sensing range and footprint (not a system with a run file)."""
+
+    n: int = param(12, "number of agents", minimum=2)
+    method: str = param(
+        "aggregation",
+        "the law: aggregation (eq. 4.6), consensus (eq. 2.6), Olfati-Saber's Algorithm 1, "
+        "or Algorithm 2 (a gamma-agent at rest at the start's centroid)",
+        choices=COMPARISON_METHODS,
+    )
+    s_over_r: float = _s_over_r(1.2)
+    t_final: float = param(100.0, "final time", unit="time", minimum=0, exclusive=True)
+    dt: float = param(
+        0.05,
+        "Euler step of the single integrators (flocking: dt / 5)",
+        unit="time",
+        minimum=0,
+        exclusive=True,
+    )
+    record_dt: float = param(
+        0.5, "the metrics' sampling interval", unit="time", minimum=0, exclusive=True
+    )
 
 
 #: Every system's parameter class by its name (``distswarm run <name>``).

@@ -17,6 +17,7 @@ STUDIES = {
     "localization": ("localization.toml", None, "measurements"),
     "countermeasures": ("countermeasures.toml", "v_p_max", "policy"),
     "defence-cost": ("defence_cost.toml", "intruders", "policy"),
+    "comparison": ("comparison.toml", "n", "method"),
 }
 
 

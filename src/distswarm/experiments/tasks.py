@@ -16,6 +16,7 @@ import numpy as np
 from .._validate import check_type
 from ..params import (
     AggregationParams,
+    ComparisonParams,
     ConsensusParams,
     CriticalSpeedParams,
     EncounterParams,
@@ -32,6 +33,7 @@ __all__ = [
     "TaskKind",
     "aggregation_task",
     "baseline_task",
+    "comparison_task",
     "critical_speed_task",
     "encounter_task",
     "hijack_task",
@@ -635,6 +637,42 @@ def baseline_task(system: str):
     return task
 
 
+COMPARISON_SCHEMA = {
+    "status": "string",
+    "collisions": "Int64",
+    "min_distance": "Float64",
+    "connected_kept": "boolean",
+    "components_final": "Int64",
+    "cohesion": "Float64",
+    "deviation": "Float64",
+    "effort": "Float64",
+    "final_speed": "Float64",
+    "sensing": "string",
+}
+
+
+def comparison_task(params: dict, seed: int) -> dict:
+    """One run of the comparison study (issue 16, item 6): a law from the aggregation
+    runs' random connected start (:func:`distswarm.sim.baselines.comparison_run`).
+
+    Parameters
+    ----------
+    params : dict
+        Every key of ``TASKS["comparison"].defaults``, checked by
+        :class:`distswarm.params.ComparisonParams`.
+    seed : int
+        The start's seed: the same start for every law at one seed.
+
+    Returns
+    -------
+    dict
+        ``status`` (``"ok"``) and the columns of ``COMPARISON_SCHEMA``.
+    """
+    from ..sim.baselines import comparison_run
+
+    return {"status": "ok", **comparison_run(ComparisonParams.from_dict(dict(params)), seed=seed)}
+
+
 def _kind(name, func, system, keys, schema, extras=None) -> TaskKind:
     """A task kind whose parameters are ``keys`` of the system's dataclass (their
     defaults and types read from it, so that a sweep row replays with
@@ -696,6 +734,13 @@ TASKS: dict[str, TaskKind] = {
         EncounterParams,
         ("policy", "intruders", "t_final", "dt"),
         ENCOUNTER_SCHEMA,
+    ),
+    "comparison": _kind(
+        "comparison",
+        comparison_task,
+        ComparisonParams,
+        tuple(ComparisonParams.info()),
+        COMPARISON_SCHEMA,
     ),
     **{
         cls.system: _kind(

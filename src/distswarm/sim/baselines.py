@@ -508,3 +508,129 @@ def _tv_floor(pi, N: int) -> float:
     (normal approximation: ½ Σ_i √(2π_i(1−π_i)/(πN)))."""
     pi = np.asarray(pi, dtype=float)
     return float(0.5 * np.sum(np.sqrt(2.0 * pi * (1.0 - pi) / (math.pi * N))))
+
+
+# -- the comparison study (issue 16, item 6) ---------------------------------------------
+
+#: what each law's agent must sense (the comparison study's last column)
+SENSING = {
+    "aggregation": "relative positions",
+    "consensus": "relative positions",
+    "flocking": "relative positions and velocities",
+    "flocking-gamma": "relative positions and velocities, and its own position and velocity "
+    "against the gamma-agent's",
+}
+
+
+def comparison_run(params, *, seed: int = 0) -> dict:
+    """One run of the comparison study: a law from the aggregation runs' start.
+
+    The start is :func:`distswarm.random_connected` (r = 1, s = s_over_r), seeded by
+    ``numpy.random.default_rng(seed)``, the same for every law; the sensing range
+    is s for all (the s-disk graph; Olfati-Saber's ``‖q_j − q_i‖ < r`` with his
+    r = s and lattice distance d = 1). Single integrators (aggregation eq. 4.6,
+    consensus eq. 2.6) take Euler steps of ``dt``, split where the graph's degree
+    asks (``h · 2 · max degree <= 1``: consensus packs every agent of a component
+    into one disk, where a fixed step would diverge); the double integrators of
+    flocking steps of ``dt / 5``, from rest; Algorithm 2's γ-agent sits at the
+    start's centroid at rest. Sampled every ``dt`` of time: collisions and the
+    closest pair; every ``record_dt``: connectivity.
+
+    Parameters
+    ----------
+    params : ComparisonParams
+        n, the law, s/r, t_final, dt, record_dt.
+    seed : int, keyword-only
+        The start's seed.
+
+    Returns
+    -------
+    dict
+        ``collisions`` (pairs ever closer than the footprint 0.05 r),
+        ``min_distance``, ``connected_kept`` (the s-disk graph connected at every
+        record), ``components_final``, ``cohesion`` (largest distance from the
+        centroid at the end, over r), ``deviation`` (Olfati-Saber's deviation
+        energy at the end over r², d = r), ``effort`` (∫ Σ‖u_i‖² dt: speeds
+        squared for single integrators, accelerations squared for flocking),
+        ``final_speed`` (largest ‖ẋ_i‖ at the end), ``sensing``.
+    """
+    from scipy.sparse import coo_array
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    from ..behaviors import Aggregation, Consensus
+    from ..behaviors.flocking import Flocking, deviation_energy
+    from ..graphs.proximity import proximity_edges
+    from ..initial import random_connected
+    from ..params import ComparisonParams
+
+    p = _check_params(params, ComparisonParams)
+    seed = check_seed(seed)
+    r, s = 1.0, p.s_over_r
+    x = random_connected(p.n, r=r, s=s, rng=np.random.default_rng(seed))
+    n = x.shape[0]
+    foot = 0.05 * r
+    flock = p.method.startswith("flocking")
+    if flock:
+        fp = FlockingParams(
+            n=n, d=r, r_over_d=p.s_over_r, gamma=p.method == "flocking-gamma", gamma_speed=0.0
+        )
+        law = Flocking.from_params(fp)
+        gam = (x.mean(axis=0), np.zeros(2))
+        v = np.zeros_like(x)
+        sub, h = 5, p.dt / 5
+    else:
+        law = Aggregation(r=r, s=s) if p.method == "aggregation" else Consensus(s=s)
+        sub, h = 1, p.dt
+    steps = math.ceil(p.t_final / p.dt - 1e-9)
+    every = max(1, round(p.record_dt / p.dt))
+    pairs: set = set()
+    dmin = math.inf
+    connected = True
+    effort = 0.0
+
+    def components(y):
+        e = proximity_edges(y, s)
+        g = coo_array((np.ones(e.shape[0]), (e[:, 0], e[:, 1])), shape=(n, n))
+        return connected_components(g, directed=False)[0]
+
+    speed = np.zeros_like(x)
+    for k in range(steps + 1):
+        tree = cKDTree(x)
+        dd, _ = tree.query(x, k=2)
+        dmin = min(dmin, float(dd[:, 1].min()))
+        if dd[:, 1].min() < foot:
+            pairs |= {tuple(q) for q in tree.query_pairs(foot, output_type="ndarray").tolist()}
+        if k % every == 0 or k == steps:
+            connected = connected and components(x) == 1
+        if k == steps:
+            break
+        if not flock:  # Euler's stability: h·λ_max(L) <= 2 with λ_max <= 2·(max degree)
+            deg = np.bincount(proximity_edges(x, s).ravel(), minlength=n).max(initial=0)
+            sub = max(1, math.ceil(p.dt * 2 * deg))
+            h = p.dt / sub
+        for _ in range(sub):
+            if flock:
+                u = law.control(x, v, gam)
+                effort += h * float(np.einsum("ij,ij->", u, u))
+                v = v + h * u
+                x = x + h * v
+                speed = v
+            else:
+                u = law.control(x)
+                effort += h * float(np.einsum("ij,ij->", u, u))
+                x = x + h * u
+                speed = u
+        if not flock and float(np.abs(speed).max()) < 1e-12:
+            break  # at rest: nothing changes any more (the last samples hold)
+    return {
+        "collisions": len(pairs),
+        "min_distance": dmin,
+        "connected_kept": bool(connected),
+        "components_final": int(components(x)),
+        "cohesion": float(np.linalg.norm(x - x.mean(axis=0), axis=1).max() / r),
+        "deviation": deviation_energy(x, d=r, r=s) * 1.0,
+        "effort": effort,
+        "final_speed": float(np.sqrt(np.einsum("ij,ij->i", speed, speed)).max()),
+        "sensing": SENSING[p.method],
+    }
