@@ -52,6 +52,7 @@ __all__ = [
     "LocalizationParams",
     "ParamInfo",
     "Params",
+    "TrackGuidanceParams",
     "VicsekParams",
     "param",
 ]
@@ -789,6 +790,46 @@ class GuidanceParams(Params):
             )
 
 
+@_system("track-guidance")
+class TrackGuidanceParams(Params):
+    """Probabilistic guidance on the Ch. 6 track, each agent acting on its PMAP estimate of
+    its cell from bumps (eqs. 6.1-6.9) instead of a position fix (§2.4.2): beyond the thesis."""
+
+    agents: int = param(45, "number of robots N", minimum=2)
+    steps: int = param(300, "chain steps", minimum=1)
+    concentration: float = param(
+        1.0,
+        "target pi_j proportional to exp(c cos(2 pi j / M)): mass around cell 0",
+        minimum=0,
+    )
+    slip: float = param(
+        0.1,
+        "probability that a commanded move is not made (the agent stays)",
+        minimum=0,
+        maximum=1,
+    )
+    robot_radius: float = param(
+        0.01,
+        "footprint radius r (collision area pi (2r)^2)",
+        unit="length",
+        minimum=0,
+        exclusive=True,
+    )
+    thickness: float = param(
+        0.1, "the track's band thickness", unit="length", minimum=0, exclusive=True
+    )
+    occupancy: str = param(
+        "chain",
+        "the occupancy each filter expects: the chain's density M^t x0 (eq. 2.5), uniform, "
+        "or the swarm's true histogram (an oracle: a bound, not a law)",
+        choices=("chain", "uniform", "swarm"),
+    )
+
+    def _check(self) -> None:
+        if not self.slip < 1:
+            raise ParameterError(f"slip must be < 1, got slip={self.slip!r}")
+
+
 #: The laws of the comparison study (issue 16, item 6): the thesis' protocol and the
 #: Ch. 2 baselines that run from the same start with the same sensing range.
 COMPARISON_METHODS = ("aggregation", "consensus", "flocking", "flocking-gamma")
@@ -834,6 +875,7 @@ SYSTEMS: dict[str, type[Params]] = {
         VicsekParams,
         FlockingParams,
         GuidanceParams,
+        TrackGuidanceParams,
     )
 }
 

@@ -230,8 +230,8 @@ def _print_claims(claims) -> None:
         print(f"  [{'holds' if c.holds else 'FAILS'}] {c.reference}: {c.claim} -- {c.measured}")
     if not all(c.holds for c in claims):
         print(
-            "  (FAILS: the thesis' statement did not hold in this run, as measured; a result, "
-            "not a bug report: docs/claims.md)"
+            "  (FAILS: the statement (the thesis', or a baseline's paper's) did not hold in "
+            "this run, as measured; a result, not a bug report: docs/claims.md)"
         )
 
 

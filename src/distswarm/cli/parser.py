@@ -17,6 +17,7 @@ from ..params import (
     LargeSwarmParams,
     LeaderFollowerParams,
     LocalizationParams,
+    TrackGuidanceParams,
     VicsekParams,
 )
 from ._common import _chosen_subparser, _show_warning, _system_parser, _unrecognized
@@ -139,6 +140,12 @@ def build_parser() -> argparse.ArgumentParser:
             GuidanceParams,
             "probabilistic guidance with an M-H chain, eqs. (2.2)-(2.5) (Ch. 2 baseline)",
             "seed of the start and the transitions",
+            False,
+        ),
+        (
+            TrackGuidanceParams,
+            "guidance on the Ch. 6 track from PMAP estimates of bumps (beyond the thesis)",
+            "seed of the start, moves and bumps",
             False,
         ),
     ):

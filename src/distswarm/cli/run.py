@@ -371,6 +371,8 @@ def cmd_run_baseline(args) -> int:
     """``distswarm run consensus|vicsek|flocking|guidance``: a Ch. 2 baseline."""
     from ..sim import baselines as runs
 
+    run = getattr(runs, "run_" + args.system_params.system.replace("-", "_"))
+
     cfg, other = _gather(args)
     system = args.system_params
     p = system.from_dict(cfg)
@@ -380,6 +382,7 @@ def cmd_run_baseline(args) -> int:
         "vicsek": float(getattr(p, "steps", 0)),
         "flocking": getattr(p, "t_final", 0.0),
         "guidance": float(getattr(p, "steps", 0)),
+        "track-guidance": float(getattr(p, "steps", 0)),
     }[system.system]
     unit = "time" if system.system in ("consensus", "flocking") else "step"
     bar, update = _progress_bar(total, system.system, unit, quiet=args.json)
@@ -387,7 +390,7 @@ def cmd_run_baseline(args) -> int:
         kw = {"x0": _positions(other, cfg)} if "positions" in other else {}
         if kw:
             p = system.from_dict(cfg)  # n from the positions file
-        res = getattr(runs, f"run_{system.system}")(p, seed=seed, progress=update, **kw)
+        res = run(p, seed=seed, progress=update, **kw)
     finally:
         bar.close()
 
@@ -410,6 +413,12 @@ def cmd_run_baseline(args) -> int:
                 f"{m['deviation_energy']:.3g} (over d^2), velocity mismatch "
                 f"{m['velocity_mismatch']:.3g}, connectivity {m['connectivity']:.3g}, "
                 f"closest pair over the run {m['min_distance_over_run']:.3g}"
+            )
+        if system.system == "track-guidance":
+            return (
+                f"distance to pi over the last third {m['distance_final']:.3f} acting on PMAP "
+                f"estimates, {m['distance_true_cell_final']:.3f} on the true cell (floor "
+                f"{m['floor']:.3f}); PMAP accuracy {m['accuracy_final']:.3f}"
             )
         return (
             f"{m['agents_final']} agents: distance to pi {m['distance_final']:.3g} "

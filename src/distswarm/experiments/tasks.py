@@ -25,6 +25,7 @@ from ..params import (
     HijackParams,
     LeaderFollowerParams,
     LocalizationParams,
+    TrackGuidanceParams,
     VicsekParams,
 )
 
@@ -586,6 +587,13 @@ BASELINE_SCHEMAS = {
         "floor": "Float64",
         "lambda2": "Float64",
     },
+    "track-guidance": {
+        "status": "string",
+        "distance_final": "Float64",
+        "distance_true_cell_final": "Float64",
+        "accuracy_final": "Float64",
+        "floor": "Float64",
+    },
 }
 
 
@@ -614,7 +622,7 @@ def baseline_task(system: str):
         from ..sim import baselines
 
         p = cls.from_dict(dict(params))
-        res = getattr(baselines, f"run_{system}")(p, seed=seed)
+        res = getattr(baselines, "run_" + system.replace("-", "_"))(p, seed=seed)
         if system == "consensus":
             from ..sim.metrics import run_metrics
 
@@ -750,6 +758,12 @@ TASKS: dict[str, TaskKind] = {
             tuple(k for k in cls.info() if k != "backend"),
             BASELINE_SCHEMAS[cls.system],
         )
-        for cls in (ConsensusParams, VicsekParams, FlockingParams, GuidanceParams)
+        for cls in (
+            ConsensusParams,
+            VicsekParams,
+            FlockingParams,
+            GuidanceParams,
+            TrackGuidanceParams,
+        )
     },
 }

@@ -12,7 +12,13 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..params import ConsensusParams, FlockingParams, GuidanceParams, VicsekParams
+from ..params import (
+    ConsensusParams,
+    FlockingParams,
+    GuidanceParams,
+    TrackGuidanceParams,
+    VicsekParams,
+)
 from .claims import Claim
 
 __all__ = [
@@ -35,6 +41,7 @@ TOLERANCES = {
     "healed": 2.0,  # after the removal, back within this many floors
     "level": 0.01,  # relative change of the deviation energy over the last fifth: levelled
     "matched": 1e-6,  # velocity mismatch at the end, relative to the start
+    "no_fix": 1.5,  # PMAP-driven guidance within this factor of the true-cell distance
 }
 
 _SYSTEMS = {
@@ -42,6 +49,7 @@ _SYSTEMS = {
     "vicsek": VicsekParams,
     "flocking": FlockingParams,
     "guidance": GuidanceParams,
+    "track-guidance": TrackGuidanceParams,
 }
 
 
@@ -102,11 +110,14 @@ def run_baseline_scenario(sc: BaselineScenario):
         res = run_vicsek(replace(p, n=max(sc.sizes), eta=min(sc.etas)), seed=sc.seed)
         res.parameters["curve"] = curve
     else:
+        from ..sim.baselines import run_track_guidance
+
         run = {
             "consensus": run_consensus,
             "vicsek": run_vicsek,
             "flocking": run_flocking,
             "guidance": run_guidance,
+            "track-guidance": run_track_guidance,
         }[sc.system]
         res = run(p, seed=sc.seed)
     res.parameters["scenario"] = sc.as_dict()
@@ -224,6 +235,8 @@ def baseline_claims(res, name: str = "run") -> list[Claim]:
         return _flocking_claims(res, name)
     if system == "vicsek":
         return _vicsek_claims(res, name)
+    if system == "track-guidance":
+        return _track_claims(res, name)
     return []
 
 
@@ -488,6 +501,29 @@ def _vicsek_claims(res, name):
     return out
 
 
+def _track_claims(res, name):
+    from ..sim.baselines import baseline_metrics
+
+    m = baseline_metrics(res)
+    p = res.params
+    ok = m["distance_final"] <= TOLERANCES["no_fix"] * m["distance_true_cell_final"]
+    return [
+        Claim(
+            name,
+            "§2.4.2 and Ch. 6 (ours: not a thesis claim)",
+            "guidance on each agent's PMAP estimate from bumps ends as close to π as "
+            "guidance on the true cell",
+            f"N = {p.agents}, filters expecting the {p.occupancy} occupancy: distance to π "
+            f"{m['distance_final']:.3f} (PMAP) against {m['distance_true_cell_final']:.3f} "
+            f"(true cell) over the last third; floor {m['floor']:.3f}; PMAP accuracy "
+            f"{m['accuracy_final']:.3f} (chance {m['chance']:.2f}); tolerance "
+            f"{TOLERANCES['no_fix']:g}x",
+            bool(ok),
+            m["distance_final"],
+        )
+    ]
+
+
 # -- the registry -----------------------------------------------------------------------
 
 _NOTE_C = (
@@ -509,6 +545,13 @@ _NOTE_G = (
     "ring target, a wall of keep-out bins, 10⁵ agents from one corner bin and the "
     "homogeneous M-H chain of Açıkmeşe and Bayard are ours; at step 250 the agents in "
     "the top half are removed."
+)
+
+_NOTE_T = (
+    "Not in the thesis: §2.4.2 says guidance needs each agent to know its bin; here each "
+    "robot of the Ch. 6 track acts on its PMAP cell. The target exp(cos(2πj/10)), the "
+    "stay/next/previous proposal, 200 robots, slip 0.1, the unknown uniform start and "
+    "the filters' expected occupancy are ours."
 )
 
 BASELINE_SCENARIOS = {
@@ -558,6 +601,24 @@ BASELINE_SCENARIOS = {
             "guidance",
             params={"agents": 100_000, "steps": 500, "remove_at": 250},
             notes=_NOTE_G,
+        ),
+        BaselineScenario(
+            "guidance-pmap",
+            "guidance-pmap",
+            "§2.4.2 with Ch. 6 (beyond the thesis)",
+            "guidance without a position fix: PMAP estimates from bumps",
+            "track-guidance",
+            params={"agents": 200},
+            notes=_NOTE_T,
+        ),
+        BaselineScenario(
+            "guidance-pmap-oracle",
+            "guidance-pmap",
+            "§2.4.2 with Ch. 6 (beyond the thesis)",
+            "the same, filters told the swarm's true occupancy (a bound)",
+            "track-guidance",
+            params={"agents": 200, "occupancy": "swarm"},
+            notes=_NOTE_T,
         ),
     )
 }

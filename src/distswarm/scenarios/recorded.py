@@ -68,6 +68,8 @@ def run_title(res) -> str:
         return f"Vicsek, N = {p['n']}, eta = {p['eta']:g}"
     if system == "flocking":
         return f"Olfati-Saber flocking, n = {res.n}" + (", gamma-agent" if p["gamma"] else "")
+    if system == "track-guidance":
+        return f"guidance from PMAP estimates, N = {p['agents']}, {p['occupancy']} occupancy"
     if system == "guidance":
         return f"probabilistic guidance, N = {p['agents']}, {p['target']} target"
     if system == "localization":
@@ -108,7 +110,7 @@ def run_metrics_of(res, behavior=None) -> dict:
         If ``res.system`` is none of the known systems.
     """
     system = res.system
-    if system in ("vicsek", "flocking", "guidance"):
+    if system in ("vicsek", "flocking", "guidance", "track-guidance"):
         from ..sim.baselines import baseline_metrics
 
         return {"metrics": baseline_metrics(res)}
@@ -181,7 +183,7 @@ def run_claims(res, behavior=None) -> list[Claim]:
         If ``res.system`` is none of the known systems.
     """
     system = res.system
-    if system in ("consensus", "vicsek", "flocking", "guidance"):
+    if system in ("consensus", "vicsek", "flocking", "guidance", "track-guidance"):
         from .baselines import baseline_claims
 
         recorded = res.parameters.get("scenario")

@@ -32,6 +32,7 @@ __all__ = [
     "run_consensus",
     "run_flocking",
     "run_guidance",
+    "run_track_guidance",
     "run_vicsek",
 ]
 
@@ -469,7 +470,9 @@ def baseline_metrics(res) -> dict:
     dict
         Vicsek: the final v_a and its mean and std over the second half; flocking:
         the series' last values and the start's deviation energy; guidance: the
-        final distance to π, the density's, ``|λ₂|`` and the 1/√N floor.
+        final distance to π, the density's, ``|λ₂|`` and the 1/√N floor; track
+        guidance: the last third's mean distance of both runs, the PMAP accuracy,
+        the floor and chance.
 
     Raises
     ------
@@ -499,6 +502,15 @@ def baseline_metrics(res) -> dict:
             "lambda2": float(res.parameters["lambda2"]),
             "agents_final": int(s["agents"][-1]),
             "floor": _tv_floor(res.arrays["pi"], int(s["agents"][-1])),
+        }
+    if res.system == "track-guidance":
+        third = max(1, s["distance"].size // 3)
+        return {
+            "distance_final": float(s["distance"][-third:].mean()),
+            "distance_true_cell_final": float(s["distance_true_cell"][-third:].mean()),
+            "accuracy_final": float(s["accuracy"][-third:].mean()),
+            "floor": float(s["floor"][0]),
+            "chance": 1.0 / int(res.parameters["cells"]),
         }
     raise ParameterError(f"no baseline metrics for a run of system {res.system!r}")
 
@@ -634,3 +646,129 @@ def comparison_run(params, *, seed: int = 0) -> dict:
         "final_speed": float(np.sqrt(np.einsum("ij,ij->i", speed, speed)).max()),
         "sensing": SENSING[p.method],
     }
+
+
+# -- guidance without a position fix (issue 16, item 5) ----------------------------------
+
+
+def run_track_guidance(params=None, *, seed: int = 0, progress=None) -> BaselineRun:
+    """Probabilistic guidance on the Ch. 6 track driven by each agent's PMAP estimate of its
+    cell (eq. 6.9) from bumps, beside the same guidance driven by the true cell.
+
+    The track is the thesis' (§6.3.1: ten cells, :data:`THESIS_WIDTHS`); the chain is
+    the Metropolis-Hastings chain (:func:`~distswarm.behaviors.guidance.metropolis_hastings`)
+    for the target ``π_j ∝ exp(c cos(2πj/M))`` from the proposal "stay, next or
+    previous cell, 1/3 each". Every step each agent draws its move from the column
+    of the cell it believes it is in (its PMAP cell; in the true-cell run, its cell),
+    and makes it unless it slips (probability ``slip``: it stays). A robot bumps with
+    probability ``1 − exp(−n A / D_j)``, ``n`` the other robots actually in its cell j
+    (eqs. 6.1-6.2 with the true count). Each agent's filter (eq. 6.8) knows its
+    commanded move and the slip probability, and expects the occupancy of the chain's
+    density ``x(t) = Mᵗx₀`` (eq. 2.5) with ``x₀`` uniform; the start is uniform over
+    the cells and unknown to the filter (a uniform prior).
+
+    Parameters
+    ----------
+    params : TrackGuidanceParams, optional
+        N, steps, the target's concentration c, slip, footprint, band thickness.
+    seed : int, keyword-only
+        ``numpy.random.default_rng(seed)`` draws the start, then every move, slip and
+        bump; both runs start from the same cells.
+    progress : callable, optional, keyword-only
+        Called with the step now and then.
+
+    Returns
+    -------
+    BaselineRun
+        Series ``distance`` (the PMAP-driven swarm's total variation to π),
+        ``distance_true_cell`` (the true-cell run's), ``accuracy`` (the fraction of
+        agents whose PMAP cell is their cell), ``floor`` (the 1/√N floor); frames
+        of the PMAP-driven agents' cells every 10 steps; arrays ``pi``, ``M``.
+    """
+    from ..behaviors.guidance import GuidanceChain, metropolis_hastings
+    from ..localization.model import THESIS_WIDTHS, CircularTrack
+    from ..params import TrackGuidanceParams
+
+    p = _check_params(params, TrackGuidanceParams)
+    seed = check_seed(seed)
+    rng = np.random.default_rng(seed)
+    track = CircularTrack(THESIS_WIDTHS, p.thickness)
+    m = track.M
+    D = track.areas
+    A = math.pi * (2.0 * p.robot_radius) ** 2
+    j = np.arange(m)
+    pi = np.exp(p.concentration * np.cos(2 * math.pi * j / m))
+    pi /= pi.sum()
+    K = np.zeros((m, m))
+    for c in range(m):
+        for dst in (c, (c + 1) % m, (c - 1) % m):
+            K[dst, c] += 1.0 / 3.0
+    M = metropolis_hastings(pi, K)
+    chain = GuidanceChain(M)
+    N = p.agents
+    start = rng.integers(0, m, size=N)
+    x = np.full(m, 1.0 / m)  # the filter's expected density, eq. (2.5)
+
+    def bumps(q, r):
+        n_in = np.bincount(q, minlength=m)
+        phi = -np.expm1(-(n_in[q] - 1) * A / D[q])
+        return r.random(N) < phi
+
+    runs = {}
+    for mode in ("pmap", "true"):
+        r = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[mode == "true"])
+        q = start.copy()
+        B = np.full((N, m), 1.0 / m)
+        xt = x.copy()
+        dist, acc, frames, ft = [], [], [], []
+        for step in range(p.steps + 1):
+            est = np.argmax(B, axis=1)
+            h = np.bincount(q, minlength=m) / N
+            dist.append(0.5 * np.abs(h - pi).sum())
+            acc.append(float(np.mean(est == q)))
+            if mode == "pmap" and (step % 10 == 0 or step == p.steps):
+                frames.append(q.copy())
+                ft.append(float(step))
+            if step == p.steps:
+                break
+            acting = est if mode == "pmap" else q
+            target = chain.step(acting, rng=r)
+            delta = (target - acting) % m  # 0, 1 or m - 1: stay, next, previous
+            made = r.random(N) >= p.slip
+            q = (q + np.where(made, delta, 0)) % m
+            # the filter: predict with the commanded move and the slip, then the bump
+            shifted = B[np.arange(N)[:, None], (j[None, :] - delta[:, None]) % m]
+            B = (1.0 - p.slip) * shifted + p.slip * B
+            xt = M @ xt
+            if p.occupancy == "swarm":  # the swarm's true histogram (an oracle's bound)
+                occ = np.bincount(q, minlength=m) / N
+            elif p.occupancy == "uniform":
+                occ = x
+            else:
+                occ = xt
+            phi_model = -np.expm1(-occ * N * A / D)
+            hit = bumps(q, r)
+            B = B * np.where(hit[:, None], phi_model[None, :], 1.0 - phi_model[None, :])
+            B /= B.sum(axis=1, keepdims=True)
+            if progress is not None and mode == "pmap" and step % 50 == 0:
+                progress(float(step))
+        runs[mode] = (np.array(dist), np.array(acc), frames, ft)
+    floor = _tv_floor(pi, N)
+    d_pmap, acc, frames, ft = runs["pmap"]
+    return BaselineRun(
+        times=np.arange(p.steps + 1, dtype=float),
+        series={
+            "distance": d_pmap,
+            "distance_true_cell": runs["true"][0],
+            "accuracy": acc,
+            "floor": np.full(p.steps + 1, floor),
+        },
+        frame_times=np.array(ft),
+        bins=np.array(frames),
+        arrays={"pi": pi, "M": M},
+        parameters={**p.to_dict(), "collision_area": A, "cells": m},
+        seed=seed,
+        message=f"ran {p.steps} steps, PMAP-driven and true-cell-driven",
+        system="track-guidance",
+        params=p,
+    )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-__all__ = ["plot_flocking", "plot_guidance", "plot_vicsek"]
+__all__ = ["plot_flocking", "plot_guidance", "plot_track_guidance", "plot_vicsek"]
 
 
 def plot_vicsek(res, *, title: str = "") -> Figure:
@@ -139,5 +139,39 @@ def plot_guidance(res, *, title: str = "") -> Figure:
     c.set_xlabel("step")
     c.set_ylabel("total variation to π")
     c.legend(fontsize=7)
+    fig.suptitle(title, fontsize=9)
+    return fig
+
+
+def plot_track_guidance(res, *, title: str = "") -> Figure:
+    """Distance to π of the PMAP-driven and the true-cell-driven swarms over time, with the
+    1/√N floor, and the PMAP accuracy.
+
+    Parameters
+    ----------
+    res : BaselineRun
+        A ``track-guidance`` run.
+    title : str, keyword-only
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig = Figure(figsize=(10, 4), layout="constrained")
+    a, b = fig.subplots(1, 2)
+    s, t = res.series, res.times
+    a.plot(t, s["distance"], label="acting on PMAP estimates")
+    a.plot(t, s["distance_true_cell"], label="acting on the true cell")
+    a.plot(t, s["floor"], ":", color="0.4", label="1/√N floor")
+    a.set_xlabel("step")
+    a.set_ylabel("total variation to π")
+    a.legend(fontsize=7)
+    b.plot(t, s["accuracy"], color="C2")
+    b.axhline(1.0 / int(res.parameters["cells"]), ls=":", color="0.4", label="chance")
+    b.set_xlabel("step")
+    b.set_ylabel("fraction of agents whose PMAP cell is theirs")
+    b.set_ylim(0, 1.02)
+    b.legend(fontsize=7)
     fig.suptitle(title, fontsize=9)
     return fig

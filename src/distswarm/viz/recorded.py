@@ -34,10 +34,10 @@ def plot_recorded(res, *, behavior=None, title: str | None = None) -> Figure:
         return plot_navigation(res, title=title)
     if system == "large":
         return plot_large(res, title=title)
-    if system in ("vicsek", "flocking", "guidance"):
+    if system in ("vicsek", "flocking", "guidance", "track-guidance"):
         from . import baselines
 
-        return getattr(baselines, f"plot_{system}")(res, title=title)
+        return getattr(baselines, "plot_" + system.replace("-", "_"))(res, title=title)
     from ..errors import ParameterError
 
     raise ParameterError(f"no figure for a run of system {system!r}")
