@@ -367,3 +367,58 @@ def test_cli_runs_each_baseline(tmp_path):
     assert json.loads(out.stdout)["system"] == "consensus"
     out = run("vicsek", "--eta", "9")
     assert out.returncode == 2 and "eta must be <= 6.28319, got eta=9" in out.stderr
+
+
+# -- guidance without a position fix, and the comparison study ---------------------------
+
+
+def test_track_guidance_filter_localizes_when_told_the_true_occupancy():
+    from distswarm.params import TrackGuidanceParams
+    from distswarm.sim.baselines import run_track_guidance
+
+    # with the swarm's true occupancy and no slip, the filters find every agent's cell
+    # (a shift of the prediction the wrong way, or a wrong emission, would not), and
+    # the PMAP-driven swarm then reaches π as the true-cell one does
+    res = run_track_guidance(TrackGuidanceParams(agents=200, slip=0.0, occupancy="swarm"), seed=1)
+    s = res.series
+    assert s["accuracy"][-100:].mean() > 0.95
+    assert abs(s["distance"][-100:].mean() - s["distance_true_cell"][-100:].mean()) < 0.03
+    # the true-cell run is at its 1/√N floor
+    assert s["distance_true_cell"][-100:].mean() < 1.5 * s["floor"][0]
+
+
+def test_comparison_run_measures_what_each_law_does():
+    from distswarm.params import ComparisonParams
+    from distswarm.sim.baselines import comparison_run
+
+    rows = {
+        m: comparison_run(ComparisonParams(n=12, method=m, t_final=40.0), seed=0)
+        for m in ("aggregation", "consensus", "flocking-gamma")
+    }
+    agg, con = rows["aggregation"], rows["consensus"]
+    assert agg["collisions"] == 0 and agg["connected_kept"] and agg["min_distance"] > 0.05
+    assert con["collisions"] > 0 and con["min_distance"] < 0.05
+    assert con["deviation"] > 10 * agg["deviation"]  # collapsed: far from the lattice
+    assert rows["flocking-gamma"]["sensing"].startswith("relative positions and velocities")
+    assert agg["sensing"] == "relative positions"
+
+
+@pytest.mark.parametrize(
+    "name, params",
+    [
+        ("consensus", {"n": 6, "t_final": 10.0}),
+        ("vicsek", {"n": 30, "steps": 20}),
+        ("flocking", {"n": 6, "t_final": 1.0}),
+        ("guidance", {"agents": 200, "steps": 20}),
+        ("track-guidance", {"agents": 20, "steps": 20}),
+        ("comparison", {"n": 6, "t_final": 5.0, "method": "flocking-gamma"}),
+    ],
+)
+def test_each_baseline_sweep_task_returns_its_schema_and_replays(name, params):
+    from distswarm.experiments.tasks import TASKS
+
+    kind = TASKS[name]
+    row = kind.func({**kind.defaults, **params}, 7)
+    assert list(row) == list(kind.schema)
+    again = kind.func({**kind.defaults, **params}, 7)
+    assert row == again  # a task is a function of its parameters and seed

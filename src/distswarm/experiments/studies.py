@@ -18,6 +18,7 @@ STUDIES = {
     "countermeasures": ("countermeasures.toml", "v_p_max", "policy"),
     "defence-cost": ("defence_cost.toml", "intruders", "policy"),
     "comparison": ("comparison.toml", "n", "method"),
+    "vicsek": ("vicsek.toml", "eta", "n"),
 }
 
 

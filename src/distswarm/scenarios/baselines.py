@@ -493,7 +493,7 @@ def _vicsek_claims(res, name):
             "near the transition v_a ∝ (η_c − η)^β with β = 0.45 ± 0.07",
             f"N = {n}, one run per η: β = {beta:.3f} ± {fit['beta_se']:.3f} (s.e.), η_c = "
             f"{fit['eta_c']:.3f}, from the {fit['points']} points with 0.1 < v_a < 0.95 "
-            "(finite size: the paper's N reach 10⁴; docs/baselines.md has N = 4,000)",
+            "(finite size: the paper's N reach 10⁴; docs/baselines.md has N to 4,000)",
             bool(abs(beta - 0.45) <= 0.07),
             beta,
         )
@@ -615,9 +615,9 @@ BASELINE_SCENARIOS = {
             "guidance-pmap-oracle",
             "guidance-pmap",
             "§2.4.2 with Ch. 6 (beyond the thesis)",
-            "the same, filters told the swarm's true occupancy (a bound)",
+            "the same without slips, filters told the true occupancy (a bound)",
             "track-guidance",
-            params={"agents": 200, "occupancy": "swarm"},
+            params={"agents": 200, "occupancy": "swarm", "slip": 0.0},
             notes=_NOTE_T,
         ),
     )
