@@ -422,3 +422,103 @@ def test_each_baseline_sweep_task_returns_its_schema_and_replays(name, params):
     assert list(row) == list(kind.schema)
     again = kind.func({**kind.defaults, **params}, 7)
     assert row == again  # a task is a function of its parameters and seed
+
+
+# -- after review: the edges of each property ---------------------------------------------
+
+
+def test_vicsek_counts_neighbours_at_exactly_r_inside_and_across_the_wrap():
+    box = 10.0
+    for a, b in (((2.0, 5.0), (3.0, 5.0)), ((0.25, 5.0), (9.25, 5.0)), ((5.0, 0.5), (5.0, 9.5))):
+        x = np.array([a, b])
+        th = np.array([0.0, np.pi / 2])
+        for backend in ("numba", "reference"):
+            _, t1 = vicsek_step(
+                x,
+                th,
+                box=box,
+                radius=1.0,
+                speed=0.0,
+                eta=0.0,
+                rng=np.random.default_rng(0),
+                backend=backend,
+            )
+            np.testing.assert_allclose(t1, [np.pi / 4, np.pi / 4], atol=1e-15)
+
+
+def test_vicsek_refuses_positions_outside_the_box():
+    with pytest.raises(ParameterError, match=r"positions must lie in the box \[0, 8\)"):
+        vicsek_step(
+            np.array([[12.0, 1.0], [4.0, 1.0]]),
+            np.zeros(2),
+            box=8.0,
+            radius=1.0,
+            speed=0.1,
+            eta=0.0,
+            rng=np.random.default_rng(0),
+        )
+
+
+def test_a_behaviour_overriding_edges_alike_still_switches_in_continuous_time():
+    class SameGraph(Consensus):
+        def edges(self, x):
+            return super().edges(x)
+
+    x0 = _start(12, seed=0)
+    a = ds.simulate(Consensus(s=1.2), x0, t_final=3.0)
+    b = ds.simulate(SameGraph(s=1.2), x0, t_final=3.0)
+    assert len(b.events_of("edge_born")) == len(a.events_of("edge_born")) > 0
+    np.testing.assert_array_equal(a.final_edges, b.final_edges)
+
+
+def test_phi_with_a_below_b():
+    f = _law(d=1.0, a=2.0, b=5.0, gamma=False)
+    assert abs(float(f.phi(0.0))) < 1e-12  # c makes φ(0) = 0
+    assert float(f.phi(1e8)) == pytest.approx(2.0, rel=1e-6)  # → a
+    assert float(f.phi(-1e8)) == pytest.approx(-5.0, rel=1e-6)  # → −b
+    rng = np.random.default_rng(3)
+    q = rng.uniform(0, 2.0, size=(8, 2))
+    p = rng.normal(size=(8, 2))
+    np.testing.assert_allclose(f.control(q, p), f.control_reference(q, p), atol=1e-12)
+
+
+def test_mh_refuses_zero_mass_bins_that_trap_agents_or_proposals_into_keep_out():
+    K = np.eye(3)
+    K[:, 0] = K[:, 1] = [0.5, 0.5, 0.0]
+    with pytest.raises(ParameterError, match=r"unreachable from bin 2"):
+        metropolis_hastings([0.5, 0.5, 0.0], K)
+    K = np.zeros((4, 4))
+    K[:, 0] = K[:, 1] = [0.5, 0.5, 0.0, 0.0]
+    K[:, 2] = [0.5, 0.0, 0.0, 0.5]
+    K[3, 3] = 1.0
+    with pytest.raises(ParameterError, match=r"proposes keep-out bin 3 from bin 2"):
+        metropolis_hastings([0.5, 0.5, 0.0, 0.0], K, [False, False, False, True])
+    K = grid_proposal(3, 3)
+    K[0, 0] = np.nan
+    with pytest.raises(ParameterError, match=r"column-stochastic"):
+        metropolis_hastings(np.full(9, 1 / 9), K)
+    with pytest.raises(ParameterError, match=r"bins must be in \[0, 8\], got bins in \[-1"):
+        GuidanceChain(metropolis_hastings(np.full(9, 1 / 9), grid_proposal(3, 3))).step(
+            [-1], rng=np.random.default_rng(0)
+        )
+
+
+def test_consensus_collapse_claim_is_not_vacuous_for_lone_agents():
+    from distswarm.scenarios.baselines import baseline_claims
+
+    x0 = np.array([[0.0, 0.0], [2.0, 0.0], [4.0, 0.0], [6.0, 0.0]])  # no edges at s = 1.2
+    with pytest.warns(ds.sim.DisconnectedStartWarning):
+        res = run_consensus(ConsensusParams(n=4, t_final=5.0), x0=x0)
+    collapse = next(c for c in baseline_claims(res) if "collapse" in c.claim)
+    assert not collapse.holds
+
+
+def test_flocking_velocity_claim_from_rest():
+    from distswarm.scenarios.baselines import baseline_claims
+
+    # Algorithm 2 from rest: the mismatch starts at 0, grows, and falls back
+    res = run_flocking(FlockingParams(n=10, d=1.0, start="connected", t_final=40.0), seed=1)
+    k = res.series["velocity_mismatch"]
+    assert k[0] == 0.0 and k.max() > 1e-3 and k[-1] < 1e-9 * k.max()
+    match = next(c for c in baseline_claims(res) if c.claim == "the velocities match")
+    assert match.holds

@@ -1426,8 +1426,12 @@ if nb is not None:
                         sx = box
                     cell = ny * k + nx
                     for j in range(start[cell], start[cell + 1]):
-                        dx = xo[j] + sx - xi
-                        dy = yo[j] + sy - yi
+                        dx = xo[j] - xi
+                        dy = yo[j] - yi
+                        if sx != 0.0:  # across the box's edge: the reference's image, bit for bit
+                            dx -= box * math.floor(dx / box + 0.5)
+                        if sy != 0.0:
+                            dy -= box * math.floor(dy / box + 0.5)
                         if dx * dx + dy * dy <= r2:
                             sc += co[j]
                             ss += so[j]

@@ -39,6 +39,10 @@ class Behavior(Serialisable):
     """
 
     system = "swarm"  #: what a recorded run of it says it is (distswarm.records)
+    #: True for a behaviour whose :meth:`edges` never change with the positions: the
+    #: continuous runner then locates no switches (it would otherwise re-derive the s-disk
+    #: graph at each located crossing of s)
+    fixed_graph = False
 
     def __init__(self, potential: PairPotential):
         self.pair_potential = potential

@@ -135,6 +135,8 @@ class FixedGraphConsensus(Consensus):
     and Murray, Proc. IEEE 2007), not a statement of the thesis.
     """
 
+    fixed_graph = True
+
     def __init__(self, *, s: float, edges):
         super().__init__(s=s)
         # the form here; the indices against n where a state is given (check_state)

@@ -142,14 +142,16 @@ def metropolis_hastings(pi, K, keep_out=None) -> np.ndarray:
     -------
     ndarray, shape (m, m)
         ``M_ij = K_ij min(1, π_i K_ji / (π_j K_ij))`` (i ≠ j), ``M_jj = 1 − Σ_{i≠j} M_ij``;
-        columns of zero-mass bins keep ``K``'s moves into the support (an agent
-        there leaves it). ``M π = π`` and ``M_ij π_j = M_ji π_i`` (detailed balance).
+        columns of zero-mass bins keep ``K``'s moves (an agent there moves as ``K``
+        proposes, and reaches the support). ``M π = π`` and ``M_ij π_j = M_ji π_i``
+        (detailed balance).
 
     Raises
     ------
     ParameterError
         If ``pi`` is not a distribution or puts mass on a keep-out bin, ``K`` is not
-        column-stochastic, or the
+        column-stochastic or proposes a keep-out bin from another bin, a zero-mass
+        bin (not keep-out) cannot reach the support of ``pi`` under ``K``, or the
         support of ``pi`` is not one class of ``K`` (π unreachable from some bin of it).
     """
     pi = np.asarray(pi, dtype=float)
@@ -168,7 +170,7 @@ def metropolis_hastings(pi, K, keep_out=None) -> np.ndarray:
                 f"pi puts mass on keep-out bin(s) {', '.join(map(str, bad[:5].tolist()))}"
                 f" (pi[{bad[0]}]={float(pi[bad[0]])!r}): the target must be 0 there"
             )
-    if K.min() < 0 or np.abs(K.sum(axis=0) - 1.0).max() > 1e-9:
+    if not np.isfinite(K).all() or K.min() < 0 or np.abs(K.sum(axis=0) - 1.0).max() > 1e-9:
         raise ParameterError("K must be column-stochastic (non-negative, columns sum to 1)")
     sup = pi > 0
     Ks = K[np.ix_(sup, sup)]
@@ -183,6 +185,29 @@ def metropolis_hastings(pi, K, keep_out=None) -> np.ndarray:
             f"the proposal leaves pi unreachable: its support splits into {k} classes of "
             f"{', '.join(map(str, sizes))} bins that K does not join"
         )
+    if keep_out is not None:
+        ko = np.asarray(keep_out, dtype=bool)
+        into = K[np.ix_(ko, ~ko)] > 0
+        if into.any():
+            i, j = np.argwhere(into)[0]
+            bi, bj = np.flatnonzero(ko)[i], np.flatnonzero(~ko)[j]
+            raise ParameterError(
+                f"K proposes keep-out bin {bi} from bin {bj} (K[{bi}, {bj}]={K[bi, bj]!r})"
+            )
+    else:
+        ko = np.zeros(m, dtype=bool)
+    stray = ~sup & ~ko  # zero-mass bins an agent may be in: each must lead to the support
+    if stray.any():
+        from scipy.sparse.csgraph import shortest_path
+
+        hops = shortest_path(csr_array((K > 0).T), unweighted=True, indices=np.flatnonzero(stray))
+        lost = ~np.isfinite(hops[:, sup]).any(axis=1)
+        if lost.any():
+            b = np.flatnonzero(stray)[lost][0]
+            raise ParameterError(
+                f"the proposal leaves pi unreachable from bin {b}: no path of K leads from it "
+                "into the support of pi"
+            )
     M = np.zeros((m, m))
     pj = pi[None, :]
     pi_i = pi[:, None]
@@ -226,6 +251,11 @@ class GuidanceChain:
         """Each agent's next bin, drawn from ``M[:, bins[a]]`` independently, shape (N,)."""
         rng = check_rng(rng)
         bins = np.asarray(bins, dtype=np.int64)
+        m = self.M.shape[0]
+        if bins.size and (bins.min() < 0 or bins.max() >= m):
+            raise ParameterError(
+                f"bins must be in [0, {m - 1}], got bins in [{int(bins.min())}, {int(bins.max())}]"
+            )
         u = rng.random(bins.shape[0])
         k = (u[:, None] >= self.cum[bins]).sum(axis=1)
         k = np.minimum(k, self.targets.shape[1] - 1)

@@ -98,7 +98,19 @@ def vicsek_step(x, theta, *, box, radius, speed, eta, rng, backend: str = "auto"
     speed = check_positive("speed", speed, allow_zero=True)
     eta = _check_eta(eta)
     rng = check_rng(rng)
+    x = np.asarray(x, dtype=np.float64)
     theta = np.asarray(theta, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] != 2 or theta.shape != (x.shape[0],):
+        raise ParameterError(
+            f"x must be (N, 2) and theta (N,), got shapes {x.shape} and {theta.shape}"
+        )
+    if x.size and not (np.isfinite(x).all() and x.min() >= 0.0 and x.max() < box):
+        raise ParameterError(
+            f"positions must lie in the box [0, {box:g}), got x in [{float(np.nanmin(x)):g}, "
+            f"{float(np.nanmax(x)):g}]"
+        )
+    if not np.isfinite(theta).all():
+        raise ParameterError("theta must be finite")
     noise = rng.uniform(-0.5 * eta, 0.5 * eta, size=theta.shape[0])
     if _compiled(backend):
         from .._kernels.baselines import vicsek_step as step

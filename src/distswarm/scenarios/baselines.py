@@ -40,7 +40,7 @@ TOLERANCES = {
     "floor_factor": 3.0,  # the histogram within this many expected floors of the density
     "healed": 2.0,  # after the removal, back within this many floors
     "level": 0.01,  # relative change of the deviation energy over the last fifth: levelled
-    "matched": 1e-6,  # velocity mismatch at the end, relative to the start
+    "matched": 1e-6,  # velocity mismatch at the end, relative to its largest over the run
     "no_fix": 1.5,  # PMAP-driven guidance within this factor of the true-cell distance
 }
 
@@ -292,9 +292,11 @@ def _consensus_claims(res, name):
     k, lab = connected_components(g, directed=False)
     last = x[-1]
     spread = 0.0
+    groups = 0  # components of two agents or more: a lone agent collapses vacuously
     for c in range(k):
         pts = last[lab == c]
         if pts.shape[0] > 1:
+            groups += 1
             d = np.linalg.norm(pts[:, None] - pts[None], axis=-1)
             spread = max(spread, float(d.max()))
     foot = TOLERANCES["footprint"] * r
@@ -305,10 +307,10 @@ def _consensus_claims(res, name):
             "eq. (2.6) on the s-disk graph",
             "the agents collapse: every pair of a component ends closer than the footprint "
             "(the collisions the thesis' protocol avoids)",
-            f"{k} component(s) at the end; widest pair within one {spread:.3g} "
-            f"(footprint {foot:.3g}); {coll} collisions begun; smallest distance "
-            f"{float(res.min_distance.min()):.3g}",
-            spread < foot,
+            f"{k} component(s) at the end, {groups} of two agents or more; widest pair "
+            f"within one {spread:.3g} (footprint {foot:.3g}); {coll} collisions begun; "
+            f"smallest distance {float(res.min_distance.min()):.3g}",
+            groups > 0 and spread < foot,
             spread,
         )
     )
@@ -426,6 +428,7 @@ def _flocking_claims(res, name):
     worst = float(np.abs(dist - d).max()) if dist.size else math.nan
     e0, e1 = float(s["deviation_energy"][0]), float(s["deviation_energy"][-1])
     k0, k1 = float(s["velocity_mismatch"][0]), float(s["velocity_mismatch"][-1])
+    kmax = float(s["velocity_mismatch"].max())  # from rest, the mismatch starts at 0
     alg = "Algorithm 2" if p.gamma else "Algorithm 1"
     tail = s["deviation_energy"][-max(2, s["deviation_energy"].size // 5) :]
     change = float((tail.max() - tail.min()) / max(tail.mean(), 1e-300))
@@ -446,9 +449,9 @@ def _flocking_claims(res, name):
             name,
             f"Olfati-Saber (2006), {alg}",
             "the velocities match",
-            f"velocity mismatch {k0:.3g} → {k1:.3g} (tolerance {TOLERANCES['matched']:g} of "
-            "the start)",
-            k1 <= TOLERANCES["matched"] * max(k0, 1e-300),
+            f"velocity mismatch {k0:.3g} → {k1:.3g}, largest {kmax:.3g} (tolerance "
+            f"{TOLERANCES['matched']:g} of the largest)",
+            kmax > 0 and k1 <= TOLERANCES["matched"] * kmax,
             k1,
         ),
         Claim(

@@ -813,11 +813,9 @@ def _run_continuous(
 ):
     n = x.shape[0]
     s = behavior.s
-    from ..behaviors.aggregation import Behavior
-
-    # a behaviour with its own graph (a fixed one) has no switches; candidates still
-    # locate collisions
-    switching = type(behavior).edges is Behavior.edges
+    # a behaviour that says its graph is fixed (``fixed_graph``) has no switches;
+    # candidates still locate collisions
+    switching = not getattr(behavior, "fixed_graph", False)
     margin = _MARGIN * s  # candidate pairs: within s + margin at the segment start
     hyst = _HYST * s  # a switch is declared when a pair crosses s by this much
     grid = _record_grid(t_final, record_dt, breaks)
