@@ -80,6 +80,14 @@ BASELINE_PANELS = {
         ("distance_final", "total variation to π at the end", "spread"),
         ("floor", "the 1/√N floor", "spread"),
     ),
+    "comparison": (
+        ("collisions", "pairs ever closer than 0.05 r", "spread"),
+        ("min_distance", "closest pair over the run", "spread"),
+        ("connected_kept", "fraction of runs that keep connectivity", "frac"),
+        ("cohesion", "cohesion radius at the end (over r)", "median"),
+        ("deviation", "deviation energy at the end (over r²)", "spread"),
+        ("effort", "control effort ∫ Σ‖u‖² dt (median, IQR)", "median"),
+    ),
 }
 
 
