@@ -162,7 +162,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser(
         "reproduce",
         help="run every registered thesis scenario and check its claims",
-        description="Run every registered thesis scenario (Ch. 3-6) on its embedded defaults, "
+        description="Run every registered thesis scenario (Ch. 2-6) on its embedded defaults, "
         "check each claim the thesis makes on the runs, and write claims.md, claims.json, the "
         "figures and each run's run.nc and summary.json (about a minute on 2 cores). Progress "
         "goes to stderr (on a terminal); with --json, stdout holds only the claims.",
