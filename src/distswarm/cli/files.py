@@ -1,10 +1,12 @@
-"""``distswarm plot FILE``, ``distswarm check FILE`` and ``distswarm scenarios``."""
+"""``distswarm plot FILE``, ``distswarm check FILE``, ``distswarm animate FILE`` and
+``distswarm scenarios``."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 from .._io import json_text
+from ..errors import ParameterError
 from ._common import _print_claims, _summary
 
 
@@ -35,6 +37,37 @@ def cmd_check(args) -> int:
             print("  no claim a single run of this kind checks; metrics with --json")
         _print_claims(claims)
     return 0 if res.success else 1
+
+
+def cmd_animate(args) -> int:
+    """``distswarm animate FILE``: an animation of any run file, from the file alone."""
+    from tqdm.auto import tqdm
+
+    from ..sim.files import load
+    from ..viz.animate import FORMATS, animate, frame_count
+
+    path = Path(args.out) if args.out else Path(args.file).with_suffix(".gif")
+    if path.suffix.lower() not in FORMATS:
+        raise ParameterError(
+            f"the animation must be one of {', '.join(FORMATS)}, got {path.name!r}"
+        )
+    if args.max_frames < 2:
+        raise ParameterError(f"max-frames must be >= 2, got max-frames={args.max_frames}")
+    res = load(args.file)
+    total = frame_count(res, args.max_frames)
+    bar = tqdm(total=total, desc="animate", unit="frame", leave=False, disable=None)
+    try:
+        animate(
+            res,
+            path,
+            fps=args.fps,
+            max_frames=args.max_frames,
+            progress=lambda k: bar.update(k - bar.n),
+        )
+    finally:
+        bar.close()
+    print(f"wrote {path} ({total} frames at {args.fps:g} fps)")
+    return 0
 
 
 def cmd_scenarios(args) -> int:

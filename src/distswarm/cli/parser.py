@@ -21,7 +21,7 @@ from ..params import (
     VicsekParams,
 )
 from ._common import _chosen_subparser, _show_warning, _system_parser, _unrecognized
-from .files import cmd_check, cmd_plot, cmd_scenarios
+from .files import cmd_animate, cmd_check, cmd_plot, cmd_scenarios
 from .reproduce import cmd_reproduce
 from .run import (
     cmd_run,
@@ -172,6 +172,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", default="distswarm-reproduce", help="output folder (default ./distswarm-reproduce)"
     )
     rep.add_argument(
+        "--animate", action="store_true", help="also write run.gif in each scenario's folder"
+    )
+    rep.add_argument(
         "--only",
         nargs="+",
         metavar="NAME",
@@ -226,6 +229,21 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("file", help="a run file (.nc) written by distswarm")
     pl.add_argument("--out", help="PNG to write (default: beside the file, run.nc -> run.plot.png)")
     pl.set_defaults(func=cmd_plot)
+
+    an = sub.add_parser(
+        "animate",
+        help="an animation (GIF or MP4) of a recorded run, from its file",
+        description="Animate any run file distswarm writes, from the file alone: the swarm "
+        "and its s-disk edges (born green, lost red), unicycles with headings and protected "
+        "zones, the localization belief, the baselines; a long run is decimated evenly.",
+    )
+    an.add_argument("file", help="a run file (.nc) written by distswarm")
+    an.add_argument("--out", help="run.gif or run.mp4 (default: beside the file, run.gif)")
+    an.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
+    an.add_argument(
+        "--max-frames", type=int, default=200, help="the most frames drawn (default 200)"
+    )
+    an.set_defaults(func=cmd_animate)
 
     ck = sub.add_parser(
         "check",

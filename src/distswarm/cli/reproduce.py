@@ -100,15 +100,24 @@ def cmd_reproduce(args) -> int:
     loc_groups: dict[str, list] = {}
     failed = 0
     bar = tqdm(scenarios, desc="reproduce", unit="scenario", disable=True if args.json else None)
+
+    def animated(res):
+        if getattr(args, "animate", False):
+            from ..viz.animate import animate
+
+            animate(res, out / sc.name / "run.gif", max_frames=100)
+
     for sc in bar:
         bar.set_postfix_str(sc.name, refresh=False)
         if sc.behavior == "localization":
             res, claims = _reproduce_localization(sc, out, not args.no_figures)
+            animated(res)
             loc_groups.setdefault(sc.group, []).append((sc, res))
             all_claims.extend(claims)
             continue
         if sc.behavior == "pursuit":
-            _, claims = _reproduce_pursuit(sc, out, not args.no_figures)
+            res, claims = _reproduce_pursuit(sc, out, not args.no_figures)
+            animated(res[0] if isinstance(res, tuple) else res)
             all_claims.extend(claims)
             continue
         if sc.behavior == "baseline":
@@ -118,6 +127,7 @@ def cmd_reproduce(args) -> int:
             failed += not res.success
             all_claims.extend(claims)
             _write_run(out / sc.name, res, _summary(res, claims), not args.no_figures)
+            animated(res)
             continue
         res, claims, behavior = run_scenario(sc)
         failed += not res.success
@@ -126,6 +136,7 @@ def cmd_reproduce(args) -> int:
         _write_run(
             out / sc.name, res, _summary(res, claims, behavior), not args.no_figures, behavior
         )
+        animated(res)
     for g, runs in groups.items():
         all_claims.extend(group_claims(g, runs))
         if not args.no_figures:
