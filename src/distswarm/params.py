@@ -326,6 +326,36 @@ def _s_over_r(default: float):
     )
 
 
+def _step_dt():
+    return param(
+        0.05,
+        "discrete step; in continuous time the recording interval",
+        unit="time",
+        minimum=0,
+        exclusive=True,
+    )
+
+
+def _speed_tol():
+    return param(
+        1e-6, "stop when the largest speed max_i |u_i| falls below tol", minimum=0, exclusive=True
+    )
+
+
+def _robot_radius():
+    return param(
+        0.01,
+        "footprint radius r (collision area pi (2r)^2)",
+        unit="length",
+        minimum=0,
+        exclusive=True,
+    )
+
+
+def _thickness():
+    return param(0.1, "the track's band thickness", unit="length", minimum=0, exclusive=True)
+
+
 # -- Ch. 4: aggregation -----------------------------------------------------------------
 
 
@@ -341,17 +371,9 @@ class AggregationParams(Params):
         "continuous time, eq. (4.4), with located switches, or the discrete step of eq. (4.6)",
         choices=("continuous", "discrete"),
     )
-    dt: float = param(
-        0.05,
-        "discrete step; in continuous time the recording interval",
-        unit="time",
-        minimum=0,
-        exclusive=True,
-    )
+    dt: float = _step_dt()
     t_final: float = param(300.0, "final time", unit="time", minimum=0, exclusive=True)
-    tol: float = param(
-        1e-6, "stop when the largest speed max_i |u_i| falls below tol", minimum=0, exclusive=True
-    )
+    tol: float = _speed_tol()
 
     @property
     def s(self) -> float:
@@ -462,16 +484,8 @@ class LocalizationParams(Params):
     agents: int = param(45, "number of robots N, the observed one included", minimum=1)
     epsilon: float = param(0.07, "P(i, i) = epsilon / w_i, eq. (6.1)", minimum=0, exclusive=True)
     steps: int = param(300, "iterations T", minimum=1)
-    robot_radius: float = param(
-        0.01,
-        "footprint radius r (collision area pi (2r)^2)",
-        unit="length",
-        minimum=0,
-        exclusive=True,
-    )
-    thickness: float = param(
-        0.1, "the track's band thickness", unit="length", minimum=0, exclusive=True
-    )
+    robot_radius: float = _robot_radius()
+    thickness: float = _thickness()
     measurements: str = param(
         "model",
         "bumps sampled from the mean-field model, or from simulated robots",
@@ -643,17 +657,9 @@ class ConsensusParams(Params):
         "continuous time, eq. (2.7), with located switches, or its Euler step",
         choices=("continuous", "discrete"),
     )
-    dt: float = param(
-        0.05,
-        "discrete step; in continuous time the recording interval",
-        unit="time",
-        minimum=0,
-        exclusive=True,
-    )
+    dt: float = _step_dt()
     t_final: float = param(100.0, "final time", unit="time", minimum=0, exclusive=True)
-    tol: float = param(
-        1e-6, "stop when the largest speed max_i |u_i| falls below tol", minimum=0, exclusive=True
-    )
+    tol: float = _speed_tol()
 
     @property
     def s(self) -> float:
@@ -808,16 +814,8 @@ class TrackGuidanceParams(Params):
         minimum=0,
         maximum=1,
     )
-    robot_radius: float = param(
-        0.01,
-        "footprint radius r (collision area pi (2r)^2)",
-        unit="length",
-        minimum=0,
-        exclusive=True,
-    )
-    thickness: float = param(
-        0.1, "the track's band thickness", unit="length", minimum=0, exclusive=True
-    )
+    robot_radius: float = _robot_radius()
+    thickness: float = _thickness()
     occupancy: str = param(
         "chain",
         "the occupancy each filter expects: the chain's density M^t x0 (eq. 2.5), uniform, "

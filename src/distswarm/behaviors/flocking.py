@@ -187,7 +187,6 @@ class Flocking(Serialisable):
         """``u`` of eq. (23)/(24) over the neighbours found by the cell list, compiled
         where Numba is available (:func:`control_reference` otherwise), shape (n, 2)."""
         from .. import _kernels
-        from ..graphs.proximity import proximity_edges
 
         q = np.ascontiguousarray(q, dtype=float)
         p = np.ascontiguousarray(p, dtype=float)
@@ -195,10 +194,7 @@ class Flocking(Serialisable):
             return self.control_reference(q, p, gamma_state)
         from .._kernels.baselines import flocking_edges
 
-        e = proximity_edges(q, self.r)
-        if e.shape[0]:  # N_i is ‖q_j − q_i‖ < r: drop the pairs at exactly r
-            z = q[e[:, 1]] - q[e[:, 0]]
-            e = np.ascontiguousarray(e[np.einsum("ij,ij->i", z, z) < self.r * self.r])
+        e = np.ascontiguousarray(_pairs(q, self.r)[0])  # N_i: ‖q_j − q_i‖ < r
         u = flocking_edges(
             q, p, e, self.d_alpha, self.r_alpha, self.epsilon, self.h, self.a, self.b, self.c
         )
@@ -218,6 +214,7 @@ class Flocking(Serialisable):
 
 
 def _pairs(q, r):
+    """The pairs ``‖q_j − q_i‖ < r`` (i < j) and their distances (the paper's N_i)."""
     from ..graphs.proximity import proximity_edges
 
     e = proximity_edges(np.ascontiguousarray(q, dtype=float), r)

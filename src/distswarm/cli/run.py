@@ -375,21 +375,13 @@ def cmd_run_baseline(args) -> int:
 
     cfg, other = _gather(args)
     system = args.system_params
+    kw = {"x0": _positions(other, cfg)} if "positions" in other else {}  # sets cfg["n"]
     p = system.from_dict(cfg)
     seed = other.get("seed", 0)
-    total = {
-        "consensus": getattr(p, "t_final", 0.0),
-        "vicsek": float(getattr(p, "steps", 0)),
-        "flocking": getattr(p, "t_final", 0.0),
-        "guidance": float(getattr(p, "steps", 0)),
-        "track-guidance": float(getattr(p, "steps", 0)),
-    }[system.system]
-    unit = "time" if system.system in ("consensus", "flocking") else "step"
-    bar, update = _progress_bar(total, system.system, unit, quiet=args.json)
+    timed = hasattr(p, "t_final")  # in time (consensus, flocking) or in steps
+    total = float(p.t_final if timed else p.steps)
+    bar, update = _progress_bar(total, system.system, "time" if timed else "step", quiet=args.json)
     try:
-        kw = {"x0": _positions(other, cfg)} if "positions" in other else {}
-        if kw:
-            p = system.from_dict(cfg)  # n from the positions file
         res = run(p, seed=seed, progress=update, **kw)
     finally:
         bar.close()

@@ -386,9 +386,9 @@ def _guidance_claims(res, name):
     # else: no steps between the transient and the floor (too few agents): not measured
     gap = float(np.max(np.abs(d[:cut] - pred[:cut])))
     n_before = int(res.series["agents"][0])
-    from ..sim.baselines import _tv_floor
+    from ..sim.baselines import tv_floor
 
-    f0 = _tv_floor(pi, n_before)
+    f0 = tv_floor(pi, n_before)
     out.append(
         Claim(
             name,

@@ -17,7 +17,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -34,6 +34,7 @@ __all__ = [
     "run_guidance",
     "run_track_guidance",
     "run_vicsek",
+    "tv_floor",
 ]
 
 _FRAMES = ("positions", "velocities", "heading", "bin")
@@ -169,8 +170,6 @@ def run_consensus(params: ConsensusParams | None = None, *, seed: int = 0, x0=No
         parameters={"r": p.r, "s": p.s, "s_over_r": p.s_over_r, "graph": p.graph},
         progress=progress,
     )
-    from dataclasses import replace
-
     res.params = replace(p, n=int(x0.shape[0]))
     return res
 
@@ -346,14 +345,8 @@ def run_flocking(params: FlockingParams | None = None, *, seed: int = 0, x0=None
         seed=seed,
         message=f"ran {steps} steps of dt={p.dt:g}",
         system="flocking",
-        params=p if n == p.n else _replace(p, n=n),
+        params=p if n == p.n else replace(p, n=n),
     )
-
-
-def _replace(p, **kw):
-    from dataclasses import replace
-
-    return replace(p, **kw)
 
 
 def _min_distance(q) -> float:
@@ -501,7 +494,7 @@ def baseline_metrics(res) -> dict:
             "predicted_final": float(s["predicted"][-1]),
             "lambda2": float(res.parameters["lambda2"]),
             "agents_final": int(s["agents"][-1]),
-            "floor": _tv_floor(res.arrays["pi"], int(s["agents"][-1])),
+            "floor": tv_floor(res.arrays["pi"], int(s["agents"][-1])),
         }
     if res.system == "track-guidance":
         third = max(1, s["distance"].size // 3)
@@ -515,9 +508,22 @@ def baseline_metrics(res) -> dict:
     raise ParameterError(f"no baseline metrics for a run of system {res.system!r}")
 
 
-def _tv_floor(pi, N: int) -> float:
-    """The expected total variation of the histogram of N independent draws from π
-    (normal approximation: ½ Σ_i √(2π_i(1−π_i)/(πN)))."""
+def tv_floor(pi, N: int) -> float:
+    """The expected total variation to π of the histogram of N independent draws from π:
+    the 1/√N floor a guided swarm cannot go below.
+
+    Parameters
+    ----------
+    pi : array_like, shape (m,)
+        The distribution.
+    N : int
+        Draws (agents).
+
+    Returns
+    -------
+    float
+        ``½ Σ_i √(2π_i(1−π_i)/(πN))`` (the normal approximation of ``E|h_i − π_i|``).
+    """
     pi = np.asarray(pi, dtype=float)
     return float(0.5 * np.sum(np.sqrt(2.0 * pi * (1.0 - pi) / (math.pi * N))))
 
@@ -641,7 +647,7 @@ def comparison_run(params, *, seed: int = 0) -> dict:
         "connected_kept": bool(connected),
         "components_final": int(components(x)),
         "cohesion": float(np.linalg.norm(x - x.mean(axis=0), axis=1).max() / r),
-        "deviation": deviation_energy(x, d=r, r=s) * 1.0,
+        "deviation": deviation_energy(x, d=r, r=s),
         "effort": effort,
         "final_speed": float(np.sqrt(np.einsum("ij,ij->i", speed, speed)).max()),
         "sensing": SENSING[p.method],
@@ -753,7 +759,7 @@ def run_track_guidance(params=None, *, seed: int = 0, progress=None) -> Baseline
             if progress is not None and mode == "pmap" and step % 50 == 0:
                 progress(float(step))
         runs[mode] = (np.array(dist), np.array(acc), frames, ft)
-    floor = _tv_floor(pi, N)
+    floor = tv_floor(pi, N)
     d_pmap, acc, frames, ft = runs["pmap"]
     return BaselineRun(
         times=np.arange(p.steps + 1, dtype=float),

@@ -23,6 +23,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..errors import ParameterError
+from .baselines import _bin_image, _headings
 
 __all__ = ["FORMATS", "animate", "frame_count", "frame_indices"]
 
@@ -227,20 +228,7 @@ class _Baseline:
     def draw(self, ax, k, k_before):
         r = self.res
         if r.system == "vicsek":
-            x, th = r.positions[k], r.heading[k]
-            keep = np.random.default_rng(0).permutation(x.shape[0])[:3000]
-            ax.quiver(
-                x[keep, 0],
-                x[keep, 1],
-                np.cos(th[keep]),
-                np.sin(th[keep]),
-                angles="xy",
-                scale=40,
-                width=0.003,
-            )
-            ax.set_xlim(0, r.box)
-            ax.set_ylim(0, r.box)
-            ax.set_aspect("equal")
+            _headings(ax, r.positions[k], r.heading[k], r.box)
             i = int(np.searchsorted(r.times, r.frame_times[k]))
             va = r.series["order"][min(i, r.times.size - 1)]
             return f"step {r.frame_times[k]:.0f}   v_a = {va:.3f}"
@@ -253,16 +241,13 @@ class _Baseline:
                 f"t = {r.frame_times[k]:.3g}   deviation energy "
                 f"{r.series['deviation_energy'][k]:.3g}"
             )
-        b = r.bins[k]
-        b = b[b >= 0]
         if r.system == "guidance":
-            rows, cols = int(r.parameters["rows"]), int(r.parameters["cols"])
-            h = np.bincount(b, minlength=rows * cols).reshape(rows, cols) / max(b.size, 1)
-            mask = np.asarray(r.arrays["keep_out"]).astype(bool).reshape(rows, cols)
             vmax = float(np.asarray(r.arrays["pi"]).max()) * 1.5
-            ax.imshow(np.ma.masked_where(mask, h), origin="lower", vmin=0, vmax=vmax)
+            _bin_image(ax, r, r.bins[k], vmax)
+            b = r.bins[k][r.bins[k] >= 0]
             i = int(r.frame_times[k])
             return f"step {i}   distance to π {r.series['distance'][i]:.3f}   N = {b.size}"
+        b = r.bins[k][r.bins[k] >= 0]
         m = int(r.parameters["cells"])
         h = np.bincount(b, minlength=m) / max(b.size, 1)
         ax.bar(np.arange(m), h, color="C0", label="swarm")

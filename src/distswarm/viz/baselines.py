@@ -8,6 +8,32 @@ from matplotlib.figure import Figure
 __all__ = ["plot_flocking", "plot_guidance", "plot_track_guidance", "plot_vicsek"]
 
 
+def _headings(ax, x, th, box: float) -> None:
+    """Vicsek's particles as unit arrows (at most 3,000, drawn at random), in their box."""
+    keep = np.random.default_rng(0).permutation(x.shape[0])[:3000]
+    ax.quiver(
+        x[keep, 0],
+        x[keep, 1],
+        np.cos(th[keep]),
+        np.sin(th[keep]),
+        angles="xy",
+        scale=40,
+        width=0.003,
+    )
+    ax.set_xlim(0, box)
+    ax.set_ylim(0, box)
+    ax.set_aspect("equal")
+
+
+def _bin_image(ax, res, bins, vmax: float) -> None:
+    """The histogram of ``bins`` (−1: removed) over a guidance run's grid, keep-out masked."""
+    rows, cols = int(res.parameters["rows"]), int(res.parameters["cols"])
+    b = bins[bins >= 0]
+    h = np.bincount(b, minlength=rows * cols).reshape(rows, cols) / max(b.size, 1)
+    mask = np.asarray(res.arrays["keep_out"]).astype(bool).reshape(rows, cols)
+    ax.imshow(np.ma.masked_where(mask, h), origin="lower", vmin=0, vmax=vmax, cmap="viridis")
+
+
 def plot_vicsek(res, *, title: str = "") -> Figure:
     """The last frame's headings (arrows) and v_a over time; with a recorded v_a(η) curve
     (the Fig. 2a scenario), the curve for each N.
@@ -27,20 +53,8 @@ def plot_vicsek(res, *, title: str = "") -> Figure:
     fig = Figure(figsize=(12 if curve else 9, 4.2), layout="constrained")
     axes = fig.subplots(1, 3 if curve else 2)
     x, th = res.positions[-1], res.heading[-1]
-    keep = np.random.default_rng(0).permutation(x.shape[0])[:3000]
     a = axes[0]
-    a.quiver(
-        x[keep, 0],
-        x[keep, 1],
-        np.cos(th[keep]),
-        np.sin(th[keep]),
-        angles="xy",
-        scale=40,
-        width=0.003,
-    )
-    a.set_xlim(0, res.box)
-    a.set_ylim(0, res.box)
-    a.set_aspect("equal")
+    _headings(a, x, th, res.box)
     a.set_title(f"step {res.frame_times[-1]:.0f} (N = {x.shape[0]})", fontsize=9)
     b = axes[1]
     b.plot(res.times, res.series["order"], lw=1)
@@ -132,9 +146,9 @@ def plot_guidance(res, *, title: str = "") -> Figure:
         ax.set_title(name, fontsize=9)
     c.semilogy(res.times, res.series["distance"], label="swarm's histogram")
     c.semilogy(res.times, np.maximum(res.series["predicted"], 1e-16), "--", label="x(t) = Mᵗx₀")
-    from ..sim.baselines import _tv_floor
+    from ..sim.baselines import tv_floor
 
-    floors = [_tv_floor(res.arrays["pi"], int(nn)) for nn in res.series["agents"]]
+    floors = [tv_floor(res.arrays["pi"], int(nn)) for nn in res.series["agents"]]
     c.semilogy(res.times, floors, ":", color="0.4", label="1/√N floor")
     c.set_xlabel("step")
     c.set_ylabel("total variation to π")
