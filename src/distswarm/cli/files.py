@@ -1,5 +1,5 @@
-"""``distswarm plot FILE``, ``distswarm check FILE``, ``distswarm animate FILE`` and
-``distswarm scenarios``."""
+"""``distswarm plot FILE``, ``distswarm check FILE``, ``distswarm animate FILE``,
+``distswarm view FILE`` and ``distswarm scenarios``."""
 
 from __future__ import annotations
 
@@ -67,6 +67,46 @@ def cmd_animate(args) -> int:
     finally:
         bar.close()
     print(f"wrote {path} ({total} frames at {args.fps:g} fps)")
+    return 0
+
+
+def cmd_view(args) -> int:
+    """``distswarm view FILE|FOLDER``: the browser viewer, served on loopback, or
+    ``--export page.html``: one self-contained page."""
+    from ..sim.files import load
+    from ..viz.server import run_files, serve
+
+    if args.export:
+        from ..viz.view import export_page
+
+        if Path(args.file).is_dir():
+            raise ParameterError("--export writes one run's page: give a run file, not a folder")
+        res = load(args.file)
+        path, frames = export_page(res, args.export, max_bytes=int(args.max_mb * (1 << 20)))
+        size = path.stat().st_size / (1 << 20)
+        print(f"wrote {path} ({frames} frames, {size:.1f} MiB; opens offline in a browser)")
+        return 0
+    root, files = run_files(args.file)
+    if len(files) == 1 and Path(args.file).is_file():
+        load(args.file)  # a file that is not a run: the CLI's error, before serving
+    if args.host not in ("127.0.0.1", "localhost", "::1"):
+        print(f"note: serving on {args.host}, not loopback only: whoever reaches it sees the runs")
+    srv = serve(args.file, host=args.host, port=args.port, say=print)
+    print(
+        f"distswarm viewer: {srv.url}  ({len(files)} run file{'s' * (len(files) > 1)} "
+        f"under {root}; Ctrl-C stops)",
+        flush=True,
+    )
+    if not args.no_browser:
+        import webbrowser
+
+        webbrowser.open(srv.url)
+    try:
+        srv.serve_forever()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        srv.server_close()
     return 0
 
 

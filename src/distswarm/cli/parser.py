@@ -21,7 +21,7 @@ from ..params import (
     VicsekParams,
 )
 from ._common import _chosen_subparser, _show_warning, _system_parser, _unrecognized
-from .files import cmd_animate, cmd_check, cmd_plot, cmd_scenarios
+from .files import cmd_animate, cmd_check, cmd_plot, cmd_scenarios, cmd_view
 from .reproduce import cmd_reproduce
 from .run import (
     cmd_run,
@@ -244,6 +244,35 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-frames", type=int, default=200, help="the most frames drawn (default 200)"
     )
     an.set_defaults(func=cmd_animate)
+
+    vw = sub.add_parser(
+        "view",
+        help="watch a recorded run in the browser (a local viewer), or export one page",
+        description="Serve a browser viewer of a run file, or of every run file under a "
+        "folder, on 127.0.0.1: play, pause, scrub, speed, edges on or off, hover for an "
+        "agent's id, degree and speed, the run's events on a timeline (click to jump) and "
+        "its metrics under it. --export writes one self-contained page that works offline.",
+    )
+    vw.add_argument("file", help="a run file (.nc) written by distswarm, or a folder of them")
+    vw.add_argument(
+        "--port", type=int, default=8765, help="port (default 8765; busy: the next free; 0: any)"
+    )
+    vw.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="interface to bind (default 127.0.0.1, loopback only; 0.0.0.0: every interface)",
+    )
+    vw.add_argument("--no-browser", action="store_true", help="print the address, open no browser")
+    vw.add_argument(
+        "--export", metavar="PAGE.html", help="write one self-contained page instead of serving"
+    )
+    vw.add_argument(
+        "--max-mb",
+        type=float,
+        default=64.0,
+        help="--export: the most MiB of frames embedded, a longer run decimated (default 64)",
+    )
+    vw.set_defaults(func=cmd_view)
 
     ck = sub.add_parser(
         "check",

@@ -172,15 +172,35 @@ class _Unicycles:
         self.R = res.parameters.get("R_pz")
 
     def draw(self, ax, k, k_before):
-        from matplotlib.patches import Circle
+        from matplotlib.patches import Arc, Circle
+
+        from ._unicycle import frame_overlays
 
         P = self.res.poses
         for i in range(P.shape[1]):
             ax.plot(P[: k + 1, i, 0], P[: k + 1, i, 1], lw=0.8, color=f"C{i % 10}")
             x, y, h = P[k, i]
             ax.arrow(x, y, 0.6 * np.cos(h), 0.6 * np.sin(h), width=0.04, color=f"C{i % 10}")
-            if self.R and i == 0:
-                ax.add_patch(Circle((x, y), self.R, fill=False, ls=":", color="C0"))
+            if self.R:
+                ax.add_patch(Circle((x, y), self.R, fill=False, ls=":", color=f"C{i % 10}"))
+        over = frame_overlays(self.res, k)
+        for j, (x, y, r, a, b) in enumerate(over["arcs"]):
+            ax.add_patch(
+                Arc(
+                    (x, y),
+                    2 * r,
+                    2 * r,
+                    theta1=np.degrees(a),
+                    theta2=np.degrees(b),
+                    color="C3",
+                    lw=3,
+                    label="B_ep (eq. 3.11)" if j == 0 else None,
+                )
+            )
+        for line in over["guard"]:
+            ax.plot(line[:, 0], line[:, 1], color="C2", lw=1.2, ls="--", label="guard set C")
+        if over["arcs"] or over["guard"]:
+            ax.legend(loc="upper right", fontsize=7)
         _limits(ax, P[:, :, :2])
         return f"t = {self.res.times[k]:.3g}   min distance {self.res.min_distance[k]:.3g}"
 
