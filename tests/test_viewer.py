@@ -18,7 +18,6 @@ import urllib.request
 
 import numpy as np
 import pytest
-from run_kinds import run_kinds
 
 import distswarm as ds
 from distswarm.errors import ParameterError
@@ -26,6 +25,7 @@ from distswarm.viz import server as srv_mod
 from distswarm.viz._unicycle import frame_overlays
 from distswarm.viz.server import serve
 from distswarm.viz.view import export_page, scene
+from run_kinds import run_kinds
 
 
 @pytest.fixture(scope="module")
@@ -178,9 +178,7 @@ def _inside(arcs, beta):
 
 
 def _near_end(arcs, beta, eps=1e-3):
-    return any(
-        abs(math.remainder(beta - e, 2 * math.pi)) < eps for arc in arcs for e in arc[3:]
-    )
+    return any(abs(math.remainder(beta - e, 2 * math.pi)) < eps for arc in arcs for e in arc[3:])
 
 
 def test_b_ep_arcs_are_the_collision_headings_by_brute_force(runs):

@@ -16,12 +16,12 @@ import threading
 import numpy as np
 import pytest
 from playwright.sync_api import sync_playwright
-from run_kinds import run_kinds
 
 import distswarm as ds
 from distswarm.sim.large import simulate_large, uniform_start
 from distswarm.viz.server import serve
 from distswarm.viz.view import export_page
+from run_kinds import run_kinds
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 #: the flags a closed network needs (no background connections) and a root user
@@ -258,7 +258,7 @@ def test_screenshot_shows_the_agents_where_the_page_says(page, runs):
         assert (np.abs(img - 255).sum(axis=2) > 30).mean() > 0.001, name  # not blank
         for i in range(res.n):
             X, Y = page.evaluate(f"window.distswarmViewer.screenOf({i})")
-            px = img[int(round(Y)), int(round(X))]
+            px = img[round(Y), round(X)]
             roles = page.evaluate("window.distswarmViewer.meta().roles")
             if any(i in v for v in roles.values()):
                 continue
