@@ -18,6 +18,7 @@ import pytest
 from playwright.sync_api import sync_playwright
 
 import distswarm as ds
+from distswarm.sim import DisconnectedStartWarning
 from distswarm.sim.large import simulate_large, uniform_start
 from distswarm.viz.server import serve
 from distswarm.viz.view import export_page
@@ -58,6 +59,11 @@ def folder(runs, tmp_path_factory):
         positions_every=1,
     )
     big.save(d / "big.nc")
+    rng = np.random.default_rng(4)
+    a = ds.random_connected(12, r=1.0, s=1.2, rng=rng)
+    x0 = np.vstack([a, ds.random_connected(12, r=1.0, s=1.2, rng=rng) + [600.0, 400.0]])
+    with pytest.warns(DisconnectedStartWarning):  # two clusters, on purpose
+        ds.simulate(ds.Aggregation(r=1.0, s=1.2), x0, t_final=2.0).save(d / "sparse.nc")
     return d
 
 
@@ -161,6 +167,19 @@ def test_drawn_edges_are_the_s_disk_graph_and_born_lost_are_highlighted(page, ru
     assert lost_total == len(res.events_of("edge_lost"))  # every loss seen, none invented
     page.evaluate("window.distswarmViewer.setEdges(false)")
     assert page.evaluate("window.distswarmViewer.state")["edgeCount"] is None
+
+
+def test_edges_of_a_sparse_grid_are_the_brute_force_ones(page, folder):
+    """Two clusters 500 s apart: the page's cell list keeps its cells in a Map there (the
+    dense grid would be ~10⁵ times the agents)."""
+    res = ds.load(folder / "sparse.nc")
+    page.evaluate("window.distswarmViewer.load('sparse.nc')")
+    for k in (0, len(res.times) - 1):
+        _seek(page, k)
+        got = np.array(page.evaluate("window.distswarmViewer.drawnEdges()")).reshape(-1, 2)
+        want = _brute_edges(res.positions[k].astype(np.float32).astype(float), 1.2)
+        assert set(map(tuple, got.tolist())) == want and len(got) == len(want)
+        assert len(want) > 20
 
 
 def test_play_advances_and_stops_at_the_end(page):

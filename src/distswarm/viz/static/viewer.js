@@ -135,6 +135,7 @@
 
   // ---------------------------------------------------------------- geometry
   function sdiskEdges(pos, n, s) { // pairs i < j with |x_i - x_j| <= s, as a flat Int32Array
+    // a cell list of side s, counting-sorted; a Map of the cells where the grid is sparse
     let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
     for (let i = 0; i < n; i++) {
       const x = pos[2 * i], y = pos[2 * i + 1];
@@ -143,43 +144,60 @@
     }
     if (!(x1 >= x0)) return new Int32Array(0);
     const inv = 1 / s, nx = Math.floor((x1 - x0) * inv) + 1, ny = Math.floor((y1 - y0) * inv) + 1;
-    const cellOf = new Float64Array(n);
-    const buckets = new Map();
+    const cells = nx * ny, dense = cells <= 4 * n + 1024;
+    const key = new Float64Array(n);
     for (let i = 0; i < n; i++) {
       const x = pos[2 * i], y = pos[2 * i + 1];
-      if (!(Number.isFinite(x) && Number.isFinite(y))) { cellOf[i] = -1; continue; }
-      const key = Math.floor((y - y0) * inv) * nx + Math.floor((x - x0) * inv);
-      cellOf[i] = key;
-      let b = buckets.get(key);
-      if (!b) { b = []; buckets.set(key, b); }
-      b.push(i);
+      key[i] = Number.isFinite(x) && Number.isFinite(y)
+        ? Math.floor((y - y0) * inv) * nx + Math.floor((x - x0) * inv) : -1;
     }
-    const out = [], s2 = s * s;
-    const stencil = [[1, 0], [-1, 1], [0, 1], [1, 1]];
-    for (const [key, b] of buckets) {
-      const cx = key % nx, cy = (key - cx) / nx;
-      for (let a = 0; a < b.length; a++) { // within the cell
-        const i = b[a], xi = pos[2 * i], yi = pos[2 * i + 1];
-        for (let c = a + 1; c < b.length; c++) {
-          const j = b[c], dx = pos[2 * j] - xi, dy = pos[2 * j + 1] - yi;
-          if (dx * dx + dy * dy <= s2) out.push(i < j ? i : j, i < j ? j : i);
-        }
+    let start, order, lookup; // lookup(c) -> [from, to) in order
+    if (dense) {
+      start = new Int32Array(cells + 1);
+      for (let i = 0; i < n; i++) if (key[i] >= 0) start[key[i] + 1]++;
+      for (let c = 0; c < cells; c++) start[c + 1] += start[c];
+      const fill = start.slice(0, cells);
+      order = new Int32Array(start[cells]);
+      for (let i = 0; i < n; i++) if (key[i] >= 0) order[fill[key[i]]++] = i;
+      lookup = (c) => [start[c], start[c + 1]];
+    } else {
+      const idx = [];
+      for (let i = 0; i < n; i++) if (key[i] >= 0) idx.push(i);
+      idx.sort((a, b) => key[a] - key[b]);
+      order = Int32Array.from(idx);
+      const from = new Map();
+      for (let q = 0; q < order.length; q++) {
+        const c = key[order[q]];
+        if (!from.has(c)) from.set(c, [q, q + 1]); else from.get(c)[1] = q + 1;
       }
-      for (const [ox, oy] of stencil) {
-        const gx = cx + ox, gy = cy + oy;
+      lookup = (c) => from.get(c) || [0, 0];
+    }
+    let out = new Int32Array(Math.max(64, 8 * n)), m = 0;
+    const push = (i, j) => {
+      if (m + 2 > out.length) { const o = new Int32Array(2 * out.length); o.set(out); out = o; }
+      if (i < j) { out[m++] = i; out[m++] = j; } else { out[m++] = j; out[m++] = i; }
+    };
+    const s2 = s * s;
+    for (let q = 0; q < order.length; q++) {
+      const i = order[q], c = key[i], cx = c % nx, cy = (c - cx) / nx;
+      const xi = pos[2 * i], yi = pos[2 * i + 1];
+      const [, end] = lookup(c);
+      for (let r = q + 1; r < end; r++) { // the rest of its own cell
+        const j = order[r], dx = pos[2 * j] - xi, dy = pos[2 * j + 1] - yi;
+        if (dx * dx + dy * dy <= s2) push(i, j);
+      }
+      // half the stencil: (+1, 0), (-1, +1), (0, +1), (+1, +1)
+      for (let t = 0; t < 4; t++) {
+        const gx = cx + (t === 0 || t === 3 ? 1 : t === 1 ? -1 : 0), gy = cy + (t === 0 ? 0 : 1);
         if (gx < 0 || gx >= nx || gy >= ny) continue;
-        const nb = buckets.get(gy * nx + gx);
-        if (!nb) continue;
-        for (const i of b) {
-          const xi = pos[2 * i], yi = pos[2 * i + 1];
-          for (const j of nb) {
-            const dx = pos[2 * j] - xi, dy = pos[2 * j + 1] - yi;
-            if (dx * dx + dy * dy <= s2) out.push(i < j ? i : j, i < j ? j : i);
-          }
+        const [a, b] = lookup(gy * nx + gx);
+        for (let r = a; r < b; r++) {
+          const j = order[r], dx = pos[2 * j] - xi, dy = pos[2 * j + 1] - yi;
+          if (dx * dx + dy * dy <= s2) push(i, j);
         }
       }
     }
-    return Int32Array.from(out);
+    return out.slice(0, m);
   }
 
   function edgesOf(k, pos) {
