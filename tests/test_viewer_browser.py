@@ -61,7 +61,8 @@ def folder(runs, tmp_path_factory):
     big.save(d / "big.nc")
     rng = np.random.default_rng(4)
     a = ds.random_connected(12, r=1.0, s=1.2, rng=rng)
-    x0 = np.vstack([a, ds.random_connected(12, r=1.0, s=1.2, rng=rng) + [600.0, 400.0]])
+    b = ds.random_connected(12, r=1.0, s=1.2, rng=rng) + np.array([600.0, 400.0])
+    x0 = np.vstack([a, b])
     with pytest.warns(DisconnectedStartWarning):  # two clusters, on purpose
         ds.simulate(ds.Aggregation(r=1.0, s=1.2), x0, t_final=2.0).save(d / "sparse.nc")
     return d
