@@ -34,10 +34,21 @@ def test_every_run_kind_animates_to_a_gif_that_loads_back(runs, tmp_path):
         assert frames.std() > 10, name  # drawn, not blank
         assert not np.array_equal(frames[0], frames[-1]), name  # it moves
     assert not list(tmp_path.glob(".*"))  # no temporary file left
+    assert path.stat().st_mode & 0o777 == _plain_mode(tmp_path)  # the umask's, not 0600
+
+
+def _plain_mode(folder):
+    """The mode ``open`` gives a new file here."""
+    probe = folder / "probe"
+    probe.write_text("")
+    mode = probe.stat().st_mode & 0o777
+    probe.unlink()
+    return mode
 
 
 def test_mp4_has_every_frame(runs, tmp_path):
     path = animate(runs["swarm"], tmp_path / "run.mp4", max_frames=9, dpi=40)
+    assert path.stat().st_mode & 0o777 == _plain_mode(tmp_path)
     reader = imageio_ffmpeg.read_frames(str(path))
     meta = next(reader)
     assert tuple(meta["size"]) == (240, 240)

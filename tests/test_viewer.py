@@ -259,6 +259,8 @@ def test_exported_page_holds_the_frames_and_decimates_to_fit(runs, tmp_path):
     assert meta["times"] == res.times[keep].tolist() and meta["decimated_from"] == sc.frame_count
     assert len(raw) <= 10 * per
     assert not list(tmp_path.glob(".*"))  # written atomically: no temporary left
+    (tmp_path / "probe").write_text("")
+    assert path.stat().st_mode == (tmp_path / "probe").stat().st_mode  # the umask's mode
     with pytest.raises(ParameterError, match=r"must be \.html, got 'page\.png'"):
         export_page(res, tmp_path / "page.png")
     with pytest.raises(ParameterError, match=r"max_bytes must be at least one frame"):

@@ -9,19 +9,18 @@ flocking's velocities and guidance's histogram. A run with more records than
 ``max_frames`` is decimated evenly (the first and last kept). Frames are drawn on a
 :class:`matplotlib.figure.Figure` (no pyplot) and written by imageio: GIF through
 Pillow, MP4 (H.264) through the ffmpeg that the ``imageio-ffmpeg`` wheel ships;
-atomically (a temporary file beside the output, then a rename).
+atomically (a temporary file beside the output, then a rename, with the user's umask).
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from .._io import atomic_write
 from ..errors import ParameterError
 from .baselines import _bin_image, _headings
 
@@ -88,6 +87,15 @@ def _segments(ax, x, e, **kw):
 
 def _keys(e, n):
     return set((e[:, 0] * n + e[:, 1]).tolist())
+
+
+def _reset(ax):
+    """Remove what the last frame drew, keeping the axes and their ticks (``ax.clear()``
+    rebuilt every tick at every frame: most of a frame's time)."""
+    for a in [*ax.collections, *ax.lines, *ax.patches, *ax.images, *ax.texts]:
+        a.remove()
+    if ax.legend_ is not None:
+        ax.legend_.remove()
 
 
 def _limits(ax, pts, pad=0.05):
@@ -369,7 +377,7 @@ def animate(
     def frames():
         before = None
         for count, k in enumerate(idx):
-            ax.clear()
+            _reset(ax)
             caption = scene.draw(ax, int(k), before)
             ax.set_title(f"{title}\n{caption}", fontsize=8)
             canvas.draw()
@@ -378,33 +386,31 @@ def animate(
             if progress is not None:
                 progress(count + 1)
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix, dir=path.parent)
-    os.close(fd)
-    try:
+    def write(tmp):
         if suffix == ".gif":
             import imageio.v3 as iio
 
             iio.imwrite(tmp, list(frames()), extension=".gif", duration=1000.0 / fps, loop=0)
-        else:
-            import imageio_ffmpeg
+            return
+        import imageio_ffmpeg
 
-            w, h = canvas.get_width_height()
-            writer = imageio_ffmpeg.write_frames(
-                tmp,
-                (w, h),
-                fps=fps,
-                codec="libx264",
-                pix_fmt_out="yuv420p",
-                macro_block_size=16,
-                ffmpeg_log_level="error",
-            )
-            writer.send(None)
+        w, h = canvas.get_width_height()
+        writer = imageio_ffmpeg.write_frames(
+            tmp,
+            (w, h),
+            fps=fps,
+            codec="libx264",
+            pix_fmt_out="yuv420p",
+            macro_block_size=16,
+            ffmpeg_log_level="error",
+            output_params=["-f", "mp4"],  # the temporary file's name has no .mp4
+        )
+        writer.send(None)
+        try:
             for frame in frames():
                 writer.send(np.ascontiguousarray(frame))
+        finally:
             writer.close()
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+
+    atomic_write(path, write)
     return path

@@ -19,14 +19,13 @@ from __future__ import annotations
 import base64
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+from .._io import write_text
 from ..errors import ParameterError
 from ._unicycle import frame_overlays
 
@@ -503,7 +502,7 @@ def _baseline(res) -> Scene:
         fields["speed"] = np.linalg.norm(res.velocities, axis=2)
         fields["heading"] = np.arctan2(res.velocities[..., 1], res.velocities[..., 0])
     elif res.heading is not None:
-        fields["speed"] = np.full(x.shape[:2], float(p.get("v0", p.get("speed", np.nan))))
+        fields["speed"] = np.full(x.shape[:2], float(p["speed"]))  # Vicsek: constant v
         fields["heading"] = np.asarray(res.heading, dtype=float)
     s = None
     if res.system == "flocking":
@@ -602,18 +601,6 @@ def page_html(config: dict, *, embedded: dict | None = None) -> str:
     )
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-
-
 def export_page(res, path, *, max_bytes: int = 64 << 20) -> tuple[Path, int]:
     """Write one self-contained viewer page of a run: data embedded, works offline from a
     ``file://`` URL.
@@ -660,5 +647,5 @@ def export_page(res, path, *, max_bytes: int = 64 << 20) -> tuple[Path, int]:
         {"mode": "embedded"},
         embedded={"meta": meta, "frames": base64.b64encode(frames).decode("ascii")},
     )
-    _atomic_write(path, page)
+    write_text(path, page)
     return path, len(keep)

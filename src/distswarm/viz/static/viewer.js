@@ -217,11 +217,11 @@
     const W = Math.max(50, Math.round(r.width)), H = Math.max(50, Math.round(r.height));
     if (canvas.width !== W || canvas.height !== H) { canvas.width = W; canvas.height = H; }
     const [x0, x1, y0, y1] = V.meta.bounds;
-    const pad = 12;
-    let sx = (W - 2 * pad) / Math.max(x1 - x0, 1e-12), sy = (H - 2 * pad - 18) / Math.max(y1 - y0, 1e-12);
+    const pad = 12, foot = V.meta.mode === "bars" ? 34 : 18; // the caption, the cell labels
+    let sx = (W - 2 * pad) / Math.max(x1 - x0, 1e-12), sy = (H - 2 * pad - foot) / Math.max(y1 - y0, 1e-12);
     if (V.meta.mode === "points") sx = sy = Math.min(sx, sy);
     const ox = pad + ((W - 2 * pad) - sx * (x1 - x0)) / 2;
-    const oy = pad + ((H - 2 * pad - 18) - sy * (y1 - y0)) / 2;
+    const oy = pad + foot + ((H - 2 * pad - foot) - sy * (y1 - y0)) / 2;
     V.transform = { x0, y0, sx, sy, ox, oy, W, H };
   }
   function px(x) { const t = V.transform; return t.ox + (x - t.x0) * t.sx; }
@@ -380,7 +380,10 @@
     const every = Math.max(1, Math.ceil(w / 20));
     for (let c = 0; c < w; c += every) ctx.fillText(String(c), px(c) - 3, py(0) + 12);
     ctx.fillText(`${+m.bounds[3].toPrecision(3)}`, 2, py(m.bounds[3]) + 10);
-    ctx.fillText(m.kind === "localization" ? "belief δ_k (eq. 6.8) over the cells" : "share of agents per cell (π: red line)", px(-0.5), 14);
+    ctx.textAlign = "right";
+    ctx.fillText(m.kind === "localization" ? "belief δ_k (eq. 6.8) over the cells"
+      : "share of agents per cell (π: red line)", t.W - 8, 14);
+    ctx.textAlign = "left";
     V.drawn = vals;
   }
 
@@ -502,6 +505,14 @@
   }
 
   // ---------------------------------------------------------------- metrics (uPlot)
+  function short(v) { // a tick label that fits: 3 significant digits, exponent when large
+    if (v == null || !Number.isFinite(v)) return "";
+    const a = Math.abs(v);
+    if (a !== 0 && (a >= 1e4 || a < 1e-3)) return v.toExponential(1).replace("e+", "e");
+    return String(+v.toPrecision(3));
+  }
+  function ticks(u, splits) { return splits.map(short); }
+
   function buildPlots() {
     for (const u of V.plots) u.destroy();
     V.plots = [];
@@ -527,7 +538,7 @@
         width, height: 110, title: name, legend: { show: false },
         scales: { x: { time: false } }, cursor: { drag: { x: false, y: false } },
         series: [{}, { label: name, stroke: PALETTE[c++ % PALETTE.length], width: 1.2, spanGaps: false }],
-        axes: [{ size: 24 }, { size: 48 }], plugins: [cursorLine],
+        axes: [{ size: 24, values: ticks }, { size: 54, values: ticks }], plugins: [cursorLine],
       }, [s.t, s.y], div);
       u.over.addEventListener("click", () => {
         if (!V.meta.frames || u.cursor.left == null || u.cursor.left < 0) return;
