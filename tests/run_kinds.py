@@ -25,8 +25,14 @@ def run_kinds(*, pursuit: bool = False) -> dict:
 
     x0 = ds.random_connected(8, r=1.0, s=1.2, rng=np.random.default_rng(0))
     agg = ds.Aggregation(r=1.0, s=1.2)
+    from distswarm.behaviors.references import Step
+
+    stubborn = ds.LeaderFollower(
+        r=1.0, s=1.2, leader=2, mode="stubborn", reference=Step([0.3, 0.1], t0=0.5)
+    )
     runs = {
         "swarm": ds.simulate(agg, x0, t_final=5.0),
+        "leader": ds.simulate(stubborn, x0, t_final=4.0),
         "large": simulate_large(
             agg, uniform_start(3000, s=1.2, rng=1), dt=0.05, steps=20, positions_every=1
         ),

@@ -152,6 +152,21 @@ def test_avoidance_events_are_the_switches_of_nu(runs):
         assert got == want and got, name
 
 
+def test_the_leader_and_its_reference_point(runs):
+    """A Step reference from t0 = 0.5: the point is x_ℓ(0) + v·max(0, t − t0) (closed
+    form); a stubborn leader moves at u_ref exactly (§5.3), so it sits on the point."""
+    res = runs["leader"]
+    meta = scene(res).meta()
+    assert meta["roles"] == {"leader": [2]}
+    t = np.asarray(meta["times"])
+    want = res.positions[0, 2] + np.outer(np.maximum(t - 0.5, 0.0), [0.3, 0.1])
+    got = np.array([o["points"][0][:2] for o in meta["overlays"]])
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(res.positions[:, 2], want, atol=1e-6)
+    path = np.asarray(next(s["points"] for s in meta["shapes"] if s["type"] == "path"))
+    np.testing.assert_allclose(path[[0, -1]], want[[0, -1]], atol=1e-6)
+
+
 def test_localization_bumps_are_events(runs):
     res = runs["localization"]
     ev = [e["t"] for e in scene(res).meta()["events"] if e["kind"] == "bump"]

@@ -125,7 +125,13 @@ class _Swarm:
             self.leader = getattr(beh, "leader", None)
         except Exception:  # a user's behaviour that does not rebuild: no leader, s recorded
             pass
-        self.prev = None
+        self.reference = None
+        try:
+            from ._leader import leader_reference
+
+            self.reference = leader_reference(res)
+        except Exception:  # a user's behaviour that does not rebuild
+            pass
 
     def draw(self, ax, k, k_before):
         res, x = self.res, self.res.positions[k]
@@ -152,8 +158,14 @@ class _Swarm:
         ax.scatter(x[:, 0], x[:, 1], s=18, color="C0", zorder=3)
         if self.leader is not None:
             ax.scatter(*x[self.leader], s=60, color="C3", zorder=4, label="leader")
+        if self.reference is not None:  # x_ℓ(0) + ∫ u_ref: where the reference has gone
+            ref = self.reference[1]
+            ax.plot(ref[:, 0], ref[:, 1], color="C3", lw=0.8, ls=":", alpha=0.6)
+            ax.scatter(*ref[k], marker="x", s=60, color="C3", zorder=4, label="reference")
+        if self.leader is not None:
             ax.legend(loc="upper right", fontsize=7)
-        _limits(ax, res.positions)
+        pts = res.positions.reshape(-1, 2)
+        _limits(ax, pts if self.reference is None else np.concatenate([pts, ref]))
         return (
             f"t = {res.times[k]:.3g}   potential {res.potential[k]:.4g}   edges "
             f"{int(res.edge_count[k])}   min distance {res.min_distance[k]:.3g}"

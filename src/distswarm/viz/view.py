@@ -27,6 +27,7 @@ import numpy as np
 
 from .._io import write_text
 from ..errors import ParameterError
+from ._leader import leader_reference
 from ._unicycle import frame_overlays
 
 __all__ = ["Scene", "export_page", "page_html", "scene"]
@@ -65,7 +66,7 @@ class Scene:
         Role name -> agent indices (``leader``, ``evader``, ``pursuer``).
     shapes : list of dict
         Static shapes: ``{"type": "rect", "x", "y", "w", "h"}``, ``{"type": "circle",
-        "x", "y", "r"}``.
+        "x", "y", "r"}``, ``{"type": "path", "points"}``.
     reference : list or None
         Bars: a reference distribution (π) drawn as a step line.
     metrics : dict
@@ -77,8 +78,10 @@ class Scene:
     missing : str or None
         Why there is nothing to draw (a run that kept no positions): the page says it.
     overlays : list or None
-        Per frame, ``{"arcs": [[x, y, r, start, end], ...], "lines": [[[x, y], ...]]}``:
-        a unicycle run's B_ep arcs and guard set (:mod:`distswarm.viz._unicycle`).
+        Per frame, ``{"arcs": [[x, y, r, start, end], ...], "lines": [[[x, y], ...]],
+        "points": [[x, y, label], ...]}`` (each key optional): a unicycle run's B_ep arcs
+        and guard set (:mod:`distswarm.viz._unicycle`), a leader's reference point
+        (:mod:`distswarm.viz._leader`).
     """
 
     mode: str
@@ -134,6 +137,10 @@ class Scene:
         p = p[np.isfinite(p).all(axis=1)]
         lo, hi = (p.min(axis=0), p.max(axis=0)) if p.size else (np.zeros(2), np.ones(2))
         for sh in self.shapes:
+            if sh["type"] == "path":
+                q = np.asarray(sh["points"], dtype=float)
+                lo, hi = np.minimum(lo, q.min(axis=0)), np.maximum(hi, q.max(axis=0))
+                continue
             r = sh.get("r", 0.0)
             lo = np.minimum(lo, [sh["x"] - r, sh["y"] - r])
             hi = np.maximum(hi, [sh["x"] + sh.get("w", r), sh["y"] + sh.get("h", r)])
@@ -254,15 +261,21 @@ def _swarm(res) -> Scene:
     x = np.asarray(res.positions, dtype=float)
     t = np.asarray(res.times, dtype=float)
     s = res.parameters.get("s")
-    roles = {}
+    roles, shapes, overlays = {}, [], None
     try:
         beh = res.behavior()
+    except Exception:  # a user's behaviour that does not rebuild: no leader, s as recorded
+        beh = None
+    if beh is not None:
         s = beh.s if s is None else s
         leader = getattr(beh, "leader", None)
         if leader is not None:
             roles["leader"] = np.atleast_1d(leader).tolist()
-    except Exception:  # a user's behaviour that does not rebuild: no leader, s as recorded
-        pass
+        ref = leader_reference(res, beh)
+        if ref is not None:  # the reference's path, and where it is at each frame (§5.3)
+            path = ref[1][np.unique(np.linspace(0, len(t) - 1, 2000).round().astype(int))]
+            shapes.append({"type": "path", "points": np.round(path, 6).tolist()})
+            overlays = [{"points": [[float(p[0]), float(p[1]), "reference"]]} for p in ref[1]]
     metrics = {
         "potential (eq. 4.8)": _series(t, res.potential),
         "edges": _series(t, res.edge_count),
@@ -284,9 +297,11 @@ def _swarm(res) -> Scene:
         fields={"speed": _step_speed(t, x)},
         s=None if s is None else float(s),
         roles=roles,
+        shapes=shapes,
         metrics=metrics,
         events=_file_events(res),
         speed_label="speed between records",
+        overlays=overlays,
     )
 
 

@@ -243,6 +243,11 @@
           ctx.fillStyle = "#000"; ctx.fill();
         }
         if (sh.label) { ctx.fillStyle = "#333"; ctx.fillText(sh.label, px(sh.x) + 6, py(sh.y) - 6); }
+      } else if (sh.type === "path") { // a leader's reference path (§5.3)
+        ctx.beginPath();
+        sh.points.forEach(([x, y], q) => (q ? ctx.lineTo(px(x), py(y)) : ctx.moveTo(px(x), py(y))));
+        ctx.strokeStyle = "rgba(214,39,40,0.35)"; ctx.lineWidth = 1; ctx.setLineDash([2, 3]);
+        ctx.stroke(); ctx.setLineDash([]);
       }
     }
   }
@@ -303,19 +308,26 @@
       ctx.setLineDash([3, 3]); ctx.strokeStyle = "rgba(31,119,180,0.6)"; ctx.stroke(); ctx.setLineDash([]);
     }
     const over = m.overlays ? m.overlays[k] : null;
-    if (over) { // B_ep of the evader (eq. 3.11) in red, the guard set C (eqs. 3.16-3.17) dashed
+    if (over) { // a leader's reference; B_ep (eq. 3.11) in red, the guard set C (3.16-3.17) dashed
       ctx.lineWidth = 4; ctx.strokeStyle = "rgba(214,39,40,0.85)";
-      for (const [x, y, r, a, c] of over.arcs) {
+      for (const [x, y, label] of over.points || []) { // a reference point: a cross
+        const X = px(x), Y = py(y);
+        ctx.beginPath(); ctx.moveTo(X - 6, Y - 6); ctx.lineTo(X + 6, Y + 6);
+        ctx.moveTo(X - 6, Y + 6); ctx.lineTo(X + 6, Y - 6);
+        ctx.strokeStyle = "#d62728"; ctx.lineWidth = 2; ctx.stroke();
+        ctx.fillStyle = "#d62728"; ctx.fillText(label, X + 8, Y + 12);
+      }
+      for (const [x, y, r, a, c] of over.arcs || []) {
         ctx.beginPath(); ctx.arc(px(x), py(y), r * t.sx, -a, -c, true); ctx.stroke();
       }
       ctx.lineWidth = 1.5; ctx.strokeStyle = "#2ca02c"; ctx.setLineDash([6, 4]);
-      for (const line of over.lines) {
+      for (const line of over.lines || []) {
         ctx.beginPath();
         line.forEach(([x, y], q) => (q ? ctx.lineTo(px(x), py(y)) : ctx.moveTo(px(x), py(y))));
         ctx.stroke();
       }
       ctx.setLineDash([]);
-      if (over.arcs.length || over.lines.length) {
+      if (over.arcs && (over.arcs.length || over.lines.length)) {
         ctx.fillStyle = "#d62728"; ctx.fillText("B_ep", 8, 16);
         if (over.lines.length) { ctx.fillStyle = "#2ca02c"; ctx.fillText("guard set C", 44, 16); }
       }
