@@ -238,6 +238,16 @@ def test_timeline_and_metric_clicks_jump_to_the_time(page, runs):
     assert page.evaluate("window.distswarmViewer.cursorTime()") == t[k2]
 
 
+def test_each_metric_says_its_value_at_the_frame(page, runs):
+    res = runs["swarm"]
+    _load(page, "swarm.nc")
+    for k in (0, 7, len(res.times) - 1):
+        _seek(page, k)
+        titles = page.locator("#ds-metrics .u-title").all_text_contents()
+        assert f"edges: {int(res.edge_count[k])}" in titles, (k, titles)
+        assert f"connected: {int(res.connected[k])}" in titles
+
+
 def test_hover_names_the_agent_its_degree_and_speed(page, runs):
     res = runs["swarm"]
     s = float(res.behavior().s)

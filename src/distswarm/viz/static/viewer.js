@@ -418,7 +418,14 @@
     $("ds-slider").value = String(k);
     $("ds-frame").textContent = `${k + 1}/${V.meta.frames}  t = ${+V.meta.times[k].toPrecision(4)}`;
     drawTimeline();
-    for (const u of V.plots) u.redraw(false, false);
+    for (const u of V.plots) { // the cursor, and each metric's value at the frame's time
+      u.redraw(false, false);
+      const s = V.meta.metrics[u.dsName], t = V.meta.times[k];
+      let lo = 0, hi = s.t.length - 1;
+      while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (s.t[mid] <= t) lo = mid; else hi = mid - 1; }
+      const y = s.t.length && s.t[lo] <= t ? s.y[lo] : null;
+      u.dsTitle.textContent = y == null ? u.dsName : `${u.dsName}: ${short(y)}`;
+    }
     if (CFG.mode === "server" && V.meta.frames > V.meta.chunk) { // prefetch the next chunk
       const c = Math.floor(k / V.meta.chunk) + 1;
       if (c * V.meta.chunk < V.meta.frames) fetchChunk(c).catch(() => {});
@@ -556,6 +563,8 @@
         if (!V.meta.frames || u.cursor.left == null || u.cursor.left < 0) return;
         pause(); seek(frameOfTime(u.posToVal(u.cursor.left, "x")));
       });
+      u.dsName = name;
+      u.dsTitle = u.root.querySelector(".u-title");
       V.plots.push(u);
     }
     if (!V.plots.length) box.textContent = "no metrics recorded";
