@@ -24,7 +24,7 @@ from distswarm.errors import ParameterError
 from distswarm.viz import server as srv_mod
 from distswarm.viz._unicycle import frame_overlays
 from distswarm.viz.server import serve
-from distswarm.viz.view import export_page, scene
+from distswarm.viz.view import clean_json, export_page, json_for_script, scene
 from run_kinds import run_kinds
 
 
@@ -71,7 +71,7 @@ def test_every_kind_sends_its_file_frames_as_float32(runs):
     for name, res in runs.items():
         sc = scene(res)
         meta = sc.meta()
-        json.dumps(srv_mod._clean(meta), allow_nan=False)  # what the page parses
+        json.dumps(clean_json(meta), allow_nan=False)  # what the page parses
         want = _file_frames(res)
         got = _decode(sc, sc.frames(0, sc.frame_count))
         assert got.shape[0] == sc.frame_count == meta["frames"] == len(meta["times"]), name
@@ -411,3 +411,74 @@ def test_cli_exports_and_serves(folder, tmp_path):
     finally:
         proc.terminate()
         proc.wait(timeout=30)
+
+
+def test_page_json_cannot_close_its_script_or_carry_nan():
+    text = json_for_script({"m": "</script><!--<script>&", "x": float("nan"), "y": [np.inf]})
+    assert "<" not in text and ">" not in text and "&" not in text and "NaN" not in text
+    assert json.loads(text) == {"m": "</script><!--<script>&", "x": None, "y": [None]}
+
+
+def _strict_json(text):
+    def bad(name):
+        raise ValueError(f"{name} is not JSON")
+
+    return json.loads(text, parse_constant=bad)
+
+
+def test_export_of_a_run_with_nan_holds_valid_json_and_one_frame_fits(runs, tmp_path):
+    import dataclasses
+
+    res = runs["unicycle"]
+    poses = res.poses.copy()
+    poses[10, 1] = np.nan  # a state the page must survive
+    bad = dataclasses.replace(res, poses=poses)
+    html = export_page(bad, tmp_path / "nan.html")[0].read_text()
+    meta = _strict_json(re.search(r'id="ds-meta"[^>]*>(.*?)</script>', html, re.S).group(1))
+    assert meta["trails"][10][1] == [None, None]
+    sc = scene(res)
+    path, kept = export_page(res, tmp_path / "one.html", max_bytes=4 * sc.block)
+    raw = re.search(r'id="ds-frames"[^>]*>(.*?)</script>', path.read_text(), re.S).group(1)
+    assert kept == 1 and len(base64.b64decode(raw)) == 4 * sc.block
+
+
+def test_server_answers_only_requests_for_loopback(server):
+    req = urllib.request.Request(server.url + "api/files", headers={"Host": "evil.example:80"})
+    try:
+        urllib.request.urlopen(req)
+        raise AssertionError("served a request for another host")
+    except urllib.error.HTTPError as exc:
+        assert exc.code == 403 and "127.0.0.1 or localhost only" in json.loads(exc.read())["error"]
+    port = server.server_address[1]
+    for host in (f"localhost:{port}", f"127.0.0.1:{port}"):
+        req = urllib.request.Request(server.url + "api/files", headers={"Host": host})
+        assert urllib.request.urlopen(req).status == 200
+
+
+def test_ipv6_loopback_serves_too(folder):
+    s = serve(folder, host="::1", port=0)
+    threading.Thread(target=s.serve_forever, daemon=True).start()
+    try:
+        assert s.url.startswith("http://[::1]:")
+        status, body, _ = _get(s.url + "api/files")
+        assert status == 200 and "swarm.nc" in json.loads(body)["files"]
+    finally:
+        s.shutdown()
+        s.server_close()
+
+
+def test_a_link_out_of_the_folder_is_not_offered(folder, tmp_path):
+    from distswarm.viz.server import run_files
+
+    d = tmp_path / "d"
+    d.mkdir()
+    (d / "inside.nc").write_bytes((folder / "swarm.nc").read_bytes())
+    (d / "out.nc").symlink_to(folder / "vicsek.nc")
+    (d / "in.nc").symlink_to(d / "inside.nc")
+    assert run_files(d)[1] == ["in.nc", "inside.nc"]
+
+
+def test_cli_max_mb_is_checked(folder, tmp_path):
+    for bad, msg in (("nan", "max-mb must be finite"), ("-1", "max-mb must be > 0")):
+        out = _cli(folder / "swarm.nc", "--export", tmp_path / "p.html", "--max-mb", bad)
+        assert out.returncode == 2 and msg in out.stderr and "Traceback" not in out.stderr

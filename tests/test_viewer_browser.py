@@ -10,6 +10,7 @@ opened from a file:// URL with no server.
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 import threading
 
@@ -18,13 +19,17 @@ import pytest
 from playwright.sync_api import sync_playwright
 
 import distswarm as ds
+from distswarm.records import Event, EventKind
 from distswarm.sim import DisconnectedStartWarning
 from distswarm.sim.large import simulate_large, uniform_start
+from distswarm.viz._unicycle import frame_overlays
 from distswarm.viz.server import serve
 from distswarm.viz.view import export_page
 from run_kinds import run_kinds
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+XSS_NAME = '<img src=x onerror="window.__xss=1">.nc'
+XSS_MESSAGE = "</script><!--<script><img src=x onerror=window.__xss=2>"
 #: the flags a closed network needs (no background connections) and a root user
 ARGS = [
     "--no-sandbox",
@@ -65,6 +70,24 @@ def folder(runs, tmp_path_factory):
     x0 = np.vstack([a, b])
     with pytest.warns(DisconnectedStartWarning):  # two clusters, on purpose
         ds.simulate(ds.Aggregation(r=1.0, s=1.2), x0, t_final=2.0).save(d / "sparse.nc")
+    far = runs["swarm"].positions.copy()
+    far[:, 7] = [1e9, -1e9]  # a grid of ~1e18 cells: its keys must stay exact
+    dataclasses.replace(runs["swarm"], positions=far).save(d / "far.nc")
+    # markup in file names and in an event message: text in the page, never markup
+    (d / XSS_NAME).write_bytes(raw)
+    (d / "<!--<script>.nc").write_bytes(raw)
+    swarm = runs["swarm"]
+    hostile = Event(swarm.times[3], EventKind.COLLISION, 0, 1, XSS_MESSAGE)
+    dataclasses.replace(swarm, events=[*swarm.events, hostile]).save(d / "hostile.nc")
+    # pairs exactly at the radius (1.25 and 6.25 are exact in float32): the s-disk graph
+    # keeps them (‖·‖ <= s), flocking's neighbours do not (‖·‖ < r)
+    tie = np.array([[0.0, 0.0], [1.25, 0.0], [0.5, 0.75]])
+    ds.simulate(ds.Aggregation(r=1.0, s=1.25), tie, t_final=0.5).save(d / "tie.nc")
+    flock = runs["flocking"]
+    pos = flock.positions.copy()
+    pos[0, :3] = [[0.0, 0.0], [6.25, 0.0], [50.0, 50.0]]
+    params = dict(flock.parameters, d=5.0, r_over_d=1.25)
+    dataclasses.replace(flock, positions=pos, parameters=params).save(d / "flocktie.nc")
     return d
 
 
@@ -92,7 +115,9 @@ def browser():
 
 @pytest.fixture
 def page(browser, server):
-    pg = browser.new_page(viewport={"width": 1280, "height": 800})
+    # the page's CSP forbids eval, which Playwright's wait_for_function needs: bypassed here,
+    # kept in test_the_page_runs_under_its_content_security_policy
+    pg = browser.new_page(viewport={"width": 1280, "height": 800}, bypass_csp=True)
     errors = []
     pg.on("pageerror", lambda e: errors.append(str(e)))
     pg.goto(server.url)
@@ -170,17 +195,18 @@ def test_drawn_edges_are_the_s_disk_graph_and_born_lost_are_highlighted(page, ru
     assert page.evaluate("window.distswarmViewer.state")["edgeCount"] is None
 
 
-def test_edges_of_a_sparse_grid_are_the_brute_force_ones(page, folder):
-    """Two clusters 500 s apart: the page's cell list keeps its cells in a Map there (the
-    dense grid would be ~10⁵ times the agents)."""
-    res = ds.load(folder / "sparse.nc")
-    page.evaluate("window.distswarmViewer.load('sparse.nc')")
+@pytest.mark.parametrize("name", ["sparse.nc", "far.nc"])
+def test_edges_of_a_sparse_grid_are_the_brute_force_ones(page, folder, name):
+    """Two clusters 500 s apart, or one agent 10⁹ away: the page's cell list keeps its
+    cells in a Map of rows there (the dense grid would be 10⁵ to 10¹⁸ times the agents)."""
+    res = ds.load(folder / name)
+    page.evaluate(f"window.distswarmViewer.load('{name}')")
     for k in (0, len(res.times) - 1):
         _seek(page, k)
         got = np.array(page.evaluate("window.distswarmViewer.drawnEdges()")).reshape(-1, 2)
         want = _brute_edges(res.positions[k].astype(np.float32).astype(float), 1.2)
         assert set(map(tuple, got.tolist())) == want and len(got) == len(want)
-        assert len(want) > 20
+        assert len(want) > 5
 
 
 def test_play_advances_and_stops_at_the_end(page):
@@ -324,7 +350,7 @@ def test_exported_page_works_from_a_file_url_with_no_server(browser, runs, tmp_p
 
     res = runs["swarm"]
     path, kept = export_page(res, tmp_path / "page.html")
-    pg = browser.new_page()
+    pg = browser.new_page(bypass_csp=True)
     errors = []
     pg.on("pageerror", lambda e: errors.append(str(e)))
     requests = []
@@ -350,3 +376,89 @@ def test_exported_page_works_from_a_file_url_with_no_server(browser, runs, tmp_p
     assert "kept no positions" in pg.locator("#ds-missing").text_content()
     pg.close()
     assert errors == []
+
+
+def test_markup_in_names_and_messages_stays_text(page, browser, folder, tmp_path):
+    opts = page.locator("#ds-file option").all_text_contents()
+    assert XSS_NAME in opts and "<!--<script>.nc" in opts
+    ok, st = _load(page, XSS_NAME)
+    assert ok and st["error"] is None
+    ok, _ = _load(page, "<!--<script>.nc")
+    assert ok
+    ok, _ = _load(page, "hostile.nc")
+    assert ok
+    items = page.locator("#ds-events li").all_text_contents()
+    assert any(XSS_MESSAGE in t for t in items)
+    assert page.evaluate("window.__xss") is None
+    res = ds.load(folder / "hostile.nc")
+    path, _ = export_page(res, tmp_path / "hostile.html")
+    pg = browser.new_page(bypass_csp=True)
+    pg.goto(path.as_uri())
+    pg.wait_for_function("window.distswarmViewer && window.distswarmViewer.state.ready")
+    assert pg.evaluate("window.__xss") is None
+    assert pg.evaluate("window.distswarmViewer.events().length") == len(res.events)
+    pg.close()
+
+
+def test_ties_follow_each_graphs_rule(page):
+    _load(page, "tie.nc")
+    edges = page.evaluate("window.distswarmViewer.drawnEdges()")
+    assert [0, 1] == edges[:2] or (0, 1) in set(zip(edges[::2], edges[1::2], strict=True))
+    _load(page, "flocktie.nc")
+    _seek(page, 0)
+    pairs = set(zip(*[iter(page.evaluate("window.distswarmViewer.drawnEdges()"))] * 2, strict=True))
+    assert (0, 1) not in pairs and page.evaluate("window.distswarmViewer.meta().strict")
+
+
+def test_overlays_drawn_are_the_frames(page, runs):
+    """B_ep, the guard set and the leader's reference: what the page drew at frame k is
+    frame k's, and its pixels are where the page says."""
+    res = runs["pursuit"]
+    _load(page, "pursuit.nc")
+    R = res.parameters["R_pz"]
+    for k in (3, len(res.times) // 2, len(res.times) - 2):
+        _seek(page, k)
+        over = page.evaluate("window.distswarmViewer.drawnOverlay()")
+        want = frame_overlays(res, k)
+        np.testing.assert_allclose(np.array(over["arcs"]), np.array(want["arcs"]), atol=1e-6)
+        np.testing.assert_allclose(np.array(over["lines"][0]), want["guard"][0], atol=1e-6)
+        x, y, r, a, b = want["arcs"][0]
+        mid = a + ((b - a) % (2 * np.pi)) / 2
+        X, Y = page.evaluate(
+            f"window.distswarmViewer.toScreen({x + r * np.cos(mid)}, {y + r * np.sin(mid)})"
+        )
+        img = _shot(page)
+        patch = img[round(Y) - 1 : round(Y) + 2, round(X) - 1 : round(X) + 2].reshape(-1, 3)
+        assert any(p[0] > 180 and p[1] < 90 and p[2] < 90 for p in patch), (k, patch)
+        assert r == pytest.approx(1.6 * R)
+    lead = runs["leader"]
+    _load(page, "leader.nc")
+    k = len(lead.times) - 1
+    _seek(page, k)
+    (pt,) = page.evaluate("window.distswarmViewer.drawnOverlay()")["points"]
+    want = lead.positions[0, 2] + max(lead.times[k] - 0.5, 0.0) * np.array([0.3, 0.1])
+    np.testing.assert_allclose(pt[:2], want, atol=1e-9)
+    _load(page, "localization.nc")
+    loc = runs["localization"]
+    for k in (0, 5, len(loc.times) - 1):
+        _seek(page, k)
+        assert page.evaluate("window.distswarmViewer.drawnMarker()") == loc.cells[k + 1]
+
+
+def test_the_page_runs_under_its_content_security_policy(browser, server, runs, tmp_path):
+    """No bypass: the served page and an exported one load and draw with their CSP (no
+    eval, no other origin), and the browser reports no violation."""
+    path, _ = export_page(runs["swarm"], tmp_path / "page.html")
+    for url in (server.url, path.as_uri()):
+        pg = browser.new_page()
+        said = []
+        pg.on("console", lambda m, said=said: said.append(m.text))
+        pg.goto(url)
+        for _ in range(200):
+            if pg.evaluate("window.distswarmViewer && window.distswarmViewer.state.ready"):
+                break
+            pg.wait_for_timeout(50)
+        st = pg.evaluate("window.distswarmViewer.state")
+        assert st["ready"] and st["error"] is None and st["draws"] >= 1, (url, st)
+        assert not [m for m in said if "Content Security Policy" in m], said
+        pg.close()

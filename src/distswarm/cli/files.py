@@ -73,23 +73,25 @@ def cmd_animate(args) -> int:
 def cmd_view(args) -> int:
     """``distswarm view FILE|FOLDER``: the browser viewer, served on loopback, or
     ``--export page.html``: one self-contained page."""
+    from .._validate import check_positive
     from ..sim.files import load
     from ..viz.server import run_files, serve
 
     if args.export:
         from ..viz.view import export_page
 
+        max_mb = check_positive("max-mb", args.max_mb)
         if Path(args.file).is_dir():
             raise ParameterError("--export writes one run's page: give a run file, not a folder")
         res = load(args.file)
-        path, frames = export_page(res, args.export, max_bytes=int(args.max_mb * (1 << 20)))
+        path, frames = export_page(res, args.export, max_bytes=max(1, int(max_mb * (1 << 20))))
         size = path.stat().st_size / (1 << 20)
         print(f"wrote {path} ({frames} frames, {size:.1f} MiB; opens offline in a browser)")
         return 0
     root, files = run_files(args.file)
     if len(files) == 1 and Path(args.file).is_file():
         load(args.file)  # a file that is not a run: the CLI's error, before serving
-    if args.host not in ("127.0.0.1", "localhost", "::1"):
+    if args.host not in ("127.0.0.1", "::1"):
         print(f"note: serving on {args.host}, not loopback only: whoever reaches it sees the runs")
     srv = serve(args.file, host=args.host, port=args.port, say=print)
     print(
@@ -98,9 +100,12 @@ def cmd_view(args) -> int:
         flush=True,
     )
     if not args.no_browser:
+        import threading
         import webbrowser
 
-        webbrowser.open(srv.url)
+        # from another thread: a console browser waits for the page, which the server
+        # (this thread) must be serving
+        threading.Thread(target=webbrowser.open, args=(srv.url,), daemon=True).start()
     try:
         srv.serve_forever()
     except KeyboardInterrupt:

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import errno
 import json
-import math
+import socket
+import sys
 import threading
 from collections import OrderedDict
 from http import HTTPStatus
@@ -21,7 +22,7 @@ from pathlib import Path
 from urllib.parse import parse_qs, urlsplit
 
 from ..errors import ParameterError
-from .view import page_html, scene
+from .view import CSP, clean_json, page_html, scene
 
 __all__ = ["ViewerServer", "run_files", "serve"]
 
@@ -46,26 +47,22 @@ def run_files(path) -> tuple[Path, list[str]]:
     ParameterError
         If ``path`` does not exist or a folder holds no ``.nc`` file.
     """
-    path = Path(path).resolve()
+    path = Path(path)
     if path.is_file():
+        path = path.resolve()
         return path.parent, [path.name]
     if not path.is_dir():
         raise ParameterError(f"no such file or folder: {path}")
-    files = sorted(p.relative_to(path).as_posix() for p in path.rglob("*.nc") if p.is_file())
+    path = path.resolve()
+    files = sorted(
+        p.relative_to(path).as_posix()
+        for p in path.rglob("*.nc")
+        # a link that leads out of the folder is not offered
+        if p.is_file() and p.resolve().is_relative_to(path)
+    )
     if not files:
         raise ParameterError(f"{path} holds no run file (*.nc)")
     return path, files
-
-
-def _clean(x):
-    """JSON without NaN or infinity (the page's JSON.parse rejects them): null instead."""
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    if isinstance(x, dict):
-        return {k: _clean(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_clean(v) for v in x]
-    return x
 
 
 class ViewerServer(ThreadingHTTPServer):
@@ -75,6 +72,8 @@ class ViewerServer(ThreadingHTTPServer):
 
     def __init__(self, address, root: Path, files: list[str]):
         self.root, self.files = root, list(files)
+        if ":" in address[0]:
+            self.address_family = socket.AF_INET6
         self._scenes: OrderedDict[str, object] = OrderedDict()
         self._lock = threading.Lock()
         super().__init__(address, _Handler)
@@ -82,7 +81,28 @@ class ViewerServer(ThreadingHTTPServer):
     @property
     def url(self) -> str:
         host, port = self.server_address[:2]
-        return f"http://{'127.0.0.1' if host in ('0.0.0.0', '') else host}:{port}/"
+        if host in ("0.0.0.0", "", "::"):
+            host = "127.0.0.1"
+        return f"http://[{host}]:{port}/" if ":" in host else f"http://{host}:{port}/"
+
+    @property
+    def loopback(self) -> bool:
+        return self.server_address[0] in ("127.0.0.1", "::1")
+
+    def host_allowed(self, header: str | None) -> bool:
+        """Served on loopback, a request must name loopback in its ``Host`` (a page of
+        another site that rebinds its name to 127.0.0.1 gets 403, not the runs)."""
+        if not self.loopback:
+            return True
+        port = self.server_address[1]
+        return header in (f"127.0.0.1:{port}", f"localhost:{port}", f"[::1]:{port}")
+
+    def handle_error(self, request, client_address):
+        """A browser that closed its tab mid-transfer is not an error to print."""
+        exc = sys.exc_info()[1]
+        if isinstance(exc, ConnectionError):
+            return
+        super().handle_error(request, client_address)
 
     def scene_of(self, rel: str):
         """The scene of an offered file (cached: the last four opened)."""
@@ -110,18 +130,28 @@ class _Handler(BaseHTTPRequestHandler):
         pass
 
     def _send(self, status, body: bytes, ctype: str):
-        self.send_response(status)
-        self.send_header("Content-Type", ctype)
-        self.send_header("Content-Length", str(len(body)))
-        self.send_header("Cache-Control", "no-store")
-        self.send_header("X-Content-Type-Options", "nosniff")
-        self.end_headers()
-        self.wfile.write(body)
+        try:
+            self.send_response(status)
+            self.send_header("Content-Type", ctype)
+            self.send_header("Content-Length", str(len(body)))
+            self.send_header("Cache-Control", "no-store")
+            self.send_header("X-Content-Type-Options", "nosniff")
+            self.send_header("Content-Security-Policy", CSP)
+            self.end_headers()
+            self.wfile.write(body)
+        except ConnectionError:  # the page went away mid-answer: nothing to say to it
+            self.close_connection = True
 
     def _json(self, status, obj):
-        self._send(status, json.dumps(_clean(obj)).encode(), "application/json")
+        body = json.dumps(clean_json(obj), allow_nan=False).encode()
+        self._send(status, body, "application/json")
 
     def do_GET(self):
+        if not self.server.host_allowed(self.headers.get("Host")):
+            return self._json(
+                HTTPStatus.FORBIDDEN,
+                {"error": "this viewer answers requests for 127.0.0.1 or localhost only"},
+            )
         url = urlsplit(self.path)
         q = {k: v[-1] for k, v in parse_qs(url.query).items()}
         try:
@@ -150,6 +180,8 @@ class _Handler(BaseHTTPRequestHandler):
             return self._json(HTTPStatus.NOT_FOUND, {"error": f"no such page: {url.path}"})
         except (ParameterError, ValueError) as exc:
             return self._json(HTTPStatus.UNPROCESSABLE_ENTITY, {"error": str(exc)})
+        except ConnectionError:
+            self.close_connection = True
         except Exception as exc:  # any failure is said to the page, never a dropped connection
             return self._json(
                 HTTPStatus.INTERNAL_SERVER_ERROR, {"error": f"{type(exc).__name__}: {exc}"}
@@ -166,8 +198,8 @@ def serve(path, *, host: str = "127.0.0.1", port: int = 8765, say=None) -> Viewe
     host : str, keyword-only
         The interface (default loopback only).
     port : int, keyword-only
-        The port (0: any free one). A busy port: the next free one of the
-        :data:`PORT_TRIES` after it, said through ``say``.
+        The port (0: any free one). A busy port: the first free one of the next
+        ``PORT_TRIES − 1``, said through ``say``.
     say : callable, optional, keyword-only
         Called with a line for the user.
 
@@ -189,8 +221,13 @@ def serve(path, *, host: str = "127.0.0.1", port: int = 8765, say=None) -> Viewe
         try:
             srv = ViewerServer((host, p), root, files)
         except OSError as exc:
-            if exc.errno in (errno.EADDRINUSE, errno.EACCES):
+            if exc.errno == errno.EADDRINUSE:
                 continue
+            if exc.errno == errno.EACCES:
+                raise ParameterError(
+                    f"port {p} on {host} needs privileges this user lacks: give --port 1024 or "
+                    "above (or 0: any free port)"
+                ) from None
             raise ParameterError(f"cannot serve on {host}:{p}: {exc}") from None
         if p != port and say is not None:
             say(f"port {port} is in use: serving on {p}")

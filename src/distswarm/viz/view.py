@@ -35,6 +35,13 @@ __all__ = ["Scene", "export_page", "page_html", "scene"]
 #: The viewer's own files, shipped in the package (``static/``); uPlot is vendored (MIT).
 ASSETS = ("viewer.js", "viewer.css", "uPlot.iife.min.js", "uPlot.min.css")
 
+#: What the page may load: its own inline scripts and styles, data from where it came
+#: (the server; nothing for a file:// page), no other origin.
+CSP = (
+    "default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; "
+    "img-src data:; connect-src 'self'"
+)
+
 #: Largest frame block sent at once (bytes): the page pages by chunks of this size.
 CHUNK_BYTES = 1 << 22
 
@@ -60,6 +67,8 @@ class Scene:
         bars ``marker`` (F, 1): the highlighted cell.
     s : float or None
         The s-disk radius: edges ``‖x_i − x_j‖ <= s`` are drawn (None: no graph).
+    strict : bool
+        Edges ``‖x_i − x_j‖ < s`` instead (flocking's r-disk neighbours).
     zone : float or None
         A protected-zone radius drawn around each agent.
     roles : dict
@@ -101,6 +110,7 @@ class Scene:
     events: list = field(default_factory=list)
     box: float = 0.0
     trails: bool = False
+    strict: bool = False
     speed_label: str = "speed"
     missing: str | None = None
     overlays: list | None = None
@@ -183,6 +193,7 @@ class Scene:
             "times": [float(t) for t in times],
             "chunk": self.chunk(),
             "s": self.s,
+            "strict": self.strict,
             "zone": self.zone,
             "box": self.box,
             "roles": {k: [int(i) for i in v] for k, v in self.roles.items()},
@@ -217,6 +228,27 @@ class Scene:
             np.asarray(a[idx], dtype="<f4").reshape(idx.size, -1) for a in self.fields.values()
         ]
         return np.ascontiguousarray(np.concatenate(parts, axis=1)).tobytes()
+
+
+def clean_json(x):
+    """``x`` with NaN and infinities as None: JSON the page's ``JSON.parse`` reads."""
+    if isinstance(x, float | np.floating):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: clean_json(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [clean_json(v) for v in x]
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def json_for_script(obj) -> str:
+    """``obj`` as JSON safe inside a ``<script>`` element: no NaN, and ``<``, ``>``, ``&``
+    escaped (``\\u003c``...), so no ``</script>`` or ``<!--`` in a title, a message or
+    a file name can end the element or change how the page is parsed."""
+    text = json.dumps(clean_json(obj), allow_nan=False)
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
 
 def _series(t, y) -> dict:
@@ -531,6 +563,7 @@ def _baseline(res) -> Scene:
         positions=x,
         fields=fields,
         s=s,
+        strict=s is not None,  # Olfati-Saber's neighbours: ‖q_j − q_i‖ < r
         box=float(res.box),
         **common,
     )
@@ -591,12 +624,12 @@ def page_html(config: dict, *, embedded: dict | None = None) -> str:
     str
     """
 
-    def js(s):  # a script's text may not close its element
+    def js(s):  # our own scripts' text: nothing in it may close the element
         return s.replace("</", "<\\/")
 
     data = ""
     if embedded is not None:
-        meta = js(json.dumps(embedded["meta"]))
+        meta = json_for_script(embedded["meta"])
         data = (
             f'<script id="ds-meta" type="application/json">{meta}</script>\n'
             '<script id="ds-frames" type="application/octet-stream">'
@@ -605,11 +638,12 @@ def page_html(config: dict, *, embedded: dict | None = None) -> str:
     return (
         "<!doctype html>\n<html lang='en'><head><meta charset='utf-8'>"
         "<meta name='viewport' content='width=device-width, initial-scale=1'>"
+        f"<meta http-equiv='Content-Security-Policy' content=\"{CSP}\">"
         "<title>distswarm viewer</title>\n"
         f"<style>{_asset('uPlot.min.css')}</style>\n<style>{_asset('viewer.css')}</style>\n"
         "</head><body>\n"
         f"{data}"
-        f"<script>window.DISTSWARM = {js(json.dumps(config))};</script>\n"
+        f"<script>window.DISTSWARM = {json_for_script(config)};</script>\n"
         f"<script>{js(_asset('uPlot.iife.min.js'))}</script>\n"
         f"<script>{js(_asset('viewer.js'))}</script>\n"
         "</body></html>\n"
@@ -653,7 +687,7 @@ def export_page(res, path, *, max_bytes: int = 64 << 20) -> tuple[Path, int]:
         raise ParameterError(f"max_bytes must be at least one frame ({per} bytes), got {max_bytes}")
     keep = np.arange(0)
     if sc.frame_count:
-        keep = frame_indices(sc.frame_count, max(2, max_bytes // per))
+        keep = frame_indices(sc.frame_count, max(1, max_bytes // per))
     frames = sc.frames(0, len(keep), keep) if len(keep) else b""
     meta = sc.meta(keep)
     meta["chunk"] = max(len(keep), 1)

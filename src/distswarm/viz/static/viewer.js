@@ -90,8 +90,13 @@
     const url = `api/frames?file=${encodeURIComponent(V.file)}&start=${start}&count=${m.chunk}`;
     const file = V.file;
     const p = fetch(url).then(async (r) => {
-      if (!r.ok) throw new Error(`frames ${start}: ${r.status} ${await r.text()}`);
+      if (!r.ok) throw new Error(`frames ${start}: HTTP ${r.status} ${await r.text()}`);
       return r.arrayBuffer();
+    }).catch((err) => { // said in the page; the next seek asks again
+      V.pending.delete(c);
+      pause();
+      status(`could not fetch frames (${err.message || err}): is distswarm view still running?`);
+      throw err;
     }).then((buf) => {
       V.pending.delete(c);
       if (file !== V.file) return null;
@@ -134,8 +139,9 @@
   }
 
   // ---------------------------------------------------------------- geometry
-  function sdiskEdges(pos, n, s) { // pairs i < j with |x_i - x_j| <= s, as a flat Int32Array
-    // a cell list of side s, counting-sorted; a Map of the cells where the grid is sparse
+  function sdiskEdges(pos, n, s, strict) { // pairs i < j, |x_i - x_j| <= s (< s if strict)
+    // A cell list of side s: counting-sorted on a dense grid, else cells sorted by
+    // (row, column) with a Map of Maps (exact integer rows and columns, however far apart).
     let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
     for (let i = 0; i < n; i++) {
       const x = pos[2 * i], y = pos[2 * i + 1];
@@ -144,57 +150,51 @@
     }
     if (!(x1 >= x0)) return new Int32Array(0);
     const inv = 1 / s, nx = Math.floor((x1 - x0) * inv) + 1, ny = Math.floor((y1 - y0) * inv) + 1;
-    const cells = nx * ny, dense = cells <= 4 * n + 1024;
-    const key = new Float64Array(n);
+    const cx = new Float64Array(n), cy = new Float64Array(n), live = [];
     for (let i = 0; i < n; i++) {
       const x = pos[2 * i], y = pos[2 * i + 1];
-      key[i] = Number.isFinite(x) && Number.isFinite(y)
-        ? Math.floor((y - y0) * inv) * nx + Math.floor((x - x0) * inv) : -1;
+      if (!(Number.isFinite(x) && Number.isFinite(y))) continue;
+      cx[i] = Math.floor((x - x0) * inv); cy[i] = Math.floor((y - y0) * inv);
+      live.push(i);
     }
-    let start, order, lookup; // lookup(c) -> [from, to) in order
-    if (dense) {
-      start = new Int32Array(cells + 1);
-      for (let i = 0; i < n; i++) if (key[i] >= 0) start[key[i] + 1]++;
+    let order, range; // range(gx, gy) -> [from, to) in order, or null
+    if (nx * ny <= 4 * n + 1024) {
+      const cells = nx * ny, start = new Int32Array(cells + 1);
+      for (const i of live) start[cy[i] * nx + cx[i] + 1]++;
       for (let c = 0; c < cells; c++) start[c + 1] += start[c];
       const fill = start.slice(0, cells);
-      order = new Int32Array(start[cells]);
-      for (let i = 0; i < n; i++) if (key[i] >= 0) order[fill[key[i]]++] = i;
-      lookup = (c) => [start[c], start[c + 1]];
+      order = new Int32Array(live.length);
+      for (const i of live) order[fill[cy[i] * nx + cx[i]]++] = i;
+      range = (gx, gy) => (gx < 0 || gx >= nx || gy < 0 || gy >= ny ? null
+        : [start[gy * nx + gx], start[gy * nx + gx + 1]]);
     } else {
-      const idx = [];
-      for (let i = 0; i < n; i++) if (key[i] >= 0) idx.push(i);
-      idx.sort((a, b) => key[a] - key[b]);
-      order = Int32Array.from(idx);
-      const from = new Map();
+      live.sort((a, b) => cy[a] - cy[b] || cx[a] - cx[b]);
+      order = Int32Array.from(live);
+      const rows = new Map();
       for (let q = 0; q < order.length; q++) {
-        const c = key[order[q]];
-        if (!from.has(c)) from.set(c, [q, q + 1]); else from.get(c)[1] = q + 1;
+        const i = order[q];
+        let row = rows.get(cy[i]);
+        if (!row) { row = new Map(); rows.set(cy[i], row); }
+        const r = row.get(cx[i]);
+        if (r) r[1] = q + 1; else row.set(cx[i], [q, q + 1]);
       }
-      lookup = (c) => from.get(c) || [0, 0];
+      range = (gx, gy) => { const row = rows.get(gy); return row ? row.get(gx) || null : null; };
     }
     let out = new Int32Array(Math.max(64, 8 * n)), m = 0;
-    const push = (i, j) => {
+    const s2 = s * s;
+    const test = (i, j) => {
+      const dx = pos[2 * j] - pos[2 * i], dy = pos[2 * j + 1] - pos[2 * i + 1], d2 = dx * dx + dy * dy;
+      if (i === j || !(strict ? d2 < s2 : d2 <= s2)) return;
       if (m + 2 > out.length) { const o = new Int32Array(2 * out.length); o.set(out); out = o; }
       if (i < j) { out[m++] = i; out[m++] = j; } else { out[m++] = j; out[m++] = i; }
     };
-    const s2 = s * s;
+    const stencil = [[1, 0], [-1, 1], [0, 1], [1, 1]]; // half the neighbours: each pair once
     for (let q = 0; q < order.length; q++) {
-      const i = order[q], c = key[i], cx = c % nx, cy = (c - cx) / nx;
-      const xi = pos[2 * i], yi = pos[2 * i + 1];
-      const [, end] = lookup(c);
-      for (let r = q + 1; r < end; r++) { // the rest of its own cell
-        const j = order[r], dx = pos[2 * j] - xi, dy = pos[2 * j + 1] - yi;
-        if (dx * dx + dy * dy <= s2) push(i, j);
-      }
-      // half the stencil: (+1, 0), (-1, +1), (0, +1), (+1, +1)
-      for (let t = 0; t < 4; t++) {
-        const gx = cx + (t === 0 || t === 3 ? 1 : t === 1 ? -1 : 0), gy = cy + (t === 0 ? 0 : 1);
-        if (gx < 0 || gx >= nx || gy >= ny) continue;
-        const [a, b] = lookup(gy * nx + gx);
-        for (let r = a; r < b; r++) {
-          const j = order[r], dx = pos[2 * j] - xi, dy = pos[2 * j + 1] - yi;
-          if (dx * dx + dy * dy <= s2) push(i, j);
-        }
+      const i = order[q], own = range(cx[i], cy[i]);
+      for (let r = q + 1; r < own[1]; r++) test(i, order[r]); // the rest of its own cell
+      for (const [ox, oy] of stencil) {
+        const nb = range(cx[i] + ox, cy[i] + oy);
+        if (nb) for (let r = nb[0]; r < nb[1]; r++) test(i, order[r]);
       }
     }
     return out.slice(0, m);
@@ -205,7 +205,7 @@
     if (!m.s) return null;
     let e = V.edgeCache.get(k);
     if (!e) {
-      e = sdiskEdges(pos, m.width, m.s);
+      e = sdiskEdges(pos, m.width, m.s, !!m.strict);
       V.edgeCache.set(k, e);
       if (V.edgeCache.size > 8) V.edgeCache.delete(V.edgeCache.keys().next().value);
     }
@@ -265,7 +265,7 @@
         ctx.strokeStyle = PALETTE[i % PALETTE.length]; ctx.lineWidth = 1; ctx.stroke();
       }
     }
-    V.drawnEdges = null; V.drawnBorn = 0; V.drawnLost = 0;
+    V.drawnEdges = null; V.drawnBorn = 0; V.drawnLost = 0; V.drawnOverlay = null;
     if (m.s && V.edges) {
       const e = edgesOf(k, pos);
       ctx.beginPath();
@@ -308,6 +308,7 @@
       ctx.setLineDash([3, 3]); ctx.strokeStyle = "rgba(31,119,180,0.6)"; ctx.stroke(); ctx.setLineDash([]);
     }
     const over = m.overlays ? m.overlays[k] : null;
+    V.drawnOverlay = over;
     if (over) { // a leader's reference; B_ep (eq. 3.11) in red, the guard set C (3.16-3.17) dashed
       ctx.lineWidth = 4; ctx.strokeStyle = "rgba(214,39,40,0.85)";
       for (const [x, y, label] of over.points || []) { // a reference point: a cross
@@ -377,6 +378,7 @@
     const t = V.transform;
     ctx.fillStyle = `rgb(${AGENT.join(",")})`;
     for (let c = 0; c < w; c++) ctx.fillRect(px(c - 0.4), py(vals[c]), 0.8 * t.sx, vals[c] * t.sy);
+    V.drawnMarker = marker ? Math.round(marker[0]) : null;
     if (marker) {
       const q = Math.round(marker[0]);
       ctx.fillStyle = "#d62728"; ctx.fillRect(px(q - 0.4), py(vals[q]), 0.8 * t.sx, vals[q] * t.sy);
@@ -432,7 +434,10 @@
     }
   }
 
-  async function seek(k) {
+  async function seek(k) { // never rejects: a failed fetch is said in the status line
+    try { return await seekFrame(k); } catch (err) { return false; }
+  }
+  async function seekFrame(k) {
     const m = V.meta;
     if (!m || !m.frames) return false;
     k = Math.max(0, Math.min(m.frames - 1, Math.round(k)));
@@ -480,16 +485,28 @@
     for (const s of Object.values(V.meta.metrics)) { lo = Math.min(lo, s.t[0]); hi = Math.max(hi, s.t[s.t.length - 1]); }
     return Number.isFinite(lo) ? [lo, hi] : [0, 1];
   }
+  let tlCache = null; // the events drawn once per size (binned per pixel), then copied
   function drawTimeline() {
     const r = tl.getBoundingClientRect();
-    tl.width = Math.max(50, Math.round(r.width)); tl.height = Math.max(10, Math.round(r.height));
-    const [a, b] = timeSpan(), W = tl.width, H = tl.height, X = (t) => 4 + (W - 8) * (t - a) / Math.max(b - a, 1e-300);
-    tctx.fillStyle = "#fff"; tctx.fillRect(0, 0, W, H);
-    tctx.fillStyle = "#ddd"; tctx.fillRect(4, H / 2 - 1, W - 8, 2);
-    for (const e of V.meta.events) {
-      tctx.fillStyle = EVENT_COLORS[e.kind] || "#444";
-      tctx.fillRect(Math.round(X(e.t)), 3, 1.5, H - 6);
+    const W = Math.max(50, Math.round(r.width)), H = Math.max(10, Math.round(r.height));
+    if (tl.width !== W || tl.height !== H) { tl.width = W; tl.height = H; }
+    const [a, b] = timeSpan(), X = (t) => 4 + (W - 8) * (t - a) / Math.max(b - a, 1e-300);
+    if (!tlCache || tlCache.meta !== V.meta || tlCache.W !== W || tlCache.H !== H) {
+      const c = document.createElement("canvas"), g = c.getContext("2d");
+      c.width = W; c.height = H;
+      g.fillStyle = "#fff"; g.fillRect(0, 0, W, H);
+      g.fillStyle = "#ddd"; g.fillRect(4, H / 2 - 1, W - 8, 2);
+      const seen = new Set(); // one tick per pixel and kind
+      for (const e of V.meta.events) {
+        const x = Math.round(X(e.t)), key = `${x}|${e.kind}`;
+        if (seen.has(key)) continue;
+        seen.add(key);
+        g.fillStyle = EVENT_COLORS[e.kind] || "#444";
+        g.fillRect(x, 3, 1.5, H - 6);
+      }
+      tlCache = { meta: V.meta, W, H, canvas: c };
     }
+    tctx.drawImage(tlCache.canvas, 0, 0);
     if (V.meta.frames) {
       tctx.fillStyle = "#d62728"; tctx.fillRect(Math.round(X(V.meta.times[V.frame])) - 1, 0, 3, H);
     }
@@ -497,20 +514,23 @@
   function listEvents() {
     const ev = V.meta.events, sel = $("ds-evkind"), kinds = {};
     for (const e of ev) kinds[e.kind] = (kinds[e.kind] || 0) + 1;
-    sel.innerHTML = `<option value="">all (${ev.length})</option>` +
-      Object.entries(kinds).map(([k, c]) => `<option value="${k}">${k} (${c})</option>`).join("");
+    sel.replaceChildren(new Option(`all (${ev.length})`, ""),
+      ...Object.entries(kinds).map(([k, c]) => new Option(`${k} (${c})`, k)));
     fillEvents();
   }
   function fillEvents() {
     const want = $("ds-evkind").value, ol = $("ds-events");
     const ev = V.meta.events.filter((e) => !want || e.kind === want);
     const shown = ev.slice(0, 1000);
-    ol.innerHTML = "";
+    ol.replaceChildren();
     for (const e of shown) {
       const li = document.createElement("li");
       const who = e.i >= 0 ? (e.j >= 0 ? ` (${e.i}, ${e.j})` : ` (${e.i})`) : "";
-      li.innerHTML = `t = ${+e.t.toPrecision(5)} <span class="ds-kind" style="color:${EVENT_COLORS[e.kind] || "#444"}">${e.kind}</span>${who} `;
-      li.appendChild(document.createTextNode(e.message || ""));
+      const kind = document.createElement("span");
+      kind.className = "ds-kind";
+      kind.style.color = EVENT_COLORS[e.kind] || "#444";
+      kind.textContent = e.kind;
+      li.append(`t = ${+e.t.toPrecision(5)} `, kind, `${who} ${e.message || ""}`);
       li.dataset.frame = String(e.frame);
       li.addEventListener("click", () => { pause(); seek(e.frame); });
       ol.appendChild(li);
@@ -520,7 +540,7 @@
       li.textContent = `… and ${ev.length - shown.length} more (choose a kind above)`;
       ol.appendChild(li);
     }
-    if (!ev.length) ol.innerHTML = "<li>none recorded</li>";
+    if (!ev.length) { const li = document.createElement("li"); li.textContent = "none recorded"; ol.appendChild(li); }
   }
 
   // ---------------------------------------------------------------- metrics (uPlot)
@@ -679,7 +699,7 @@
     const files = CFG.files || [];
     if (!files.length) { fail("no run files to show"); return; }
     const sel = $("ds-file");
-    sel.innerHTML = files.map((f) => `<option>${f}</option>`).join("");
+    for (const f of files) sel.appendChild(new Option(f, f)); // text, never markup
     sel.style.display = files.length > 1 ? "" : "none";
     sel.addEventListener("change", () => load(sel.value));
     await load(files[0]);
@@ -703,6 +723,9 @@
     setEdges: (on) => { V.edges = !!on; $("ds-edges").checked = !!on; return seek(V.frame); },
     drawnValues: () => (V.drawn ? Array.from(V.drawn) : null),
     drawnEdges: () => (V.drawnEdges ? Array.from(V.drawnEdges) : null),
+    drawnOverlay: () => V.drawnOverlay || null, // B_ep arcs, guard set, reference point
+    drawnMarker: () => (V.drawnMarker === undefined ? null : V.drawnMarker), // bars: true cell
+    toScreen: (x, y) => [px(x), py(y)],
     screenOf: (i) => (V.drawn ? [px(V.drawn[2 * i]), py(V.drawn[2 * i + 1])] : null),
     events: () => (V.meta ? V.meta.events : []),
     cursorTime: () => (V.meta && V.meta.frames ? V.meta.times[V.frame] : null),
