@@ -65,7 +65,7 @@ def main() -> None:
     with sync_playwright() as p:
         b = p.chromium.launch(executable_path="/usr/bin/chromium", args=ARGS)
         version = b.version
-        page = b.new_page(viewport={"width": 1280, "height": 800})
+        page = b.new_page(viewport={"width": 1280, "height": 800}, bypass_csp=True)
         page.goto(srv.url)
         page.wait_for_function("window.distswarmViewer && window.distswarmViewer.state.ready")
         for n, path in runs.items():

@@ -65,7 +65,7 @@ def main(repro: Path, out: Path) -> None:
     threading.Thread(target=srv.serve_forever, daemon=True).start()
     with sync_playwright() as p:
         b = p.chromium.launch(executable_path="/usr/bin/chromium", args=ARGS)
-        page = b.new_page(viewport={"width": 1200, "height": 700})
+        page = b.new_page(viewport={"width": 1200, "height": 700}, bypass_csp=True)
         page.goto(srv.url)
         page.wait_for_function("window.distswarmViewer && window.distswarmViewer.state.ready")
         for kind in kinds:

@@ -544,11 +544,11 @@
   }
 
   // ---------------------------------------------------------------- metrics (uPlot)
-  function short(v) { // a tick label that fits: 3 significant digits, exponent when large
+  function short(v) { // a tick label that fits: 4 significant digits, exponent when large
     if (v == null || !Number.isFinite(v)) return "";
     const a = Math.abs(v);
     if (a !== 0 && (a >= 1e4 || a < 1e-3)) return v.toExponential(1).replace("e+", "e");
-    return String(+v.toPrecision(3));
+    return String(+v.toPrecision(4));
   }
   function ticks(u, splits) { return splits.map(short); }
 
