@@ -859,6 +859,49 @@ class ComparisonParams(Params):
     )
 
 
+# -- the Robotarium (issue 19) -----------------------------------------------------------
+
+
+@_system("aggregation")
+class RobotariumAggregationParams(Params):
+    """The aggregation protocol (thesis eqs. 4.4-4.6) on the Robotarium's GRITSbots, in
+    metres and seconds: each robot's single-integrator input is ``gain`` times the
+    protocol's field from the relative positions of the robots within s, mapped to
+    unicycle inputs at a point ``projection`` ahead of the robot and saturated within the
+    wheels' limits (:mod:`distswarm.robotarium`). Not a ``distswarm run`` system."""
+
+    n: int = param(10, "number of robots", minimum=2, maximum=50)
+    r: float = param(0.3, "desired inter-robot distance r", unit="m", minimum=0, exclusive=True)
+    s_over_r: float = _s_over_r(1.5)
+    gain: float = param(
+        1.0,
+        "the time scale: a robot's velocity is gain x the protocol's field (eq. 4.6)",
+        unit="1/s",
+        minimum=0,
+        exclusive=True,
+    )
+    iterations: int = param(1500, "simulator steps of 0.033 s", minimum=1)
+    spacing: float = param(
+        0.8,
+        "the start lattice's spacing over s (< 1: a connected start)",
+        minimum=0,
+        exclusive=True,
+    )
+    projection: float = param(
+        0.05,
+        "distance ahead of a robot of the point its input steers (the si-to-uni mapping)",
+        unit="m",
+        minimum=0,
+        exclusive=True,
+    )
+    barrier: bool = param(False, "apply the simulator's unicycle barrier certificate too")
+
+    @property
+    def s(self) -> float:
+        """The sensing radius s = s_over_r · r, m."""
+        return self.s_over_r * self.r
+
+
 #: Every system's parameter class by its name (``distswarm run <name>``).
 SYSTEMS: dict[str, type[Params]] = {
     c.system: c

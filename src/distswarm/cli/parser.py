@@ -17,12 +17,14 @@ from ..params import (
     LargeSwarmParams,
     LeaderFollowerParams,
     LocalizationParams,
+    RobotariumAggregationParams,
     TrackGuidanceParams,
     VicsekParams,
 )
 from ._common import _chosen_subparser, _show_warning, _system_parser, _unrecognized
 from .files import cmd_animate, cmd_check, cmd_plot, cmd_scenarios, cmd_view
 from .reproduce import cmd_reproduce
+from .robotarium import cmd_robotarium_export, cmd_robotarium_run
 from .run import (
     cmd_run,
     cmd_run_avoidance,
@@ -244,6 +246,39 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-frames", type=int, default=200, help="the most frames drawn (default 200)"
     )
     an.set_defaults(func=cmd_animate)
+
+    rob = sub.add_parser(
+        "robotarium",
+        help="the laws on the Robotarium: its simulator in process, testbed submissions",
+        description="Run a distswarm law in the Robotarium's simulator (robotarium-python-"
+        "simulator, in process, headless) and record it as a distswarm run, or export a "
+        "submission for its testbed generated from the same code.",
+    )
+    rsubs = rob.add_subparsers(dest="action", required=True)
+    r_run = rsubs.add_parser("run", help="run in the simulator and record run.nc")
+    r_run_sub = r_run.add_subparsers(dest="system", required=True)
+    _outdir = argparse.ArgumentParser(add_help=False)
+    _outdir.add_argument("--out", help="folder for run.nc (default ./distswarm-robotarium)")
+    _system_parser(
+        r_run_sub,
+        RobotariumAggregationParams,
+        func=cmd_robotarium_run,
+        help="the aggregation protocol (Ch. 4) on the GRITSbots",
+        seed="seed of the start's headings",
+        parents=[_outdir],
+    )
+    r_exp = rsubs.add_parser("export", help="write a testbed submission (main.py and files)")
+    r_exp_sub = r_exp.add_subparsers(dest="system", required=True)
+    _expdir = argparse.ArgumentParser(add_help=False)
+    _expdir.add_argument("--out", required=True, help="folder for main.py and its files")
+    _system_parser(
+        r_exp_sub,
+        RobotariumAggregationParams,
+        func=cmd_robotarium_export,
+        help="the aggregation protocol (Ch. 4) on the GRITSbots",
+        seed="seed of the start's headings",
+        parents=[_expdir],
+    )
 
     vw = sub.add_parser(
         "view",

@@ -1,0 +1,46 @@
+"""``distswarm robotarium run|export <system>``: the laws on the Robotarium (issue 19)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..params import RobotariumAggregationParams
+from ._common import _gather
+
+
+def cmd_robotarium_run(args) -> int:
+    """Run the experiment in the Robotarium's simulator, in process; write run.nc."""
+    from ..robotarium import run_robotarium
+
+    cfg, other = _gather(args)
+    p = RobotariumAggregationParams.from_dict(cfg)
+    res = run_robotarium(p, seed=other.get("seed", 0))
+    out = Path(args.out or "distswarm-robotarium")
+    path = res.save(out / "run.nc")
+    info = res.parameters["robotarium"]
+    e = info["errors"]
+    print(
+        f"wrote {path}: {p.n} robots, {info['iterations']} steps ({info['scaling']['seconds']:.1f}"
+        f" s on the testbed)\n  simulator errors: boundary {e['boundary']}, collision "
+        f"{e['collision']}, actuator {e['actuator']}\n  saturated {info['saturated_steps']} of "
+        f"{info['iterations']} steps (smallest factor {info['min_scale']:.3g}); largest wheel "
+        f"speed {info['max_wheel_speed']:.4g} of {info['max_wheel_speed_limit']:.4g} rad/s\n"
+        f"  connected throughout: {bool(res.connected.all())}; closest pair "
+        f"{res.min_distance.min():.3g} m; edges {int(res.edge_count[0])} -> "
+        f"{int(res.edge_count[-1])}"
+    )
+    return 0 if not any(e.values()) else 1
+
+
+def cmd_robotarium_export(args) -> int:
+    """Write a testbed submission: main.py, experiment.json and the law's modules."""
+    from ..robotarium.export import export_robotarium
+
+    cfg, other = _gather(args)
+    p = RobotariumAggregationParams.from_dict(cfg)
+    files = export_robotarium(p, args.out, seed=other.get("seed", 0))
+    print(
+        f"wrote {Path(args.out) / 'main.py'} and {len(files) - 1} more files: upload the folder "
+        "to the Robotarium; DISTSWARM_HEADLESS=1 python main.py checks it off the testbed"
+    )
+    return 0

@@ -1,0 +1,228 @@
+"""The laws on the Robotarium (issue 19), against the Robotarium's simulator itself
+(``rps``, no mock): its constants, its error counts, its dynamics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import rps.robotarium as robotarium
+
+import distswarm as ds
+from distswarm.errors import ParameterError
+from distswarm.params import RobotariumAggregationParams as P
+from distswarm.robotarium import ARENA, experiment_config, run_robotarium, saturate
+from distswarm.robotarium import experiment as experiment_mod
+
+
+def test_the_arena_is_the_simulators():
+    sim = robotarium.Robotarium(number_of_robots=2, show_figure=False, sim_in_real_time=False)
+    assert list(ARENA.bounds) == [
+        sim.boundaries[0],
+        sim.boundaries[0] + sim.boundaries[2],
+        sim.boundaries[1],
+        sim.boundaries[1] + sim.boundaries[3],
+    ]
+    for name in (
+        "robot_diameter",
+        "wheel_radius",
+        "base_length",
+        "max_linear_velocity",
+        "max_angular_velocity",
+        "max_wheel_velocity",
+        "time_step",
+    ):
+        assert getattr(ARENA, name) == pytest.approx(getattr(sim, name), rel=1e-12), name
+
+
+def test_saturation_keeps_the_direction_and_the_simulators_limits(rng):
+    sim = robotarium.Robotarium(number_of_robots=2, show_figure=False, sim_in_real_time=False)
+    v = rng.normal(scale=1.0, size=2000)
+    w = rng.normal(scale=20.0, size=2000)
+    v2, w2, c = saturate(v, w)
+    wheels = sim._uni_to_diff(np.vstack([v2, w2]))  # the simulator's own wheel speeds
+    assert np.abs(wheels).max() <= sim.max_wheel_velocity * (1 - 0.01) + 1e-12
+    assert np.abs(w2).max() <= sim.max_angular_velocity
+    np.testing.assert_allclose(v2 * w, w2 * v, atol=1e-12)  # parallel to (v, ω)
+    assert ((c > 0) & (c <= 1)).all() and (np.sign(v2) == np.sign(v)).all()
+    small = np.array([0.05, -0.1]), np.array([0.5, 1.0])
+    out = saturate(*small)
+    np.testing.assert_array_equal(out[0], small[0])  # within the limits: untouched
+    np.testing.assert_array_equal(out[1], small[1])
+
+
+@pytest.fixture(scope="module")
+def spied():
+    """A run whose every get_poses() is logged by the simulator class itself."""
+    seen = []
+    orig = robotarium.Robotarium.get_poses
+
+    def spy(self):
+        out = orig(self)
+        seen.append(out.copy())
+        return out
+
+    robotarium.Robotarium.get_poses = spy
+    try:
+        res = run_robotarium(P(n=8, iterations=400), seed=2)
+    finally:
+        robotarium.Robotarium.get_poses = orig
+    return res, np.array(seen)
+
+
+def test_recorded_positions_are_what_get_poses_returned(spied):
+    res, seen = spied
+    assert seen.shape == (401, 3, 8)
+    np.testing.assert_array_equal(res.positions, seen[:, :2].transpose(0, 2, 1))
+    np.testing.assert_allclose(res.times, np.arange(401) * ARENA.time_step)
+    # and the simulator moved them as a unicycle at the recorded speeds
+    x = seen
+    step = x[1:, :2] - x[:-1, :2]
+    speed = np.hypot(step[:, 0], step[:, 1]) / ARENA.time_step
+    np.testing.assert_allclose(res.max_speed[:-1], speed.max(axis=1), rtol=1e-9, atol=1e-12)
+
+
+def test_the_run_keeps_the_limits_and_the_aggregation_claims(spied):
+    res, _ = spied
+    info = res.parameters["robotarium"]
+    assert info["errors"] == {"boundary": 0, "collision": 0, "actuator": 0}
+    assert info["max_wheel_speed"] <= ARENA.max_wheel_velocity
+    assert res.connected.all() and res.min_distance.min() > ARENA.robot_diameter
+    assert res.edge_count[-1] >= res.edge_count[0]  # the swarm aggregates
+
+
+def test_a_too_fast_gain_is_saturated_and_no_actuator_error_is_counted():
+    res = run_robotarium(P(n=6, gain=100.0, iterations=150), seed=1)
+    info = res.parameters["robotarium"]
+    assert info["saturated_steps"] == 150 and info["min_scale"] < 0.05
+    assert info["errors"]["actuator"] == 0
+    assert info["max_wheel_speed"] <= ARENA.max_wheel_velocity
+
+
+def test_without_saturation_the_simulator_counts_actuator_errors(monkeypatch):
+    """The check can fail: the same run with the saturation removed."""
+    monkeypatch.setattr(experiment_mod, "saturate", lambda v, w: (v, w, np.ones_like(v)))
+    res = run_robotarium(P(n=6, gain=100.0, iterations=150), seed=1)
+    assert res.parameters["robotarium"]["errors"]["actuator"] > 100
+    monkeypatch.undo()
+    # the simulator keeps its counts in one dict for all instances: the next run is clean
+    res = run_robotarium(P(n=6, gain=100.0, iterations=50), seed=1)
+    assert res.parameters["robotarium"]["errors"]["actuator"] == 0
+
+
+def test_the_file_loads_back_and_every_tool_reads_it(spied, tmp_path):
+    from distswarm.viz.view import scene
+
+    res, _ = spied
+    back = ds.load(res.save(tmp_path / "run.nc"))
+    np.testing.assert_array_equal(back.positions, res.positions)
+    assert back.parameters["robotarium"]["errors"]["actuator"] == 0
+    assert back.behavior().s == pytest.approx(0.45)
+    assert scene(back).meta()["frames"] == 401
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"n": 50, "spacing": 0.99, "r": 0.4}, r"50 robots at spacing 0\.594 m need a 9 x 6"),
+        ({"r": 0.2}, r"r must exceed the robots' footprint .* = 0\.21 m\), got r=0\.2 m"),
+        ({"r": 1.0, "s_over_r": 2.5}, r"s must be below the arena's side \(2 m\), got s=2\.5 m"),
+        ({"iterations": 20000}, r"iterations must be at most 18181 \(600 s on the testbed\)"),
+        ({"spacing": 0.3}, r"the start's spacing \(spacing x s = 0\.135 m\) must exceed"),
+    ],
+)
+def test_bad_input_is_refused_before_the_run(kw, match):
+    with pytest.raises(ParameterError, match=match):
+        experiment_config(P(**kw))
+
+
+def _imports(path):
+    """The packages a module imports when it is imported (its top-level statements; what
+    a function imports when called is left to the fresh-environment run)."""
+    import ast
+
+    tree = ast.parse(path.read_text())
+    out = set()
+    top = [n for n in tree.body if not isinstance(n, ast.FunctionDef | ast.ClassDef)]
+    for node in (m for t in top for m in ast.walk(t)):
+        if isinstance(node, ast.Import):
+            out |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0:
+            out.add(node.module.split(".")[0])
+    return out
+
+
+def test_export_writes_main_py_and_copies_of_the_law(tmp_path):
+    import json
+    import sys
+
+    from distswarm.robotarium.export import export_robotarium
+
+    p = P(n=6, iterations=200)
+    files = export_robotarium(p, tmp_path)
+    main = tmp_path / "main.py"
+    assert main in files and "r.call_at_scripts_end()" in main.read_text()
+    assert _imports(main) <= {"json", "os", "pathlib", "numpy", "rps", "distswarm"}
+    root = __import__("pathlib").Path(ds.__file__).parent
+    third = set()
+    for f in (tmp_path / "distswarm").rglob("*.py"):
+        # each is this installation's module, byte for byte (not a second copy of the law)
+        assert f.read_bytes() == (root / f.relative_to(tmp_path / "distswarm")).read_bytes()
+        third |= _imports(f) - set(sys.stdlib_module_names)
+    assert third <= {"numpy", "scipy", "rps", "distswarm"}, third
+    assert (tmp_path / "distswarm/behaviors/aggregation.py").is_file()
+    cfg = json.loads((tmp_path / "experiment.json").read_text())
+    assert cfg == experiment_config(p)
+
+
+def test_cli_runs_and_refuses_with_the_limit(tmp_path):
+    import subprocess
+    import sys
+
+    def cli(*a):
+        return subprocess.run(
+            [sys.executable, "-m", "distswarm", "robotarium", *a],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+
+    out = cli("run", "aggregation", "--iterations", "120", "--n", "5", "--out", str(tmp_path))
+    assert out.returncode == 0, out.stderr
+    assert "simulator errors: boundary 0, collision 0, actuator 0" in out.stdout
+    assert ds.load(tmp_path / "run.nc").positions.shape == (121, 5, 2)
+    out = cli("run", "aggregation", "--r", "0.1")
+    assert out.returncode == 2 and "r must exceed the robots' footprint" in out.stderr
+    out = cli("export", "aggregation", "--n", "60", "--out", str(tmp_path / "x"))
+    assert out.returncode == 2 and "n must be <= 50, got n=60" in out.stderr
+
+
+@pytest.mark.slow
+def test_the_export_runs_where_only_the_robotariums_packages_are(tmp_path):
+    """A fresh virtual environment with NumPy, SciPy, matplotlib, cvxopt and rps only: the
+    exported main.py runs, the simulator reports no error, and it ends where the run in
+    process ends (the same code)."""
+    import os
+    import subprocess
+    import sys
+
+    from distswarm.robotarium.export import export_robotarium
+
+    p = P(n=8, iterations=300)
+    export_robotarium(p, tmp_path / "sub", seed=4)
+    env_dir = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(env_dir)], check=True)
+    py = env_dir / "bin" / "python"
+    pkgs = ["numpy", "scipy", "matplotlib", "cvxopt", "robotarium-python-simulator"]
+    subprocess.run([py, "-m", "pip", "install", "--quiet", *pkgs], check=True, timeout=900)
+    listed = subprocess.run([py, "-m", "pip", "list"], capture_output=True, text=True).stdout
+    assert "distswarm" not in listed and "networkx" not in listed and "numba" not in listed
+    env = dict(os.environ, DISTSWARM_HEADLESS="1", DISTSWARM_POSES=str(tmp_path / "end.npy"))
+    env.pop("PYTHONPATH", None)
+    out = subprocess.run(
+        [py, "main.py"], cwd=tmp_path / "sub", env=env, capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    assert "No errors in your simulation!" in out.stdout
+    end = np.load(tmp_path / "end.npy")
+    res = run_robotarium(p, seed=4)
+    np.testing.assert_array_equal(end[:2].T, res.positions[-1])
