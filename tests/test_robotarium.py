@@ -10,6 +10,7 @@ import rps.robotarium as robotarium
 import distswarm as ds
 from distswarm.errors import ParameterError
 from distswarm.params import RobotariumAggregationParams as P
+from distswarm.params import RobotariumLeaderParams as L
 from distswarm.robotarium import ARENA, experiment_config, run_robotarium, saturate
 from distswarm.robotarium import experiment as experiment_mod
 
@@ -196,6 +197,48 @@ def test_cli_runs_and_refuses_with_the_limit(tmp_path):
     assert out.returncode == 2 and "n must be <= 50, got n=60" in out.stderr
 
 
+def test_a_stubborn_leader_walks_its_waypoints_and_the_swarm_follows():
+    """Eq. (5.6): the leader moves at u_ref, here in τ = gain·t. Its steered point (the
+    projection ahead of it) follows the reference, which the file records in seconds."""
+    from distswarm.viz._leader import leader_reference
+
+    p = L(n=8, gain=2.0, iterations=900, speed=0.03)
+    res = run_robotarium(p, seed=3)
+    info = res.parameters["robotarium"]
+    assert info["errors"] == {"boundary": 0, "collision": 0, "actuator": 0}
+    ell, ref = leader_reference(res)
+    # the file's reference: the waypoints walked at speed·gain m/s from t0/gain s
+    pts = np.asarray(info["waypoints"]) - info["waypoints"][0]
+    t_end = p.t0 / p.gain + np.linalg.norm(np.diff(pts, axis=0), axis=1).sum() / (0.06)
+    k = int(np.searchsorted(res.times, t_end)) + 1
+    np.testing.assert_allclose(ref[k] - ref[0], pts[-1], atol=1e-9)  # walked the whole path
+    k_half = int(np.searchsorted(res.times, p.t0 / p.gain + 0.25 / 0.06))
+    leg = (pts[1] - pts[0]) / np.linalg.norm(pts[1] - pts[0])
+    walked = 0.06 * (res.times[k_half] - p.t0 / p.gain)  # on the first leg
+    np.testing.assert_allclose(ref[k_half] - ref[0], walked * leg, atol=1e-9)
+    lead = res.positions[:, ell]
+    head = np.array([np.cos(res.poses[:, 2, ell]), np.sin(res.poses[:, 2, ell])]).T
+    steered = lead + p.projection * head
+    start = steered[0] - ref[0]  # the steered point starts a projection ahead
+    lag = np.linalg.norm(steered - (ref + start), axis=1)
+    assert lag.max() < 0.02, lag.max()  # it tracks (the unicycle's lag on the corners)
+    assert res.connected.all()
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"leader": 12}, r"leader must be in \[0, 9\] for n=10, got leader=12"),
+        ({"speed": 0.1, "gain": 3.0}, r"\(0\.1 x 3 = 0\.3 m/s\) must be below the robots' 0\.2"),
+        ({"waypoints": "0,0;3,0"}, r"the start swept along the waypoints spans x"),
+        ({"waypoints": "0,0;a,b"}, r"waypoints must read 'x,y;x,y;\.\.\.'"),
+    ],
+)
+def test_bad_leader_input_is_refused_before_the_run(kw, match):
+    with pytest.raises(ParameterError, match=match):
+        experiment_config(L(**kw))
+
+
 @pytest.mark.slow
 def test_the_export_runs_where_only_the_robotariums_packages_are(tmp_path):
     """A fresh virtual environment with NumPy, SciPy, matplotlib, cvxopt and rps only: the
@@ -207,8 +250,6 @@ def test_the_export_runs_where_only_the_robotariums_packages_are(tmp_path):
 
     from distswarm.robotarium.export import export_robotarium
 
-    p = P(n=8, iterations=300)
-    export_robotarium(p, tmp_path / "sub", seed=4)
     env_dir = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(env_dir)], check=True)
     py = env_dir / "bin" / "python"
@@ -216,13 +257,14 @@ def test_the_export_runs_where_only_the_robotariums_packages_are(tmp_path):
     subprocess.run([py, "-m", "pip", "install", "--quiet", *pkgs], check=True, timeout=900)
     listed = subprocess.run([py, "-m", "pip", "list"], capture_output=True, text=True).stdout
     assert "distswarm" not in listed and "networkx" not in listed and "numba" not in listed
-    env = dict(os.environ, DISTSWARM_HEADLESS="1", DISTSWARM_POSES=str(tmp_path / "end.npy"))
-    env.pop("PYTHONPATH", None)
-    out = subprocess.run(
-        [py, "main.py"], cwd=tmp_path / "sub", env=env, capture_output=True, text=True
-    )
-    assert out.returncode == 0, out.stderr
-    assert "No errors in your simulation!" in out.stdout
-    end = np.load(tmp_path / "end.npy")
-    res = run_robotarium(p, seed=4)
-    np.testing.assert_array_equal(end[:2].T, res.positions[-1])
+    for p in (P(n=8, iterations=300), L(n=8, iterations=400, gain=2.0)):
+        sub = tmp_path / p.system
+        export_robotarium(p, sub, seed=4)
+        end = tmp_path / f"{p.system}.npy"
+        env = dict(os.environ, DISTSWARM_HEADLESS="1", DISTSWARM_POSES=str(end))
+        env.pop("PYTHONPATH", None)
+        out = subprocess.run([py, "main.py"], cwd=sub, env=env, capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr
+        assert "No errors in your simulation!" in out.stdout
+        res = run_robotarium(p, seed=4)
+        np.testing.assert_array_equal(np.load(end)[:2].T, res.positions[-1])

@@ -902,6 +902,35 @@ class RobotariumAggregationParams(Params):
         return self.s_over_r * self.r
 
 
+@_system("leader-follower")
+class RobotariumLeaderParams(RobotariumAggregationParams):
+    """A leader driving the swarm on the GRITSbots (thesis §5.3: eqs. 5.2, 5.6, 5.12): the
+    followers run the aggregation protocol, the leader its law on a reference that walks
+    ``waypoints`` (relative to its start) at ``speed``, both in the law's time τ = gain·t
+    (:mod:`distswarm.robotarium`). Not a ``distswarm run`` system."""
+
+    iterations: int = param(1800, "simulator steps of 0.033 s", minimum=1)
+    mode: str = param(
+        "stubborn",
+        "mixed-input leader (eq. 5.2), stubborn (eq. 5.6) or distance feedback (eqs. 5.10-5.12)",
+        choices=LEADER_MODES,
+    )
+    leader: int = param(0, "the leader's index", minimum=0)
+    waypoints: str = param(
+        "0,0;-0.5,0;-0.5,-0.3",
+        "the reference's path 'x,y;x,y;...', relative to the leader's start",
+        unit="m",
+    )
+    speed: float = param(
+        0.03,
+        "the reference's speed along the path",
+        unit="m per unit of τ",
+        minimum=0,
+        exclusive=True,
+    )
+    t0: float = param(2.0, "when the reference starts", unit="τ", minimum=0)
+
+
 #: Every system's parameter class by its name (``distswarm run <name>``).
 SYSTEMS: dict[str, type[Params]] = {
     c.system: c

@@ -18,6 +18,7 @@ from ..params import (
     LeaderFollowerParams,
     LocalizationParams,
     RobotariumAggregationParams,
+    RobotariumLeaderParams,
     TrackGuidanceParams,
     VicsekParams,
 )
@@ -259,26 +260,34 @@ def build_parser() -> argparse.ArgumentParser:
     r_run_sub = r_run.add_subparsers(dest="system", required=True)
     _outdir = argparse.ArgumentParser(add_help=False)
     _outdir.add_argument("--out", help="folder for run.nc (default ./distswarm-robotarium)")
-    _system_parser(
-        r_run_sub,
-        RobotariumAggregationParams,
-        func=cmd_robotarium_run,
-        help="the aggregation protocol (Ch. 4) on the GRITSbots",
-        seed="seed of the start's headings",
-        parents=[_outdir],
-    )
+    for cls, what in (
+        (RobotariumAggregationParams, "the aggregation protocol (Ch. 4) on the GRITSbots"),
+        (RobotariumLeaderParams, "a leader on waypoints driving the GRITSbots (Ch. 5)"),
+    ):
+        _system_parser(
+            r_run_sub,
+            cls,
+            func=cmd_robotarium_run,
+            help=what,
+            seed="seed of the start's headings",
+            parents=[_outdir],
+        )
     r_exp = rsubs.add_parser("export", help="write a testbed submission (main.py and files)")
     r_exp_sub = r_exp.add_subparsers(dest="system", required=True)
     _expdir = argparse.ArgumentParser(add_help=False)
     _expdir.add_argument("--out", required=True, help="folder for main.py and its files")
-    _system_parser(
-        r_exp_sub,
-        RobotariumAggregationParams,
-        func=cmd_robotarium_export,
-        help="the aggregation protocol (Ch. 4) on the GRITSbots",
-        seed="seed of the start's headings",
-        parents=[_expdir],
-    )
+    for cls, what in (
+        (RobotariumAggregationParams, "the aggregation protocol (Ch. 4) on the GRITSbots"),
+        (RobotariumLeaderParams, "a leader on waypoints driving the GRITSbots (Ch. 5)"),
+    ):
+        _system_parser(
+            r_exp_sub,
+            cls,
+            func=cmd_robotarium_export,
+            help=what,
+            seed="seed of the start's headings",
+            parents=[_expdir],
+        )
 
     vw = sub.add_parser(
         "view",

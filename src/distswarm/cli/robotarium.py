@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..params import RobotariumAggregationParams
 from ._common import _gather
 
 
@@ -13,7 +12,7 @@ def cmd_robotarium_run(args) -> int:
     from ..robotarium import run_robotarium
 
     cfg, other = _gather(args)
-    p = RobotariumAggregationParams.from_dict(cfg)
+    p = args.system_params.from_dict(cfg)
     res = run_robotarium(p, seed=other.get("seed", 0))
     out = Path(args.out or "distswarm-robotarium")
     path = res.save(out / "run.nc")
@@ -37,7 +36,7 @@ def cmd_robotarium_export(args) -> int:
     from ..robotarium.export import export_robotarium
 
     cfg, other = _gather(args)
-    p = RobotariumAggregationParams.from_dict(cfg)
+    p = args.system_params.from_dict(cfg)
     files = export_robotarium(p, args.out, seed=other.get("seed", 0))
     print(
         f"wrote {Path(args.out) / 'main.py'} and {len(files) - 1} more files: upload the folder "

@@ -8,8 +8,9 @@ Robotarium's packages are installed.
 
 Each step: ``get_poses()``; every robot's law from what it senses (the aggregation
 protocol, thesis eq. 4.6: the relative positions of the robots within s, at the points
-``projection`` ahead of each robot); the simulator's si-to-uni mapping
-(``create_si_to_uni_mapping``, no angular cap: the cap comes next); one factor per robot
+``projection`` ahead of each robot; a leader's law of §5.3 on its reference); the
+simulator's si-to-uni mapping (``create_si_to_uni_mapping``, no angular cap: the cap
+comes next); one factor per robot
 that keeps its wheels within their limits (:func:`~distswarm.robotarium.arena.saturate`:
 the direction of ``(v, ω)`` is kept); optionally the simulator's unicycle barrier
 certificate, saturated again and reported; ``set_velocities``; ``step()``.
@@ -21,19 +22,24 @@ import numpy as np
 
 from .arena import ARENA, saturate
 
-__all__ = ["AggregationController", "build", "run"]
+__all__ = ["SwarmController", "build", "run"]
 
 
-class AggregationController:
-    """The aggregation protocol per robot, in metres and seconds.
+class SwarmController:
+    """The aggregation protocol per robot, and a leader's law, in metres and seconds.
+
+    The law runs in its own time τ = gain · t: a robot's single-integrator velocity is
+    ``gain`` × the law's velocity at τ, so a trajectory of the law is traversed ``gain``
+    times per second; a leader's reference ``u_ref(τ)`` is read at τ.
 
     Parameters
     ----------
-    behavior : Aggregation
+    behavior : Aggregation or LeaderFollower
         The protocol (r, s in metres): ``behavior.agent_control(rel)`` is eq. (4.6)'s
-        field from the relative positions ``rel`` a robot senses.
+        field from the relative positions ``rel`` a robot senses; a LeaderFollower's
+        leader moves by ``behavior.leader_velocity`` (eqs. 5.2, 5.6, 5.12).
     gain : float
-        The time scale (1/s): the single-integrator velocity is ``gain`` × the field.
+        The time scale, 1/s.
     si_to_uni, uni_to_si_states : callable
         The simulator's mapping (``rps.utilities.transformations``).
     """
@@ -41,8 +47,9 @@ class AggregationController:
     def __init__(self, behavior, gain: float, si_to_uni, uni_to_si_states):
         self.behavior, self.gain = behavior, float(gain)
         self.si_to_uni, self.uni_to_si_states = si_to_uni, uni_to_si_states
+        self.leader = getattr(behavior, "leader", None)
 
-    def __call__(self, poses: np.ndarray):
+    def __call__(self, poses: np.ndarray, t: float = 0.0):
         p = self.uni_to_si_states(poses)  # (2, N): the steered points
         n = p.shape[1]
         s = self.behavior.s
@@ -51,7 +58,12 @@ class AggregationController:
             rel = (p - p[:, [i]]).T
             d = np.hypot(rel[:, 0], rel[:, 1])
             sensed = (d <= s) & (np.arange(n) != i)  # what robot i senses: within s
-            u[:, i] = self.gain * self.behavior.agent_control(rel[sensed])
+            ui = self.behavior.agent_control(rel[sensed])
+            if i == self.leader:  # what the leader senses, and the reference at τ
+                ui = self.behavior.leader_velocity(
+                    ui, p[:, i], lambda sensed=sensed: p[:, sensed].T, self.gain * t
+                )
+            u[:, i] = self.gain * ui
         dxu = self.si_to_uni(u.copy(), poses)
         v, w, scale = saturate(dxu[0], dxu[1])
         return np.vstack([v, w]), {"si": u, "law": dxu, "scale": scale}
@@ -63,8 +75,10 @@ def build(config: dict):
     Parameters
     ----------
     config : dict
-        ``system`` ("aggregation"), ``r``, ``s`` (m), ``gain`` (1/s), ``projection`` (m),
-        ``barrier`` (bool).
+        ``system`` ("aggregation" or "leader-follower"), ``r``, ``s`` (m), ``gain`` (1/s),
+        ``projection`` (m), ``barrier`` (bool); a leader's ``leader``, ``mode``,
+        ``waypoints`` ((k, 2), m, relative to its start), ``speed`` (m per unit of τ),
+        ``t0``.
 
     Returns
     -------
@@ -77,13 +91,25 @@ def build(config: dict):
 
     from ..behaviors.aggregation import Aggregation
 
-    if config["system"] != "aggregation":
-        raise ValueError(f"no Robotarium experiment for system {config['system']!r}")
     si_to_uni, uni_to_si = create_si_to_uni_mapping(
         projection_distance=float(config["projection"]), angular_velocity_limit=float("inf")
     )
-    behavior = Aggregation(r=float(config["r"]), s=float(config["s"]))
-    controller = AggregationController(behavior, config["gain"], si_to_uni, uni_to_si)
+    r, s = float(config["r"]), float(config["s"])
+    if config["system"] == "aggregation":
+        behavior = Aggregation(r=r, s=s)
+    elif config["system"] == "leader-follower":
+        from ..behaviors.leader import LeaderFollower
+        from ..behaviors.references import Waypoints
+
+        reference = Waypoints(
+            config["waypoints"], speed=float(config["speed"]), t0=float(config["t0"])
+        )
+        behavior = LeaderFollower(
+            r=r, s=s, leader=int(config["leader"]), mode=config["mode"], reference=reference
+        )
+    else:
+        raise ValueError(f"no Robotarium experiment for system {config['system']!r}")
+    controller = SwarmController(behavior, config["gain"], si_to_uni, uni_to_si)
     barrier = None
     if config.get("barrier"):
         x0, x1, y0, y1 = ARENA.bounds
@@ -101,7 +127,7 @@ def run(robotarium, controller, iterations: int, *, barrier=None, record=None) -
     ----------
     robotarium : rps.robotarium.Robotarium
     controller : callable
-        ``controller(poses) -> (dxu (2, N), info)``.
+        ``controller(poses, t) -> (dxu (2, N), info)``, t in seconds.
     iterations : int
     barrier : callable, optional
         ``barrier(dxu, poses)``: the simulator's unicycle barrier certificate; its output
@@ -114,7 +140,7 @@ def run(robotarium, controller, iterations: int, *, barrier=None, record=None) -
     ids = np.arange(n)
     for k in range(int(iterations)):
         x = robotarium.get_poses()
-        dxu, info = controller(x)
+        dxu, info = controller(x, k * ARENA.time_step)
         if barrier is not None:
             safe = barrier(dxu.copy(), x)
             v, w, _ = saturate(safe[0], safe[1])

@@ -58,7 +58,12 @@ r.call_at_scripts_end()
 '''
 
 #: What the experiment imports, beside NumPy and rps.
-ENTRY = ("distswarm.robotarium.experiment", "distswarm.behaviors.aggregation")
+ENTRY = (
+    "distswarm.robotarium.experiment",
+    "distswarm.behaviors.aggregation",
+    "distswarm.behaviors.leader",
+    "distswarm.behaviors.references",
+)
 #: What the testbed's own packages load (NumPy's and SciPy's dependencies are theirs).
 TESTBED = (
     "numpy",

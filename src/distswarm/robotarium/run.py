@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from ..errors import ParameterError
-from .arena import ARENA, lattice_start, wheel_speeds
+from .arena import ARENA, fits, lattice_start, wheel_speeds
 
 __all__ = ["experiment_config", "run_robotarium"]
 
@@ -30,7 +30,7 @@ def experiment_config(params, *, seed: int = 0) -> dict:
 
     Parameters
     ----------
-    params : RobotariumAggregationParams
+    params : RobotariumAggregationParams or RobotariumLeaderParams
     seed : int, keyword-only
         Seed of the start's headings.
 
@@ -78,7 +78,11 @@ def experiment_config(params, *, seed: int = 0) -> dict:
             f"{a.height:g} m arena (a robot's diameter inside the walls): fewer robots or "
             "a smaller spacing"
         )
+    extra = {}
+    if params.system == "leader-follower":
+        extra, start = _leader_config(params, start)
     return {
+        **extra,
         "system": params.system,
         "n": int(params.n),
         "r": r,
@@ -96,6 +100,71 @@ def experiment_config(params, *, seed: int = 0) -> dict:
             "seconds": seconds,
         },
     }
+
+
+def _leader_config(params, start):
+    """A leader's part of the configuration, checked (its index, the reference's speed
+    against the robots', the path's sweep of the start against the arena), and the start
+    moved so that the box it sweeps is centred in the arena."""
+    from types import SimpleNamespace
+
+    from ..behaviors.references import reference_from_params
+
+    a = ARENA
+    if not params.leader < params.n:
+        raise ParameterError(
+            f"leader must be in [0, {params.n - 1}] for n={params.n}, got leader={params.leader}"
+        )
+    ref = reference_from_params(
+        SimpleNamespace(
+            reference="waypoints", waypoints=params.waypoints, speed=params.speed, t0=params.t0
+        )
+    )
+    v = params.speed * params.gain
+    if not v < a.max_linear_velocity:
+        raise ParameterError(
+            f"the reference's speed x gain ({params.speed:g} x {params.gain:g} = {v:.3g} m/s) "
+            f"must be below the robots' {a.max_linear_velocity:g} m/s"
+        )
+    path = ref.points - ref.points[0]
+    start = start.copy()
+    start[:2] -= (0.5 * (path.min(axis=0) + path.max(axis=0)))[:, None]
+    lo = start[:2].min(axis=1) + path.min(axis=0)
+    hi = start[:2].max(axis=1) + path.max(axis=0)
+    if not fits(np.array([lo, hi]), margin=a.robot_diameter):
+        raise ParameterError(
+            f"the start swept along the waypoints spans x [{lo[0]:.3g}, {hi[0]:.3g}] m and y "
+            f"[{lo[1]:.3g}, {hi[1]:.3g}] m: it leaves the arena x {a.bounds[:2]} y "
+            f"{a.bounds[2:]} m (a robot's diameter inside the walls)"
+        )
+    extra = {
+        "leader": int(params.leader),
+        "mode": params.mode,
+        "waypoints": ref.points.tolist(),
+        "speed": float(params.speed),
+        "t0": float(params.t0),
+    }
+    return extra, start
+
+
+def _in_seconds(behavior, gain: float):
+    """The behaviour as the record has it, in seconds: the same r and s, a leader's
+    reference at ``gain`` times its speed from ``t0 / gain`` (the law's time is τ = gain·t),
+    so that the file's reference is where the robots were asked to be at each time."""
+    ref = getattr(behavior, "reference", None)
+    if ref is None:
+        return behavior
+    from ..behaviors.leader import LeaderFollower
+    from ..behaviors.references import Waypoints
+
+    return LeaderFollower(
+        r=behavior.r,
+        s=behavior.s,
+        leader=behavior.leader,
+        mode=behavior.mode,
+        reference=Waypoints(ref.points, speed=ref.speed * gain, t0=ref.t0 / gain),
+        isolated=behavior.isolated,
+    )
 
 
 def _clear_errors(cls) -> None:
@@ -125,7 +194,6 @@ def run_robotarium(params, *, seed: int = 0):
     """
     import rps.robotarium as robotarium
 
-    from ..behaviors.aggregation import Aggregation
     from ..sim.result import Status
     from ..sim.runner import _collisions, _is_connected, _Recorder, _topology_events
     from .experiment import build, run
@@ -139,7 +207,7 @@ def run_robotarium(params, *, seed: int = 0):
         sim_in_real_time=False,
         initial_conditions=np.array(config["initial_conditions"]),
     )
-    behavior = Aggregation(r=config["r"], s=config["s"])
+    behavior = _in_seconds(controller.behavior, config["gain"])
     rec = _Recorder(behavior, config["n"], graph_below=np.inf)
     state = {"edges": None, "connected": None, "colliding": set()}
     poses, sent, scale, change = [], [], [], []
@@ -178,7 +246,10 @@ def run_robotarium(params, *, seed: int = 0):
         min_scale=float(scale.min()),
         max_wheel_speed=float(wheels.max()),
         max_wheel_speed_limit=ARENA.max_wheel_velocity,
-        barrier_changed_inputs=int((np.array(change) > 1e-9).sum()) if change else 0,
+        # inputs the barrier changed by more than 1 % of the robots' speed limit
+        barrier_changed_inputs=int((np.array(change) > 0.01 * ARENA.max_linear_velocity).sum())
+        if change
+        else 0,
         barrier_max_change=float(np.max(change)) if change else 0.0,
     )
     del info["initial_conditions"]
@@ -201,7 +272,7 @@ def run_robotarium(params, *, seed: int = 0):
         params_out,
         seed,
         state["edges"],
-        "aggregation",
+        params.system,
     )
     res.poses = np.array(poses)  # (T, 3, N): what get_poses returned (not saved)
     return res
