@@ -10,6 +10,7 @@ import rps.robotarium as robotarium
 import distswarm as ds
 from distswarm.errors import ParameterError
 from distswarm.params import RobotariumAggregationParams as P
+from distswarm.params import RobotariumAvoidanceParams as A
 from distswarm.params import RobotariumLeaderParams as L
 from distswarm.robotarium import ARENA, experiment_config, run_robotarium, saturate
 from distswarm.robotarium import experiment as experiment_mod
@@ -239,6 +240,53 @@ def test_bad_leader_input_is_refused_before_the_run(kw, match):
         experiment_config(L(**kw))
 
 
+def test_avoiding_robots_swap_places_at_constant_speed_and_keep_r_pz():
+    """§3.2 on the robots: every robot reaches the opposite point, no pair comes within
+    R_pz (checked on the poses by brute force), the simulator counts nothing, and the
+    speed is constant (the thesis' avoidance turns only: saturation never scales v)."""
+    seen = []
+    orig = robotarium.Robotarium.get_poses
+
+    def spy(self):
+        out = orig(self)
+        seen.append(out.copy())
+        return out
+
+    robotarium.Robotarium.get_poses = spy
+    try:
+        p = A(n=6, iterations=700)
+        res = run_robotarium(p, seed=0)
+    finally:
+        robotarium.Robotarium.get_poses = orig
+    np.testing.assert_array_equal(res.poses, np.array(seen).transpose(0, 2, 1))
+    info = res.parameters["robotarium"]
+    assert info["errors"] == {"boundary": 0, "collision": 0, "actuator": 0}
+    d = np.linalg.norm(res.poses[:, :, None, :2] - res.poses[:, None, :, :2], axis=3)
+    d[:, np.arange(6), np.arange(6)] = np.inf
+    assert d.min() >= p.R_pz and not res.events_of("collision")
+    np.testing.assert_allclose(d.min(axis=(1, 2)), res.min_distance)
+    goals = np.asarray(info["goals"])
+    assert (np.linalg.norm(res.poses[-1, :, :2] - goals, axis=1) < 0.06).all()
+    assert len(res.events_of("goal_reached")) == 6
+    v = res.speed[:-1]
+    assert info["saturated_steps"] == 0 and np.isin(v, [0.0, p.speed]).all()
+    assert (np.nan_to_num(res.info["nu"]) > 0).any()  # they did avoid
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"R_pz": 0.1}, r"R_pz must exceed the robots' diameter 0\.11 m, got R_pz=0\.1"),
+        ({"speed": 0.25}, r"speed must be below the robots' 0\.2 m/s, got speed=0\.25"),
+        ({"radius": 0.95}, r"radius must be at most 0\.89 m .*, got radius=0\.95"),
+        ({"n": 20}, r"20 robots on a circle of radius 0\.7 m start 0\.219 m apart"),
+    ],
+)
+def test_bad_avoidance_input_is_refused_before_the_run(kw, match):
+    with pytest.raises(ParameterError, match=match):
+        experiment_config(A(**kw))
+
+
 @pytest.mark.slow
 def test_the_export_runs_where_only_the_robotariums_packages_are(tmp_path):
     """A fresh virtual environment with NumPy, SciPy, matplotlib, cvxopt and rps only: the
@@ -257,7 +305,7 @@ def test_the_export_runs_where_only_the_robotariums_packages_are(tmp_path):
     subprocess.run([py, "-m", "pip", "install", "--quiet", *pkgs], check=True, timeout=900)
     listed = subprocess.run([py, "-m", "pip", "list"], capture_output=True, text=True).stdout
     assert "distswarm" not in listed and "networkx" not in listed and "numba" not in listed
-    for p in (P(n=8, iterations=300), L(n=8, iterations=400, gain=2.0)):
+    for p in (P(n=8, iterations=300), L(n=8, iterations=400, gain=2.0), A(iterations=500)):
         sub = tmp_path / p.system
         export_robotarium(p, sub, seed=4)
         end = tmp_path / f"{p.system}.npy"
@@ -267,4 +315,5 @@ def test_the_export_runs_where_only_the_robotariums_packages_are(tmp_path):
         assert out.returncode == 0, out.stderr
         assert "No errors in your simulation!" in out.stdout
         res = run_robotarium(p, seed=4)
-        np.testing.assert_array_equal(np.load(end)[:2].T, res.positions[-1])
+        last = res.poses[-1] if p.system == "avoidance" else res.positions[-1]
+        np.testing.assert_array_equal(np.load(end).T[:, : last.shape[1]], last)

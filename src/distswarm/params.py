@@ -931,6 +931,35 @@ class RobotariumLeaderParams(RobotariumAggregationParams):
     t0: float = param(2.0, "when the reference starts", unit="τ", minimum=0)
 
 
+@_system("avoidance")
+class RobotariumAvoidanceParams(Params):
+    """Collision-cone avoidance between the GRITSbots (thesis §3.2: eqs. 3.10-3.13): ``n``
+    robots on a circle, each driving to the opposite point at constant speed with the
+    evader's heading law, no mapping (the robots are unicycles)
+    (:mod:`distswarm.robotarium`). Not a ``distswarm run`` system."""
+
+    n: int = param(6, "number of robots", minimum=2, maximum=50)
+    radius: float = param(
+        0.7,
+        "radius of the circle they start on, goals opposite",
+        unit="m",
+        minimum=0,
+        exclusive=True,
+    )
+    speed: float = param(0.1, "every robot's constant speed", unit="m/s", minimum=0, exclusive=True)
+    R_pz: float = param(0.2, "protected-zone radius R_pz", unit="m", minimum=0, exclusive=True)
+    margin: float = param(0.1, "the evader inflates R_pz by (1 + margin)", minimum=0)
+    gain: float = param(
+        2.0, "the heading gain of eq. (3.13)", unit="1/s", minimum=0, exclusive=True
+    )
+    policy: str = param(
+        "deterministic",
+        "how the conflict is resolved (§3.6's countermeasures)",
+        choices=ENCOUNTER_POLICIES,
+    )
+    iterations: int = param(900, "simulator steps of 0.033 s", minimum=1)
+
+
 #: Every system's parameter class by its name (``distswarm run <name>``).
 SYSTEMS: dict[str, type[Params]] = {
     c.system: c

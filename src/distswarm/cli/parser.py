@@ -18,6 +18,7 @@ from ..params import (
     LeaderFollowerParams,
     LocalizationParams,
     RobotariumAggregationParams,
+    RobotariumAvoidanceParams,
     RobotariumLeaderParams,
     TrackGuidanceParams,
     VicsekParams,
@@ -263,6 +264,7 @@ def build_parser() -> argparse.ArgumentParser:
     for cls, what in (
         (RobotariumAggregationParams, "the aggregation protocol (Ch. 4) on the GRITSbots"),
         (RobotariumLeaderParams, "a leader on waypoints driving the GRITSbots (Ch. 5)"),
+        (RobotariumAvoidanceParams, "collision-cone avoidance between the GRITSbots (Ch. 3)"),
     ):
         _system_parser(
             r_run_sub,
@@ -279,6 +281,7 @@ def build_parser() -> argparse.ArgumentParser:
     for cls, what in (
         (RobotariumAggregationParams, "the aggregation protocol (Ch. 4) on the GRITSbots"),
         (RobotariumLeaderParams, "a leader on waypoints driving the GRITSbots (Ch. 5)"),
+        (RobotariumAvoidanceParams, "collision-cone avoidance between the GRITSbots (Ch. 3)"),
     ):
         _system_parser(
             r_exp_sub,

@@ -18,6 +18,16 @@ def cmd_robotarium_run(args) -> int:
     path = res.save(out / "run.nc")
     info = res.parameters["robotarium"]
     e = info["errors"]
+    if p.system == "avoidance":
+        lost = len(res.events_of("collision"))
+        print(
+            f"wrote {path}: {p.n} robots, {info['iterations']} steps\n  simulator errors: "
+            f"boundary {e['boundary']}, collision {e['collision']}, actuator {e['actuator']}\n"
+            f"  separation lost (within R_pz = {p.R_pz:g} m): {lost}; closest pair "
+            f"{res.min_distance.min():.3g} m; goals reached "
+            f"{len(res.events_of('goal_reached'))} of {p.n}"
+        )
+        return 0 if not any(e.values()) else 1
     print(
         f"wrote {path}: {p.n} robots, {info['iterations']} steps ({info['scaling']['seconds']:.1f}"
         f" s on the testbed)\n  simulator errors: boundary {e['boundary']}, collision "

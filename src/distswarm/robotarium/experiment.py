@@ -69,6 +69,42 @@ class SwarmController:
         return np.vstack([v, w]), {"si": u, "law": dxu, "scale": scale}
 
 
+class UnicycleController:
+    """The evaders' own heading law on the robots (thesis §3.2, eqs. 3.10-3.13), no
+    mapping: each :class:`~distswarm.avoidance.evader.AvoidingUnicycle` gets the robots' poses and
+    the velocities it senses (each robot's last commanded speed along its heading: the
+    cone's inputs) and returns ``(v, ω)``; then :func:`saturate` (a no-op when ``ω`` is
+    bounded so that the wheels keep their limit at the robots' speed).
+
+    Parameters
+    ----------
+    evaders : list of AvoidingUnicycle
+    speeds0 : array_like (N,)
+        The speeds sensed before the first command.
+    seed : int
+        The stochastic policies' randomness.
+    """
+
+    def __init__(self, evaders, speeds0, seed: int = 0):
+        self.evaders = list(evaders)
+        self.speeds = np.asarray(speeds0, dtype=float).copy()
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, poses: np.ndarray, t: float = 0.0):
+        p = np.ascontiguousarray(poses.T)  # (N, 3)
+        vel = self.speeds[:, None] * np.column_stack([np.cos(p[:, 2]), np.sin(p[:, 2])])
+        v = np.zeros(len(self.evaders))
+        w = np.zeros(len(self.evaders))
+        infos = []
+        for i, e in enumerate(self.evaders):
+            vi, wi = e.control(i, t, p, vel, ARENA.time_step, self.rng)
+            v[i], w[i] = e.limits.clip(vi, wi)
+            infos.append(dict(e.info))
+        v, w, scale = saturate(v, w)
+        self.speeds = v.copy()
+        return np.vstack([v, w]), {"scale": scale, "agents": infos}
+
+
 def build(config: dict):
     """The controller and the optional barrier certificate of an experiment.
 
@@ -91,6 +127,8 @@ def build(config: dict):
 
     from ..behaviors.aggregation import Aggregation
 
+    if config["system"] == "avoidance":
+        return _avoidance(config), None
     si_to_uni, uni_to_si = create_si_to_uni_mapping(
         projection_distance=float(config["projection"]), angular_velocity_limit=float("inf")
     )
@@ -153,3 +191,22 @@ def run(robotarium, controller, iterations: int, *, barrier=None, record=None) -
         robotarium.step()
     if record is not None:
         record(int(iterations), robotarium.get_poses().copy(), None, None)
+
+
+def _avoidance(config: dict) -> UnicycleController:
+    from ..avoidance.evader import AvoidingUnicycle, CollisionAvoidance, Navigator
+
+    av = CollisionAvoidance(
+        R_pz=float(config["R_pz"]), margin=float(config["margin"]), policy=config["policy"]
+    )
+    evaders = [
+        AvoidingUnicycle(
+            float(config["speed"]),
+            Navigator(waypoints=np.array([goal]), tolerance=float(config["tolerance"])),
+            av,
+            gain=float(config["gain"]),
+            omega_max=float(config["omega_max"]),
+        )
+        for goal in config["goals"]
+    ]
+    return UnicycleController(evaders, [config["speed"]] * len(evaders), config["seed"])

@@ -63,6 +63,7 @@ ENTRY = (
     "distswarm.behaviors.aggregation",
     "distswarm.behaviors.leader",
     "distswarm.behaviors.references",
+    "distswarm.avoidance.evader",
 )
 #: What the testbed's own packages load (NumPy's and SciPy's dependencies are theirs).
 TESTBED = (
@@ -157,7 +158,9 @@ def export_robotarium(params, out, *, seed: int = 0) -> list[Path]:
         dest.parent.mkdir(parents=True, exist_ok=True)
         write_text(dest, (root / rel).read_text(encoding="utf-8"))
         written.append(dest)
-    title = f"{params.system}, {params.n} robots, r = {params.r:g} m, s = {params.s:g} m"
+    title = f"{params.system}, {params.n} robots: " + ", ".join(
+        f"{k} = {v}" for k, v in params.to_dict().items() if k != "n"
+    )
     written.append(
         write_text(
             out / "main.py",

@@ -46,6 +46,8 @@ def experiment_config(params, *, seed: int = 0) -> dict:
         testbed takes; each message names the value and the limit.
     """
     a = ARENA
+    if params.system == "avoidance":
+        return _avoidance_config(params, seed)
     r, s = float(params.r), float(params.s)
     footprint = a.robot_diameter + 2 * params.projection
     if not r > footprint:
@@ -63,12 +65,7 @@ def experiment_config(params, *, seed: int = 0) -> dict:
             f"the start's spacing (spacing x s = {spacing:.3g} m) must exceed the robots' "
             f"footprint {footprint:.3g} m"
         )
-    seconds = params.iterations * a.time_step
-    if seconds > TESTBED_SECONDS:
-        raise ParameterError(
-            f"iterations must be at most {math.floor(TESTBED_SECONDS / a.time_step)} "
-            f"({TESTBED_SECONDS:g} s on the testbed), got iterations={params.iterations}"
-        )
+    seconds = _check_time(params.iterations)
     start = lattice_start(params.n, spacing, rng=np.random.default_rng(seed))
     if start is None:
         cols = math.ceil(math.sqrt(params.n * a.width / a.height))
@@ -147,6 +144,179 @@ def _leader_config(params, start):
     return extra, start
 
 
+def _check_time(iterations: int) -> float:
+    seconds = iterations * ARENA.time_step
+    if seconds > TESTBED_SECONDS:
+        raise ParameterError(
+            f"iterations must be at most {math.floor(TESTBED_SECONDS / ARENA.time_step)} "
+            f"({TESTBED_SECONDS:g} s on the testbed), got iterations={iterations}"
+        )
+    return seconds
+
+
+def _avoidance_config(params, seed: int) -> dict:
+    """Robots on a circle, each bound for the opposite point, checked against the arena,
+    the robots' size and their wheels."""
+    a = ARENA
+    seconds = _check_time(params.iterations)
+    if not params.R_pz > a.robot_diameter:
+        raise ParameterError(
+            f"R_pz must exceed the robots' diameter {a.robot_diameter} m, got R_pz={params.R_pz:g}"
+        )
+    if not params.speed < a.max_linear_velocity:
+        raise ParameterError(
+            f"speed must be below the robots' {a.max_linear_velocity:g} m/s, got "
+            f"speed={params.speed:g}"
+        )
+    room = 0.5 * min(a.width, a.height) - a.robot_diameter
+    if not params.radius <= room:
+        raise ParameterError(
+            f"radius must be at most {room:.3g} m (the arena's half height less a robot's "
+            f"diameter), got radius={params.radius:g}"
+        )
+    chord = 2 * params.radius * math.sin(math.pi / params.n)
+    if not chord > params.R_pz * (1 + params.margin):
+        raise ParameterError(
+            f"{params.n} robots on a circle of radius {params.radius:g} m start {chord:.3g} m "
+            f"apart, within R_pz (1 + margin) = {params.R_pz * (1 + params.margin):.3g} m: "
+            "fewer robots or a larger radius"
+        )
+    # ω such that the wheels keep their limit at this speed: |v| + (l/2)|ω| <= v_max
+    # (inside saturate's 1 % margin, so that it never scales: the speed stays constant)
+    omega_max = min(
+        0.99 * (0.99 * a.max_linear_velocity - params.speed) / (0.5 * a.base_length),
+        0.98 * a.max_angular_velocity,
+    )
+    ang = 2 * math.pi * np.arange(params.n) / params.n
+    cx, cy = a.x0 + 0.5 * a.width, a.y0 + 0.5 * a.height
+    xy = np.column_stack([cx + params.radius * np.cos(ang), cy + params.radius * np.sin(ang)])
+    goals = np.column_stack([2 * cx - xy[:, 0], 2 * cy - xy[:, 1]])
+    start = np.vstack([xy.T, np.arctan2(goals[:, 1] - xy[:, 1], goals[:, 0] - xy[:, 0])])
+    return {
+        "system": "avoidance",
+        "n": int(params.n),
+        "speed": float(params.speed),
+        "R_pz": float(params.R_pz),
+        "margin": float(params.margin),
+        "gain": float(params.gain),
+        "policy": params.policy,
+        "omega_max": float(omega_max),
+        "tolerance": 0.05,
+        "goals": goals.tolist(),
+        "iterations": int(params.iterations),
+        "initial_conditions": start.tolist(),
+        "seed": int(seed),
+        "scaling": {
+            "length": "m",
+            "time": "s (the law's own units: speeds in m/s, gains in 1/s)",
+            "time_step": a.time_step,
+            "seconds": seconds,
+            "omega_max": "the largest ω with both wheels within their limit at this speed",
+        },
+    }
+
+
+def _report(sim, config, sent, scale, change) -> dict:
+    """What the run file says of the Robotarium: the configuration, the simulator's error
+    counts, the saturation and the barrier's changes."""
+    errors = {k: int(v) for k, v in sim._errors.items() if not k.endswith("_string")}
+    scale = np.array(scale)
+    wheels = np.abs(wheel_speeds(*np.array(sent).transpose(1, 0, 2)))
+    info = dict(
+        config,
+        errors={k: errors.get(k, 0) for k in ("boundary", "collision", "actuator")},
+        saturated_steps=int((scale < 1).any(axis=1).sum()),
+        saturated_inputs=int((scale < 1).sum()),
+        min_scale=float(scale.min()),
+        max_wheel_speed=float(wheels.max()),
+        max_wheel_speed_limit=ARENA.max_wheel_velocity,
+        # inputs the barrier changed by more than 1 % of the robots' speed limit
+        barrier_changed_inputs=int((np.array(change) > 0.01 * ARENA.max_linear_velocity).sum())
+        if change
+        else 0,
+        barrier_max_change=float(np.max(change)) if change else 0.0,
+    )
+    del info["initial_conditions"]
+    return info
+
+
+def _run_avoidance(sim, controller, config, seed):
+    """The avoidance run recorded as a :class:`~distswarm.sim.UnicycleResult` (so its
+    figure, animation and viewer show B_ep): poses as ``get_poses`` returned them, the
+    commanded speeds and turn rates, the evaders' info, separation lost (within R_pz) and
+    goals reached as events."""
+    from ..records import Event, EventKind
+    from ..sim.result import Status
+    from ..sim.unicycle import UnicycleResult
+    from .experiment import run
+
+    poses, sent, scale, infos, events = [], [], [], [], []
+    R = config["R_pz"]
+    inside = set()
+
+    def record(k, x, dxu, info):
+        t = k * ARENA.time_step
+        p = x.T.copy()
+        poses.append(p)
+        d = np.hypot(*(p[:, None, :2] - p[None, :, :2]).transpose(2, 0, 1))
+        now = {(i, j) for i, j in zip(*np.nonzero(np.triu(d < R, 1)), strict=True)}
+        for i, j in sorted(now - inside):
+            msg = f"distance {d[i, j]:.4g} < R_pz={R:g}"
+            events.append(Event(t, EventKind.COLLISION, int(i), int(j), msg))
+        inside.clear()
+        inside.update(now)
+        if dxu is not None:
+            sent.append(dxu)
+            scale.append(info["scale"])
+            infos.append(info["agents"])
+            for i, e in enumerate(controller.evaders):
+                for kind, j, msg in e.events:
+                    events.append(Event(t, EventKind(kind), i, int(j), msg))
+                e.events.clear()
+
+    run(sim, controller, config["iterations"], record=record)
+    P = np.array(poses)
+    T, n = P.shape[:2]
+    nan = np.full((1, n), np.nan)
+    V = np.array(sent)  # (T - 1, 2, n)
+    keys = sorted({key for row in infos for d in row for key in d})
+    info = {
+        key: np.vstack([[[d.get(key, np.nan) for d in row] for row in infos], nan]) for key in keys
+    }
+    dmin = np.array(
+        [
+            np.min(
+                np.hypot(*(q[:, None, :2] - q[None, :, :2]).transpose(2, 0, 1))
+                + np.diag(np.full(n, np.inf))
+            )
+            for q in P
+        ]
+    )
+    report = _report(sim, config, sent, scale, [])
+    res = UnicycleResult(
+        times=np.arange(T) * ARENA.time_step,
+        poses=P,
+        speed=np.vstack([V[:, 0], nan]),
+        turn_rate=np.vstack([V[:, 1], nan]),
+        min_distance=dmin,
+        info=info,
+        events=sorted(events, key=lambda e: e.time),
+        status=Status.FINAL_TIME,
+        message=f"{config['iterations']} Robotarium steps; simulator errors: {report['errors']}",
+        parameters={
+            "kind": "robotarium",
+            "dt": ARENA.time_step,
+            "t_final": config["iterations"] * ARENA.time_step,
+            "R_pz": R,
+            "robotarium": report,
+        },
+        seed=seed,
+        system="avoidance",
+    )
+    res.raw_poses = P
+    return res
+
+
 def _in_seconds(behavior, gain: float):
     """The behaviour as the record has it, in seconds: the same r and s, a leader's
     reference at ``gain`` times its speed from ``t0 / gain`` (the law's time is τ = gain·t),
@@ -207,6 +377,8 @@ def run_robotarium(params, *, seed: int = 0):
         sim_in_real_time=False,
         initial_conditions=np.array(config["initial_conditions"]),
     )
+    if config["system"] == "avoidance":
+        return _run_avoidance(sim, controller, config, seed)
     behavior = _in_seconds(controller.behavior, config["gain"])
     rec = _Recorder(behavior, config["n"], graph_below=np.inf)
     state = {"edges": None, "connected": None, "colliding": set()}
@@ -235,24 +407,7 @@ def run_robotarium(params, *, seed: int = 0):
                 change.append(info["barrier_change"])
 
     run(sim, controller, config["iterations"], barrier=barrier, record=record)
-    errors = {k: int(v) for k, v in sim._errors.items() if not k.endswith("_string")}
-    scale = np.array(scale)
-    wheels = np.abs(wheel_speeds(*np.array(sent).transpose(1, 0, 2)))
-    info = dict(
-        config,
-        errors={k: errors.get(k, 0) for k in ("boundary", "collision", "actuator")},
-        saturated_steps=int((scale < 1).any(axis=1).sum()),
-        saturated_inputs=int((scale < 1).sum()),
-        min_scale=float(scale.min()),
-        max_wheel_speed=float(wheels.max()),
-        max_wheel_speed_limit=ARENA.max_wheel_velocity,
-        # inputs the barrier changed by more than 1 % of the robots' speed limit
-        barrier_changed_inputs=int((np.array(change) > 0.01 * ARENA.max_linear_velocity).sum())
-        if change
-        else 0,
-        barrier_max_change=float(np.max(change)) if change else 0.0,
-    )
-    del info["initial_conditions"]
+    info = _report(sim, config, sent, scale, change)
     from .._serial import spec_or_error
 
     params_out = {

@@ -197,10 +197,13 @@ class _Unicycles:
         from ._unicycle import frame_overlays
 
         P = self.res.poses
+        xy = P[:, :, :2].reshape(-1, 2)
+        span = float(np.ptp(xy[np.isfinite(xy).all(axis=1)], axis=0).max()) or 1.0
+        L = 0.04 * span  # the heading arrows, to the run's scale (metres on the Robotarium)
         for i in range(P.shape[1]):
             ax.plot(P[: k + 1, i, 0], P[: k + 1, i, 1], lw=0.8, color=f"C{i % 10}")
             x, y, h = P[k, i]
-            ax.arrow(x, y, 0.6 * np.cos(h), 0.6 * np.sin(h), width=0.04, color=f"C{i % 10}")
+            ax.arrow(x, y, L * np.cos(h), L * np.sin(h), width=0.12 * L, color=f"C{i % 10}")
             if self.R:
                 ax.add_patch(Circle((x, y), self.R, fill=False, ls=":", color=f"C{i % 10}"))
         over = frame_overlays(self.res, k)
