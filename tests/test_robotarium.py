@@ -317,3 +317,59 @@ def test_the_export_runs_where_only_the_robotariums_packages_are(tmp_path):
         res = run_robotarium(p, seed=4)
         last = res.poses[-1] if p.system == "avoidance" else res.positions[-1]
         np.testing.assert_array_equal(np.load(end).T[:, : last.shape[1]], last)
+
+
+def _holds(res):
+    from distswarm.robotarium.claims import claims
+
+    return {r["claim"].split(" (")[0]: r["holds"] for r in claims(res)}
+
+
+def test_the_claims_hold_on_the_default_runs_beside_the_ideal_ones():
+    from distswarm.robotarium.claims import table
+
+    for p in (P(iterations=900), L(mode="stubborn", iterations=900, gain=2.0)):
+        rows = table(run_robotarium(p))
+        assert all(r["holds"] for r in rows), rows
+        assert all(r["ideal_holds"] in (True, None) for r in rows), rows
+
+
+def test_each_claim_can_fail(monkeypatch):
+    """The mutation that each claim is there to catch."""
+    from distswarm.behaviors.aggregation import Aggregation
+    from distswarm.behaviors.leader import LeaderFollower
+
+    assert not _holds(run_robotarium(P(iterations=120)))["an equilibrium is reached"]
+    assert not _holds(run_robotarium(P(spacing=1.3, iterations=60)))[
+        "the s-disk graph stays connected"
+    ]
+    orig = Aggregation.agent_control
+    monkeypatch.setattr(
+        Aggregation, "agent_control", lambda self, rel: orig(self, rel) + np.array([0.05, 0.0])
+    )
+    assert not _holds(run_robotarium(P(iterations=300)))["the centroid stays put"]
+    monkeypatch.undo()
+    slow = LeaderFollower.leader_velocity
+    monkeypatch.setattr(
+        LeaderFollower, "leader_velocity", lambda self, *a: 0.5 * slow(self, *a)
+    )
+    assert not _holds(run_robotarium(L(iterations=900, gain=2.0)))[
+        "the stubborn leader moves at u_ref"
+    ]
+
+
+def test_avoidance_claims_catch_a_turn_the_short_way(monkeypatch):
+    """The safety bug of issue 14: turning by wrap(β̂ − φe) sweeps through B_ep."""
+    import distswarm.avoidance.evader as ev
+    from distswarm.geometry import wrap_angle
+
+    p = A(iterations=700, policy="random")  # (the random side makes turns the long way)
+    good = _holds(run_robotarium(p))
+    assert good["no turn enters B_ep"] and good["Definition 1: every pair keeps R_pz"]
+    monkeypatch.setattr(ev, "gap_turn", lambda arcs, phi, target: wrap_angle(target - phi))
+    assert not _holds(run_robotarium(p))["no turn enters B_ep"]
+    monkeypatch.undo()
+    orig = ev.gap_turn
+    monkeypatch.setattr(ev, "gap_turn", lambda arcs, phi, target: -orig(arcs, phi, target))
+    bad = _holds(run_robotarium(A(iterations=700)))  # turning away from the gap
+    assert not bad["no turn enters B_ep"] and not bad["Definition 1: every pair keeps R_pz"]

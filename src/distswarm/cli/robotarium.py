@@ -7,8 +7,28 @@ from pathlib import Path
 from ._common import _gather
 
 
+def _claims(res, out: Path) -> bool:
+    """Print the claims on the Robotarium beside the ideal simulation; write claims.json."""
+    from .._io import write_json
+    from ..robotarium.claims import table
+
+    rows = table(res)
+    print("  claims (on the Robotarium | distswarm's ideal simulation of the same scenario):")
+    for r in rows:
+        mark = "holds" if r["holds"] else "FAILS"
+        ideal = (
+            ""
+            if r["ideal_holds"] is None
+            else (f" | {'holds' if r['ideal_holds'] else 'FAILS'}: {r['ideal']}")
+        )
+        print(f"  [{mark}] {r['claim']} -- {r['value']}{ideal}")
+    write_json(out / "claims.json", rows)
+    return all(r["holds"] for r in rows)
+
+
 def cmd_robotarium_run(args) -> int:
-    """Run the experiment in the Robotarium's simulator, in process; write run.nc."""
+    """Run the experiment in the Robotarium's simulator, in process; write run.nc and
+    claims.json."""
     from ..robotarium import run_robotarium
 
     cfg, other = _gather(args)
@@ -27,6 +47,7 @@ def cmd_robotarium_run(args) -> int:
             f"{res.min_distance.min():.3g} m; goals reached "
             f"{len(res.events_of('goal_reached'))} of {p.n}"
         )
+        _claims(res, out)
         return 0 if not any(e.values()) else 1
     print(
         f"wrote {path}: {p.n} robots, {info['iterations']} steps ({info['scaling']['seconds']:.1f}"
@@ -38,6 +59,7 @@ def cmd_robotarium_run(args) -> int:
         f"{res.min_distance.min():.3g} m; edges {int(res.edge_count[0])} -> "
         f"{int(res.edge_count[-1])}"
     )
+    _claims(res, out)
     return 0 if not any(e.values()) else 1
 
 
