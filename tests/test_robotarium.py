@@ -350,9 +350,7 @@ def test_each_claim_can_fail(monkeypatch):
     assert not _holds(run_robotarium(P(iterations=300)))["the centroid stays put"]
     monkeypatch.undo()
     slow = LeaderFollower.leader_velocity
-    monkeypatch.setattr(
-        LeaderFollower, "leader_velocity", lambda self, *a: 0.5 * slow(self, *a)
-    )
+    monkeypatch.setattr(LeaderFollower, "leader_velocity", lambda self, *a: 0.5 * slow(self, *a))
     assert not _holds(run_robotarium(L(iterations=900, gain=2.0)))[
         "the stubborn leader moves at u_ref"
     ]
