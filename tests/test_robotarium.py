@@ -201,7 +201,7 @@ def test_cli_runs_and_refuses_with_the_limit(tmp_path):
 def test_a_stubborn_leader_walks_its_waypoints_and_the_swarm_follows():
     """Eq. (5.6): the leader moves at u_ref, here in τ = gain·t. Its steered point (the
     projection ahead of it) follows the reference, which the file records in seconds."""
-    from distswarm.viz._leader import leader_reference
+    from distswarm.sim.metrics import leader_reference
 
     p = L(n=8, gain=2.0, iterations=900, speed=0.03)
     res = run_robotarium(p, seed=3)

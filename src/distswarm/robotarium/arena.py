@@ -48,8 +48,21 @@ ARENA = Arena()
 
 
 def wheel_speeds(v, omega, arena: Arena = ARENA) -> np.ndarray:
-    """The wheels' angular speeds ``(v ∓ (l/2) ω) / r_w`` of unicycle inputs, (2, N) rad/s
-    (the simulator's ``_uni_to_diff``)."""
+    """The wheels' angular speeds ``(v ∓ (l/2) ω) / r_w`` of unicycle inputs (the
+    simulator's ``_uni_to_diff``).
+
+    Parameters
+    ----------
+    v, omega : array_like (N,)
+        Linear (m/s) and angular (rad/s) velocities.
+    arena : Arena, optional
+        The robots' geometry (default the Robotarium's).
+
+    Returns
+    -------
+    ndarray (2, N)
+        Left and right wheel speeds, rad/s.
+    """
     v = np.asarray(v, dtype=float)
     omega = np.asarray(omega, dtype=float)
     half = 0.5 * arena.base_length * omega

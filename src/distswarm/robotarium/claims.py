@@ -154,7 +154,7 @@ def claims(res, *, config=None) -> list[dict]:
             )
         )
     elif cfg["mode"] == "mixed":  # eq. (5.3): the centroid moves at u_ref / n
-        from ..viz._leader import leader_reference
+        from ..sim.metrics import leader_reference
 
         ell, ref = leader_reference(res)
         x = res.positions
@@ -171,7 +171,7 @@ def claims(res, *, config=None) -> list[dict]:
             )
         )
     elif cfg["mode"] == "stubborn":  # eq. (5.6): the leader moves at u_ref
-        from ..viz._leader import leader_reference
+        from ..sim.metrics import leader_reference
 
         ell, ref = leader_reference(res)
         x = res.positions[:, ell]
@@ -259,7 +259,19 @@ def ideal_run(res):
 
 
 def table(res) -> list[dict]:
-    """The claims on the Robotarium beside the ideal simulation: one row per claim."""
+    """The claims on the Robotarium beside the ideal simulation: one row per claim.
+
+    Parameters
+    ----------
+    res : SimulationResult or UnicycleResult
+        A run of :func:`~distswarm.robotarium.run_robotarium`.
+
+    Returns
+    -------
+    list of dict
+        Each row of :func:`claims` with ``ideal`` and ``ideal_holds``: the same claim on
+        :func:`ideal_run` (None where the ideal run has no such claim).
+    """
     ideal = claims(ideal_run(res), config=res.parameters["robotarium"])
     on = claims(res)
     by = {r["claim"]: r for r in ideal}

@@ -127,7 +127,7 @@ class _Swarm:
             pass
         self.reference = None
         try:
-            from ._leader import leader_reference
+            from ..sim.metrics import leader_reference
 
             self.reference = leader_reference(res)
         except Exception:  # a user's behaviour that does not rebuild

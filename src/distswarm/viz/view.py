@@ -27,7 +27,7 @@ import numpy as np
 
 from .._io import write_text
 from ..errors import ParameterError
-from ._leader import leader_reference
+from ..sim.metrics import leader_reference
 from ._unicycle import frame_overlays
 
 __all__ = ["Scene", "export_page", "page_html", "scene"]
@@ -90,7 +90,7 @@ class Scene:
         Per frame, ``{"arcs": [[x, y, r, start, end], ...], "lines": [[[x, y], ...]],
         "points": [[x, y, label], ...]}`` (each key optional): a unicycle run's B_ep arcs
         and guard set (:mod:`distswarm.viz._unicycle`), a leader's reference point
-        (:mod:`distswarm.viz._leader`).
+        (:func:`distswarm.sim.metrics.leader_reference`).
     """
 
     mode: str
