@@ -35,7 +35,7 @@ with the configuration, the scaling to the arena and the simulator's error
 counts in its parameters, and `claims.json`. `export` writes `main.py`,
 `experiment.json` and a `distswarm/` folder holding exactly the modules the
 experiment imports, copied from this installation (the law and the loop `run`
-uses, never a second copy): they import NumPy and `rps` only, and a test runs
+uses, never a second copy): they import NumPy, SciPy and `rps` only, and a test runs
 `main.py` in a fresh virtual environment with only NumPy, SciPy, matplotlib,
 cvxopt and `rps`, and finds it ends where `run` ends, to the bit.
 
@@ -57,7 +57,12 @@ cvxopt and `rps`, and finds it ends where `run` ends, to the bit.
   reports how many inputs it changed and by how much. Starts are lattices (or a
   circle) that fit the arena; a leader's path is checked against the arena; the
   run must fit the testbed's 10 minutes. Bad input is refused before the run,
-  naming the value and the limit.
+  naming the value and the limit; a leader's reference may not be faster than a
+  point 0.05 m ahead can be followed at any heading within the wheels' limit
+  (0.137 m/s; a feedback leader up to s/(s − r) times its reference). A pose or
+  an input that is not finite stops the run (the simulator's checks are
+  comparisons, which NaN passes). The simulator validates before it moves the
+  robots, so the last recorded pose is not validated by it.
 
 ## Claims on the Robotarium beside the ideal simulation
 
@@ -72,9 +77,10 @@ makes each one fail by the mutation it is there to catch.
 
 What the robots change:
 
-- the centroid, fixed by the law (eq. 4.7), drifts by a couple of centimetres:
-  the law steers points 0.05 m ahead of robots that turn, and the saturation
-  scales robots one by one;
+- the centroid of the points the law steers, fixed by the law (eq. 4.7), drifts
+  by a fraction of a millimetre (the unicycles' lag, the saturation); the
+  centroid of the robots' centres moves by up to 2 cm as they turn, the steered
+  points being 0.05 m ahead of them (the claims measure the steered points);
 - the stubborn leader's steered point stays within millimetres of its
   reference, and the mixed leader's centroid law (5.3) holds to a millimetre:
   the unicycles track what the law asks at these speeds;

@@ -130,6 +130,7 @@ def test_the_file_loads_back_and_every_tool_reads_it(spied, tmp_path):
         ({"r": 1.0, "s_over_r": 2.5}, r"s must be below the arena's side \(2 m\), got s=2\.5 m"),
         ({"iterations": 20000}, r"iterations must be at most 18181 \(600 s on the testbed\)"),
         ({"spacing": 0.3}, r"the start's spacing \(spacing x s = 0\.135 m\) must exceed"),
+        ({"spacing": 1.0}, r"spacing must be < 1 \(a lattice .*\), got spacing=1"),
     ],
 )
 def test_bad_input_is_refused_before_the_run(kw, match):
@@ -230,7 +231,11 @@ def test_a_stubborn_leader_walks_its_waypoints_and_the_swarm_follows():
     ("kw", "match"),
     [
         ({"leader": 12}, r"leader must be in \[0, 9\] for n=10, got leader=12"),
-        ({"speed": 0.1, "gain": 3.0}, r"\(0\.1 x 3 = 0\.3 m/s\) must be below the robots' 0\.2"),
+        ({"speed": 0.07, "gain": 2.0}, r"0\.07 x 2 = 0\.14 m/s exceeds 0\.137 m/s, the fastest"),
+        (
+            {"speed": 0.03, "gain": 2.0, "mode": "feedback"},
+            r"x s/\(s - r\) = 3 \(the feedback leader's top\): 0\.03 x 2 x 3 = 0\.18 m/s",
+        ),
         ({"waypoints": "0,0;3,0"}, r"the start swept along the waypoints spans x"),
         ({"waypoints": "0,0;a,b"}, r"waypoints must read 'x,y;x,y;\.\.\.'"),
     ],
@@ -340,9 +345,14 @@ def test_each_claim_can_fail(monkeypatch):
     from distswarm.behaviors.leader import LeaderFollower
 
     assert not _holds(run_robotarium(P(iterations=120)))["an equilibrium is reached"]
-    assert not _holds(run_robotarium(P(spacing=1.3, iterations=60)))[
-        "the s-disk graph stays connected"
-    ]
+    import distswarm.robotarium.run as run_mod
+
+    lattice = run_mod.lattice_start
+    monkeypatch.setattr(  # a start spread past s, which experiment_config would refuse
+        run_mod, "lattice_start", lambda n, spacing, **kw: lattice(n, 1.4 * spacing, **kw)
+    )
+    assert not _holds(run_robotarium(P(iterations=60)))["the s-disk graph stays connected"]
+    monkeypatch.undo()
     orig = Aggregation.agent_control
     monkeypatch.setattr(
         Aggregation, "agent_control", lambda self, rel: orig(self, rel) + np.array([0.05, 0.0])
@@ -354,6 +364,19 @@ def test_each_claim_can_fail(monkeypatch):
     assert not _holds(run_robotarium(L(iterations=900, gain=2.0)))[
         "the stubborn leader moves at u_ref"
     ]
+    assert not _holds(run_robotarium(L(mode="feedback")))[
+        "the feedback leader walks its whole path"
+    ]
+
+
+def test_a_law_that_gives_nan_stops_the_run(monkeypatch):
+    """rps's checks are comparisons, which NaN passes: the loop refuses it itself."""
+    from distswarm.behaviors.aggregation import Aggregation
+    from distswarm.errors import SimulationError
+
+    monkeypatch.setattr(Aggregation, "agent_control", lambda self, rel: np.array([np.nan, 0.0]))
+    with pytest.raises(SimulationError, match=r"the law's input is not finite at step 0"):
+        run_robotarium(P(iterations=5))
 
 
 def test_avoidance_claims_catch_a_turn_the_short_way(monkeypatch):

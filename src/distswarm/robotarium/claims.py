@@ -16,9 +16,10 @@ __all__ = ["claims", "ideal_run", "table"]
 
 #: Equilibrium: every robot slower than this at the end (m/s; 1 % of the robots' limit).
 SETTLED = 0.01 * ARENA.max_linear_velocity
-#: The centroid may drift by this much (m; half a robot's diameter): exact in the law
-#: (eq. 4.7's terms cancel in pairs), broken by the mapping's offset and the saturation.
-DRIFT = 0.5 * ARENA.robot_diameter
+#: The centroid of the steered points may drift by this much (m): exact in the law (eq.
+#: 4.7's terms cancel in pairs), broken only by the unicycles' lag and the saturation
+#: (measured 0.3-1.1 mm over seeds 0-2).
+DRIFT = 0.005
 #: A leader's steered point may lag its reference by this much (m).
 LAG = 0.05
 
@@ -133,7 +134,11 @@ def claims(res, *, config=None) -> list[dict]:
             "any record with the graph split",
         )
     )
-    c = res.centroid
+    steered = res.positions  # what the law moves: the points a projection ahead
+    if "ideal" not in res.parameters:
+        h = np.stack([np.cos(res.poses[:, 2]), np.sin(res.poses[:, 2])], axis=2)
+        steered = steered + cfg["projection"] * h
+    c = steered.mean(axis=1)
     if system == "aggregation":
         drift = float(np.linalg.norm(c[-1] - c[0]))
         rows.append(
@@ -157,10 +162,7 @@ def claims(res, *, config=None) -> list[dict]:
         from ..sim.metrics import leader_reference
 
         ell, ref = leader_reference(res)
-        x = res.positions
-        if "ideal" not in res.parameters:
-            h = np.stack([np.cos(res.poses[:, 2]), np.sin(res.poses[:, 2])], axis=2)
-            x = x + cfg["projection"] * h
+        x = steered
         miss = np.linalg.norm((x.mean(axis=1) - x[0].mean(axis=0)) - (ref - ref[0]) / res.n, axis=1)
         rows.append(
             _row(
@@ -174,10 +176,7 @@ def claims(res, *, config=None) -> list[dict]:
         from ..sim.metrics import leader_reference
 
         ell, ref = leader_reference(res)
-        x = res.positions[:, ell]
-        if "ideal" not in res.parameters:
-            h = np.column_stack([np.cos(res.poses[:, 2, ell]), np.sin(res.poses[:, 2, ell])])
-            x = x + cfg["projection"] * h  # the point the law steers
+        x = steered[:, ell]
         lag = np.linalg.norm(x - (ref + (x[0] - ref[0])), axis=1)
         rows.append(
             _row(
@@ -185,6 +184,20 @@ def claims(res, *, config=None) -> list[dict]:
                 _sig(float(lag.max())),
                 lag.max() <= LAG,
                 "a leader that falls behind its reference or leaves it",
+            )
+        )
+    if system == "leader-follower" and cfg["mode"] == "feedback":
+        # eq. (5.12): the leader slows while the swarm lags, yet walks its whole path
+        ell = int(cfg["leader"])
+        pts = np.asarray(cfg["waypoints"])
+        goal = steered[0, ell] + (pts[-1] - pts[0])
+        miss = float(np.linalg.norm(steered[-1, ell] - goal))
+        rows.append(
+            _row(
+                f"the feedback leader walks its whole path (ends within {LAG:g} m of it)",
+                _sig(miss),
+                miss <= LAG,
+                "a leader held back for good (ψ near 1) or driven off its path",
             )
         )
     return rows

@@ -2,9 +2,9 @@
 (:func:`distswarm.robotarium.run_robotarium`) and in a testbed submission's ``main.py``
 (:func:`distswarm.robotarium.export_robotarium` copies this module and what it imports).
 
-It imports only NumPy, ``rps`` (the simulator's and the testbed's own package) and
-distswarm's pure-NumPy modules (the behaviour), so that it runs where only the
-Robotarium's packages are installed.
+It imports only NumPy, SciPy, ``rps`` (the simulator's and the testbed's own package)
+and distswarm's modules that need nothing else (the behaviour), so that it runs where
+only the Robotarium's packages are installed.
 
 Each step: ``get_poses()``; every robot's law from what it senses (the aggregation
 protocol, thesis eq. 4.6: the relative positions of the robots within s, at the points
@@ -169,22 +169,36 @@ def run(robotarium, controller, iterations: int, *, barrier=None, record=None) -
     iterations : int
     barrier : callable, optional
         ``barrier(dxu, poses)``: the simulator's unicycle barrier certificate; its output
-        is saturated again and its change reported in ``info["barrier_change"]``.
+        is saturated again and its change reported in ``info["barrier_change"]``
+        ((2, N): |Δv|, |Δω|).
+
+    Raises
+    ------
+    SimulationError
+        If a pose or an input is not finite (the simulator would count nothing).
     record : callable, optional
         ``record(k, poses, dxu, info)`` at each step (after the last: ``dxu`` and
         ``info`` None).
     """
+    from ..errors import SimulationError
+
     n = robotarium.number_of_robots
     ids = np.arange(n)
     for k in range(int(iterations)):
         x = robotarium.get_poses()
+        if not np.isfinite(x).all():  # rps's checks are comparisons: NaN passes them all
+            raise SimulationError(f"a robot's pose is not finite at step {k}: {x.tolist()}")
         dxu, info = controller(x, k * ARENA.time_step)
         if barrier is not None:
             safe = barrier(dxu.copy(), x)
-            v, w, _ = saturate(safe[0], safe[1])
+            v, w, scale = saturate(safe[0], safe[1])
             safe = np.vstack([v, w])
-            info["barrier_change"] = np.hypot(*(safe - dxu))
+            info["barrier_change"] = np.abs(safe - dxu)  # (2, N): |Δv| m/s, |Δω| rad/s
+            info["scale"] = np.minimum(info["scale"], scale)
             dxu = safe
+        if not np.isfinite(dxu).all():
+            bad = np.flatnonzero(~np.isfinite(dxu).all(axis=0)).tolist()
+            raise SimulationError(f"robots {bad}: the law's input is not finite at step {k}")
         robotarium.set_velocities(ids, dxu.copy())  # (it clips in place: a copy)
         if record is not None:
             record(k, x.copy(), dxu.copy(), info)

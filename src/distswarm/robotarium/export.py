@@ -5,7 +5,7 @@ The folder holds ``main.py``, ``experiment.json`` (the configuration
 with exactly the modules the experiment imports: the loop
 (:mod:`distswarm.robotarium.experiment`), the arena's limits and the law itself (the
 behaviour's own modules, copied from this installation, never rewritten). Those import
-only NumPy, which the testbed provides with SciPy, matplotlib and ``rps``.
+only NumPy and SciPy, which the testbed provides with matplotlib and ``rps``.
 ``main.py`` builds the ``Robotarium`` with the start, runs the loop and calls
 ``call_at_scripts_end()``. With ``DISTSWARM_HEADLESS=1`` in its environment it runs
 without a figure and not in real time, and ``DISTSWARM_POSES=file.npy`` saves the final

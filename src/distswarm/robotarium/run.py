@@ -59,6 +59,11 @@ def experiment_config(params, *, seed: int = 0) -> dict:
         raise ParameterError(
             f"s must be below the arena's side ({min(a.width, a.height):g} m), got s={s:g} m"
         )
+    if not params.spacing < 1:
+        raise ParameterError(
+            f"spacing must be < 1 (a lattice of side spacing x s is connected in the s-disk "
+            f"graph only then), got spacing={params.spacing:g}"
+        )
     spacing = params.spacing * s
     if not spacing > footprint:
         raise ParameterError(
@@ -117,11 +122,19 @@ def _leader_config(params, start):
             reference="waypoints", waypoints=params.waypoints, speed=params.speed, t0=params.t0
         )
     )
-    v = params.speed * params.gain
-    if not v < a.max_linear_velocity:
+    # The fastest steered point the robots follow at any heading without saturating:
+    # |v| + (l/2)|ω| = |u|(|cos α| + (l/2p)|sin α|) <= |u| sqrt(1 + (l/2p)²) <= 0.99 v_max.
+    # A feedback leader goes up to s/(s − r) times its reference (ψ >= −r/(s − r)).
+    u_max = 0.99 * a.max_linear_velocity / math.hypot(1.0, 0.5 * a.base_length / params.projection)
+    k = params.s / (params.s - params.r) if params.mode == "feedback" else 1.0
+    v = params.speed * params.gain * k
+    if not v <= u_max:
+        what = f" x s/(s - r) = {k:.3g} (the feedback leader's top)" if k != 1 else ""
         raise ParameterError(
-            f"the reference's speed x gain ({params.speed:g} x {params.gain:g} = {v:.3g} m/s) "
-            f"must be below the robots' {a.max_linear_velocity:g} m/s"
+            f"the reference's speed x gain{what}: {params.speed:g} x {params.gain:g}"
+            f"{'' if k == 1 else f' x {k:.3g}'} = {v:.3g} m/s exceeds {u_max:.3g} m/s, the "
+            f"fastest a robot's point {params.projection:g} m ahead follows at any heading "
+            "within the wheels' limit"
         )
     path = ref.points - ref.points[0]
     start = start.copy()
@@ -230,11 +243,17 @@ def _report(sim, config, sent, scale, change) -> dict:
         min_scale=float(scale.min()),
         max_wheel_speed=float(wheels.max()),
         max_wheel_speed_limit=ARENA.max_wheel_velocity,
-        # inputs the barrier changed by more than 1 % of the robots' speed limit
-        barrier_changed_inputs=int((np.array(change) > 0.01 * ARENA.max_linear_velocity).sum())
+        # inputs the barrier changed by more than 1 % of a limit (v or ω), and by how much
+        barrier_changed_inputs=int(
+            (
+                (np.array(change)[:, 0] > 0.01 * ARENA.max_linear_velocity)
+                | (np.array(change)[:, 1] > 0.01 * ARENA.max_angular_velocity)
+            ).sum()
+        )
         if change
         else 0,
-        barrier_max_change=float(np.max(change)) if change else 0.0,
+        barrier_max_change_v=float(np.array(change)[:, 0].max()) if change else 0.0,
+        barrier_max_change_omega=float(np.array(change)[:, 1].max()) if change else 0.0,
     )
     del info["initial_conditions"]
     return info
@@ -339,7 +358,9 @@ def _in_seconds(behavior, gain: float):
 
 def _clear_errors(cls) -> None:
     """The simulator's ``_validate(self, errors={})`` keeps its counts in one dict shared
-    by every instance (a mutable default); empty it so that a run counts only its own."""
+    by every instance (a mutable default); empty it so that a run counts only its own.
+    (So two simulator runs at once in one process would mix their counts, and an earlier
+    ``Robotarium`` still alive sees its counts emptied: runs here go one after another.)"""
     defaults = cls._validate.__defaults__
     if defaults and isinstance(defaults[0], dict):
         defaults[0].clear()
