@@ -57,3 +57,13 @@ def run_kinds(*, pursuit: bool = False) -> dict:
 
         runs["pursuit"] = run_hijack(HijackParams(t_final=3.0), seed=0)
     return runs
+
+
+def save_kinds(runs: dict, folder):
+    """Save each run as ``<name>.nc`` in ``folder``, and ``truncated.nc``: the first third of
+    the swarm run's file (a file the loaders must refuse with a message)."""
+    for name, res in runs.items():
+        res.save(folder / f"{name}.nc")
+    raw = (folder / "swarm.nc").read_bytes()
+    (folder / "truncated.nc").write_bytes(raw[: len(raw) // 3])
+    return raw

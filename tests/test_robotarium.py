@@ -52,9 +52,9 @@ def test_saturation_keeps_the_direction_and_the_simulators_limits(rng):
     np.testing.assert_array_equal(out[1], small[1])
 
 
-@pytest.fixture(scope="module")
-def spied():
-    """A run whose every get_poses() is logged by the simulator class itself."""
+def _spied(params, seed: int = 0):
+    """Run ``params`` with every get_poses() logged by the simulator class itself: the run
+    and (steps + 1, 3, n) of what get_poses returned."""
     seen = []
     orig = robotarium.Robotarium.get_poses
 
@@ -65,10 +65,15 @@ def spied():
 
     robotarium.Robotarium.get_poses = spy
     try:
-        res = run_robotarium(P(n=8, iterations=400), seed=2)
+        res = run_robotarium(params, seed=seed)
     finally:
         robotarium.Robotarium.get_poses = orig
     return res, np.array(seen)
+
+
+@pytest.fixture(scope="module")
+def spied():
+    return _spied(P(n=8, iterations=400), seed=2)
 
 
 def test_recorded_positions_are_what_get_poses_returned(spied):
@@ -249,21 +254,9 @@ def test_avoiding_robots_swap_places_at_constant_speed_and_keep_r_pz():
     """§3.2 on the robots: every robot reaches the opposite point, no pair comes within
     R_pz (checked on the poses by brute force), the simulator counts nothing, and the
     speed is constant (the thesis' avoidance turns only: saturation never scales v)."""
-    seen = []
-    orig = robotarium.Robotarium.get_poses
-
-    def spy(self):
-        out = orig(self)
-        seen.append(out.copy())
-        return out
-
-    robotarium.Robotarium.get_poses = spy
-    try:
-        p = A(n=6, iterations=700)
-        res = run_robotarium(p, seed=0)
-    finally:
-        robotarium.Robotarium.get_poses = orig
-    np.testing.assert_array_equal(res.poses, np.array(seen).transpose(0, 2, 1))
+    p = A(n=6, iterations=700)
+    res, seen = _spied(p)
+    np.testing.assert_array_equal(res.poses, seen.transpose(0, 2, 1))
     info = res.parameters["robotarium"]
     assert info["errors"] == {"boundary": 0, "collision": 0, "actuator": 0}
     d = np.linalg.norm(res.poses[:, :, None, :2] - res.poses[:, None, :, :2], axis=3)

@@ -25,7 +25,7 @@ from distswarm.viz import server as srv_mod
 from distswarm.viz._unicycle import frame_overlays
 from distswarm.viz.server import serve
 from distswarm.viz.view import clean_json, export_page, json_for_script, scene
-from run_kinds import run_kinds
+from run_kinds import run_kinds, save_kinds
 
 
 @pytest.fixture(scope="module")
@@ -36,10 +36,7 @@ def runs():
 @pytest.fixture(scope="module")
 def folder(runs, tmp_path_factory):
     d = tmp_path_factory.mktemp("runs")
-    for name, res in runs.items():
-        res.save(d / f"{name}.nc")
-    raw = (d / "swarm.nc").read_bytes()
-    (d / "truncated.nc").write_bytes(raw[: len(raw) // 3])
+    save_kinds(runs, d)
     (d / "notes.txt").write_text("not a run")
     return d
 

@@ -25,7 +25,7 @@ from distswarm.sim.large import simulate_large, uniform_start
 from distswarm.viz._unicycle import frame_overlays
 from distswarm.viz.server import serve
 from distswarm.viz.view import export_page
-from run_kinds import run_kinds
+from run_kinds import run_kinds, save_kinds
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 XSS_NAME = '<img src=x onerror="window.__xss=1">.nc'
@@ -51,10 +51,7 @@ def runs():
 @pytest.fixture(scope="module")
 def folder(runs, tmp_path_factory):
     d = tmp_path_factory.mktemp("view")
-    for name, res in runs.items():
-        res.save(d / f"{name}.nc")
-    raw = (d / "swarm.nc").read_bytes()
-    (d / "truncated.nc").write_bytes(raw[: len(raw) // 3])
+    raw = save_kinds(runs, d)
     big = simulate_large(
         ds.Aggregation(r=1.0, s=1.2),
         uniform_start(100_000, s=1.2, rng=3),
