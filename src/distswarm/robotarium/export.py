@@ -127,7 +127,7 @@ def export_robotarium(params, out, *, seed: int = 0) -> list[Path]:
 
     Parameters
     ----------
-    params : RobotariumAggregationParams
+    params : RobotariumAggregationParams, RobotariumLeaderParams or RobotariumAvoidanceParams
     out : str or Path
         The folder (created; files written atomically).
     seed : int, keyword-only

@@ -3,10 +3,12 @@ through the simulator's own API, recorded as a distswarm run (issue 19).
 
 The loop is :func:`distswarm.robotarium.experiment.run`, the one a testbed submission
 runs. Every record holds the poses ``get_poses()`` returned; the run file is a
-:class:`~distswarm.sim.SimulationResult` of the robots' positions (so ``load``, ``plot``,
-``check``, ``animate`` and ``view`` read it) with, in its parameters, the scaling to the
-arena, the simulator's error counts (its ``_errors`` after the last step: the counts
-``call_at_scripts_end`` prints), the saturation applied and the barrier's changes.
+:class:`~distswarm.sim.SimulationResult` of the robots' positions (aggregation,
+leader-follower) or a :class:`~distswarm.sim.UnicycleResult` of their poses (avoidance),
+so ``load``, ``plot``, ``check``, ``animate`` and ``view`` read it, with, in its
+parameters, the scaling to the arena, the simulator's error counts (its ``_errors``
+after the last step: the counts ``call_at_scripts_end`` prints), the saturation applied
+and the barrier's changes.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ def experiment_config(params, *, seed: int = 0) -> dict:
 
     Parameters
     ----------
-    params : RobotariumAggregationParams or RobotariumLeaderParams
+    params : RobotariumAggregationParams, RobotariumLeaderParams or RobotariumAvoidanceParams
     seed : int, keyword-only
         Seed of the start's headings.
 
@@ -371,17 +373,25 @@ def run_robotarium(params, *, seed: int = 0):
 
     Parameters
     ----------
-    params : RobotariumAggregationParams
+    params : RobotariumAggregationParams, RobotariumLeaderParams or RobotariumAvoidanceParams
     seed : int, keyword-only
+        Seed of the start's headings (and of a stochastic avoidance policy).
 
     Returns
     -------
-    SimulationResult
-        The robots' positions at every step (``get_poses()``, exactly), the aggregation
-        metrics of the s-disk graph, the events between records, and in
+    SimulationResult or UnicycleResult
+        The robots' positions (poses, for avoidance) at every step (``get_poses()``,
+        exactly), the metrics and events between records, and in
         ``parameters["robotarium"]``: the configuration, the simulator's error counts
         (``boundary``, ``collision``, ``actuator``), the steps and robots saturated and
         the smallest factor, the largest wheel speed sent, the barrier's changes.
+
+    Raises
+    ------
+    ParameterError
+        As :func:`experiment_config`, before the simulator starts.
+    SimulationError
+        If a pose or an input becomes non-finite.
     """
     import rps.robotarium as robotarium
 
