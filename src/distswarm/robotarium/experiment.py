@@ -171,14 +171,14 @@ def run(robotarium, controller, iterations: int, *, barrier=None, record=None) -
         ``barrier(dxu, poses)``: the simulator's unicycle barrier certificate; its output
         is saturated again and its change reported in ``info["barrier_change"]``
         ((2, N): |Δv|, |Δω|).
+    record : callable, optional
+        ``record(k, poses, dxu, info)`` at each step (after the last: ``dxu`` and
+        ``info`` None).
 
     Raises
     ------
     SimulationError
         If a pose or an input is not finite (the simulator would count nothing).
-    record : callable, optional
-        ``record(k, poses, dxu, info)`` at each step (after the last: ``dxu`` and
-        ``info`` None).
     """
     from ..errors import SimulationError
 
