@@ -303,7 +303,14 @@ def test_the_export_runs_where_only_the_robotariums_packages_are(tmp_path):
     subprocess.run([py, "-m", "pip", "install", "--quiet", *pkgs], check=True, timeout=900)
     listed = subprocess.run([py, "-m", "pip", "list"], capture_output=True, text=True).stdout
     assert "distswarm" not in listed and "networkx" not in listed and "numba" not in listed
-    for p in (P(n=8, iterations=300), L(n=8, iterations=400, gain=2.0), A(iterations=500)):
+    from distswarm.params import RobotariumLocalizationParams as Z
+
+    for p in (
+        P(n=8, iterations=300),
+        L(n=8, iterations=400, gain=2.0),
+        A(iterations=500),
+        Z(steps=3),
+    ):
         sub = tmp_path / p.system
         export_robotarium(p, sub, seed=4)
         end = tmp_path / f"{p.system}.npy"
@@ -313,7 +320,12 @@ def test_the_export_runs_where_only_the_robotariums_packages_are(tmp_path):
         assert out.returncode == 0, out.stderr
         assert "No errors in your simulation!" in out.stdout
         res = run_robotarium(p, seed=4)
-        last = res.poses[-1] if p.system == "avoidance" else res.positions[-1]
+        if p.system == "avoidance":
+            last = res.poses[-1]
+        elif p.system == "localization":  # (the centres at the last step's end)
+            last = res.robots["positions"][-1]
+        else:
+            last = res.positions[-1]
         np.testing.assert_array_equal(np.load(end).T[:, : last.shape[1]], last)
 
 
@@ -387,3 +399,160 @@ def test_avoidance_claims_catch_a_turn_the_short_way(monkeypatch):
     monkeypatch.setattr(ev, "gap_turn", lambda arcs, phi, target: -orig(arcs, phi, target))
     bad = _holds(run_robotarium(A(iterations=700)))  # turning away from the gap
     assert not bad["no turn enters B_ep"] and not bad["Definition 1: every pair keeps R_pz"]
+
+
+# -- Ch. 6: self-localization from bumps on the robots -----------------------------------
+
+
+@pytest.fixture(scope="module")
+def localized():
+    from distswarm.params import RobotariumLocalizationParams as Z
+
+    return _spied(Z(steps=6), seed=3)
+
+
+def test_each_step_ends_where_get_poses_said_and_bumps_and_cells_are_recomputed(localized):
+    """Positions at each step's end are get_poses() exactly; each robot's bump, true cell
+    and chain step are recomputed here by brute force (a loop over pairs, the angle)."""
+    import math
+
+    res, seen = localized
+    cfg = res.parameters["robotarium"]
+    rb, per, n = res.robots, cfg["step_iterations"], cfg["n"]
+    assert seen.shape[0] == 6 * per + 1
+    np.testing.assert_array_equal(rb["positions"], seen[::per, :2].transpose(0, 2, 1))
+    w = np.asarray(cfg["widths"])
+    edges = np.concatenate([[0.0], np.cumsum(w)]) / w.sum() * 2 * math.pi
+    for k, x in enumerate(rb["positions"]):
+        for i in range(n):
+            a = math.atan2(x[i, 1], x[i, 0]) % (2 * math.pi)
+            assert edges[rb["cells"][k, i]] <= a < edges[rb["cells"][k, i] + 1]
+            if k:
+                near = [j for j in range(n) if j != i and math.dist(x[i], x[j]) <= 0.3]
+                assert rb["observations"][k - 1, i] == int(bool(near))
+    step = (rb["assigned"][1:] - rb["assigned"][:-1]) % 10
+    assert set(np.unique(step)) <= {0, 1}  # stay or move one cell on (eq. 6.4's P)
+    assert cfg["errors"] == {"boundary": 0, "collision": 0, "actuator": 0}
+    assert rb["observations"].any() and not rb["observations"].all()
+
+
+def test_each_robots_filter_takes_its_own_bumps_only(localized):
+    """The beliefs the robots computed in the loop (streaming eq. 6.8) equal the batch
+    forward filter on that robot's own bumps; another robot's bumps give other beliefs."""
+    from distswarm.localization.hmm import forward_filter
+    from distswarm.localization.model import CollisionModel
+
+    res, _ = localized
+    cfg, rb = res.parameters["robotarium"], res.robots
+    P = np.asarray(cfg["transition"])
+    G = CollisionModel(P, cfg["areas"], agents=cfg["n"], collision_area=np.pi * 0.3**2).emission(6)
+    prior = np.eye(10)[cfg["start_cells"]]
+    for i in range(cfg["n"]):
+        mine = forward_filter(P, G, rb["observations"][:, i], prior[i])
+        np.testing.assert_allclose(rb["beliefs"][:, i], mine, atol=1e-12)
+    other = [
+        i
+        for i in range(1, cfg["n"])
+        if (rb["observations"][:, i] != rb["observations"][:, 0]).any()
+    ]
+    assert other, "some robot's bumps differ from robot 0's"
+    wrong = forward_filter(P, G, rb["observations"][:, other[0]], prior[0])
+    assert not np.allclose(rb["beliefs"][:, 0], wrong)
+    np.testing.assert_array_equal(res.beliefs, rb["beliefs"][:, 0])  # the file's robot 0
+
+
+def test_the_localization_file_loads_back_and_every_tool_reads_it(localized, tmp_path):
+    import xarray as xr
+
+    from distswarm.viz.animate import animate
+    from distswarm.viz.view import scene
+
+    res, _ = localized
+    back = ds.load(res.save(tmp_path / "run.nc"))
+    for key, value in res.robots.items():
+        np.testing.assert_array_equal(back.robots[key], value)
+    with xr.open_dataset(tmp_path / "run.nc") as d:
+        assert d["robot_observations"].shape == (6, 8)
+    assert scene(back).meta()["frames"] == 6
+    animate(back, tmp_path / "a.gif")
+    assert (tmp_path / "a.gif").stat().st_size > 0
+    from distswarm.viz.localization import plot_localization
+
+    plot_localization(back)
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"n": 50}, r"50 robots do not fit on the ring 0.2 m apart"),
+        ({"thickness": 0.2}, r"thickness must be at least 0.24 m .* got thickness=0.2"),
+        ({"radius": 0.8}, r"outer radius .* = 1.05 m must be at most 0.89 m"),
+        ({"bump_distance": 0.1}, r"bump_distance must exceed the robots' diameter 0.11 m"),
+        (
+            {"step_iterations": 10},
+            r"step_iterations must be at least 122 .* got step_iterations=10",
+        ),
+        ({"epsilon": 0.1}, r"epsilon must be <= min\(widths\) = 0.09"),
+        ({"steps": 61}, r"steps x step_iterations must be at most 18181 .* got 61 x 300 = 18300"),
+    ],
+)
+def test_bad_localization_input_is_refused_before_the_run(kw, match):
+    from distswarm.params import RobotariumLocalizationParams as Z
+
+    with pytest.raises(ParameterError, match=match):
+        experiment_config(Z(**kw))
+
+
+def test_the_ideal_run_is_the_microscopic_simulation_and_the_claims_can_fail(
+    localized, monkeypatch
+):
+    """The ideal run's robot 0 is simulate_microscopic's own robot 0; each localization
+    claim fails on the mutation it is there to catch."""
+    from distswarm.localization.localizer import CollisionLocalizer
+    from distswarm.localization.model import CircularTrack, simulate_microscopic
+    from distswarm.params import RobotariumLocalizationParams as Z
+    from distswarm.robotarium.arena import Ring
+    from distswarm.robotarium.claims import ideal_run
+
+    res, _ = localized
+    cfg = res.parameters["robotarium"]
+    ideal = ideal_run(res)
+    ring = Ring(cfg["widths"], cfg["radius"], cfg["thickness"])
+    mic = simulate_microscopic(
+        CircularTrack(tuple(ring.lengths), cfg["thickness"]),
+        np.asarray(cfg["transition"]),
+        agents=8,
+        robot_radius=0.15,
+        steps=6,
+        rng=res.seed,
+    )
+    np.testing.assert_array_equal(ideal.observations, mic.observations)
+    np.testing.assert_array_equal(ideal.cells, mic.cells[:, 0])
+    assert _holds(ideal)["the robots keep to the chain"]
+
+    # a filter that ignores its bumps is no better than the prior alone
+    def blind(self, bump):
+        self.filter.belief = self.filter.predict()
+        return self.filter.belief.copy(), int(np.argmax(self.filter.belief))
+
+    monkeypatch.setattr(CollisionLocalizer, "step", blind)
+    blind_run = run_robotarium(Z(steps=4), seed=3)
+    assert not _holds(blind_run)["the PMAP estimate from bumps beats the prior alone"]
+    monkeypatch.undo()
+    # a bump at every step is far more than eqs. (6.1)-(6.2) expect
+    import dataclasses
+
+    always = dict(res.robots, observations=np.ones_like(res.robots["observations"]))
+    assert not _holds(dataclasses.replace(res, robots=always))[
+        "the mean-field model predicts the bump rate"
+    ]
+    # steps too short to reach the next cell (past experiment_config's own check)
+    import distswarm.robotarium.run as run_mod
+
+    check = run_mod._localization_config
+    monkeypatch.setattr(
+        run_mod,
+        "_localization_config",
+        lambda p, seed: dict(check(p, seed), step_iterations=25, iterations=25 * p.steps),
+    )
+    assert not _holds(run_robotarium(Z(steps=12), seed=3))["the robots keep to the chain"]

@@ -960,6 +960,61 @@ class RobotariumAvoidanceParams(Params):
     iterations: int = param(900, "simulator steps of 0.033 s", minimum=1)
 
 
+@_system("localization")
+class RobotariumLocalizationParams(Params):
+    """Self-localization from collisions (thesis §6.3, eqs. 6.1-6.9) on the GRITSbots: the
+    ten-cell track of §6.3.1 as a ring on the arena (each cell's share of the ring is its
+    width's share of the thesis' track), ``n`` robots moving between cells by P (eq. 6.4)
+    one step every ``step_iterations``, a bump when two robots' centres come within
+    ``bump_distance`` (beyond the 0.11 m at which they would collide), and the HMM filter
+    of eq. (6.8) on each robot, from its own bumps only (:mod:`distswarm.robotarium`).
+    Not a ``distswarm run`` system."""
+
+    n: int = param(8, "number of robots N, the filter's N too", minimum=2, maximum=50)
+    epsilon: float = param(
+        0.07,
+        "P(i, i) = epsilon / w_i on the thesis' widths w (§6.3.1)",
+        minimum=0,
+        exclusive=True,
+    )
+    steps: int = param(60, "steps T of the chain (eq. 6.4)", minimum=1)
+    step_iterations: int = param(300, "simulator steps of 0.033 s per step of the chain", minimum=1)
+    radius: float = param(0.6, "the ring's middle radius", unit="m", minimum=0, exclusive=True)
+    thickness: float = param(0.5, "the ring's width", unit="m", minimum=0, exclusive=True)
+    bump_distance: float = param(
+        0.3,
+        "a bump: another robot's centre within this (the collision area pi d^2, eq. 6.2)",
+        unit="m",
+        minimum=0,
+        exclusive=True,
+    )
+    start: str = param(
+        "known",
+        "each filter's prior: its true start cell, or uniform",
+        choices=("known", "unknown"),
+    )
+    gain: float = param(
+        1.0,
+        "gain of each robot's drive to its point in its cell",
+        unit="1/s",
+        minimum=0,
+        exclusive=True,
+    )
+    projection: float = param(
+        0.05,
+        "distance ahead of a robot of the point its input steers (the si-to-uni mapping)",
+        unit="m",
+        minimum=0,
+        exclusive=True,
+    )
+    barrier: bool = param(True, "apply the simulator's unicycle barrier certificate")
+
+    @property
+    def iterations(self) -> int:
+        """Simulator steps: ``steps · step_iterations``."""
+        return self.steps * self.step_iterations
+
+
 #: Every system's parameter class by its name (``distswarm run <name>``).
 SYSTEMS: dict[str, type[Params]] = {
     c.system: c

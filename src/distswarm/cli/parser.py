@@ -20,6 +20,7 @@ from ..params import (
     RobotariumAggregationParams,
     RobotariumAvoidanceParams,
     RobotariumLeaderParams,
+    RobotariumLocalizationParams,
     TrackGuidanceParams,
     VicsekParams,
 )
@@ -37,6 +38,14 @@ from .run import (
     cmd_run_pursuit,
 )
 from .sweep import cmd_sweep
+
+#: The Robotarium's experiments, with their help line.
+_ROBOTARIUM = (
+    (RobotariumAggregationParams, "the aggregation protocol (Ch. 4) on the GRITSbots"),
+    (RobotariumLeaderParams, "a leader on waypoints driving the GRITSbots (Ch. 5)"),
+    (RobotariumAvoidanceParams, "collision-cone avoidance between the GRITSbots (Ch. 3)"),
+    (RobotariumLocalizationParams, "self-localization from bumps on a ring of cells (Ch. 6)"),
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -261,11 +270,7 @@ def build_parser() -> argparse.ArgumentParser:
     r_run_sub = r_run.add_subparsers(dest="system", required=True)
     _outdir = argparse.ArgumentParser(add_help=False)
     _outdir.add_argument("--out", help="folder for run.nc (default ./distswarm-robotarium)")
-    for cls, what in (
-        (RobotariumAggregationParams, "the aggregation protocol (Ch. 4) on the GRITSbots"),
-        (RobotariumLeaderParams, "a leader on waypoints driving the GRITSbots (Ch. 5)"),
-        (RobotariumAvoidanceParams, "collision-cone avoidance between the GRITSbots (Ch. 3)"),
-    ):
+    for cls, what in _ROBOTARIUM:
         _system_parser(
             r_run_sub,
             cls,
@@ -278,11 +283,7 @@ def build_parser() -> argparse.ArgumentParser:
     r_exp_sub = r_exp.add_subparsers(dest="system", required=True)
     _expdir = argparse.ArgumentParser(add_help=False)
     _expdir.add_argument("--out", required=True, help="folder for main.py and its files")
-    for cls, what in (
-        (RobotariumAggregationParams, "the aggregation protocol (Ch. 4) on the GRITSbots"),
-        (RobotariumLeaderParams, "a leader on waypoints driving the GRITSbots (Ch. 5)"),
-        (RobotariumAvoidanceParams, "collision-cone avoidance between the GRITSbots (Ch. 3)"),
-    ):
+    for cls, what in _ROBOTARIUM:
         _system_parser(
             r_exp_sub,
             cls,

@@ -49,6 +49,17 @@ def cmd_robotarium_run(args) -> int:
         )
         _claims(res, out)
         return 0 if not any(e.values()) else 1
+    if p.system == "localization":
+        rb = res.robots
+        print(
+            f"wrote {path}: {p.n} robots, {p.steps} steps of the chain ({info['iterations']} "
+            f"simulator steps, {info['scaling']['seconds']:.1f} s on the testbed)\n  simulator "
+            f"errors: boundary {e['boundary']}, collision {e['collision']}, actuator "
+            f"{e['actuator']}\n  bumps: {rb['observations'].mean():.3f} per robot and step; "
+            f"in the chain's cell at a step's end: {(rb['cells'] == rb['assigned']).mean():.3f}"
+        )
+        _claims(res, out)
+        return 0 if not any(e.values()) else 1
     print(
         f"wrote {path}: {p.n} robots, {info['iterations']} steps ({info['scaling']['seconds']:.1f}"
         f" s on the testbed)\n  simulator errors: boundary {e['boundary']}, collision "

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-__all__ = ["ARENA", "Arena", "saturate", "wheel_speeds"]
+__all__ = ["ARENA", "Arena", "Ring", "saturate", "wheel_speeds"]
 
 
 class Arena:
@@ -134,3 +134,57 @@ def lattice_start(n: int, spacing: float, arena: Arena = ARENA, *, rng=None):
         return None
     heading = np.zeros(n) if rng is None else rng.uniform(-math.pi, math.pi, n)
     return np.vstack([xy.T, heading])
+
+
+class Ring:
+    """The Ch. 6 track on the arena: an annulus about the arena's centre cut into M cells,
+    cell j spanning the angle ``2π w_j / Σ w`` (counter-clockwise from the +x axis), so
+    that its share of the ring is its width's share of the thesis' track (§6.3.1).
+
+    Parameters
+    ----------
+    widths : array_like (M,)
+        The track's cell widths ``w`` (only their ratios matter here).
+    radius, thickness : float
+        The annulus' middle radius and width, m.
+    arena : Arena, optional
+        Its centre is the ring's (default the Robotarium's).
+    """
+
+    def __init__(self, widths, radius: float, thickness: float, arena: Arena = ARENA):
+        w = np.asarray(widths, dtype=float)
+        self.widths = w
+        self.radius, self.thickness = float(radius), float(thickness)
+        self.centre = np.array([arena.x0 + 0.5 * arena.width, arena.y0 + 0.5 * arena.height])
+        self.angles = 2 * math.pi * w / w.sum()  #: each cell's angle, rad
+        self.starts = np.concatenate([[0.0], np.cumsum(self.angles)[:-1]])
+        self.r_in = self.radius - 0.5 * self.thickness
+        self.r_out = self.radius + 0.5 * self.thickness
+
+    @property
+    def M(self) -> int:
+        return self.widths.size
+
+    @property
+    def areas(self) -> np.ndarray:
+        """The cells' areas ``D_j`` (eq. 6.1), m²: ``angle_j · radius · thickness``."""
+        return self.angles * self.radius * self.thickness
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """The cells' lengths along the middle circle, m (the unrolled track's widths)."""
+        return self.angles * self.radius
+
+    def cell_of(self, xy) -> np.ndarray:
+        """The cell of each point (2, N) by its angle about the centre (wherever its
+        radius)."""
+        d = np.asarray(xy, dtype=float) - self.centre[:, None]
+        a = np.mod(np.arctan2(d[1], d[0]), 2 * math.pi)
+        return np.clip(np.searchsorted(self.starts, a, side="right") - 1, 0, self.M - 1)
+
+    def sample(self, cells, rng) -> np.ndarray:
+        """A point uniform in the area of each cell of ``cells``, (2, len(cells))."""
+        c = np.asarray(cells, dtype=int)
+        a = self.starts[c] + self.angles[c] * rng.random(c.size)
+        rho = np.sqrt(self.r_in**2 + rng.random(c.size) * (self.r_out**2 - self.r_in**2))
+        return self.centre[:, None] + rho * np.vstack([np.cos(a), np.sin(a)])

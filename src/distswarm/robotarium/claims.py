@@ -63,6 +63,49 @@ def _turns_through_b_ep(res, R, speed0) -> tuple[int, int, int]:
     return entered, inside, checked
 
 
+#: The robots keep to the chain when at least this share of step ends find each in the
+#: cell the chain gave it.
+ON_CHAIN = 0.9
+
+
+def _localization_claims(res) -> list[dict]:
+    """PMAP against the prior alone (§6.3.1, Fig. 6.3) over every robot's filter; the
+    bump rate against the mean-field model (eqs. 6.1-6.2); the chain kept (eq. 6.4)."""
+    rb = res.robots
+    q = rb["cells"][1:]  # (T, N) true cells
+    T, n = q.shape
+    acc = (rb["beliefs"].argmax(axis=2) == q).mean(axis=0)
+    pri = (rb["prior_only"].argmax(axis=2) == q).mean(axis=0)
+    phi = res.collision_probability[np.arange(1, T + 1)[:, None], q]
+    seen, expected = float(rb["observations"].mean()), float(phi.mean())
+    se = float(np.sqrt((phi * (1 - phi)).sum()) / phi.size)
+    kept = float((rb["cells"] == rb["assigned"]).mean())
+    return [
+        _row(
+            "the PMAP estimate from bumps beats the prior alone (§6.3.1, Fig. 6.3; mean "
+            f"over the {n} robots' filters)",
+            f"accuracy {acc.mean():.3f} vs prior alone {pri.mean():.3f} (chance "
+            f"{1 / res.M:.2f}; better for {int((acc > pri).sum())} of {n} robots)",
+            acc.mean() > pri.mean(),
+            "bumps that carry no information on the cell, or a filter fed the wrong ones",
+        ),
+        _row(
+            "the mean-field model predicts the bump rate (eqs. 6.1-6.2; within 3 s.e.)",
+            f"observed {seen:.3f}, model {expected:.3f} (s.e. {se:.3f})",
+            abs(seen - expected) <= 3 * se,
+            "robots not uniform in their cells, or kept apart (the barrier) more than the "
+            "Poisson model allows",
+        ),
+        _row(
+            f"the robots keep to the chain (eq. 6.4; each in its cell at {ON_CHAIN:.0%} of "
+            "step ends)",
+            _sig(kept),
+            kept >= ON_CHAIN,
+            "robots that do not reach the next cell within a step",
+        ),
+    ]
+
+
 def claims(res, *, config=None) -> list[dict]:
     """The system's claims measured on a run (the Robotarium's, or the ideal one).
 
@@ -92,6 +135,8 @@ def claims(res, *, config=None) -> list[dict]:
                 "wheel above 12.5 rad/s",
             )
         )
+    if system == "localization":
+        return rows + _localization_claims(res)
     if system == "avoidance":
         R = cfg["R_pz"]
         d = float(np.min(res.min_distance))
@@ -228,6 +273,8 @@ def ideal_run(res):
 
     cfg = dict(res.parameters["robotarium"])
     dt = ARENA.time_step
+    if cfg["system"] == "localization":
+        return _ideal_localization(res, cfg)
     if cfg["system"] == "avoidance":
         from ..sim.unicycle import simulate_unicycles
 
@@ -269,6 +316,53 @@ def ideal_run(res):
             out.parameters["behavior"] = spec_or_error(_in_seconds(controller.behavior, g))
     out.parameters = dict(out.parameters, ideal=True, robotarium=cfg)
     return out
+
+
+def _ideal_localization(res, cfg):
+    """:func:`~distswarm.localization.model.simulate_microscopic` on the unrolled ring (cell
+    lengths along its middle circle, its thickness), footprints of radius
+    ``bump_distance / 2``; every robot's bumps from the positions, its filter by
+    :func:`~distswarm.localization.hmm.forward_filter`."""
+    from ..localization.hmm import forward_filter
+    from ..localization.model import CircularTrack, simulate_microscopic
+    from .arena import Ring
+    from .run import localization_result, prior_alone
+
+    ring = Ring(cfg["widths"], cfg["radius"], cfg["thickness"])
+    track = CircularTrack(tuple(ring.lengths), cfg["thickness"])
+    P = np.asarray(cfg["transition"])
+    n, T = cfg["n"], res.observations.size
+    mic = simulate_microscopic(
+        track, P, agents=n, robot_radius=0.5 * cfg["bump_distance"], steps=T, rng=res.seed
+    )
+    x = mic.positions  # (T + 1, N, 2), unrolled
+    d = x[:, :, None, :] - x[:, None, :, :]
+    d[..., 0] = (d[..., 0] + 0.5 * track.length) % track.length - 0.5 * track.length
+    dist = np.hypot(d[..., 0], d[..., 1])
+    dist[:, np.arange(n), np.arange(n)] = np.inf
+    bumps = (dist[1:] <= cfg["bump_distance"]).any(axis=2).astype(int)  # (T, N)
+    M = ring.M
+    priors = np.eye(M)[mic.cells[0]] if cfg["start"] == "known" else np.full((n, M), 1.0 / M)
+    from ..localization.model import CollisionModel
+
+    G = CollisionModel(P, cfg["areas"], agents=n, collision_area=cfg["collision_area"]).emission(T)
+    beliefs = np.stack([forward_filter(P, G, bumps[:, i], priors[i]) for i in range(n)], axis=1)
+    robots = {
+        "cells": mic.cells,
+        "assigned": mic.cells,
+        "positions": x,
+        "observations": bumps,
+        "beliefs": beliefs,
+        "prior": priors,
+        "prior_only": prior_alone(P, priors, T),
+    }
+    return localization_result(
+        robots,
+        cfg,
+        parameters=dict(res.parameters, ideal=True, robotarium=cfg),
+        seed=res.seed,
+        message=f"distswarm's microscopic simulation of {T} steps",
+    )
 
 
 def table(res) -> list[dict]:

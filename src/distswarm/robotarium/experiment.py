@@ -20,9 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .arena import ARENA, saturate
+from .arena import ARENA, Ring, saturate
 
-__all__ = ["SwarmController", "build", "run"]
+__all__ = ["LocalizationController", "SwarmController", "UnicycleController", "build", "run"]
 
 
 class SwarmController:
@@ -105,6 +105,106 @@ class UnicycleController:
         return np.vstack([v, w]), {"scale": scale, "agents": infos}
 
 
+class LocalizationController:
+    """Ch. 6 on the robots (thesis §6.2-6.3): the robots move between the ring's cells by
+    P (eq. 6.4), one step every ``step_iterations``; at the end of each step every robot
+    reads its bump sensor (another robot's centre within ``bump_distance``) and its own
+    filter (:class:`~distswarm.localization.localizer.CollisionLocalizer`, eq. 6.8) takes
+    that reading, and nothing else.
+
+    Each step a robot draws its next cell from column ``q`` of P, ``q`` the cell the chain
+    gave it last step, and a point uniform in that cell's area (as in
+    :func:`~distswarm.localization.model.simulate_microscopic`); it drives its steered
+    point there at ``gain`` × the error, capped at ``speed``, through the simulator's
+    si-to-uni mapping. The drive uses its pose (the Robotarium's tracking), only to realize
+    the chain; the filter never sees it.
+
+    Parameters
+    ----------
+    ring : Ring
+    P : ndarray (M, M)
+        Column-stochastic (eq. 6.4).
+    filters : list of CollisionLocalizer
+        One per robot.
+    cells : array_like (N,)
+        The chain's cell of each robot at the start.
+    step_iterations : int
+    bump_distance, gain, speed : float
+        m, 1/s, m/s.
+    si_to_uni, uni_to_si_states : callable
+        The simulator's mapping.
+    rng : numpy.random.Generator
+        The chain's and the points' randomness.
+    """
+
+    def __init__(
+        self,
+        ring,
+        P,
+        filters,
+        cells,
+        step_iterations,
+        bump_distance,
+        gain,
+        speed,
+        si_to_uni,
+        uni_to_si_states,
+        rng,
+    ):
+        self.ring, self.P, self.filters = ring, np.asarray(P, dtype=float), list(filters)
+        self.priors = np.array([f.belief for f in self.filters])  #: (N, M) each δ_0
+        self.cells = np.asarray(cells, dtype=int).copy()
+        self.per, self.bump = int(step_iterations), float(bump_distance)
+        self.gain, self.speed = float(gain), float(speed)
+        self.si_to_uni, self.uni_to_si_states, self.rng = si_to_uni, uni_to_si_states, rng
+        self.k = 0
+        self.targets = None
+        #: per step k = 0..T: ``assigned`` (N,) the chain's cells, ``positions`` (N, 2) the
+        #: centres at the step's end; per k = 1..T: ``bumps`` (N,), ``beliefs`` (N, M)
+        self.history = {
+            "assigned": [self.cells.copy()],
+            "positions": [],
+            "bumps": [],
+            "beliefs": [],
+        }
+
+    def _measure(self, poses) -> None:
+        xy = np.asarray(poses[:2], dtype=float)
+        d = np.hypot(xy[0][:, None] - xy[0][None], xy[1][:, None] - xy[1][None])
+        np.fill_diagonal(d, np.inf)
+        bumps = (d <= self.bump).any(axis=1).astype(int)  # each robot's own sensor
+        self.history["bumps"].append(bumps)
+        self.history["beliefs"].append(
+            np.array([f.step(int(b))[0] for f, b in zip(self.filters, bumps, strict=True)])
+        )
+
+    def __call__(self, poses: np.ndarray, t: float = 0.0):
+        if self.k % self.per == 0:
+            self.history["positions"].append(np.asarray(poses[:2], dtype=float).T.copy())
+            if self.k > 0:  # a step of the chain ends: every robot's bump, every filter
+                self._measure(poses)
+            u = self.rng.random(self.cells.size)
+            stay = u < self.P[self.cells, self.cells]
+            self.cells = np.where(stay, self.cells, (self.cells + 1) % self.ring.M)
+            self.history["assigned"].append(self.cells.copy())
+            self.targets = self.ring.sample(self.cells, self.rng)
+        self.k += 1
+        p = self.uni_to_si_states(poses)
+        u = self.gain * (self.targets - p)
+        norm = np.hypot(u[0], u[1])
+        u *= np.minimum(1.0, self.speed / np.maximum(norm, 1e-300))
+        dxu = self.si_to_uni(u.copy(), poses)
+        v, w, scale = saturate(dxu[0], dxu[1])
+        return np.vstack([v, w]), {"si": u, "scale": scale}
+
+    def finish(self, poses) -> None:
+        """The last step's end: its positions, bumps and beliefs (after the last
+        iteration)."""
+        if self.k > 0 and self.k % self.per == 0:
+            self.history["positions"].append(np.asarray(poses[:2], dtype=float).T.copy())
+            self._measure(poses)
+
+
 def build(config: dict):
     """The controller and the optional barrier certificate of an experiment.
 
@@ -132,6 +232,15 @@ def build(config: dict):
     si_to_uni, uni_to_si = create_si_to_uni_mapping(
         projection_distance=float(config["projection"]), angular_velocity_limit=float("inf")
     )
+    barrier = None
+    if config.get("barrier"):
+        x0, x1, y0, y1 = ARENA.bounds
+        barrier = create_unicycle_barrier_certificate_with_boundary(
+            projection_distance=float(config["projection"]),
+            boundary_points=np.array([x0, x1, y0, y1]),
+        )
+    if config["system"] == "localization":
+        return _localization(config, si_to_uni, uni_to_si), barrier
     r, s = float(config["r"]), float(config["s"])
     if config["system"] == "aggregation":
         behavior = Aggregation(r=r, s=s)
@@ -148,13 +257,6 @@ def build(config: dict):
     else:
         raise ValueError(f"no Robotarium experiment for system {config['system']!r}")
     controller = SwarmController(behavior, config["gain"], si_to_uni, uni_to_si)
-    barrier = None
-    if config.get("barrier"):
-        x0, x1, y0, y1 = ARENA.bounds
-        barrier = create_unicycle_barrier_certificate_with_boundary(
-            projection_distance=float(config["projection"]),
-            boundary_points=np.array([x0, x1, y0, y1]),
-        )
     return controller, barrier
 
 
@@ -203,8 +305,11 @@ def run(robotarium, controller, iterations: int, *, barrier=None, record=None) -
         if record is not None:
             record(k, x.copy(), dxu.copy(), info)
         robotarium.step()
+    x = robotarium.get_poses()
+    if hasattr(controller, "finish"):  # a law that measures after its last step
+        controller.finish(x)
     if record is not None:
-        record(int(iterations), robotarium.get_poses().copy(), None, None)
+        record(int(iterations), x.copy(), None, None)
 
 
 def _avoidance(config: dict) -> UnicycleController:
@@ -224,3 +329,30 @@ def _avoidance(config: dict) -> UnicycleController:
         for goal in config["goals"]
     ]
     return UnicycleController(evaders, [config["speed"]] * len(evaders), config["seed"])
+
+
+def _localization(config: dict, si_to_uni, uni_to_si) -> LocalizationController:
+    from ..localization.localizer import CollisionLocalizer
+    from ..localization.model import CollisionModel, track_transition
+
+    ring = Ring(config["widths"], config["radius"], config["thickness"])
+    P = track_transition(config["widths"], float(config["epsilon"]))
+    n, M = int(config["n"]), ring.M
+    model = CollisionModel(
+        P, ring.areas, agents=n, collision_area=np.pi * float(config["bump_distance"]) ** 2
+    )
+    cells = np.asarray(config["start_cells"], dtype=int)
+    priors = np.eye(M)[cells] if config["start"] == "known" else np.full((n, M), 1.0 / M)
+    return LocalizationController(
+        ring,
+        P,
+        [CollisionLocalizer(model, prior) for prior in priors],
+        cells,
+        config["step_iterations"],
+        config["bump_distance"],
+        config["gain"],
+        config["speed"],
+        si_to_uni,
+        uni_to_si,
+        np.random.default_rng(int(config["seed"])),
+    )

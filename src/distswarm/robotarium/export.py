@@ -64,6 +64,7 @@ ENTRY = (
     "distswarm.behaviors.leader",
     "distswarm.behaviors.references",
     "distswarm.avoidance.evader",
+    "distswarm.localization.localizer",
 )
 #: What the testbed's own packages load (NumPy's and SciPy's dependencies are theirs).
 TESTBED = (
@@ -127,7 +128,8 @@ def export_robotarium(params, out, *, seed: int = 0) -> list[Path]:
 
     Parameters
     ----------
-    params : RobotariumAggregationParams, RobotariumLeaderParams or RobotariumAvoidanceParams
+    params : RobotariumAggregationParams, RobotariumLeaderParams, RobotariumAvoidanceParams or
+        RobotariumLocalizationParams
     out : str or Path
         The folder (created; files written atomically).
     seed : int, keyword-only

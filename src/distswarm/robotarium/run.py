@@ -18,12 +18,25 @@ import math
 import numpy as np
 
 from ..errors import ParameterError
-from .arena import ARENA, fits, lattice_start, wheel_speeds
+from .arena import ARENA, Ring, fits, lattice_start, wheel_speeds
 
 __all__ = ["experiment_config", "run_robotarium"]
 
 #: The longest run the testbed takes, s (our reading of its limit: 10 minutes).
 TESTBED_SECONDS = 600.0
+#: The simulator's unicycle barrier certificate keeps the robots' steered points this far
+#: apart, m (``create_unicycle_barrier_certificate_with_boundary``'s ``safety_radius``).
+BARRIER_SAFETY = 0.12
+#: Robots start at least this far apart on the ring, m.
+START_GAP = 0.2
+
+
+def _point_speed(projection: float) -> float:
+    """The fastest steered point a robot follows at any heading without saturating:
+    ``|v| + (l/2)|ω| = |u|(|cos α| + (l/2p)|sin α|) <= |u| sqrt(1 + (l/2p)²) <= 0.99
+    v_max``."""
+    a = ARENA
+    return 0.99 * a.max_linear_velocity / math.hypot(1.0, 0.5 * a.base_length / projection)
 
 
 def experiment_config(params, *, seed: int = 0) -> dict:
@@ -32,7 +45,8 @@ def experiment_config(params, *, seed: int = 0) -> dict:
 
     Parameters
     ----------
-    params : RobotariumAggregationParams, RobotariumLeaderParams or RobotariumAvoidanceParams
+    params : RobotariumAggregationParams, RobotariumLeaderParams, RobotariumAvoidanceParams or
+        RobotariumLocalizationParams
     seed : int, keyword-only
         Seed of the start's headings.
 
@@ -50,6 +64,8 @@ def experiment_config(params, *, seed: int = 0) -> dict:
     a = ARENA
     if params.system == "avoidance":
         return _avoidance_config(params, seed)
+    if params.system == "localization":
+        return _localization_config(params, seed)
     r, s = float(params.r), float(params.s)
     footprint = a.robot_diameter + 2 * params.projection
     if not r > footprint:
@@ -124,10 +140,8 @@ def _leader_config(params, start):
             reference="waypoints", waypoints=params.waypoints, speed=params.speed, t0=params.t0
         )
     )
-    # The fastest steered point the robots follow at any heading without saturating:
-    # |v| + (l/2)|ω| = |u|(|cos α| + (l/2p)|sin α|) <= |u| sqrt(1 + (l/2p)²) <= 0.99 v_max.
     # A feedback leader goes up to s/(s − r) times its reference (ψ >= −r/(s − r)).
-    u_max = 0.99 * a.max_linear_velocity / math.hypot(1.0, 0.5 * a.base_length / params.projection)
+    u_max = _point_speed(params.projection)
     k = params.s / (params.s - params.r) if params.mode == "feedback" else 1.0
     v = params.speed * params.gain * k
     if not v <= u_max:
@@ -159,12 +173,12 @@ def _leader_config(params, start):
     return extra, start
 
 
-def _check_time(iterations: int) -> float:
+def _check_time(iterations: int, what: str = "iterations", got: str = "") -> float:
     seconds = iterations * ARENA.time_step
     if seconds > TESTBED_SECONDS:
         raise ParameterError(
-            f"iterations must be at most {math.floor(TESTBED_SECONDS / ARENA.time_step)} "
-            f"({TESTBED_SECONDS:g} s on the testbed), got iterations={iterations}"
+            f"{what} must be at most {math.floor(TESTBED_SECONDS / ARENA.time_step)} "
+            f"({TESTBED_SECONDS:g} s on the testbed), got {got or f'{what}={iterations}'}"
         )
     return seconds
 
@@ -227,6 +241,107 @@ def _avoidance_config(params, seed: int) -> dict:
             "time_step": a.time_step,
             "seconds": seconds,
             "omega_max": "the largest ω with both wheels within their limit at this speed",
+        },
+    }
+
+
+def _localization_config(params, seed: int) -> dict:
+    """The ring (checked against the arena, the robots' size and a lane to pass in), the
+    chain (ε against the widths, a step long enough to drive between adjacent cells), and
+    a start drawn uniform over the cells, the robots ``START_GAP`` apart."""
+    from ..localization.model import THESIS_WIDTHS, track_transition
+
+    a = ARENA
+    seconds = _check_time(
+        params.iterations,
+        "steps x step_iterations",
+        f"{params.steps} x {params.step_iterations} = {params.iterations}",
+    )
+    room = 0.5 * min(a.width, a.height) - a.robot_diameter
+    if not params.radius + 0.5 * params.thickness <= room:
+        raise ParameterError(
+            f"the ring's outer radius radius + thickness / 2 = "
+            f"{params.radius + 0.5 * params.thickness:.3g} m must be at most {room:.3g} m (the "
+            "arena's half height less a robot's diameter)"
+        )
+    lane = 2 * BARRIER_SAFETY
+    if not params.thickness >= lane:
+        raise ParameterError(
+            f"thickness must be at least {lane:g} m (two robots abreast at the barrier's "
+            f"{BARRIER_SAFETY:g} m, so that one passes another), got thickness={params.thickness:g}"
+        )
+    if not params.radius - 0.5 * params.thickness > 0:
+        raise ParameterError(
+            f"thickness must be below twice the radius ({2 * params.radius:g} m), got "
+            f"thickness={params.thickness:g}"
+        )
+    if not params.bump_distance > a.robot_diameter:
+        raise ParameterError(
+            f"bump_distance must exceed the robots' diameter {a.robot_diameter} m (a bump "
+            f"must not need a collision), got bump_distance={params.bump_distance:g}"
+        )
+    P = track_transition(THESIS_WIDTHS, params.epsilon)  # ε <= min w, else its error
+    ring = Ring(THESIS_WIDTHS, params.radius, params.thickness)
+    speed = _point_speed(params.projection)
+    mid = ring.starts + 0.5 * ring.angles
+    gap = np.mod(np.roll(mid, -1) - mid, 2 * math.pi)
+    far = float((2 * params.radius * np.sin(0.5 * gap)).max())  # between adjacent middles
+    need = math.ceil(far / speed / a.time_step)
+    if not params.step_iterations >= need:
+        raise ParameterError(
+            f"step_iterations must be at least {need} ({need * a.time_step:.3g} s: the "
+            f"{far:.3g} m between the middles of the farthest adjacent cells at "
+            f"{speed:.3g} m/s), got step_iterations={params.step_iterations}"
+        )
+    rng = np.random.default_rng(seed)
+    xy = np.empty((2, 0))
+    for i in range(params.n):
+        for _ in range(2000):
+            p = ring.sample(rng.integers(ring.M, size=1), rng)
+            if xy.shape[1] == 0 or np.hypot(*(xy - p)).min() >= START_GAP:
+                xy = np.hstack([xy, p])
+                break
+        else:
+            raise ParameterError(
+                f"{params.n} robots do not fit on the ring {START_GAP:g} m apart: robot {i} "
+                f"found no room in 2000 draws (even packed hexagonally the ring holds "
+                f"{int(ring.areas.sum() / (0.5 * math.sqrt(3) * START_GAP**2))}); fewer "
+                "robots or a wider ring"
+            )
+    start = np.vstack([xy, rng.uniform(-math.pi, math.pi, params.n)])
+    length = 2 * math.pi * params.radius
+    return {
+        "system": "localization",
+        "n": int(params.n),
+        "widths": list(THESIS_WIDTHS),
+        "epsilon": float(params.epsilon),
+        "transition": P.tolist(),
+        "radius": float(params.radius),
+        "thickness": float(params.thickness),
+        "centre": ring.centre.tolist(),
+        "bump_distance": float(params.bump_distance),
+        "collision_area": math.pi * params.bump_distance**2,
+        "areas": ring.areas.tolist(),
+        "start": params.start,
+        "start_cells": ring.cell_of(xy).tolist(),
+        "gain": float(params.gain),
+        "speed": float(speed),
+        "projection": float(params.projection),
+        "barrier": bool(params.barrier),
+        "steps": int(params.steps),
+        "step_iterations": int(params.step_iterations),
+        "iterations": int(params.iterations),
+        "initial_conditions": start.tolist(),
+        "seed": int(seed),
+        "scaling": {
+            "length": f"m: the thesis' track (length {sum(THESIS_WIDTHS):g}) is the ring's "
+            f"middle circle, 2 pi radius = {length:.4g} m, a factor "
+            f"{length / sum(THESIS_WIDTHS):.4g}; cell j spans 2 pi w_j / sum(w) rad",
+            "time": f"one step of the chain (eq. 6.4) = step_iterations x "
+            f"{a.time_step:g} s = {params.step_iterations * a.time_step:.4g} s",
+            "time_step": a.time_step,
+            "seconds": seconds,
+            "collision_area": "pi bump_distance^2 (eq. 6.2's A for centres within bump_distance)",
         },
     }
 
@@ -338,6 +453,97 @@ def _run_avoidance(sim, controller, config, seed):
     return res
 
 
+def prior_alone(P, priors, steps: int) -> np.ndarray:
+    """``P^k δ_0`` for k = 1..steps of each robot's prior ``δ_0`` (N, M): the belief with
+    no measurement, (steps, N, M)."""
+    b = np.asarray(priors, dtype=float).T  # (M, N)
+    out = np.empty((steps, *b.T.shape))
+    for k in range(steps):
+        b = P @ b
+        out[k] = b.T
+    return out
+
+
+def localization_result(robots: dict, config: dict, *, parameters: dict, seed, message):
+    """A :class:`~distswarm.sim.localization.LocalizationResult` of robot 0, with every
+    robot's arrays in ``robots`` (the Robotarium's run and the ideal one)."""
+    from ..localization.hmm import forward_backward, viterbi
+    from ..localization.model import CollisionModel
+    from ..sim.localization import LocalizationResult
+
+    P = np.asarray(config["transition"])
+    model = CollisionModel(
+        P, config["areas"], agents=config["n"], collision_area=config["collision_area"]
+    )
+    T = robots["observations"].shape[0]
+    G = model.emission(T)
+    gamma, q = robots["observations"][:, 0], robots["cells"][:, 0]
+    prior = robots["prior"][0]
+    return LocalizationResult(
+        cells=q,
+        observations=gamma,
+        beliefs=robots["beliefs"][:, 0],
+        smoothed=forward_backward(P, G, gamma, prior),
+        viterbi=viterbi(P, G, gamma, prior),
+        prior_only=robots["prior_only"][:, 0],
+        occupancy=model.occupancy(T),
+        collision_probability=model.collision_probability(T),
+        robots={k: v for k, v in robots.items() if k != "prior"},
+        parameters=parameters,
+        seed=seed,
+        message=message,
+        system="localization",
+    )
+
+
+def _run_localization(sim, controller, config, barrier, seed):
+    """The localization run: every robot's true cell (of its centre, ``get_poses`` at each
+    step's end), the chain's cell, its bumps and its filter's beliefs (as the robot
+    computed them in the loop), recorded as robot 0's
+    :class:`~distswarm.sim.localization.LocalizationResult` with all robots in ``robots``."""
+    from .experiment import run
+
+    sent, scale, change = [], [], []
+
+    def record(k, x, dxu, info):
+        if dxu is not None:
+            sent.append(dxu)
+            scale.append(info["scale"])
+            if "barrier_change" in info:
+                change.append(info["barrier_change"])
+
+    run(sim, controller, config["iterations"], barrier=barrier, record=record)
+    h = controller.history
+    positions = np.array(h["positions"])  # (T + 1, N, 2)
+    priors = controller.priors
+    bumps = np.array(h["bumps"])
+    robots = {
+        "cells": np.array([controller.ring.cell_of(p.T) for p in positions]),
+        "assigned": np.array(h["assigned"]),
+        "positions": positions,
+        "observations": bumps,
+        "beliefs": np.array(h["beliefs"]),
+        "prior": priors,
+        "prior_only": prior_alone(np.asarray(config["transition"]), priors, bumps.shape[0]),
+    }
+    report = _report(sim, config, sent, scale, change)
+    return localization_result(
+        robots,
+        config,
+        parameters={
+            "kind": "robotarium",
+            "widths": config["widths"],
+            "epsilon": config["epsilon"],
+            "agents": config["n"],
+            "collision_area": config["collision_area"],
+            "robotarium": report,
+        },
+        seed=seed,
+        message=f"{config['steps']} steps of the chain ({config['iterations']} Robotarium "
+        f"steps); simulator errors: {report['errors']}",
+    )
+
+
 def _in_seconds(behavior, gain: float):
     """The behaviour as the record has it, in seconds: the same r and s, a leader's
     reference at ``gain`` times its speed from ``t0 / gain`` (the law's time is τ = gain·t),
@@ -373,7 +579,8 @@ def run_robotarium(params, *, seed: int = 0):
 
     Parameters
     ----------
-    params : RobotariumAggregationParams, RobotariumLeaderParams or RobotariumAvoidanceParams
+    params : RobotariumAggregationParams, RobotariumLeaderParams, RobotariumAvoidanceParams or
+        RobotariumLocalizationParams
     seed : int, keyword-only
         Seed of the start's headings (and of a stochastic avoidance policy).
 
@@ -410,6 +617,8 @@ def run_robotarium(params, *, seed: int = 0):
     )
     if config["system"] == "avoidance":
         return _run_avoidance(sim, controller, config, seed)
+    if config["system"] == "localization":
+        return _run_localization(sim, controller, config, barrier, seed)
     behavior = _in_seconds(controller.behavior, config["gain"])
     rec = _Recorder(behavior, config["n"], graph_below=np.inf)
     state = {"edges": None, "connected": None, "colliding": set()}

@@ -72,6 +72,8 @@ def run_title(res) -> str:
         return f"guidance from PMAP estimates, N = {p['agents']}, {p['occupancy']} occupancy"
     if system == "guidance":
         return f"probabilistic guidance, N = {p['agents']}, {p['target']} target"
+    if system == "localization" and p.get("kind") == "robotarium":
+        return f"the Robotarium's bumps, N = {p['agents']}, robot 0"
     if system == "localization":
         return f"{p['measurements']} bumps, N = {p['agents']}"
     if system == "pursuit":

@@ -39,6 +39,11 @@ class LocalizationResult(RecordedRun):
     prior_only: np.ndarray  #: (T, M) P^k δ_0: the belief with no measurement
     occupancy: np.ndarray  #: (T + 1, M) the filter's μ[k] (eq. 6.5)
     collision_probability: np.ndarray  #: (T + 1, M) the filter's φ[k] (eq. 6.2)
+    #: every robot of a run with several filters (the Robotarium's), or None: ``cells``
+    #: (T + 1, N) true cells, ``assigned`` (T + 1, N) the chain's cells, ``positions``
+    #: (T + 1, N, 2) the centres at each step's end, ``observations`` (T, N) bumps,
+    #: ``beliefs`` (T, N, M) filtered, ``prior_only`` (T, N, M); robot 0 is the run's own
+    robots: dict | None = None
 
     @property
     def estimate(self) -> np.ndarray:
@@ -66,6 +71,16 @@ class LocalizationResult(RecordedRun):
             "occupancy": (("step0", "cell_index"), self.occupancy),
             "collision_probability": (("step0", "cell_index"), self.collision_probability),
         }
+        if self.robots is not None:
+            dims = {
+                "cells": ("step0", "robot"),
+                "assigned": ("step0", "robot"),
+                "positions": ("step0", "robot", "xy"),
+                "observations": ("step", "robot"),
+                "beliefs": ("step", "robot", "cell_index"),
+                "prior_only": ("step", "robot", "cell_index"),
+            }
+            data.update({f"robot_{k}": (d, np.asarray(self.robots[k])) for k, d in dims.items()})
         coords = {
             "step": np.arange(1, self.observations.size + 1),
             "step0": np.arange(self.observations.size + 1),
@@ -90,6 +105,10 @@ class LocalizationResult(RecordedRun):
             prior_only=ds["prior_only"].values,
             occupancy=ds["occupancy"].values,
             collision_probability=ds["collision_probability"].values,
+            robots={
+                k[len("robot_") :]: ds[k].values for k in ds.data_vars if k.startswith("robot_")
+            }
+            or None,
             **common,
         )
 

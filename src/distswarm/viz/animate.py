@@ -234,6 +234,8 @@ class _Localization:
         self.times = res.times
 
     def draw(self, ax, k, k_before):
+        if self.res.robots is not None and "robotarium" in self.res.parameters:
+            return self._ring(ax, k)
         b = self.res.beliefs[k]
         cells = np.arange(b.size)
         ax.bar(cells, b, color="C0")
@@ -245,6 +247,43 @@ class _Localization:
         ax.legend(fontsize=7)
         bump = "bump" if self.res.observations[k] else "no bump"
         return f"step {k + 1}: {bump}; PMAP cell {int(np.argmax(b))}, true cell {q}"
+
+    def _ring(self, ax, k):
+        """Every robot on the ring at step k + 1's end: green where its own filter's PMAP
+        cell is its true cell, grey where not, a ring where it bumped; robot 0 outlined."""
+        from matplotlib.patches import Circle
+
+        cfg, rb = self.res.parameters["robotarium"], self.res.robots
+        w = np.asarray(cfg["widths"], dtype=float)
+        c = np.asarray(cfg["centre"], dtype=float)
+        r_in = cfg["radius"] - 0.5 * cfg["thickness"]
+        r_out = cfg["radius"] + 0.5 * cfg["thickness"]
+        t = np.linspace(0, 2 * np.pi, 200)
+        for rad in (r_in, r_out):
+            ax.plot(c[0] + rad * np.cos(t), c[1] + rad * np.sin(t), color="0.6", lw=0.8)
+        starts = np.concatenate([[0.0], np.cumsum(2 * np.pi * w / w.sum())])
+        for j, a in enumerate(starts[:-1]):
+            ax.plot(*(c[:, None] + np.outer([np.cos(a), np.sin(a)], [r_in, r_out])), color="0.6")
+            mid = 0.5 * (a + starts[j + 1])
+            ax.text(*(c + (r_out + 0.07) * np.array([np.cos(mid), np.sin(mid)])), str(j),
+                    ha="center", va="center", fontsize=7, color="0.4")
+        x = rb["positions"][k + 1]
+        right = rb["beliefs"][k].argmax(axis=1) == rb["cells"][k + 1]
+        bumped = rb["observations"][k].astype(bool)
+        ax.scatter(x[right, 0], x[right, 1], s=40, color="C2", zorder=3, label="PMAP right")
+        ax.scatter(x[~right, 0], x[~right, 1], s=40, color="0.5", zorder=3, label="PMAP wrong")
+        for p in x[bumped]:
+            ax.add_patch(Circle(p, 0.5 * cfg["bump_distance"], fill=False, color="C1", lw=0.8))
+        ax.scatter(*x[0], s=110, facecolor="none", edgecolor="C3", zorder=4, label="robot 0")
+        ax.set_aspect("equal")
+        m = r_out + 0.15
+        ax.set_xlim(c[0] - m, c[0] + m)
+        ax.set_ylim(c[1] - m, c[1] + m)
+        ax.legend(loc="upper right", fontsize=7)
+        return (
+            f"step {k + 1}: {int(bumped.sum())} of {bumped.size} robots bumped; "
+            f"PMAP right for {int(right.sum())}"
+        )
 
 
 class _Navigation:
