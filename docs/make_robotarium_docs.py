@@ -25,6 +25,7 @@ Its Python simulator (`robotarium-python-simulator`, module `rps`; the extra
 distswarm robotarium run aggregation [--n 10 --r 0.3 --s-over-r 1.5 --gain 1 ...] --out DIR
 distswarm robotarium run leader-follower --mode stubborn|mixed|feedback --waypoints "0,0;-0.5,0;-0.5,-0.3"
 distswarm robotarium run avoidance [--n 6 --radius 0.7 --speed 0.1 --R-pz 0.2 --policy ...]
+distswarm robotarium run localization [--n 8 --steps 60 --bump-distance 0.3 --start unknown ...]
 distswarm robotarium export SYSTEM [options] --out DIR    # a testbed submission: DIR/main.py
 ```
 
@@ -49,6 +50,18 @@ cvxopt and `rps`, and finds it ends where `run` ends, to the bit.
 - **Avoidance** (unicycles in the thesis): the evader's heading law of §3.2
   drives each robot directly, at constant speed; ω is bounded so that both
   wheels stay within their limit at that speed.
+- **Self-localization** (Ch. 6): the ten cells of §6.3.1 make a ring about the
+  arena's centre (middle radius 0.6 m, 0.5 m wide), cell j spanning 2π w_j / Σw.
+  Each step of the chain (eq. 6.4: stay with probability ε / w_j, else move one
+  cell on) lasts `step_iterations` (300, 9.9 s): every robot draws its next cell
+  and a point uniform in its area, and drives there (si-to-uni mapping, the
+  barrier certificate on). At the step's end each robot's bump sensor reads 1
+  when another robot's centre is within `bump_distance` (0.3 m, beyond the
+  0.11 m at which they would collide: the barrier keeps them from touching),
+  and its own filter (eq. 6.8, the model with N = n, the cells' areas in m² and
+  A = π · bump_distance²) takes that reading and nothing else. The drive uses the
+  robot's pose, only to realize the chain. The file is robot 0's localization
+  run, with every robot's cells, positions, bumps and beliefs beside it.
 - **Limits by design**: every robot's (v, ω) is scaled by one factor into the
   wheels' limit (|v| + (l/2)|ω| ≤ 0.99 · 0.2 m/s) and the simulator's clip on ω,
   so the direction of the input is kept (`distswarm.robotarium.arena.saturate`;
@@ -70,7 +83,9 @@ Each row: the claim measured on the simulator's run | the same claim on
 distswarm's own simulation of the same scenario (the law without the robots:
 `simulate` in discrete time from the points the law steered at the start, with
 the robots' step in τ; for avoidance, `simulate_unicycles` with the same
-controllers). Each claim names what would make it fail; `tests/test_robotarium.py`
+controllers; for localization, `simulate_microscopic` on the unrolled ring, the
+robots re-placed uniformly in their cells each step, with every robot's bumps
+and filter). Each claim names what would make it fail; `tests/test_robotarium.py`
 makes each one fail by the mutation it is there to catch.
 
 {tables}
@@ -93,9 +108,6 @@ What the robots change:
 ## Animations
 
 {animations}
-
-Not built yet: the Ch. 6 experiment (robots on a track of cells, bumps, the HMM
-filter on each robot).
 """
 
 RUNS = {
@@ -104,6 +116,7 @@ RUNS = {
     "leader-mixed": ("RobotariumLeaderParams", {"mode": "mixed"}),
     "leader-feedback": ("RobotariumLeaderParams", {"mode": "feedback"}),
     "avoidance": ("RobotariumAvoidanceParams", {}),
+    "localization": ("RobotariumLocalizationParams", {}),
 }
 
 

@@ -111,7 +111,7 @@ def claims(res, *, config=None) -> list[dict]:
 
     Parameters
     ----------
-    res : SimulationResult or UnicycleResult
+    res : SimulationResult, UnicycleResult or LocalizationResult
         A run of :func:`~distswarm.robotarium.run_robotarium`, or of :func:`ideal_run`.
     config : dict, optional
         The experiment's configuration (default ``res.parameters["robotarium"]``).
@@ -255,16 +255,18 @@ def ideal_run(res):
     points the law steered at the start, with the step the robots took in the law's time
     (``time_step · gain``), over the same number of steps, in τ; the times are given
     back in seconds. Avoidance: :func:`distswarm.sim.simulate_unicycles` with the same
-    controllers and no wheel limit beyond the law's own.
+    controllers and no wheel limit beyond the law's own. Localization:
+    :func:`~distswarm.localization.model.simulate_microscopic` on the unrolled ring, every
+    robot's bumps and filter.
 
     Parameters
     ----------
-    res : SimulationResult or UnicycleResult
+    res : SimulationResult, UnicycleResult or LocalizationResult
         A run of :func:`~distswarm.robotarium.run_robotarium`.
 
     Returns
     -------
-    SimulationResult or UnicycleResult
+    SimulationResult, UnicycleResult or LocalizationResult
         With ``parameters["ideal"] = True`` and ``parameters["robotarium"]`` the run's.
     """
     import warnings
@@ -370,7 +372,7 @@ def table(res) -> list[dict]:
 
     Parameters
     ----------
-    res : SimulationResult or UnicycleResult
+    res : SimulationResult, UnicycleResult or LocalizationResult
         A run of :func:`~distswarm.robotarium.run_robotarium`.
 
     Returns

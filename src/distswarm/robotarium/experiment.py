@@ -13,7 +13,10 @@ simulator's si-to-uni mapping (``create_si_to_uni_mapping``, no angular cap: the
 comes next); one factor per robot
 that keeps its wheels within their limits (:func:`~distswarm.robotarium.arena.saturate`:
 the direction of ``(v, ω)`` is kept); optionally the simulator's unicycle barrier
-certificate, saturated again and reported; ``set_velocities``; ``step()``.
+certificate, saturated again and reported; ``set_velocities``; ``step()``. The
+avoidance drives the robots by the evader's own heading law (no mapping); the
+localization experiment (Ch. 6) moves them between a ring's cells and runs a filter on
+each robot's bumps (:class:`LocalizationController`).
 """
 
 from __future__ import annotations
@@ -211,10 +214,13 @@ def build(config: dict):
     Parameters
     ----------
     config : dict
-        ``system`` ("aggregation" or "leader-follower"), ``r``, ``s`` (m), ``gain`` (1/s),
-        ``projection`` (m), ``barrier`` (bool); a leader's ``leader``, ``mode``,
-        ``waypoints`` ((k, 2), m, relative to its start), ``speed`` (m per unit of τ),
-        ``t0``.
+        What :func:`~distswarm.robotarium.run.experiment_config` returns: ``system``
+        ("aggregation", "leader-follower", "avoidance" or "localization"), ``projection``
+        (m), ``barrier`` (bool), and the system's own keys: ``r``, ``s`` (m), ``gain``
+        (1/s); a leader's ``leader``, ``mode``, ``waypoints`` ((k, 2), m, relative to its
+        start), ``speed`` (m per unit of τ), ``t0``; the avoidance's ``R_pz``, ``goals``
+        ...; the localization's ``widths``, ``epsilon``, ``radius``, ``thickness``,
+        ``bump_distance``, ``start_cells``, ``start``, ``step_iterations``, ``seed`` ....
 
     Returns
     -------
@@ -260,7 +266,7 @@ def build(config: dict):
     return controller, barrier
 
 
-def run(robotarium, controller, iterations: int, *, barrier=None, record=None) -> None:
+def run(robotarium, controller, iterations: int, *, barrier=None, record=None) -> np.ndarray:
     """Run ``iterations`` steps of an experiment on a ``Robotarium`` (simulator or testbed).
 
     Parameters
@@ -276,6 +282,12 @@ def run(robotarium, controller, iterations: int, *, barrier=None, record=None) -
     record : callable, optional
         ``record(k, poses, dxu, info)`` at each step (after the last: ``dxu`` and
         ``info`` None).
+
+    Returns
+    -------
+    ndarray (3, N)
+        The poses after the last step (read once: the testbed allows one ``get_poses``
+        per ``step``).
 
     Raises
     ------
@@ -305,11 +317,12 @@ def run(robotarium, controller, iterations: int, *, barrier=None, record=None) -
         if record is not None:
             record(k, x.copy(), dxu.copy(), info)
         robotarium.step()
-    x = robotarium.get_poses()
+    x = robotarium.get_poses()  # (once per step(), as the testbed allows)
     if hasattr(controller, "finish"):  # a law that measures after its last step
         controller.finish(x)
     if record is not None:
         record(int(iterations), x.copy(), None, None)
+    return x
 
 
 def _avoidance(config: dict) -> UnicycleController:

@@ -51,9 +51,9 @@ r = robotarium.Robotarium(
     initial_conditions=np.array(config["initial_conditions"]),
 )
 controller, barrier = build(config)
-run(r, controller, config["iterations"], barrier=barrier)
+final = run(r, controller, config["iterations"], barrier=barrier)
 if os.environ.get("DISTSWARM_POSES"):  # a check off the testbed: the final poses
-    np.save(os.environ["DISTSWARM_POSES"], r.get_poses())
+    np.save(os.environ["DISTSWARM_POSES"], final)
 r.call_at_scripts_end()
 '''
 

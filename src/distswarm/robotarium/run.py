@@ -4,7 +4,9 @@ through the simulator's own API, recorded as a distswarm run (issue 19).
 The loop is :func:`distswarm.robotarium.experiment.run`, the one a testbed submission
 runs. Every record holds the poses ``get_poses()`` returned; the run file is a
 :class:`~distswarm.sim.SimulationResult` of the robots' positions (aggregation,
-leader-follower) or a :class:`~distswarm.sim.UnicycleResult` of their poses (avoidance),
+leader-follower), a :class:`~distswarm.sim.UnicycleResult` of their poses (avoidance)
+or robot 0's :class:`~distswarm.sim.localization.LocalizationResult` with every robot's
+cells, positions, bumps and beliefs beside it (localization),
 so ``load``, ``plot``, ``check``, ``animate`` and ``view`` read it, with, in its
 parameters, the scaling to the arena, the simulator's error counts (its ``_errors``
 after the last step: the counts ``call_at_scripts_end`` prints), the saturation applied
@@ -582,13 +584,15 @@ def run_robotarium(params, *, seed: int = 0):
     params : RobotariumAggregationParams, RobotariumLeaderParams, RobotariumAvoidanceParams or
         RobotariumLocalizationParams
     seed : int, keyword-only
-        Seed of the start's headings (and of a stochastic avoidance policy).
+        Seed of the start's headings (and of a stochastic avoidance policy; of the
+        localization's start, chain and points).
 
     Returns
     -------
-    SimulationResult or UnicycleResult
+    SimulationResult, UnicycleResult or LocalizationResult
         The robots' positions (poses, for avoidance) at every step (``get_poses()``,
-        exactly), the metrics and events between records, and in
+        exactly), the metrics and events between records (for localization: at each
+        step of the chain's end, with every robot's bumps and beliefs), and in
         ``parameters["robotarium"]``: the configuration, the simulator's error counts
         (``boundary``, ``collision``, ``actuator``), the steps and robots saturated and
         the smallest factor, the largest wheel speed sent, the barrier's changes.

@@ -265,8 +265,14 @@ class _Localization:
         for j, a in enumerate(starts[:-1]):
             ax.plot(*(c[:, None] + np.outer([np.cos(a), np.sin(a)], [r_in, r_out])), color="0.6")
             mid = 0.5 * (a + starts[j + 1])
-            ax.text(*(c + (r_out + 0.07) * np.array([np.cos(mid), np.sin(mid)])), str(j),
-                    ha="center", va="center", fontsize=7, color="0.4")
+            ax.text(
+                *(c + (r_out + 0.07) * np.array([np.cos(mid), np.sin(mid)])),
+                str(j),
+                ha="center",
+                va="center",
+                fontsize=7,
+                color="0.4",
+            )
         x = rb["positions"][k + 1]
         right = rb["beliefs"][k].argmax(axis=1) == rb["cells"][k + 1]
         bumped = rb["observations"][k].astype(bool)
