@@ -104,6 +104,16 @@ What the robots change:
   inside B_ep (the boundary moved onto a heading that lags it), in both: the
   thesis' assumption φe ∉ B_ep (§3.2.3) does not hold under its own
   proportional law, robots or not (the reading notes say so).
+- self-localization: every robot's filter beats its prior alone, on the robots
+  and in the ideal run, at about a third of the steps right against a tenth by
+  chance. The robots reach the cell the chain gave them at about 92 % of step
+  ends (the rest are held up by the barrier or still driving). The mean-field
+  bump rate (eqs. 6.1-6.2) is not what the ideal run sees: with a bump distance
+  (0.3 m) comparable to the ring's width (0.5 m), part of the disc of area A lies
+  outside the band, so the model expects more bumps (0.72) than uniform robots
+  make (0.59). On the robots the rate comes out near the model's (0.68), but by
+  a second error that offsets the first: robots that lag and queue in the
+  narrow cells sit closer together than uniform ones.
 
 ## Animations
 
