@@ -111,9 +111,10 @@ What the robots change:
   bump rate (eqs. 6.1-6.2) is not what the ideal run sees: with a bump distance
   (0.3 m) comparable to the ring's width (0.5 m), part of the disc of area A lies
   outside the band, so the model expects more bumps (0.72) than uniform robots
-  make (0.59). On the robots the rate comes out near the model's (0.68), but by
-  a second error that offsets the first: robots that lag and queue in the
-  narrow cells sit closer together than uniform ones.
+  make (0.59). On the robots the rate comes out near the model's (0.68); we
+  read that as a second effect offsetting the first (robots that lag and queue
+  in the narrow cells sit closer together than uniform ones), and have not
+  separated the two.
 
 ## Animations
 
