@@ -182,7 +182,7 @@ class Ring:
         a = np.mod(np.arctan2(d[1], d[0]), 2 * math.pi)
         return np.clip(np.searchsorted(self.starts, a, side="right") - 1, 0, self.M - 1)
 
-    def sample(self, cells, rng) -> np.ndarray:
+    def sample(self, cells, *, rng) -> np.ndarray:
         """A point uniform in the area of each cell of ``cells``, (2, len(cells))."""
         c = np.asarray(cells, dtype=int)
         a = self.starts[c] + self.angles[c] * rng.random(c.size)

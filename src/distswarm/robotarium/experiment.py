@@ -190,7 +190,7 @@ class LocalizationController:
             stay = u < self.P[self.cells, self.cells]
             self.cells = np.where(stay, self.cells, (self.cells + 1) % self.ring.M)
             self.history["assigned"].append(self.cells.copy())
-            self.targets = self.ring.sample(self.cells, self.rng)
+            self.targets = self.ring.sample(self.cells, rng=self.rng)
         self.k += 1
         p = self.uni_to_si_states(poses)
         u = self.gain * (self.targets - p)

@@ -299,7 +299,7 @@ def _localization_config(params, seed: int) -> dict:
     xy = np.empty((2, 0))
     for i in range(params.n):
         for _ in range(2000):
-            p = ring.sample(rng.integers(ring.M, size=1), rng)
+            p = ring.sample(rng.integers(ring.M, size=1), rng=rng)
             if xy.shape[1] == 0 or np.hypot(*(xy - p)).min() >= START_GAP:
                 xy = np.hstack([xy, p])
                 break
