@@ -428,7 +428,9 @@ def test_each_step_ends_where_get_poses_said_and_bumps_and_cells_are_recomputed(
             a = math.atan2(x[i, 1], x[i, 0]) % (2 * math.pi)
             assert edges[rb["cells"][k, i]] <= a < edges[rb["cells"][k, i] + 1]
             if k:
-                near = [j for j in range(n) if j != i and math.dist(x[i], x[j]) <= 0.3]
+                near = [
+                    j for j in range(n) if j != i and math.dist(x[i], x[j]) <= cfg["bump_distance"]
+                ]
                 assert rb["observations"][k - 1, i] == int(bool(near))
     step = (rb["assigned"][1:] - rb["assigned"][:-1]) % 10
     assert set(np.unique(step)) <= {0, 1}  # stay or move one cell on (eq. 6.4's P)
@@ -445,7 +447,9 @@ def test_each_robots_filter_takes_its_own_bumps_only(localized):
     res, _ = localized
     cfg, rb = res.parameters["robotarium"], res.robots
     P = np.asarray(cfg["transition"])
-    G = CollisionModel(P, cfg["areas"], agents=cfg["n"], collision_area=np.pi * 0.3**2).emission(6)
+    G = CollisionModel(
+        P, cfg["areas"], agents=cfg["n"], collision_area=np.pi * cfg["bump_distance"] ** 2
+    ).emission(6)
     prior = np.eye(10)[cfg["start_cells"]]
     for i in range(cfg["n"]):
         mine = forward_filter(P, G, rb["observations"][:, i], prior[i])
@@ -490,10 +494,16 @@ def test_the_localization_file_loads_back_and_every_tool_reads_it(localized, tmp
         ({"bump_distance": 0.1}, r"bump_distance must exceed the robots' diameter 0.11 m"),
         (
             {"step_iterations": 10},
-            r"step_iterations must be at least 122 .* got step_iterations=10",
+            r"step_iterations must be at least 337 .* got step_iterations=10",
         ),
         ({"epsilon": 0.1}, r"epsilon must be <= min\(widths\) = 0.09"),
-        ({"steps": 61}, r"steps x step_iterations must be at most 18181 .* got 61 x 300 = 18300"),
+        ({"steps": 51}, r"steps x step_iterations must be at most 18181 .* got 51 x 360 = 18360"),
+        ({"gain": 0.01}, r"step_iterations must be at least 3337 .* 1 / gain = 100 s"),
+        ({"bump_distance": 0.3}, r"bump_distance must be at most thickness / 2 = 0.25 m"),
+        (
+            {"radius": 0.3, "thickness": 0.4, "bump_distance": 0.2},
+            r"bump_distance must be below the hole's diameter .* = 0.2 m",
+        ),
     ],
 )
 def test_bad_localization_input_is_refused_before_the_run(kw, match):
@@ -522,13 +532,13 @@ def test_the_ideal_run_is_the_microscopic_simulation_and_the_claims_can_fail(
         CircularTrack(tuple(ring.lengths), cfg["thickness"]),
         np.asarray(cfg["transition"]),
         agents=8,
-        robot_radius=0.15,
+        robot_radius=0.5 * cfg["bump_distance"],
         steps=6,
         rng=res.seed,
     )
     np.testing.assert_array_equal(ideal.observations, mic.observations)
     np.testing.assert_array_equal(ideal.cells, mic.cells[:, 0])
-    assert _holds(ideal)["the robots keep to the chain"]
+    assert "the robots keep to the chain" not in _holds(ideal)  # (true by construction)
 
     # a filter that ignores its bumps is no better than the prior alone
     def blind(self, bump):
@@ -553,6 +563,6 @@ def test_the_ideal_run_is_the_microscopic_simulation_and_the_claims_can_fail(
     monkeypatch.setattr(
         run_mod,
         "_localization_config",
-        lambda p, seed: dict(check(p, seed), step_iterations=25, iterations=25 * p.steps),
+        lambda p, seed: dict(check(p, seed), step_iterations=40, iterations=40 * p.steps),
     )
     assert not _holds(run_robotarium(Z(steps=12), seed=3))["the robots keep to the chain"]

@@ -977,12 +977,12 @@ class RobotariumLocalizationParams(Params):
         minimum=0,
         exclusive=True,
     )
-    steps: int = param(60, "steps T of the chain (eq. 6.4)", minimum=1)
-    step_iterations: int = param(300, "simulator steps of 0.033 s per step of the chain", minimum=1)
+    steps: int = param(50, "steps T of the chain (eq. 6.4)", minimum=1)
+    step_iterations: int = param(360, "simulator steps of 0.033 s per step of the chain", minimum=1)
     radius: float = param(0.6, "the ring's middle radius", unit="m", minimum=0, exclusive=True)
     thickness: float = param(0.5, "the ring's width", unit="m", minimum=0, exclusive=True)
     bump_distance: float = param(
-        0.3,
+        0.25,
         "a bump: another robot's centre within this (the collision area pi d^2, eq. 6.2)",
         unit="m",
         minimum=0,

@@ -78,9 +78,11 @@ def _localization_claims(res) -> list[dict]:
     pri = (rb["prior_only"].argmax(axis=2) == q).mean(axis=0)
     phi = res.collision_probability[np.arange(1, T + 1)[:, None], q]
     seen, expected = float(rb["observations"].mean()), float(phi.mean())
-    se = float(np.sqrt((phi * (1 - phi)).sum()) / phi.size)
-    kept = float((rb["cells"] == rb["assigned"]).mean())
-    return [
+    # bumps are mutual (i bumps j: j bumps i): the s.e. of the step means, not of the bumps
+    diff = rb["observations"].mean(axis=1) - phi.mean(axis=1)
+    se = float(diff.std(ddof=1) / np.sqrt(T)) if T > 1 else float("inf")
+    kept = float((rb["cells"][1:] == rb["assigned"][1:]).mean())  # at the T step ends
+    rows = [
         _row(
             "the PMAP estimate from bumps beats the prior alone (§6.3.1, Fig. 6.3; mean "
             f"over the {n} robots' filters)",
@@ -90,20 +92,25 @@ def _localization_claims(res) -> list[dict]:
             "bumps that carry no information on the cell, or a filter fed the wrong ones",
         ),
         _row(
-            "the mean-field model predicts the bump rate (eqs. 6.1-6.2; within 3 s.e.)",
+            "the mean-field model predicts the bump rate (eqs. 6.1-6.2; within 3 s.e. of the "
+            "step means)",
             f"observed {seen:.3f}, model {expected:.3f} (s.e. {se:.3f})",
             abs(seen - expected) <= 3 * se,
             "robots not uniform in their cells, or kept apart (the barrier) more than the "
             "Poisson model allows",
         ),
-        _row(
-            f"the robots keep to the chain (eq. 6.4; each in its cell at {ON_CHAIN:.0%} of "
-            "step ends)",
-            _sig(kept),
-            kept >= ON_CHAIN,
-            "robots that do not reach the next cell within a step",
-        ),
     ]
+    if "ideal" not in res.parameters:  # (the ideal run places its robots in their cells)
+        rows.append(
+            _row(
+                f"the robots keep to the chain (eq. 6.4; each in its cell at {ON_CHAIN:.0%} "
+                "of step ends)",
+                _sig(kept),
+                kept >= ON_CHAIN,
+                "robots that do not reach the next cell within a step",
+            )
+        )
+    return rows
 
 
 def claims(res, *, config=None) -> list[dict]:
@@ -349,10 +356,14 @@ def _ideal_localization(res, cfg):
 
     G = CollisionModel(P, cfg["areas"], agents=n, collision_area=cfg["collision_area"]).emission(T)
     beliefs = np.stack([forward_filter(P, G, bumps[:, i], priors[i]) for i in range(n)], axis=1)
+    # the unrolled strip's (along, across) as the ring's points in the arena
+    ang, rho = x[..., 0] / cfg["radius"], ring.r_in + x[..., 1]
     robots = {
         "cells": mic.cells,
         "assigned": mic.cells,
-        "positions": x,
+        "positions": np.stack(
+            [ring.centre[0] + rho * np.cos(ang), ring.centre[1] + rho * np.sin(ang)], axis=-1
+        ),
         "observations": bumps,
         "beliefs": beliefs,
         "prior": priors,

@@ -282,18 +282,31 @@ def _localization_config(params, seed: int) -> dict:
             f"bump_distance must exceed the robots' diameter {a.robot_diameter} m (a bump "
             f"must not need a collision), got bump_distance={params.bump_distance:g}"
         )
+    if not params.bump_distance <= 0.5 * params.thickness:
+        raise ParameterError(
+            f"bump_distance must be at most thickness / 2 = {0.5 * params.thickness:g} m (eq. "
+            "6.2's A = pi d^2 ignores the band's edges, the more wrongly the wider d), got "
+            f"bump_distance={params.bump_distance:g}"
+        )
     P = track_transition(THESIS_WIDTHS, params.epsilon)  # ε <= min w, else its error
     ring = Ring(THESIS_WIDTHS, params.radius, params.thickness)
+    if not params.bump_distance < 2 * ring.r_in:
+        raise ParameterError(
+            f"bump_distance must be below the hole's diameter 2 (radius - thickness / 2) = "
+            f"{2 * ring.r_in:.3g} m (no bump across it), got bump_distance="
+            f"{params.bump_distance:g}"
+        )
     speed = _point_speed(params.projection)
-    mid = ring.starts + 0.5 * ring.angles
-    gap = np.mod(np.roll(mid, -1) - mid, 2 * math.pi)
-    far = float((2 * params.radius * np.sin(0.5 * gap)).max())  # between adjacent middles
-    need = math.ceil(far / speed / a.time_step)
+    # the longest move: the far outer corner of a cell to the far outer corner of the next
+    span = np.minimum(ring.angles + np.roll(ring.angles, -1), math.pi)
+    far = float((2 * ring.r_out * np.sin(0.5 * span)).max())
+    need = math.ceil((far / speed + 1.0 / params.gain) / a.time_step)
     if not params.step_iterations >= need:
         raise ParameterError(
             f"step_iterations must be at least {need} ({need * a.time_step:.3g} s: the "
-            f"{far:.3g} m between the middles of the farthest adjacent cells at "
-            f"{speed:.3g} m/s), got step_iterations={params.step_iterations}"
+            f"{far:.3g} m of the longest move between adjacent cells at {speed:.3g} m/s, and "
+            f"1 / gain = {1 / params.gain:.3g} s to settle), got "
+            f"step_iterations={params.step_iterations}"
         )
     rng = np.random.default_rng(seed)
     xy = np.empty((2, 0))
@@ -306,9 +319,9 @@ def _localization_config(params, seed: int) -> dict:
         else:
             raise ParameterError(
                 f"{params.n} robots do not fit on the ring {START_GAP:g} m apart: robot {i} "
-                f"found no room in 2000 draws (even packed hexagonally the ring holds "
-                f"{int(ring.areas.sum() / (0.5 * math.sqrt(3) * START_GAP**2))}); fewer "
-                "robots or a wider ring"
+                f"found no room in 2000 draws of this seed (a hexagonal packing holds "
+                f"{int(ring.areas.sum() / (0.5 * math.sqrt(3) * START_GAP**2))}, random "
+                "draws jam near 60 % of that); fewer robots or a wider ring"
             )
     start = np.vstack([xy, rng.uniform(-math.pi, math.pi, params.n)])
     length = 2 * math.pi * params.radius
