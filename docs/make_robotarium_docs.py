@@ -104,17 +104,15 @@ What the robots change:
   inside B_ep (the boundary moved onto a heading that lags it), in both: the
   thesis' assumption φe ∉ B_ep (§3.2.3) does not hold under its own
   proportional law, robots or not (the reading notes say so).
-- self-localization: every robot's filter beats its prior alone, on the robots
-  and in the ideal run, at about a third of the steps right against a tenth by
-  chance. The robots reach the cell the chain gave them at about 92 % of step
-  ends (the rest are held up by the barrier or still driving). The mean-field
-  bump rate (eqs. 6.1-6.2) is not what the ideal run sees: with a bump distance
-  (0.3 m) comparable to the ring's width (0.5 m), part of the disc of area A lies
-  outside the band, so the model expects more bumps (0.72) than uniform robots
-  make (0.59). On the robots the rate comes out near the model's (0.68); we
-  read that as a second effect offsetting the first (robots that lag and queue
-  in the narrow cells sit closer together than uniform ones), and have not
-  separated the two.
+- self-localization: the robots' filters beat their priors alone, on the
+  robots (PMAP right at 37 % of the steps, the prior alone at 24 %, chance 10 %)
+  and in the ideal run (34 % against 26 %). The robots reach the cell the chain
+  gave them at 91 % of step ends (the rest are held up by the barrier or still
+  driving). The mean-field bump rate (eqs. 6.1-6.2) is too high on both, 0.63
+  against 0.51-0.53 observed: A = π d² takes the whole disc, but a robot's disc
+  reaches past the band's edges (a band of width h keeps, on average,
+  π d² − (4/3) d³ / h of it: 79 % at d = h / 2). The filters believe φ too high
+  and still beat the prior; the check refuses d above h / 2.
 
 ## Animations
 
