@@ -25,7 +25,7 @@ Its Python simulator (`robotarium-python-simulator`, module `rps`; the extra
 distswarm robotarium run aggregation [--n 10 --r 0.3 --s-over-r 1.5 --gain 1 ...] --out DIR
 distswarm robotarium run leader-follower --mode stubborn|mixed|feedback --waypoints "0,0;-0.5,0;-0.5,-0.3"
 distswarm robotarium run avoidance [--n 6 --radius 0.7 --speed 0.1 --R-pz 0.2 --policy ...]
-distswarm robotarium run localization [--n 8 --steps 60 --bump-distance 0.3 --start unknown ...]
+distswarm robotarium run localization [--n 8 --steps 50 --bump-distance 0.25 --start unknown ...]
 distswarm robotarium export SYSTEM [options] --out DIR    # a testbed submission: DIR/main.py
 ```
 
@@ -53,10 +53,10 @@ cvxopt and `rps`, and finds it ends where `run` ends, to the bit.
 - **Self-localization** (Ch. 6): the ten cells of §6.3.1 make a ring about the
   arena's centre (middle radius 0.6 m, 0.5 m wide), cell j spanning 2π w_j / Σw.
   Each step of the chain (eq. 6.4: stay with probability ε / w_j, else move one
-  cell on) lasts `step_iterations` (300, 9.9 s): every robot draws its next cell
+  cell on) lasts `step_iterations` (360, 11.9 s): every robot draws its next cell
   and a point uniform in its area, and drives there (si-to-uni mapping, the
   barrier certificate on). At the step's end each robot's bump sensor reads 1
-  when another robot's centre is within `bump_distance` (0.3 m, beyond the
+  when another robot's centre is within `bump_distance` (0.25 m, beyond the
   0.11 m at which they would collide: the barrier keeps them from touching),
   and its own filter (eq. 6.8, the model with N = n, the cells' areas in m² and
   A = π · bump_distance²) takes that reading and nothing else. The drive uses the
