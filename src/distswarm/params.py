@@ -352,6 +352,16 @@ def _robot_radius():
     )
 
 
+def _projection():
+    return param(
+        0.05,
+        "distance ahead of a robot of the point its input steers (the si-to-uni mapping)",
+        unit="m",
+        minimum=0,
+        exclusive=True,
+    )
+
+
 def _thickness():
     return param(0.1, "the track's band thickness", unit="length", minimum=0, exclusive=True)
 
@@ -887,13 +897,7 @@ class RobotariumAggregationParams(Params):
         minimum=0,
         exclusive=True,
     )
-    projection: float = param(
-        0.05,
-        "distance ahead of a robot of the point its input steers (the si-to-uni mapping)",
-        unit="m",
-        minimum=0,
-        exclusive=True,
-    )
+    projection: float = _projection()
     barrier: bool = param(False, "apply the simulator's unicycle barrier certificate too")
 
     @property
@@ -1000,13 +1004,7 @@ class RobotariumLocalizationParams(Params):
         minimum=0,
         exclusive=True,
     )
-    projection: float = param(
-        0.05,
-        "distance ahead of a robot of the point its input steers (the si-to-uni mapping)",
-        unit="m",
-        minimum=0,
-        exclusive=True,
-    )
+    projection: float = _projection()
     barrier: bool = param(True, "apply the simulator's unicycle barrier certificate")
 
     @property
