@@ -206,6 +206,18 @@ def test_microscopic_bump_rate_agrees_with_poisson_where_the_assumptions_hold():
     assert np.all(run.contacts >= run.observations)
 
 
+def test_microscopic_start_cells_are_kept_and_checked():
+    track = CircularTrack((0.2, 0.3, 0.4), thickness=0.1)
+    P = track_transition(track.w, 0.1)
+    run = simulate_microscopic(
+        track, P, agents=4, robot_radius=0.01, steps=3, rng=1, cells0=[2, 0, 1, 2]
+    )
+    np.testing.assert_array_equal(run.cells[0], [2, 0, 1, 2])
+    for c0 in ([0, 1, 2], [0, 1, 2, 3], [0.0, 1.0, 2.0, 0.0]):
+        with pytest.raises(ds.ParameterError, match=r"cells0 must be 4 cells in \[0, 2\]"):
+            simulate_microscopic(track, P, agents=4, robot_radius=0.01, steps=3, rng=1, cells0=c0)
+
+
 def test_run_localization_scores_and_round_trip(tmp_path):
     res = run_localization(LocalizationParams(steps=120), seed=3)
     m = localization_metrics(res)

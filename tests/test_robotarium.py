@@ -483,6 +483,17 @@ def test_the_localization_file_loads_back_and_every_tool_reads_it(localized, tmp
     from distswarm.viz.localization import plot_localization
 
     plot_localization(back)
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-m", "distswarm", "check", str(tmp_path / "run.nc")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )  # `check` gives the Robotarium's own claims, over every robot's filter
+    assert "the PMAP estimate from bumps beats the prior alone" in out.stdout, out.stderr
+    assert "the robots keep to the chain" in out.stdout
 
 
 @pytest.mark.parametrize(
@@ -535,9 +546,11 @@ def test_the_ideal_run_is_the_microscopic_simulation_and_the_claims_can_fail(
         robot_radius=0.5 * cfg["bump_distance"],
         steps=6,
         rng=res.seed,
+        cells0=cfg["start_cells"],
     )
     np.testing.assert_array_equal(ideal.observations, mic.observations)
     np.testing.assert_array_equal(ideal.cells, mic.cells[:, 0])
+    np.testing.assert_array_equal(ideal.robots["cells"][0], cfg["start_cells"])
     assert "the robots keep to the chain" not in _holds(ideal)  # (true by construction)
 
     # a filter that ignores its bumps is no better than the prior alone

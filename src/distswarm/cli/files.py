@@ -27,7 +27,16 @@ def cmd_check(args) -> int:
     from ..sim.files import load
 
     res = load(args.file)
-    claims = run_claims(res)
+    if isinstance(res.parameters.get("robotarium"), dict):  # the Robotarium's own claims
+        from ..robotarium.claims import claims as robotarium_claims
+        from ..scenarios.claims import Claim
+
+        claims = [
+            Claim("robotarium", "issue 19", r["claim"], f"{r['value']}", r["holds"])
+            for r in robotarium_claims(res)
+        ]
+    else:
+        claims = run_claims(res)
     summary = _summary(res, claims)
     if args.json:
         print(json_text(summary))

@@ -253,6 +253,7 @@ def simulate_microscopic(
     rng,
     mu0=None,
     q0: int | None = None,
+    cells0=None,
 ) -> MicroscopicRun:
     """N robots on the track, each moving between cells by P, with real footprints.
 
@@ -283,6 +284,9 @@ def simulate_microscopic(
         uniform).
     q0 : int, optional, keyword-only
         Robot 0's start cell, in ``[0, M)`` (default drawn from ``μ[0]``).
+    cells0 : array_like (N,) of int, optional, keyword-only
+        Every robot's start cell, in ``[0, M)`` (default drawn from ``μ[0]``; with
+        ``q0``, robot 0's is ``q0``).
 
     Returns
     -------
@@ -294,7 +298,7 @@ def simulate_microscopic(
     ------
     ParameterError
         If ``transition`` is not column-stochastic or not M × M, or ``agents``,
-        ``robot_radius``, ``steps``, ``mu0``, ``q0`` or ``rng`` is invalid.
+        ``robot_radius``, ``steps``, ``mu0``, ``q0``, ``cells0`` or ``rng`` is invalid.
     """
     rng = check_rng(rng)
     P = check_transition(transition)
@@ -309,6 +313,16 @@ def simulate_microscopic(
     mu = np.full(M, 1.0 / M) if mu0 is None else _check_prob_vector(mu0, M, "mu0")
     cells = np.empty((steps + 1, N), dtype=np.int64)
     cells[0] = rng.choice(M, size=N, p=mu)
+    if cells0 is not None:
+        c0 = np.asarray(cells0)
+        if (
+            c0.shape != (N,)
+            or not np.issubdtype(c0.dtype, np.integer)
+            or c0.min() < 0
+            or c0.max() >= M
+        ):
+            raise ParameterError(f"cells0 must be {N} cells in [0, {M - 1}], got cells0={cells0!r}")
+        cells[0] = c0
     if q0 is not None:
         if isinstance(q0, bool) or not 0 <= int(q0) < M:
             raise ParameterError(f"q0 must be a cell in [0, {M - 1}], got q0={q0!r}")

@@ -329,7 +329,8 @@ def ideal_run(res):
 
 def _ideal_localization(res, cfg):
     """:func:`~distswarm.localization.model.simulate_microscopic` on the unrolled ring (cell
-    lengths along its middle circle, its thickness), footprints of radius
+    lengths along its middle circle, its thickness), from the robots' start cells,
+    footprints of radius
     ``bump_distance / 2``; every robot's bumps from the positions, its filter by
     :func:`~distswarm.localization.hmm.forward_filter`."""
     from ..localization.hmm import forward_filter
@@ -342,7 +343,13 @@ def _ideal_localization(res, cfg):
     P = np.asarray(cfg["transition"])
     n, T = cfg["n"], res.observations.size
     mic = simulate_microscopic(
-        track, P, agents=n, robot_radius=0.5 * cfg["bump_distance"], steps=T, rng=res.seed
+        track,
+        P,
+        agents=n,
+        robot_radius=0.5 * cfg["bump_distance"],
+        steps=T,
+        rng=res.seed,
+        cells0=cfg["start_cells"],  # the robots' own start cells
     )
     x = mic.positions  # (T + 1, N, 2), unrolled
     d = x[:, :, None, :] - x[:, None, :, :]

@@ -138,6 +138,8 @@ class LocalizationController:
         The simulator's mapping.
     rng : numpy.random.Generator
         The chain's and the points' randomness.
+    projection : float, optional
+        The mapping's projection distance, m.
     """
 
     def __init__(
@@ -153,12 +155,13 @@ class LocalizationController:
         si_to_uni,
         uni_to_si_states,
         rng,
+        projection=0.0,
     ):
         self.ring, self.P, self.filters = ring, np.asarray(P, dtype=float), list(filters)
         self.priors = np.array([f.belief for f in self.filters])  #: (N, M) each δ_0
         self.cells = np.asarray(cells, dtype=int).copy()
         self.per, self.bump = int(step_iterations), float(bump_distance)
-        self.gain, self.speed = float(gain), float(speed)
+        self.gain, self.speed, self.projection = float(gain), float(speed), float(projection)
         self.si_to_uni, self.uni_to_si_states, self.rng = si_to_uni, uni_to_si_states, rng
         self.k = 0
         self.targets = None
@@ -190,7 +193,13 @@ class LocalizationController:
             stay = u < self.P[self.cells, self.cells]
             self.cells = np.where(stay, self.cells, (self.cells + 1) % self.ring.M)
             self.history["assigned"].append(self.cells.copy())
-            self.targets = self.ring.sample(self.cells, rng=self.rng)
+            points = self.ring.sample(self.cells, rng=self.rng)
+            # the steered point aims `projection` past the point along the way there, so
+            # that the centre, that far behind it, ends on the point
+            p = self.uni_to_si_states(poses)
+            way = points - p
+            way /= np.maximum(np.hypot(way[0], way[1]), 1e-12)
+            self.targets = points + self.projection * way
         self.k += 1
         p = self.uni_to_si_states(poses)
         u = self.gain * (self.targets - p)
@@ -368,4 +377,5 @@ def _localization(config: dict, si_to_uni, uni_to_si) -> LocalizationController:
         si_to_uni,
         uni_to_si,
         np.random.default_rng(int(config["seed"])),
+        projection=float(config["projection"]),
     )
