@@ -105,14 +105,18 @@ What the robots change:
   thesis' assumption φe ∉ B_ep (§3.2.3) does not hold under its own
   proportional law, robots or not (the reading notes say so).
 - self-localization: the robots' filters beat their priors alone, on the
-  robots (PMAP right at 37 % of the steps, the prior alone at 24 %, chance 10 %)
-  and in the ideal run (34 % against 26 %). The robots reach the cell the chain
-  gave them at 91 % of step ends (the rest are held up by the barrier or still
-  driving). The mean-field bump rate (eqs. 6.1-6.2) is too high on both, 0.63
-  against 0.51-0.53 observed: A = π d² takes the whole disc, but a robot's disc
-  reaches past the band's edges (a band of width h keeps, on average,
-  π d² − (4/3) d³ / h of it: 79 % at d = h / 2). The filters believe φ too high
-  and still beat the prior; the check refuses d above h / 2.
+  robots (PMAP right at 28 % of the steps, the prior alone at 23 %, chance 10 %)
+  and in the ideal run (31 % against 27 %): a small gain in one run of 50 steps.
+  The robots reach the cell the chain gave them at 92 % of step ends (the rest
+  are held up by the barrier or still driving). The mean-field bump rate
+  (eqs. 6.1-6.2, 0.63) is well above what the robots see (0.46), and a little
+  above the ideal run's (0.60, within 3 s.e.). Two effects lower it that the
+  model leaves out: A = π d² takes the whole disc, but a band of width h keeps,
+  on average, π d² − (4/3) d³ / h of it (79 % at d = h / 2, the largest d the
+  check allows), and on the robots the barrier certificate holds them apart.
+  Earlier draws of the same set-up gave 0.51-0.59 for the ideal run. Over one run
+  the rate varies more than the s.e. of its step means says, because the robots
+  linger in the narrow cells.
 
 ## Animations
 
