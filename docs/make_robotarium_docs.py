@@ -114,9 +114,8 @@ What the robots change:
   model leaves out: A = π d² takes the whole disc, but a band of width h keeps,
   on average, π d² − (4/3) d³ / h of it (79 % at d = h / 2, the largest d the
   check allows), and on the robots the barrier certificate holds them apart.
-  Earlier draws of the same set-up gave 0.51-0.59 for the ideal run. Over one run
-  the rate varies more than the s.e. of its step means says, because the robots
-  linger in the narrow cells.
+  The s.e. takes the steps as independent; the robots linger in the narrow
+  cells, so one run's rate varies more than that.
 
 ## Animations
 
