@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..graphs.rigidity import normalized_rigidity_matrix, rigidity_rank
-from ..sim.result import EventKind, SimulationResult, Status
+from ..sim.result import EventKind, SimulationResult
 
 __all__ = ["TOLERANCES", "Claim", "check_claims", "group_claims"]
 
@@ -24,9 +24,19 @@ TOLERANCES = {
     "zero_potential": 1e-8,  # times r**2: below this the equilibrium potential counts as 0
     "equilibrium_factor": 10.0,  # ‖A(x*)ᵀδ*‖ must be below this times the run's tol
     "shape_difference": 1e-3,  # times r: equilibria farther apart than this differ
-    "centroid_velocity": 1e-9,  # times max(1, ‖u_ref‖): eqs. (5.3), (5.7) at every record
+    # eq. (5.3): the centroid's displacement against ∫u_ref / n, times max(1, ‖∫u_ref‖ / n)
+    "centroid_displacement": 1e-7,
+    # eq. (5.7): n Δx̂ between records against the trapezoid of the leader's terms: within
+    # Δt ‖Δf‖ (the trapezoid's error across one jump of f is at most Δt ‖Δf‖ / 2) plus
+    # this times Δt max(1, ‖f‖) (the integrator's rtol is 1e-9)
+    "centroid_increment_floor": 1e-7,
     "velocity_tracking": 1e-2,  # times ‖u_ref‖: the swarm moves at u_ℓ (Fig. 5.2a)
-    "speed_adapted": 1e-3,  # the feedback leader is slower than u_ref by this fraction
+    # the feedback leader's speed at the end over ‖u_ref‖: at most this. The leader-step
+    # study (100 starts, n = 12, s/r = 1.5, t = 100) measured 0.19-0.71 at speed 0.2 and
+    # 0.31-1.13 at 0.1; a leader that ignores its neighbours ends at 1.
+    "speed_adapted": 0.9,
+    "gradient_step": 1e-6,  # times r: the central-difference step of the potential's gradient
+    "lattice": 1e-4,  # times r, and rad: edge lengths and directions of a lattice patch
 }
 
 
@@ -119,40 +129,86 @@ def _connectivity(res, sc, agg):
     )
 
 
+def _all_pairs_potential(x: np.ndarray, r: float, s_: float) -> float:
+    """The continuous all-pairs potential, written out here (not the library's): ½(d − r)²
+    for each pair within s, ½(s − r)² for each beyond."""
+    i, j = np.triu_indices(x.shape[0], 1)
+    d = np.hypot(*(x[i] - x[j]).T)
+    return float(0.5 * np.sum((np.minimum(d, s_) - r) ** 2))
+
+
+def _potential_gradient(x: np.ndarray, r: float, s_: float, h: float) -> np.ndarray:
+    """Central differences of :func:`_all_pairs_potential` with step h, (n, 2)."""
+    g = np.empty_like(x, dtype=float)
+    for idx in np.ndindex(*x.shape):
+        up, down = x.astype(float), x.astype(float)
+        up[idx] += h
+        down[idx] -= h
+        g[idx] = (_all_pairs_potential(up, r, s_) - _all_pairs_potential(down, r, s_)) / (2 * h)
+    return g
+
+
 def _equilibrium(res, sc, agg):
+    """eq. (4.16) at x*: the gradient of the potential by central differences of its
+    closed form (not the field the runner stopped on), and, where δ* ≠ 0, a self-stress:
+    Aᵀδ* = 0 needs the rows of R(x*) dependent (rank < m)."""
     x = res.final_positions
     e = res.final_edges
-    delta = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1) - agg.r
-    resid = (normalized_rigidity_matrix(x, e).T @ delta).reshape(-1, 2)
-    worst = float(np.linalg.norm(resid, axis=1).max())
+    g = _potential_gradient(x, agg.r, agg.s, TOLERANCES["gradient_step"] * agg.r)
+    worst = float(np.linalg.norm(g, axis=1).max())
     tol = TOLERANCES["equilibrium_factor"] * float(res.parameters.get("tol", 1e-6))
-    ok = res.status is Status.CONVERGED and worst <= tol
+    m = int(e.shape[0])
+    rk = rigidity_rank(x, e).rank if m else 0
+    stressed = float(res.potential[-1]) > TOLERANCES["zero_potential"] * agg.r**2
+    ok = worst <= tol and (rk < m or not stressed)
     return Claim(
         sc.name,
         "eq. (4.16)",
         "the swarm reaches an equilibrium A(x*)ᵀδ* = 0",
-        f"status {res.status.value} at t={res.times[-1]:.4g}; max_i ‖(A(x*)ᵀδ*)_i‖ = {worst:.3g}",
+        f"max_i ‖∇_i Φ(x*)‖ = {worst:.3g} by central differences of the all-pairs potential "
+        f"(tolerance {tol:.1g}); rank R(x*) = {rk} of m* = {m} edges"
+        + (" (δ* ≠ 0: a self-stress needs rank < m)" if stressed else "")
+        + f"; status {res.status.value} at t={res.times[-1]:.4g}",
         ok,
         worst,
     )
 
 
+def _lattice_patch(x: np.ndarray, e: np.ndarray, r: float) -> bool:
+    """Whether the framework is a patch of the triangular lattice of side r: every edge
+    at length r and at one of three directions 60° apart (a non-generic framework)."""
+    tol = TOLERANCES["lattice"]
+    z = x[e[:, 0]] - x[e[:, 1]]
+    if not np.allclose(np.hypot(z[:, 0], z[:, 1]), r, atol=tol * r, rtol=0):
+        return False
+    a = np.mod(np.arctan2(z[:, 1], z[:, 0]) - np.arctan2(z[0, 1], z[0, 0]), np.pi / 3)
+    return bool(np.all(np.minimum(a, np.pi / 3 - a) <= tol))
+
+
 def _edge_count(res, sc, agg):
+    """Corollary 1, on runs that reach φ* ≈ 0 only (None otherwise: it says nothing of
+    them): m* <= 2n − 3. A zero-potential framework with more edges must be non-generic
+    (its edge lengths satisfy more than 2n − 3 independent equations); a patch of the
+    triangular lattice is one, and is named."""
     n, m = res.n, int(res.final_edges.shape[0])
     x = res.final_positions
     phi = float(res.potential[-1])
-    zero = phi <= TOLERANCES["zero_potential"] * agg.r**2
+    if phi > TOLERANCES["zero_potential"] * agg.r**2:
+        return None
     rk = rigidity_rank(x, res.final_edges).rank if m else 0
-    rigid = rk == 2 * n - 3
-    # Corollary 1 as the thesis uses it: equal separation (φ* = 0) is possible only
-    # when m <= 2n − 3. Measured directly; the rank of R(x*) is reported alongside.
-    ok = (not zero) or m <= 2 * n - 3
+    ok = m <= 2 * n - 3
+    why = ""
+    if not ok:
+        why = (
+            "; non-generic: a patch of the triangular lattice (every edge at r, three directions)"
+            if _lattice_patch(x, res.final_edges, agg.r)
+            else "; a non-generic framework (more equal lengths than 2n − 3)"
+        )
     return Claim(
         sc.name,
         "Corollary 1",
         "a zero-potential equilibrium has m <= 2n − 3 edges",
-        f"m* = {m}, 2n − 3 = {2 * n - 3}, φ* = {phi:.3g}, rank R(x*) = {rk} "
-        f"({'rigid' if rigid else 'flexible'})",
+        f"m* = {m}, 2n − 3 = {2 * n - 3}, φ* = {phi:.3g}, rank R(x*) = {rk}{why}",
         ok,
         float(m),
     )
@@ -172,43 +228,59 @@ def _leader_records(res, agg):
 
 
 def _centroid_mixed(res, sc, agg):
-    ser = _leader_records(res, agg)
-    err = np.linalg.norm(ser["centroid_velocity"] - ser["reference_velocity"] / res.n, axis=1)
+    """eq. (5.3) integrated: the recorded centroid has moved by ∫u_ref / n (the
+    reference's own closed form), never the field."""
+    disp = np.array([agg.reference.displacement(float(t)) for t in res.times])
+    c = res.positions.mean(axis=1)  # from the recorded positions
+    err = np.linalg.norm((c - c[0]) - disp / res.n, axis=1)
     worst = float(err.max())
-    tol = TOLERANCES["centroid_velocity"] * max(1.0, agg.reference.peak_speed)
+    scale = max(1.0, float(np.linalg.norm(disp, axis=1).max()) / res.n)
+    tol = TOLERANCES["centroid_displacement"] * scale
     return Claim(
         sc.name,
         "eq. (5.3)",
         "with a mixed-input leader the centroid moves at u_ℓ/n",
-        f"max over {res.times.size} records of ‖ẋ̂ − u_ℓ/n‖ = {worst:.3g} (tolerance {tol:.1g})",
+        f"max over {res.times.size} records of ‖(x̂(t) − x̂(0)) − ∫u_ref/n‖ = {worst:.3g} "
+        f"(tolerance {tol:.1g}; the recorded positions against the reference's integral)",
         worst <= tol,
         worst,
     )
 
 
 def _centroid_leader(res, sc, agg):
+    """eq. (5.7) between records: n (x̂(t_{k+1}) − x̂(t_k)) from the recorded positions
+    against the trapezoid of the leader's own terms ``A_ℓ(x)ᵀδ + u_ℓ``; what the
+    followers do enters only through the positions (their forces must cancel)."""
     from ..graphs.proximity import proximity_edges
 
     ser = _leader_records(res, agg)
-    ell, worst = agg.leader, 0.0
+    ell = agg.leader
+    f = np.empty((res.times.size, 2))
     for k, x in enumerate(res.positions):
         e = proximity_edges(x, agg.s)
-        if e.shape[0] == 0:
-            continue
-        delta = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1) - agg.r
-        a_l = (normalized_rigidity_matrix(x, e).T @ delta)[2 * ell : 2 * ell + 2]
-        want = (a_l + ser["leader_velocity"][k]) / res.n
-        worst = max(worst, float(np.linalg.norm(ser["centroid_velocity"][k] - want)))
-    tol = TOLERANCES["centroid_velocity"] * max(1.0, agg.reference.peak_speed)
+        a_l = np.zeros(2)
+        if e.shape[0]:
+            delta = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1) - agg.r
+            a_l = (normalized_rigidity_matrix(x, e).T @ delta)[2 * ell : 2 * ell + 2]
+        f[k] = a_l + ser["leader_velocity"][k]
+    dt = np.diff(res.times)
+    lhs = res.n * np.diff(res.positions.mean(axis=1), axis=0)  # the recorded positions
+    err = np.linalg.norm(lhs - 0.5 * (f[1:] + f[:-1]) * dt[:, None], axis=1)
+    tol = dt * np.linalg.norm(np.diff(f, axis=0), axis=1) + TOLERANCES[
+        "centroid_increment_floor"
+    ] * dt * np.maximum(1.0, np.linalg.norm(f[1:], axis=1))
+    ratio = float(np.max(err / tol, initial=0.0))
     return Claim(
         sc.name,
         "eq. (5.7)",
         f"with a {agg.mode} leader"
         + (" (stubborn, with input u_ℓ = u_ref(1 − ψ))" if agg.mode == "feedback" else "")
         + " the centroid moves at (A_ℓ(x)ᵀδ + u_ℓ)/n",
-        f"max over {res.times.size} records of the difference {worst:.3g} (tolerance {tol:.1g})",
-        worst <= tol,
-        worst,
+        f"over {dt.size} intervals, n Δx̂ from the recorded positions against the trapezoid "
+        f"of A_ℓᵀδ + u_ℓ: largest difference {float(err.max(initial=0.0)):.3g}, "
+        f"{ratio:.3g} of its tolerance (Δt ‖Δf‖ + {TOLERANCES['centroid_increment_floor']:g} Δt)",
+        ratio <= 1.0,
+        ratio,
     )
 
 
@@ -257,30 +329,19 @@ def _speed_adapted(res, sc, agg):
     lead = np.linalg.norm(ser["leader_velocity"], axis=1)
     ratio = lead / np.where(ref > 0, ref, np.nan)
     lo, hi = float(np.nanmin(ratio)), float(np.nanmax(ratio))
-    final = float(np.linalg.norm(ser["centroid_velocity"][-1]))
-    ok = lo < 1.0 - TOLERANCES["speed_adapted"] and bool(res.connected.all())
+    end = float(ratio[-1])
+    bound = TOLERANCES["speed_adapted"]
+    ok = end <= bound and bool(res.connected.all())
     return Claim(
         sc.name,
         "§5.3.2, Fig. 5.4",
         "the feedback leader adapts its speed to its neighbours and keeps connectivity",
-        f"leader speed / ‖u_ref‖ in [{lo:.3g}, {hi:.3g}]; final swarm speed {final:.3g} "
-        f"of {ref[-1]:.3g}; connected at every record: {bool(res.connected.all())}",
+        f"leader speed / ‖u_ref‖ at the end {end:.3g} (at most {bound:g}: the leader-step "
+        f"study's 100 starts end at 0.19-0.71 at speed 0.2; one that ignores its "
+        f"neighbours ends at 1), in [{lo:.3g}, {hi:.3g}] over the run; connected at every "
+        f"record: {bool(res.connected.all())}",
         ok,
-        lo,
-    )
-
-
-def _psi_range(res, sc, agg):
-    ser = _leader_records(res, agg)
-    lo, hi = float(ser["psi"].min()), float(ser["psi"].max())
-    bound = -agg.r / (agg.s - agg.r)
-    return Claim(
-        sc.name,
-        "eq. (5.11)",
-        "ψ stays in [−r/(s−r), 1]: the leader never moves against the reference",
-        f"ψ in [{lo:.3g}, {hi:.3g}] (bounds [{bound:.3g}, 1])",
-        bound - 1e-12 <= lo and hi <= 1.0 + 1e-12,
-        hi,
+        end,
     )
 
 
@@ -291,7 +352,7 @@ def _controllability(res, sc, agg):
     N = c["dimension"]
     return Claim(
         sc.name,
-        "§5.2, refs. [52], [53]",
+        "distswarm's extension (the thesis' §5.2 makes no such claim; refs. [52], [53])",
         "linearised at the start, the network is controllable from the leader except for "
         "the rotation about it (rank 2n − 1)",
         f"controllable subspace {c['rank']} of {N} (Kalman matrix rank {c['kalman_rank']}); "
@@ -315,8 +376,13 @@ CHECKS = {
     "velocity_tracking": _velocity_tracking,
     "connectivity_lost": _connectivity_lost,
     "speed_adapted": _speed_adapted,
-    "psi_range": _psi_range,
     "controllability": _controllability,
+}
+
+
+#: Checks that older run files name and this version no longer makes, with why.
+RETIRED = {
+    "psi_range": "ψ in [−r/(s − r), 1] (eq. 5.11) holds by geometry for any positions",
 }
 
 
@@ -337,10 +403,16 @@ def check_claims(result: SimulationResult, scenario, behavior) -> list[Claim]:
     Returns
     -------
     list of Claim
-        One per name in ``scenario.claims``, in that order.
+        One per name in ``scenario.claims``, in that order, but those in :data:`RETIRED`
+        and those that do not apply to the run (Corollary 1 on a run whose φ* is not 0).
     """
     try:
-        return [CHECKS[name](result, scenario, behavior) for name in scenario.claims]
+        out = [
+            CHECKS[name](result, scenario, behavior)
+            for name in scenario.claims
+            if name not in RETIRED
+        ]
+        return [c for c in out if c is not None]  # (a claim that does not apply: None)
     finally:
         _SERIES.pop(id(result), None)
 
@@ -351,7 +423,47 @@ def _shape_signature(x: np.ndarray) -> np.ndarray:
     return np.sort(d[np.triu_indices(x.shape[0], 1)])
 
 
-def group_claims(group: str, runs: list) -> list[Claim]:
+def _degree_claim(scenarios, seeds: int) -> Claim:
+    """§4.2.2's degree claim over ``seeds`` starts per s/r (one run per s/r says little:
+    the degree at equilibrium varies from start to start): each mean degree above the
+    one before by more than twice the standard error of the difference."""
+    import dataclasses
+    import itertools
+
+    from ..sim.runner import simulate
+    from .registry import scenario_setup
+
+    deg = []
+    for sc in scenarios:
+        d = []
+        for seed in range(seeds):
+            one = dataclasses.replace(sc, seed=seed)
+            behavior, x0 = scenario_setup(one)
+            res = simulate(behavior, x0, method=sc.method, t_final=sc.t_final, tol=sc.tol)
+            d.append(2 * res.final_edges.shape[0] / res.n)
+        deg.append(np.array(d))
+    means = [float(d.mean()) for d in deg]
+    se = [
+        float(np.hypot(a.std(ddof=1), b.std(ddof=1)) / np.sqrt(seeds))
+        for a, b in itertools.pairwise(deg)
+    ]
+    ok = all(b - a > 2 * e for (a, b), e in zip(itertools.pairwise(means), se, strict=True))
+    return Claim(
+        "fig4.4",
+        "§4.2.2, Fig. 4.4",
+        "a larger sensing radius s/r gives a higher vertex degree at equilibrium",
+        f"over {seeds} starts per s/r: "
+        + ", ".join(
+            f"s/r={sc.s_over_r:g}: mean degree {m:.3g} ± {d.std(ddof=1) / np.sqrt(seeds):.2g}"
+            for sc, m, d in zip(scenarios, means, deg, strict=True)
+        )
+        + " (mean ± s.e.; each step up by more than 2 s.e. of the difference)",
+        ok,
+        None,
+    )
+
+
+def group_claims(group: str, runs: list, *, seeds: int = 30) -> list[Claim]:
     """Claims that compare several runs of one figure.
 
     ``runs`` holds ``(scenario, behavior, result)`` triples in registry order.
@@ -365,6 +477,9 @@ def group_claims(group: str, runs: list) -> list[Claim]:
         ``(scenario, behavior, result)`` triples of the group's runs; for
         ``"fig4.4"`` the first two runs at each ``s_over_r`` are compared, with
         the tolerance scaled by the first run's ``behavior.r``.
+    seeds : int, keyword-only
+        Starts per ``s/r`` the degree claim runs (default 30), the scenario's set-up with
+        seeds ``0 .. seeds − 1``.
 
     Returns
     -------
@@ -377,19 +492,7 @@ def group_claims(group: str, runs: list) -> list[Claim]:
         for sc, _, res in runs:
             by_ratio.setdefault(sc.s_over_r, []).append((sc, res))
         ratios = sorted(by_ratio)
-        deg = [np.mean([2 * r.final_edges.shape[0] / r.n for _, r in by_ratio[q]]) for q in ratios]
-        out.append(
-            Claim(
-                "fig4.4",
-                "§4.2.2, Fig. 4.4",
-                "a larger sensing radius s/r gives a higher vertex degree at equilibrium",
-                ", ".join(
-                    f"s/r={q:g}: mean degree {d:.3g}" for q, d in zip(ratios, deg, strict=True)
-                ),
-                bool(np.all(np.diff(deg) > 0)),
-                None,
-            )
-        )
+        out.append(_degree_claim([by_ratio[q][0][0] for q in ratios], seeds))
         for q in ratios:
             pair = by_ratio[q]
             if len(pair) < 2:

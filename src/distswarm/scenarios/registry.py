@@ -234,7 +234,7 @@ SCENARIOS: dict[str, Scenario] = {
             "distance-feedback leader, high step speed",
             mode="feedback",
             speed=0.2,
-            claims=(*LEADER_CLAIMS, "connectivity", "speed_adapted", "psi_range"),
+            claims=(*LEADER_CLAIMS, "connectivity", "speed_adapted"),
             **_LEADER,
         ),
         Scenario(
