@@ -49,13 +49,19 @@ def test_proximity_graph_degrees_and_neighbors(rng):
 
 
 def test_incidence_matrix_fig_4_3_orientation():
-    # edge k = (i, j): +1 at the head i, -1 at the tail j; z = D^T x = x_i - x_j
-    edges = np.array([[0, 1], [1, 2], [2, 3], [0, 3], [0, 2], [1, 3]])
+    """The thesis' printed E of Fig. 4.3 (§4.1.3), typed in, against the matrix built from
+    its edges read off E's columns (head +1, tail −1); z = Dᵀx = x_head − x_tail."""
+    printed = np.array(
+        [
+            [1, 0, 0, -1, 1, 0],
+            [-1, 1, 0, 0, 0, 1],
+            [0, -1, 1, 0, -1, 0],
+            [0, 0, -1, 1, 0, -1],
+        ]
+    )
+    edges = np.array([[0, 1], [1, 2], [2, 3], [3, 0], [0, 2], [1, 3]])  # (head, tail)
     D = ds.graphs.incidence_matrix(4, edges).toarray()
-    expected = np.zeros((4, 6))
-    for k, (i, j) in enumerate(edges):
-        expected[i, k], expected[j, k] = 1, -1
-    np.testing.assert_array_equal(D, expected)
+    np.testing.assert_array_equal(D, printed)
     x = np.arange(8.0).reshape(4, 2) ** 2
     z = D.T @ x
     np.testing.assert_array_equal(z, x[edges[:, 0]] - x[edges[:, 1]])

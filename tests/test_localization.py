@@ -206,6 +206,26 @@ def test_microscopic_bump_rate_agrees_with_poisson_where_the_assumptions_hold():
     assert np.all(run.contacts >= run.observations)
 
 
+def test_microscopic_bump_rate_sees_the_band_clipping():
+    """In the thesis' band (h = 0.1, 2r = 0.02) the disc of radius 2r around a robot
+    reaches past the band's edges: a uniform robot keeps on average π(2r)² − (4/3)(2r)³/h
+    of it (91.5 %). The observed rate matches that exactly (within 4σ), and the whole
+    disc's rate, which eq. (6.2)'s A = π(2r)² assumes, is far outside (about 9σ)."""
+    track = CircularTrack((1.0, 1.0), thickness=0.1)
+    P = track_transition(track.w, 0.5)
+    r, N, T = 0.01, 58, 40_000
+    rng = np.random.default_rng(3)
+    run = simulate_microscopic(track, P, agents=N, robot_radius=r, steps=T, rng=rng, mu0=[0.5, 0.5])
+    area, d = track.length * track.thickness, 2 * r
+    kept = np.pi * d**2 - 4 / 3 * d**3 / track.thickness
+    exact = 1 - (1 - kept / area) ** (N - 1)  # N − 1 others, uniform over the band
+    whole = 1 - (1 - np.pi * d**2 / area) ** (N - 1)
+    se = np.sqrt(exact * (1 - exact) / T)
+    got = run.observations.mean()
+    assert abs(got - exact) < 4 * se
+    assert abs(got - whole) > 6 * se  # the test sees the bias it is about
+
+
 def test_microscopic_start_cells_are_kept_and_checked():
     track = CircularTrack((0.2, 0.3, 0.4), thickness=0.1)
     P = track_transition(track.w, 0.1)
@@ -223,7 +243,12 @@ def test_run_localization_scores_and_round_trip(tmp_path):
     m = localization_metrics(res)
     q = res.cells[1:]
     assert m["accuracy"] == pytest.approx(np.mean(res.estimate == q))
-    assert m["chance"] == 0.1 and 0 <= m["circular_error"] <= 5
+    assert m["chance"] == 0.1
+    loop = [
+        min(abs(int(a) - int(b)), 10 - abs(int(a) - int(b)))
+        for a, b in zip(res.estimate, q, strict=True)
+    ]
+    assert m["circular_error"] == pytest.approx(np.mean(loop), abs=0)  # a loop, not the formula
     np.testing.assert_array_equal(circular_error([0, 9, 5], [9, 0, 0], 10), [1, 1, 5])
     res.save(tmp_path / "loc.nc")
     back = load_localization(tmp_path / "loc.nc")
