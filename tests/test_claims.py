@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from distswarm.behaviors import Aggregation, LeaderFollower
@@ -139,3 +140,43 @@ def test_the_controllability_rows_say_they_are_ours():
     res = simulate(b, x0, method=sc.method, t_final=0.5, tol=sc.tol)
     c = _check("controllability", res, sc, b)
     assert c.reference.startswith("distswarm's extension") and "§5.2 makes no such" in c.reference
+
+
+def test_theorem_4_hessian_is_minus_the_fields_jacobian(rng):
+    """The closed-form Hessian against central differences of the library's own field."""
+    from distswarm.graphs.proximity import proximity_edges
+    from distswarm.scenarios.claims import _potential_hessian
+
+    agg = Aggregation(r=1.0, s=1.5)
+    x = rng.uniform(0, 2.5, (7, 2))
+    e = proximity_edges(x, agg.s)
+    H = _potential_hessian(x, e, agg.r)
+    h = 1e-6
+    J = np.empty_like(H)
+    for k in range(x.size):
+        up, down = x.copy().ravel(), x.copy().ravel()
+        up[k] += h
+        down[k] -= h
+        J[:, k] = (agg.field(up.reshape(-1, 2), e) - agg.field(down.reshape(-1, 2), e)).ravel() / (
+            2 * h
+        )
+    np.testing.assert_allclose(-J, H, atol=1e-7)
+    np.testing.assert_allclose(H, H.T, atol=0)
+
+
+def test_theorem_4_claims_hold_on_the_run_and_fail_on_their_mutations():
+    from types import SimpleNamespace
+
+    sc = get_scenario("fig4.7-n6")
+    res, _, beh = run_scenario(sc)
+    assert _check("theorem4_dynamics", res, sc, beh).holds
+    assert _check("theorem4_spectrum", res, sc, beh).holds
+    # the record played at half speed: Δδ is twice what −A Aᵀδ integrates to
+    slow = dataclasses.replace(res, times=2 * res.times)
+    assert not _check("theorem4_dynamics", slow, sc, beh).holds
+    # a compressed pair, each agent with a third at exactly r: H has a negative eigenvalue
+    x = np.array([[0.0, 0.0], [0.5, 0.0], [0.25, 0.968246]])
+    e = np.array([[0, 1], [0, 2], [1, 2]])
+    fake = SimpleNamespace(final_positions=x, final_edges=e, parameters={"tol": 1e-6})
+    c = _check("theorem4_spectrum", fake, sc, beh)
+    assert not c.holds and c.value < 0

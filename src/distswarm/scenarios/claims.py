@@ -35,6 +35,9 @@ TOLERANCES = {
     # study (100 starts, n = 12, s/r = 1.5, t = 100) measured 0.19-0.71 at speed 0.2 and
     # 0.31-1.13 at 0.1; a leader that ignores its neighbours ends at 1.
     "speed_adapted": 0.9,
+    # Theorem 4 along runs: Δδ against the trapezoid of its rate, within Δt ‖Δ rate‖ plus
+    # this times (rtol max|x| + atol) √m, the recorded positions' own error
+    "residual_noise": 30.0,
     "gradient_step": 1e-6,  # times r: the central-difference step of the potential's gradient
     "lattice": 1e-4,  # times r, and rad: edge lengths and directions of a lattice patch
 }
@@ -214,6 +217,91 @@ def _edge_count(res, sc, agg):
     )
 
 
+def _residual_rates(x, e, r):
+    """δ and the two rates of Theorem 4's proof at positions x over edges e: corrected,
+    ``−A(z)A(z)ᵀδ`` (reading notes), and as printed (4.23), ``−diag(‖z_k‖)A(z)A(z)ᵀδ``."""
+    z = x[e[:, 0]] - x[e[:, 1]]
+    d = np.hypot(z[:, 0], z[:, 1])
+    delta = d - r
+    A = normalized_rigidity_matrix(x, e)
+    g = -(A @ (A.T @ delta))
+    return delta, g, d * g
+
+
+def _theorem4_dynamics(res, sc, agg):
+    """Theorem 4's edge-residual dynamics along the run: Δδ between records (the recorded
+    positions, on intervals where the s-disk edges do not change) against the trapezoid
+    of −A Aᵀ δ; the printed form (4.23) beside it."""
+    from ..graphs.proximity import proximity_edges
+
+    worst = {"corrected": 0.0, "printed": 0.0}
+    used = 0
+    # the recorded positions are as exact as the integrator's rtol and atol: δ's noise
+    rtol = float(res.parameters.get("rtol", 1e-9))
+    atol = float(res.parameters.get("atol", 1e-12))
+    noise = TOLERANCES["residual_noise"] * (rtol * float(np.abs(res.positions).max()) + atol)
+    prev = None
+    for k, x in enumerate(res.positions):
+        e = proximity_edges(x, agg.s)
+        now = (e, *_residual_rates(x, e, agg.r)) if e.shape[0] else None
+        if prev is not None and now is not None and np.array_equal(prev[0], e):
+            dt = float(res.times[k] - res.times[k - 1])
+            step = now[1] - prev[1]
+            # δ at the earlier record over the same edges (the edge set is unchanged)
+            for name, i in (("corrected", 2), ("printed", 3)):
+                trap = 0.5 * (now[i] + prev[i]) * dt
+                tol = dt * np.linalg.norm(now[i] - prev[i]) + noise * np.sqrt(e.shape[0])
+                worst[name] = max(worst[name], float(np.linalg.norm(step - trap)) / tol)
+            used += 1
+        prev = now
+    return Claim(
+        sc.name,
+        "Theorem 4, eqs. (4.19)-(4.23) as corrected",
+        "along the run the edge residuals evolve by δ̇ = −A(z)A(z)ᵀδ",
+        f"over {used} intervals without an edge switch, Δδ from the recorded positions "
+        f"against the trapezoid of −A Aᵀδ: {worst['corrected']:.3g} of the tolerance; "
+        f"the printed (4.23), −diag(‖z_k‖) A Aᵀδ: {worst['printed']:.3g} of it",
+        used > 0 and worst["corrected"] <= 1.0,
+        worst["corrected"],
+    )
+
+
+def _potential_hessian(x: np.ndarray, e: np.ndarray, r: float) -> np.ndarray:
+    """The Hessian (2n × 2n) of ½ Σ_edges (‖z_k‖ − r)², in closed form: per edge,
+    ``b bᵀ + (δ / d)(I − b bᵀ)`` on (x_i, x_j) with signs ``[[H, −H], [−H, H]]``."""
+    n = x.shape[0]
+    H = np.zeros((2 * n, 2 * n))
+    for i, j in e:
+        z = x[i] - x[j]
+        d = float(np.hypot(*z))
+        b = z / d
+        h = np.outer(b, b) + (d - r) / d * (np.eye(2) - np.outer(b, b))
+        for a, c, sign in ((i, i, 1), (j, j, 1), (i, j, -1), (j, i, -1)):
+            H[2 * a : 2 * a + 2, 2 * c : 2 * c + 2] += sign * h
+    return H
+
+
+def _theorem4_spectrum(res, sc, agg):
+    """Theorem 4 at x*: the linearisation of eq. (4.6) is −H, H the potential's Hessian
+    (closed form, over the s-disk edges at x*); stable when H ⪰ 0, with the three rigid
+    motions (and any flex) at 0. A compressed edge (δ_k < 0) adds a negative term."""
+    x, e = res.final_positions, res.final_edges
+    ev = np.linalg.eigvalsh(_potential_hessian(x, e, agg.r)) if e.shape[0] else np.zeros(1)
+    tol = TOLERANCES["equilibrium_factor"] * float(res.parameters.get("tol", 1e-6))
+    zero = int(np.sum(np.abs(ev) <= tol))
+    lo = float(ev.min())
+    return Claim(
+        sc.name,
+        "Theorem 4",
+        "the equilibrium is stable: the linearisation −H(x*) has no positive eigenvalue",
+        f"eigenvalues of H(x*) in [{lo:.3g}, {float(ev.max()):.3g}], {zero} within {tol:.1g} "
+        f"of 0 (3 rigid motions); compressed edges at x*: "
+        f"{int(np.sum(np.hypot(*(x[e[:, 0]] - x[e[:, 1]]).T) < agg.r - tol)) if e.shape[0] else 0}",
+        lo >= -tol,
+        lo,
+    )
+
+
 _SERIES: dict[int, tuple] = {}  # id(result) -> (result, series), for one check_claims call
 
 
@@ -371,6 +459,8 @@ CHECKS = {
     "connectivity": _connectivity,
     "equilibrium": _equilibrium,
     "edge_count": _edge_count,
+    "theorem4_dynamics": _theorem4_dynamics,
+    "theorem4_spectrum": _theorem4_spectrum,
     "centroid_mixed": _centroid_mixed,
     "centroid_leader": _centroid_leader,
     "velocity_tracking": _velocity_tracking,

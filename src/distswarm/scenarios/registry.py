@@ -35,6 +35,8 @@ AGGREGATION_CLAIMS = (
     "connectivity",
     "equilibrium",
     "edge_count",
+    "theorem4_dynamics",
+    "theorem4_spectrum",
 )
 LEADER_CLAIMS = ("centroid_leader", "collisions")
 
