@@ -7,7 +7,7 @@ Each mutation flips a sign or drops a term in one law, in process (the same run
 functions `distswarm reproduce` and `distswarm run` use), runs that chapter's scenario
 and checks its claims, unmutated and mutated. A claim system that no mutation can break
 checks nothing; this table shows that each chapter's claims catch at least one.
-``tests/test_mutations.py`` (slow) asserts it.
+``tests/test_mutations.py`` asserts it (about 5 s).
 """
 
 from __future__ import annotations
@@ -120,10 +120,10 @@ def _ch6_patch():
 
     orig = loc.forward_filter
 
-    def blind(P, G, obs, prior):  # the bump sensor's likelihood dropped: G = 1/2
-        return orig(P, np.full_like(G, 0.5), obs, prior)
+    def swapped(P, G, obs, prior):  # the bump sensor read the wrong way: G's rows swapped
+        return orig(P, G[:, ::-1], obs, prior)
 
-    return _patched(loc, "forward_filter", blind)
+    return _patched(loc, "forward_filter", swapped)
 
 
 def _ch6_claims():
@@ -187,7 +187,7 @@ MUTATIONS = (
     Mutation(
         "Ch. 6",
         "the collision filter, eq. (6.8)",
-        "the bump likelihood G dropped (1/2)",
+        "the bump likelihood's rows swapped (a bump read as none)",
         _ch6_patch,
         _ch6_claims,
     ),

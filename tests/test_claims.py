@@ -75,12 +75,22 @@ def test_eq_5_7_is_the_recorded_centroid_against_the_leaders_terms(feedback):
     assert not _check("centroid_leader", _drifted(res, 2, 1e-3), sc, beh).holds
 
 
-def test_the_speed_claim_fails_for_a_leader_that_ignores_its_neighbours(feedback):
+def test_the_speed_claim_fails_for_a_leader_that_ignores_its_neighbours(feedback, monkeypatch):
     sc, res, beh = feedback
-    assert _check("speed_adapted", res, sc, beh).holds
-    stubborn = _leader(beh, mode="stubborn")  # u_ℓ = u_ref: no adaptation
-    c = _check("speed_adapted", res, sc, stubborn)
-    assert not c.holds and c.value == pytest.approx(1.0)
+    c = _check("speed_adapted", res, sc, beh)
+    assert c.holds and c.value < 0.75
+    # the feedback leader's law with ψ dropped: it runs at u_ref whatever its neighbours do
+    monkeypatch.setattr(
+        LeaderFollower,
+        "leader_velocity",
+        lambda self, protocol, position, neighbours, t: np.array(self.reference.velocity(t)),
+    )
+    bad, _, _ = run_scenario(sc)
+    c = _check("speed_adapted", bad, sc, beh)
+    assert not c.holds and c.value == pytest.approx(1.0, rel=1e-6)
+    # a speed the study did not bound: no claim
+    slow = _leader(beh, reference=Step(0.5 * beh.reference.v, t0=beh.reference.t0))
+    assert _check("speed_adapted", res, sc, slow) is None
 
 
 def test_eq_4_16_uses_an_independent_gradient_and_fails_off_equilibrium():
@@ -114,12 +124,21 @@ def test_corollary_1_only_on_zero_potential_runs_and_names_the_lattice():
     assert all(c.reference != "Corollary 1" for c in claims)
 
 
-def test_the_degree_claim_is_over_starts_and_can_fail():
+@pytest.mark.slow
+def test_the_degree_claim_is_over_starts_and_can_fail(monkeypatch):
+    import distswarm.scenarios.registry as registry
+
     scs = [get_scenario(n) for n in ("fig4.4a", "fig4.4b", "fig4.4d")]
     c = group_claims("fig4.4", [(sc, None, None) for sc in scs])[0]
     assert c.holds and "over 30 starts per s/r" in c.measured
-    # the same measurement with s/r going down fails (group_claims sorts by s/r)
-    assert not _degree_claim(scs[::-1], 8).holds
+    assert group_claims("fig4.4", [(scs[0], None, None)]) == []  # one s/r: no claim
+    # a world where s does not change the swarm (every run at s/r = 1.2): slope 0
+    setup = registry.scenario_setup
+    monkeypatch.setattr(
+        registry, "scenario_setup", lambda sc: setup(dataclasses.replace(sc, s_over_r=1.2))
+    )
+    flat = _degree_claim(scs, 8)
+    assert not flat.holds and flat.value == pytest.approx(0.0, abs=1e-9)
 
 
 def test_retired_checks_in_old_files_are_skipped(feedback):
@@ -171,8 +190,8 @@ def test_theorem_4_claims_hold_on_the_run_and_fail_on_their_mutations():
     res, _, beh = run_scenario(sc)
     assert _check("theorem4_dynamics", res, sc, beh).holds
     assert _check("theorem4_spectrum", res, sc, beh).holds
-    # the record played at half speed: Δδ is twice what −A Aᵀδ integrates to
-    slow = dataclasses.replace(res, times=2 * res.times)
+    # the record played 1 % slow (a gain 1 % off): Δδ is not what −A Aᵀδ integrates to
+    slow = dataclasses.replace(res, times=1.01 * res.times)
     assert not _check("theorem4_dynamics", slow, sc, beh).holds
     # a compressed pair, each agent with a third at exactly r: H has a negative eigenvalue
     x = np.array([[0.0, 0.0], [0.5, 0.0], [0.25, 0.968246]])

@@ -209,8 +209,9 @@ def test_microscopic_bump_rate_agrees_with_poisson_where_the_assumptions_hold():
 def test_microscopic_bump_rate_sees_the_band_clipping():
     """In the thesis' band (h = 0.1, 2r = 0.02) the disc of radius 2r around a robot
     reaches past the band's edges: a uniform robot keeps on average π(2r)² − (4/3)(2r)³/h
-    of it (91.5 %). The observed rate matches that exactly (within 4σ), and the whole
-    disc's rate, which eq. (6.2)'s A = π(2r)² assumes, is far outside (about 9σ)."""
+    of it (91.5 %). The observed rate matches the rate of that mean area (within 4σ; the
+    mean over positions of the rate itself is 0.4σ lower), and the whole disc's rate,
+    which eq. (6.2)'s A = π(2r)² assumes, is far outside (about 9σ)."""
     track = CircularTrack((1.0, 1.0), thickness=0.1)
     P = track_transition(track.w, 0.5)
     r, N, T = 0.01, 58, 40_000

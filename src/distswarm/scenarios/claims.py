@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..graphs.rigidity import normalized_rigidity_matrix, rigidity_rank
-from ..sim.result import EventKind, SimulationResult
+from ..sim.result import EventKind, SimulationResult, Status
 
 __all__ = ["TOLERANCES", "Claim", "check_claims", "group_claims"]
 
@@ -31,13 +31,13 @@ TOLERANCES = {
     # this times Δt max(1, ‖f‖) (the integrator's rtol is 1e-9)
     "centroid_increment_floor": 1e-7,
     "velocity_tracking": 1e-2,  # times ‖u_ref‖: the swarm moves at u_ℓ (Fig. 5.2a)
-    # the feedback leader's speed at the end over ‖u_ref‖: at most this. The leader-step
-    # study (100 starts, n = 12, s/r = 1.5, t = 100) measured 0.19-0.71 at speed 0.2 and
-    # 0.31-1.13 at 0.1; a leader that ignores its neighbours ends at 1.
-    "speed_adapted": 0.9,
-    # Theorem 4 along runs: Δδ against the trapezoid of its rate, within Δt ‖Δ rate‖ plus
-    # this times (rtol max|x| + atol) √m, the recorded positions' own error
-    "residual_noise": 30.0,
+    # Theorem 4 along runs: Δδ against the trapezoid of its rate, within trapezoid_factor
+    # times the trapezoid's error estimate plus residual_noise (rtol max|x| + atol) √m, the
+    # recorded positions' own error (the dense output's, about 100 rtol |x|). Correct runs
+    # stay below 0.33 of it; their records with time scaled 1 % off (a gain error) exceed
+    # it 3 to 10 times.
+    "trapezoid_factor": 10.0,
+    "residual_noise": 100.0,
     "gradient_step": 1e-6,  # times r: the central-difference step of the potential's gradient
     "lattice": 1e-4,  # times r, and rad: edge lengths and directions of a lattice patch
 }
@@ -153,8 +153,10 @@ def _potential_gradient(x: np.ndarray, r: float, s_: float, h: float) -> np.ndar
 
 def _equilibrium(res, sc, agg):
     """eq. (4.16) at x*: the gradient of the potential by central differences of its
-    closed form (not the field the runner stopped on), and, where δ* ≠ 0, a self-stress:
-    Aᵀδ* = 0 needs the rows of R(x*) dependent (rank < m)."""
+    closed form, not the field the runner stopped on. For a law whose field is that
+    gradient this is the runner's own stopping rule; it fails for a field that is not
+    (it stops elsewhere) and for a run stopped before it settled. R(x*)'s rank is
+    reported."""
     x = res.final_positions
     e = res.final_edges
     g = _potential_gradient(x, agg.r, agg.s, TOLERANCES["gradient_step"] * agg.r)
@@ -163,14 +165,14 @@ def _equilibrium(res, sc, agg):
     m = int(e.shape[0])
     rk = rigidity_rank(x, e).rank if m else 0
     stressed = float(res.potential[-1]) > TOLERANCES["zero_potential"] * agg.r**2
-    ok = worst <= tol and (rk < m or not stressed)
+    ok = worst <= tol
     return Claim(
         sc.name,
         "eq. (4.16)",
         "the swarm reaches an equilibrium A(x*)ᵀδ* = 0",
         f"max_i ‖∇_i Φ(x*)‖ = {worst:.3g} by central differences of the all-pairs potential "
         f"(tolerance {tol:.1g}); rank R(x*) = {rk} of m* = {m} edges"
-        + (" (δ* ≠ 0: a self-stress needs rank < m)" if stressed else "")
+        + (" (δ* ≠ 0: a self-stress)" if stressed else "")
         + f"; status {res.status.value} at t={res.times[-1]:.4g}",
         ok,
         worst,
@@ -205,7 +207,7 @@ def _edge_count(res, sc, agg):
         why = (
             "; non-generic: a patch of the triangular lattice (every edge at r, three directions)"
             if _lattice_patch(x, res.final_edges, agg.r)
-            else "; a non-generic framework (more equal lengths than 2n − 3)"
+            else "; so the framework is non-generic (not a lattice patch)"
         )
     return Claim(
         sc.name,
@@ -230,37 +232,49 @@ def _residual_rates(x, e, r):
 
 def _theorem4_dynamics(res, sc, agg):
     """Theorem 4's edge-residual dynamics along the run: Δδ between records (the recorded
-    positions, on intervals where the s-disk edges do not change) against the trapezoid
-    of −A Aᵀ δ; the printed form (4.23) beside it."""
+    positions) against the trapezoid of −A Aᵀδ, on intervals where neither they nor their
+    neighbours see an edge switch. The tolerance is the trapezoid's own error,
+    ``TOLERANCES["trapezoid_factor"]`` × Δt ‖Δ²g‖ / 12 (g the rate, Δ² its second
+    difference over the neighbouring records), plus the recorded positions' noise. The
+    printed form (4.23) is measured against the same tolerance."""
     from ..graphs.proximity import proximity_edges
 
-    worst = {"corrected": 0.0, "printed": 0.0}
-    used = 0
-    # the recorded positions are as exact as the integrator's rtol and atol: δ's noise
     rtol = float(res.parameters.get("rtol", 1e-9))
     atol = float(res.parameters.get("atol", 1e-12))
     noise = TOLERANCES["residual_noise"] * (rtol * float(np.abs(res.positions).max()) + atol)
-    prev = None
-    for k, x in enumerate(res.positions):
+    E, D, G, Gp = [], [], [], []
+    for x in res.positions:
         e = proximity_edges(x, agg.s)
-        now = (e, *_residual_rates(x, e, agg.r)) if e.shape[0] else None
-        if prev is not None and now is not None and np.array_equal(prev[0], e):
-            dt = float(res.times[k] - res.times[k - 1])
-            step = now[1] - prev[1]
-            # δ at the earlier record over the same edges (the edge set is unchanged)
-            for name, i in (("corrected", 2), ("printed", 3)):
-                trap = 0.5 * (now[i] + prev[i]) * dt
-                tol = dt * np.linalg.norm(now[i] - prev[i]) + noise * np.sqrt(e.shape[0])
-                worst[name] = max(worst[name], float(np.linalg.norm(step - trap)) / tol)
-            used += 1
-        prev = now
+        d, g, gp = _residual_rates(x, e, agg.r) if e.shape[0] else (np.zeros(0),) * 3
+        E.append(e)
+        D.append(d)
+        G.append(g)
+        Gp.append(gp)
+    same = [np.array_equal(E[k], E[k + 1]) for k in range(len(E) - 1)]
+    worst = {"corrected": 0.0, "printed": 0.0}
+    used = 0
+    c = TOLERANCES["trapezoid_factor"]
+    for k in range(1, len(E) - 2):
+        if not (same[k - 1] and same[k] and same[k + 1]) or E[k].shape[0] == 0:
+            continue
+        dt = float(res.times[k + 1] - res.times[k])
+        for name, R in (("corrected", G), ("printed", Gp)):
+            err = float(np.linalg.norm(D[k + 1] - D[k] - 0.5 * (R[k + 1] + R[k]) * dt))
+            d2 = max(
+                float(np.linalg.norm(R[k + 1] - 2 * R[k] + R[k - 1])),
+                float(np.linalg.norm(R[k + 2] - 2 * R[k + 1] + R[k])),
+            )
+            tol = c * dt * d2 / 12 + noise * np.sqrt(E[k].shape[0])
+            worst[name] = max(worst[name], err / tol)
+        used += 1
     return Claim(
         sc.name,
         "Theorem 4, eqs. (4.19)-(4.23) as corrected",
         "along the run the edge residuals evolve by δ̇ = −A(z)A(z)ᵀδ",
-        f"over {used} intervals without an edge switch, Δδ from the recorded positions "
-        f"against the trapezoid of −A Aᵀδ: {worst['corrected']:.3g} of the tolerance; "
-        f"the printed (4.23), −diag(‖z_k‖) A Aᵀδ: {worst['printed']:.3g} of it",
+        f"over {used} intervals away from edge switches, Δδ from the recorded positions "
+        f"against the trapezoid of −A Aᵀδ: {worst['corrected']:.3g} of the tolerance "
+        f"({c:g} × the trapezoid's error, Δt ‖Δ²g‖ / 12, plus the positions' noise); the "
+        f"printed (4.23), −diag(‖z_k‖) A Aᵀδ: {worst['printed']:.3g} of it",
         used > 0 and worst["corrected"] <= 1.0,
         worst["corrected"],
     )
@@ -283,21 +297,24 @@ def _potential_hessian(x: np.ndarray, e: np.ndarray, r: float) -> np.ndarray:
 
 def _theorem4_spectrum(res, sc, agg):
     """Theorem 4 at x*: the linearisation of eq. (4.6) is −H, H the potential's Hessian
-    (closed form, over the s-disk edges at x*); stable when H ⪰ 0, with the three rigid
-    motions (and any flex) at 0. A compressed edge (δ_k < 0) adds a negative term."""
+    (closed form, over the s-disk edges at x*); stable when H ⪰ 0 (to the run's
+    tolerance), with at least the three rigid motions at 0. A compressed edge (δ_k < 0)
+    adds a negative term. A gradient flow that converged rarely stops at a saddle, so this
+    holds on most correct runs; it fails at a saddle or a run not yet at rest."""
     x, e = res.final_positions, res.final_edges
     ev = np.linalg.eigvalsh(_potential_hessian(x, e, agg.r)) if e.shape[0] else np.zeros(1)
     tol = TOLERANCES["equilibrium_factor"] * float(res.parameters.get("tol", 1e-6))
     zero = int(np.sum(np.abs(ev) <= tol))
     lo = float(ev.min())
+    flex = f", {zero - 3} more: flexes" if zero > 3 else ""
     return Claim(
         sc.name,
         "Theorem 4",
         "the equilibrium is stable: the linearisation −H(x*) has no positive eigenvalue",
         f"eigenvalues of H(x*) in [{lo:.3g}, {float(ev.max()):.3g}], {zero} within {tol:.1g} "
-        f"of 0 (3 rigid motions); compressed edges at x*: "
+        f"of 0 (3 rigid motions{flex}); compressed edges at x*: "
         f"{int(np.sum(np.hypot(*(x[e[:, 0]] - x[e[:, 1]]).T) < agg.r - tol)) if e.shape[0] else 0}",
-        lo >= -tol,
+        lo >= -tol and zero >= 3,
         lo,
     )
 
@@ -411,22 +428,30 @@ def _connectivity_lost(res, sc, agg):
     )
 
 
+#: The feedback leader's speed at the end over ‖u_ref‖, at most this, by the step's speed:
+#: just above the largest of the leader-step study's 100 starts at that speed (n = 12,
+#: s/r = 1.5, t = 100: 0.19-0.71 at 0.2). Speeds the study did not bound: no claim.
+SPEED_BOUNDS = {0.2: 0.75}
+
+
 def _speed_adapted(res, sc, agg):
+    """§5.3.2 on the recorded positions: the leader's speed over its last record interval
+    against ‖u_ref‖, below the study's bound at this speed; connectivity kept."""
     ser = _leader_records(res, agg)
-    ref = np.linalg.norm(ser["reference_velocity"], axis=1)
-    lead = np.linalg.norm(ser["leader_velocity"], axis=1)
-    ratio = lead / np.where(ref > 0, ref, np.nan)
-    lo, hi = float(np.nanmin(ratio)), float(np.nanmax(ratio))
-    end = float(ratio[-1])
-    bound = TOLERANCES["speed_adapted"]
+    ref = float(np.linalg.norm(ser["reference_velocity"][-1]))
+    bound = SPEED_BOUNDS.get(round(ref, 9))
+    if bound is None:
+        return None
+    x = res.positions[-2:, agg.leader]
+    end = float(np.linalg.norm(x[1] - x[0]) / (res.times[-1] - res.times[-2])) / ref
     ok = end <= bound and bool(res.connected.all())
     return Claim(
         sc.name,
         "§5.3.2, Fig. 5.4",
         "the feedback leader adapts its speed to its neighbours and keeps connectivity",
-        f"leader speed / ‖u_ref‖ at the end {end:.3g} (at most {bound:g}: the leader-step "
-        f"study's 100 starts end at 0.19-0.71 at speed 0.2; one that ignores its "
-        f"neighbours ends at 1), in [{lo:.3g}, {hi:.3g}] over the run; connected at every "
+        f"the leader's speed at the end, from its recorded positions, {end:.3g} of ‖u_ref‖ "
+        f"(at most {bound:g}: the leader-step study's 100 starts end at 0.19-0.71 at speed "
+        f"{ref:g}; a leader that ignores its neighbours ends at 1); connected at every "
         f"record: {bool(res.connected.all())}",
         ok,
         end,
@@ -513,43 +538,48 @@ def _shape_signature(x: np.ndarray) -> np.ndarray:
     return np.sort(d[np.triu_indices(x.shape[0], 1)])
 
 
-def _degree_claim(scenarios, seeds: int) -> Claim:
+def _degree_claim(scenarios, seeds: int) -> Claim | None:
     """§4.2.2's degree claim over ``seeds`` starts per s/r (one run per s/r says little:
-    the degree at equilibrium varies from start to start): each mean degree above the
-    one before by more than twice the standard error of the difference."""
+    the degree at equilibrium varies from start to start), on the runs that converged:
+    the least-squares slope of the degree on s/r above twice its standard error. None
+    with fewer than two s/r (nothing to compare)."""
     import dataclasses
-    import itertools
 
     from ..sim.runner import simulate
     from .registry import scenario_setup
 
-    deg = []
+    if len({sc.s_over_r for sc in scenarios}) < 2:
+        return None
+    q, deg, dropped = [], [], 0
     for sc in scenarios:
-        d = []
         for seed in range(seeds):
             one = dataclasses.replace(sc, seed=seed)
             behavior, x0 = scenario_setup(one)
             res = simulate(behavior, x0, method=sc.method, t_final=sc.t_final, tol=sc.tol)
-            d.append(2 * res.final_edges.shape[0] / res.n)
-        deg.append(np.array(d))
-    means = [float(d.mean()) for d in deg]
-    se = [
-        float(np.hypot(a.std(ddof=1), b.std(ddof=1)) / np.sqrt(seeds))
-        for a, b in itertools.pairwise(deg)
-    ]
-    ok = all(b - a > 2 * e for (a, b), e in zip(itertools.pairwise(means), se, strict=True))
+            if res.status is not Status.CONVERGED:  # not at an equilibrium
+                dropped += 1
+                continue
+            q.append(sc.s_over_r)
+            deg.append(2 * res.final_edges.shape[0] / res.n)
+    q, deg = np.array(q), np.array(deg)
+    X = np.column_stack([np.ones_like(q), q])
+    coef, *_ = np.linalg.lstsq(X, deg, rcond=None)
+    resid = deg - X @ coef
+    cov = resid @ resid / max(deg.size - 2, 1) * np.linalg.inv(X.T @ X)
+    slope, se = float(coef[1]), float(np.sqrt(cov[1, 1]))
+    means = ", ".join(
+        f"s/r={v:g}: mean degree {deg[q == v].mean():.3g} ± "
+        f"{deg[q == v].std(ddof=1) / np.sqrt((q == v).sum()):.2g}"
+        for v in sorted(set(q.tolist()))
+    )
     return Claim(
         "fig4.4",
         "§4.2.2, Fig. 4.4",
         "a larger sensing radius s/r gives a higher vertex degree at equilibrium",
-        f"over {seeds} starts per s/r: "
-        + ", ".join(
-            f"s/r={sc.s_over_r:g}: mean degree {m:.3g} ± {d.std(ddof=1) / np.sqrt(seeds):.2g}"
-            for sc, m, d in zip(scenarios, means, deg, strict=True)
-        )
-        + " (mean ± s.e.; each step up by more than 2 s.e. of the difference)",
-        ok,
-        None,
+        f"over {seeds} starts per s/r ({dropped} not converged, left out): {means} (mean ± "
+        f"s.e.); the degree's slope on s/r {slope:.3g} ± {se:.2g} (fails if not above 2 s.e.)",
+        slope > 2 * se,
+        slope,
     )
 
 
@@ -582,7 +612,9 @@ def group_claims(group: str, runs: list, *, seeds: int = 30) -> list[Claim]:
         for sc, _, res in runs:
             by_ratio.setdefault(sc.s_over_r, []).append((sc, res))
         ratios = sorted(by_ratio)
-        out.append(_degree_claim([by_ratio[q][0][0] for q in ratios], seeds))
+        degree = _degree_claim([by_ratio[q][0][0] for q in ratios], seeds)
+        if degree is not None:
+            out.append(degree)
         for q in ratios:
             pair = by_ratio[q]
             if len(pair) < 2:
