@@ -118,9 +118,10 @@ class LocalizationController:
     Each step a robot draws its next cell from column ``q`` of P, ``q`` the cell the chain
     gave it last step, and a point uniform in that cell's area (as in
     :func:`~distswarm.localization.model.simulate_microscopic`); it drives its steered
-    point there at ``gain`` × the error, capped at ``speed``, through the simulator's
-    si-to-uni mapping. The drive uses its pose (the Robotarium's tracking), only to realize
-    the chain; the filter never sees it.
+    point to ``projection`` past that point along the way there (so that its centre, that
+    far behind, ends on it) at ``gain`` × the error, capped at ``speed``, through the
+    simulator's si-to-uni mapping. The drive uses its pose (the Robotarium's tracking),
+    only to realize the chain; the filter never sees it.
 
     Parameters
     ----------
