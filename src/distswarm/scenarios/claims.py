@@ -26,16 +26,13 @@ TOLERANCES = {
     "shape_difference": 1e-3,  # times r: equilibria farther apart than this differ
     # eq. (5.3): the centroid's displacement against ∫u_ref / n, times max(1, ‖∫u_ref‖ / n)
     "centroid_displacement": 1e-7,
-    # eq. (5.7): n Δx̂ between records against the trapezoid of the leader's terms: within
-    # Δt ‖Δf‖ (the trapezoid's error across one jump of f is at most Δt ‖Δf‖ / 2) plus
-    # this times Δt max(1, ‖f‖) (the integrator's rtol is 1e-9)
-    "centroid_increment_floor": 1e-7,
     "velocity_tracking": 1e-2,  # times ‖u_ref‖: the swarm moves at u_ℓ (Fig. 5.2a)
-    # Theorem 4 along runs: Δδ against the trapezoid of its rate, within trapezoid_factor
-    # times the trapezoid's error estimate plus residual_noise (rtol max|x| + atol) √m, the
-    # recorded positions' own error (the dense output's, about 100 rtol |x|). Correct runs
-    # stay below 0.33 of it; their records with time scaled 1 % off (a gain error) exceed
-    # it 3 to 10 times.
+    # eq. (5.7) and Theorem 4 along runs: an increment between records against the
+    # trapezoid of its rate, within trapezoid_factor × the trapezoid's error estimate plus
+    # residual_noise (rtol max|x| + atol) √(its size), the recorded positions' own error
+    # (the dense output's, about 100 rtol |x|). Correct runs stay below 0.33 of it; for
+    # Theorem 4, records with time scaled 1 % off (a gain error) exceed it 3 to 10 times,
+    # and for (5.7) a follower drifting at 1e-3 r per unit time 7 to 14 times.
     "trapezoid_factor": 10.0,
     "residual_noise": 100.0,
     "gradient_step": 1e-6,  # times r: the central-difference step of the potential's gradient
@@ -354,38 +351,62 @@ def _centroid_mixed(res, sc, agg):
 
 def _centroid_leader(res, sc, agg):
     """eq. (5.7) between records: n (x̂(t_{k+1}) − x̂(t_k)) from the recorded positions
-    against the trapezoid of the leader's own terms ``A_ℓ(x)ᵀδ + u_ℓ``; what the
-    followers do enters only through the positions (their forces must cancel)."""
+    against the trapezoid of the leader's own terms ``f = A_ℓ(x)ᵀδ + u_ℓ``; what the
+    followers do enters only through the positions (their forces must cancel). On the
+    intervals where neither they nor their neighbours see an edge switch or a change of
+    ``u_ref`` (f jumps there), within ``TOLERANCES["trapezoid_factor"]`` × the trapezoid's
+    error Δt ‖Δ²f‖ / 12 plus the recorded positions' noise."""
     from ..graphs.proximity import proximity_edges
 
     ser = _leader_records(res, agg)
-    ell = agg.leader
+    ell, n = agg.leader, res.n
     f = np.empty((res.times.size, 2))
+    E = []
     for k, x in enumerate(res.positions):
         e = proximity_edges(x, agg.s)
+        E.append(e)
         a_l = np.zeros(2)
         if e.shape[0]:
             delta = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1) - agg.r
             a_l = (normalized_rigidity_matrix(x, e).T @ delta)[2 * ell : 2 * ell + 2]
         f[k] = a_l + ser["leader_velocity"][k]
-    dt = np.diff(res.times)
-    lhs = res.n * np.diff(res.positions.mean(axis=1), axis=0)  # the recorded positions
-    err = np.linalg.norm(lhs - 0.5 * (f[1:] + f[:-1]) * dt[:, None], axis=1)
-    tol = dt * np.linalg.norm(np.diff(f, axis=0), axis=1) + TOLERANCES[
-        "centroid_increment_floor"
-    ] * dt * np.maximum(1.0, np.linalg.norm(f[1:], axis=1))
-    ratio = float(np.max(err / tol, initial=0.0))
+    ref = ser["reference_velocity"]
+    same = [
+        np.array_equal(E[k], E[k + 1]) and np.array_equal(ref[k], ref[k + 1])
+        for k in range(len(E) - 1)
+    ]
+    rtol = float(res.parameters.get("rtol", 1e-9))
+    atol = float(res.parameters.get("atol", 1e-12))
+    noise = (
+        TOLERANCES["residual_noise"]
+        * (rtol * float(np.abs(res.positions).max()) + atol)
+        * np.sqrt(n)
+    )
+    c = res.positions.mean(axis=1)  # the recorded positions
+    worst, used = 0.0, 0
+    for k in range(1, len(E) - 2):
+        if not (same[k - 1] and same[k] and same[k + 1]):
+            continue
+        dt = float(res.times[k + 1] - res.times[k])
+        err = float(np.linalg.norm(n * (c[k + 1] - c[k]) - 0.5 * (f[k + 1] + f[k]) * dt))
+        d2 = max(
+            float(np.linalg.norm(f[k + 1] - 2 * f[k] + f[k - 1])),
+            float(np.linalg.norm(f[k + 2] - 2 * f[k + 1] + f[k])),
+        )
+        worst = max(worst, err / (TOLERANCES["trapezoid_factor"] * dt * d2 / 12 + noise))
+        used += 1
     return Claim(
         sc.name,
         "eq. (5.7)",
         f"with a {agg.mode} leader"
         + (" (stubborn, with input u_ℓ = u_ref(1 − ψ))" if agg.mode == "feedback" else "")
         + " the centroid moves at (A_ℓ(x)ᵀδ + u_ℓ)/n",
-        f"over {dt.size} intervals, n Δx̂ from the recorded positions against the trapezoid "
-        f"of A_ℓᵀδ + u_ℓ: largest difference {float(err.max(initial=0.0)):.3g}, "
-        f"{ratio:.3g} of its tolerance (Δt ‖Δf‖ + {TOLERANCES['centroid_increment_floor']:g} Δt)",
-        ratio <= 1.0,
-        ratio,
+        f"over {used} intervals away from edge switches and steps of u_ref, n Δx̂ from the "
+        f"recorded positions against the trapezoid of A_ℓᵀδ + u_ℓ: {worst:.3g} of the "
+        f"tolerance ({TOLERANCES['trapezoid_factor']:g} × the trapezoid's error, plus the "
+        "positions' noise)",
+        used > 0 and worst <= 1.0,
+        worst,
     )
 
 
