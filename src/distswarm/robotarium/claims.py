@@ -336,6 +336,7 @@ def _ideal_localization(res, cfg):
     from ..localization.hmm import forward_filter
     from ..localization.model import CircularTrack, simulate_microscopic
     from .arena import Ring
+    from .experiment import collision_model, start_priors
     from .run import localization_result, prior_alone
 
     ring = Ring(cfg["widths"], cfg["radius"], cfg["thickness"])
@@ -357,11 +358,8 @@ def _ideal_localization(res, cfg):
     dist = np.hypot(d[..., 0], d[..., 1])
     dist[:, np.arange(n), np.arange(n)] = np.inf
     bumps = (dist[1:] <= cfg["bump_distance"]).any(axis=2).astype(int)  # (T, N)
-    M = ring.M
-    priors = np.eye(M)[mic.cells[0]] if cfg["start"] == "known" else np.full((n, M), 1.0 / M)
-    from ..localization.model import CollisionModel
-
-    G = CollisionModel(P, cfg["areas"], agents=n, collision_area=cfg["collision_area"]).emission(T)
+    priors = start_priors(cfg)  # (mic.cells[0] is the robots' start cells)
+    G = collision_model(cfg).emission(T)
     beliefs = np.stack([forward_filter(P, G, bumps[:, i], priors[i]) for i in range(n)], axis=1)
     # the unrolled strip's (along, across) as the ring's points in the arena
     ang, rho = x[..., 0] / cfg["radius"], ring.r_in + x[..., 1]

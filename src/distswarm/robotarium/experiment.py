@@ -354,23 +354,37 @@ def _avoidance(config: dict) -> UnicycleController:
     return UnicycleController(evaders, [config["speed"]] * len(evaders), config["seed"])
 
 
+def collision_model(config: dict):
+    """The filters' model (eqs. 6.1-6.7) of a localization experiment's configuration: its
+    P, the ring's cell areas, N = n and A = π · bump_distance²."""
+    from ..localization.model import CollisionModel
+
+    return CollisionModel(
+        np.asarray(config["transition"], dtype=float),
+        config["areas"],
+        agents=int(config["n"]),
+        collision_area=float(config["collision_area"]),
+    )
+
+
+def start_priors(config: dict) -> np.ndarray:
+    """Each robot's prior δ_0 (N, M): its start cell (``start`` "known") or uniform."""
+    cells = np.asarray(config["start_cells"], dtype=int)
+    M = len(config["widths"])
+    if config["start"] == "known":
+        return np.eye(M)[cells]
+    return np.full((cells.size, M), 1.0 / M)
+
+
 def _localization(config: dict, si_to_uni, uni_to_si) -> LocalizationController:
     from ..localization.localizer import CollisionLocalizer
-    from ..localization.model import CollisionModel, track_transition
 
-    ring = Ring(config["widths"], config["radius"], config["thickness"])
-    P = track_transition(config["widths"], float(config["epsilon"]))
-    n, M = int(config["n"]), ring.M
-    model = CollisionModel(
-        P, ring.areas, agents=n, collision_area=np.pi * float(config["bump_distance"]) ** 2
-    )
-    cells = np.asarray(config["start_cells"], dtype=int)
-    priors = np.eye(M)[cells] if config["start"] == "known" else np.full((n, M), 1.0 / M)
+    model = collision_model(config)
     return LocalizationController(
-        ring,
-        P,
-        [CollisionLocalizer(model, prior) for prior in priors],
-        cells,
+        Ring(config["widths"], config["radius"], config["thickness"]),
+        model.P,
+        [CollisionLocalizer(model, prior) for prior in start_priors(config)],
+        config["start_cells"],
         config["step_iterations"],
         config["bump_distance"],
         config["gain"],

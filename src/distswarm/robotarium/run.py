@@ -361,6 +361,25 @@ def _localization_config(params, seed: int) -> dict:
     }
 
 
+class _Inputs:
+    """What the loop sent at each step: the inputs, their saturation factors and, with the
+    barrier, its changes (for :func:`_report`)."""
+
+    def __init__(self):
+        self.sent, self.scale, self.change = [], [], []
+
+    def add(self, dxu, info) -> None:
+        if dxu is None:  # (the record after the last step)
+            return
+        self.sent.append(dxu)
+        self.scale.append(info["scale"])
+        if "barrier_change" in info:
+            self.change.append(info["barrier_change"])
+
+    def report(self, sim, config) -> dict:
+        return _report(sim, config, self.sent, self.scale, self.change)
+
+
 def _report(sim, config, sent, scale, change) -> dict:
     """What the run file says of the Robotarium: the configuration, the simulator's error
     counts, the saturation and the barrier's changes."""
@@ -401,7 +420,8 @@ def _run_avoidance(sim, controller, config, seed):
     from ..sim.unicycle import UnicycleResult
     from .experiment import run
 
-    poses, sent, scale, infos, events = [], [], [], [], []
+    poses, infos, events = [], [], []
+    inputs = _Inputs()
     R = config["R_pz"]
     inside = set()
 
@@ -416,9 +436,8 @@ def _run_avoidance(sim, controller, config, seed):
             events.append(Event(t, EventKind.COLLISION, int(i), int(j), msg))
         inside.clear()
         inside.update(now)
+        inputs.add(dxu, info)
         if dxu is not None:
-            sent.append(dxu)
-            scale.append(info["scale"])
             infos.append(info["agents"])
             for i, e in enumerate(controller.evaders):
                 for kind, j, msg in e.events:
@@ -429,7 +448,7 @@ def _run_avoidance(sim, controller, config, seed):
     P = np.array(poses)
     T, n = P.shape[:2]
     nan = np.full((1, n), np.nan)
-    V = np.array(sent)  # (T - 1, 2, n)
+    V = np.array(inputs.sent)  # (T - 1, 2, n)
     keys = sorted({key for row in infos for d in row for key in d})
     info = {
         key: np.vstack([[[d.get(key, np.nan) for d in row] for row in infos], nan]) for key in keys
@@ -443,7 +462,7 @@ def _run_avoidance(sim, controller, config, seed):
             for q in P
         ]
     )
-    report = _report(sim, config, sent, scale, [])
+    report = inputs.report(sim, config)
     res = UnicycleResult(
         times=np.arange(T) * ARENA.time_step,
         poses=P,
@@ -483,13 +502,11 @@ def localization_result(robots: dict, config: dict, *, parameters: dict, seed, m
     """A :class:`~distswarm.sim.localization.LocalizationResult` of robot 0, with every
     robot's arrays in ``robots`` (the Robotarium's run and the ideal one)."""
     from ..localization.hmm import forward_backward, viterbi
-    from ..localization.model import CollisionModel
     from ..sim.localization import LocalizationResult
+    from .experiment import collision_model
 
-    P = np.asarray(config["transition"])
-    model = CollisionModel(
-        P, config["areas"], agents=config["n"], collision_area=config["collision_area"]
-    )
+    model = collision_model(config)
+    P = model.P
     T = robots["observations"].shape[0]
     G = model.emission(T)
     gamma, q = robots["observations"][:, 0], robots["cells"][:, 0]
@@ -518,16 +535,14 @@ def _run_localization(sim, controller, config, barrier, seed):
     :class:`~distswarm.sim.localization.LocalizationResult` with all robots in ``robots``."""
     from .experiment import run
 
-    sent, scale, change = [], [], []
-
-    def record(k, x, dxu, info):
-        if dxu is not None:
-            sent.append(dxu)
-            scale.append(info["scale"])
-            if "barrier_change" in info:
-                change.append(info["barrier_change"])
-
-    run(sim, controller, config["iterations"], barrier=barrier, record=record)
+    inputs = _Inputs()
+    run(
+        sim,
+        controller,
+        config["iterations"],
+        barrier=barrier,
+        record=lambda k, x, dxu, info: inputs.add(dxu, info),
+    )
     h = controller.history
     positions = np.array(h["positions"])  # (T + 1, N, 2)
     priors = controller.priors
@@ -541,7 +556,7 @@ def _run_localization(sim, controller, config, barrier, seed):
         "prior": priors,
         "prior_only": prior_alone(np.asarray(config["transition"]), priors, bumps.shape[0]),
     }
-    report = _report(sim, config, sent, scale, change)
+    report = inputs.report(sim, config)
     return localization_result(
         robots,
         config,
@@ -639,7 +654,7 @@ def run_robotarium(params, *, seed: int = 0):
     behavior = _in_seconds(controller.behavior, config["gain"])
     rec = _Recorder(behavior, config["n"], graph_below=np.inf)
     state = {"edges": None, "connected": None, "colliding": set()}
-    poses, sent, scale, change = [], [], [], []
+    poses, inputs = [], _Inputs()
 
     def record(k, x, dxu, info):
         t = k * ARENA.time_step
@@ -657,14 +672,10 @@ def run_robotarium(params, *, seed: int = 0):
         u = v[:, None] * np.column_stack([np.cos(x[2]), np.sin(x[2])])  # the robots' velocity
         rec.record(t, xy, edges, state["connected"], u=u)
         poses.append(x)
-        if dxu is not None:
-            sent.append(dxu)
-            scale.append(info["scale"])
-            if "barrier_change" in info:
-                change.append(info["barrier_change"])
+        inputs.add(dxu, info)
 
     run(sim, controller, config["iterations"], barrier=barrier, record=record)
-    info = _report(sim, config, sent, scale, change)
+    info = inputs.report(sim, config)
     from .._serial import spec_or_error
 
     params_out = {
