@@ -14,7 +14,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 
-TEMPLATE = """# The laws on the Robotarium (issue 19)
+TEMPLATE = """# On the Robotarium
 
 The Robotarium is Georgia Tech's remotely accessible testbed of GRITSbots:
 differential-drive robots 0.11 m across on a 3.2 m × 2 m arena, at most 0.2 m/s.

@@ -1,4 +1,8 @@
-"""The aggregation protocol of thesis Ch. 4 from start to finish, through the Python API.
+"""
+The aggregation protocol from start to finish
+=============================================
+
+The aggregation protocol of thesis Ch. 4 from start to finish, through the Python API.
 
 Run:  python examples/01_aggregation.py      (writes ./aggregation.nc and ./aggregation.png)
 """

@@ -1,4 +1,8 @@
-"""Write your own pair potential: a Lennard-Jones-like law that forms a triangular lattice.
+"""
+Your own pair potential
+=======================
+
+Write your own pair potential: a Lennard-Jones-like law that forms a triangular lattice.
 
 Subclass :class:`distswarm.PairPotential` with ``energy`` and ``derivative`` (vectorised in
 the distance d) and a ``cutoff`` (the sensing radius); keep each ``__init__`` argument under

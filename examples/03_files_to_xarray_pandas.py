@@ -1,4 +1,8 @@
-"""Recorded runs are netCDF-4 files: open them with xarray and pandas (or MATLAB, ncdump).
+"""
+Run files in xarray and pandas
+==============================
+
+Recorded runs are netCDF-4 files: open them with xarray and pandas (or MATLAB, ncdump).
 
 Run:  python examples/03_files_to_xarray_pandas.py   (writes ./leader.nc and ./leader.csv)
 """

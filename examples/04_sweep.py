@@ -1,4 +1,8 @@
-"""A Monte Carlo sweep of the aggregation protocol over s/r, on Dask, and its table in pandas.
+"""
+A Monte Carlo sweep on Dask
+===========================
+
+A Monte Carlo sweep of the aggregation protocol over s/r, on Dask, and its table in pandas.
 
 ``mode="local"`` (the default) starts a Dask LocalCluster with a worker a core; ``"serial"``
 runs in this process. The sweep folder resumes: run it again and only missing tasks run.

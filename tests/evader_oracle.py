@@ -1,6 +1,6 @@
 """Brute-force B_ep and the evader's one-step turns against it (issue 14).
 
-Shared by ``tests/test_avoidance.py`` and ``docs/studies/evader-turns/check.py``.
+Shared by ``tests/test_avoidance.py`` and ``studies/evader-turns/check.py``.
 B_ep here is not computed by the cone formulas under test: it is the closest
 approach of straight-line relative motion, on 3,600 sampled headings.
 """

@@ -396,7 +396,7 @@ def test_no_turn_through_b_ep_in_1000_encounters_of_mixed_traffic():
     # crossing at R_pz in 235,457 turns; these runs are reported, not asserted clean
     assert ff_through[1.05] == 0, ff_through
     late = totals[1.0]["inside_late"] / totals[1.0]["avoiding_late"]
-    assert late < 0.45, late  # the shares per variant: docs/studies/evader-turns
+    assert late < 0.45, late  # the shares per variant: studies/evader-turns
     assert ff_late[0] / ff_late[1] < late  # the feedforward holds the boundary better
     assert closest_straight >= 1.0, closest_straight
 

@@ -447,3 +447,25 @@ def test_discrete_runner_stops_on_disconnect():
     assert res.status is Status.DISCONNECTED and not res.connected[-1]
     # Euler on d' = v − (d − r): the split time agrees with the closed form to O(dt)
     assert res.times[-1] == pytest.approx(math.log(2.0), abs=0.02)
+
+
+def test_steady_centroid_velocity_against_closed_forms():
+    """The leader-step study's steady speed (issue 18): a centroid in uniform motion is
+    settled at its speed; one still accelerating, or turning, is not."""
+    from distswarm.experiments.tasks import steady_centroid_velocity
+
+    t = np.arange(0.0, 100.5, 1.0)
+    v = np.array([0.03, 0.04])  # speed 0.05
+    uniform = np.outer(t, v) + np.array([2.0, -1.0])
+    settled, ratio = steady_centroid_velocity(t, uniform, 0.1)
+    assert settled and ratio == pytest.approx(0.5, rel=1e-12)
+    # x = a t² / 2: the window means are a (T - w/2) and a (T - 3w/2), a w apart
+    a = 0.004 / 25  # a w = 0.004 = 4 % of the speed 0.1: settled; 6 %: not
+    accel = np.c_[a * t**2 / 2, 0 * t]
+    assert steady_centroid_velocity(t, accel, 0.1) == (True, pytest.approx(a * 87.5 / 0.1))
+    assert not steady_centroid_velocity(t, accel * 1.5, 0.1)[0]
+    turning = np.c_[np.cos(t / 30), np.sin(t / 30)]  # speed 1/30, turned 50° across the windows
+    assert not steady_centroid_velocity(t, turning, 1 / 30)[0]
+    # a run shorter than two windows is split in halves
+    short = t[:21]
+    assert steady_centroid_velocity(short, uniform[:21], 0.05) == (True, pytest.approx(1.0))

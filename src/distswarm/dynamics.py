@@ -26,6 +26,15 @@ class UnicycleLimits:
 
     The thesis' avoidance changes heading only, at constant speed (§3.2.1);
     ``v_min = v_max`` expresses that.
+
+    Parameters
+    ----------
+    v_min : float, default 0.0
+        Smallest speed, finite and >= 0.
+    v_max : float, default inf
+        Largest speed, >= ``v_min`` (``inf``: unbounded).
+    omega_max : float, default inf
+        Largest turn rate ``|ω|`` in rad per unit time, > 0 (``inf``: unbounded).
     """
 
     v_min: float = 0.0
@@ -42,7 +51,22 @@ class UnicycleLimits:
         check_positive("omega_max", self.omega_max, allow_inf=True)
 
     def clip(self, v, omega):
-        """The inputs saturated to the limits."""
+        """The inputs saturated to the limits.
+
+        Parameters
+        ----------
+        v : float or array_like
+            Speeds.
+        omega : float or array_like
+            Turn rates, rad per unit time.
+
+        Returns
+        -------
+        v : float or ndarray
+            ``v`` clipped to ``[v_min, v_max]``.
+        omega : float or ndarray
+            ``omega`` clipped to ``[−omega_max, omega_max]``.
+        """
         return (
             np.clip(v, self.v_min, self.v_max),
             np.clip(omega, -self.omega_max, self.omega_max),
@@ -76,6 +100,7 @@ def unicycle_step(poses, v, omega, dt: float) -> np.ndarray:
     Parameters
     ----------
     poses : ndarray (n, 3)
+        Poses ``[x, y, heading]``, one row per unicycle (heading in radians).
     v, omega : float or ndarray (n,)
         Speed and turn rate, held over the step.
     dt : float or ndarray (n,)
@@ -83,7 +108,8 @@ def unicycle_step(poses, v, omega, dt: float) -> np.ndarray:
 
     Returns
     -------
-    ndarray (n, 3), headings wrapped to (−π, π].
+    ndarray (n, 3)
+        The poses after the step, headings wrapped to (−π, π] (a new array).
     """
     p = np.asarray(poses, dtype=np.float64)
     v = np.broadcast_to(np.asarray(v, dtype=np.float64), p.shape[:1])

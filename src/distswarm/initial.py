@@ -40,7 +40,10 @@ def random_connected(
         Number of agents, >= 2.
     r, s : float, keyword-only
         Desired distance and sensing radius, ``0 < r < s``.
-    rng : numpy.random.Generator, keyword-only
+    rng : numpy.random.Generator, int, numpy.random.SeedSequence or None, keyword-only
+        Source of every draw (the parents, distances and directions): a Generator
+        is used as it is, an int seed or a SeedSequence seeds a fresh one, None is
+        fresh entropy (not reproducible).
     min_separation : float, optional
         Smallest distance between any two agents; default ``0.2 r``.
     min_link : float, optional
@@ -54,6 +57,23 @@ def random_connected(
     Returns
     -------
     ndarray, shape (n, 2)
+        The positions, centred on the origin (mean zero), every pair at least
+        ``min_separation`` apart and the s-disk graph connected.
+
+    Raises
+    ------
+    ParameterError
+        For an invalid argument, or when an agent cannot be placed within
+        ``max_tries`` draws.
+
+    Examples
+    --------
+    >>> import numpy as np, distswarm as ds
+    >>> x = ds.random_connected(10, r=1.0, s=1.5, rng=np.random.default_rng(0))
+    >>> x.shape
+    (10, 2)
+    >>> ds.is_connected(10, ds.proximity_graph(x, 1.5).edges)
+    True
     """
     n = check_int("n", n, minimum=2)
     r, s = check_radii(r, s)
@@ -100,7 +120,17 @@ def lattice(n, *, spacing, kind: str = "triangular") -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape (n, 2), centred on the origin.
+    ndarray, shape (n, 2)
+        The sites, ``ceil(√n)`` to a row, centred on the origin (mean zero).
+
+    Examples
+    --------
+    >>> import distswarm as ds
+    >>> ds.lattice(4, spacing=1.0, kind="square")
+    array([[-0.5, -0.5],
+           [ 0.5, -0.5],
+           [-0.5,  0.5],
+           [ 0.5,  0.5]])
     """
     n = check_int("n", n, minimum=1)
     a = check_positive("spacing", spacing)

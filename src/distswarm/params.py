@@ -122,7 +122,35 @@ def param(
 
 @dataclass(frozen=True)
 class ParamInfo:
-    """What one parameter is: the source the CLI help, TOML checks and tasks read."""
+    """What one parameter is: the source the CLI help, TOML checks and tasks read.
+
+    Built by :meth:`Params.info` from a field's annotation and :func:`param` metadata.
+
+    Parameters
+    ----------
+    name : str
+        The field's name, e.g. ``"t_final"``.
+    type : type
+        The value's base type: ``int``, ``float``, ``str`` or ``bool``.
+    optional : bool
+        Whether None is a valid value (meaning "derived", see the help).
+    default : object
+        The default value (None for an optional parameter without one).
+    help : str
+        What the parameter means (the CLI help line, the error messages).
+    unit : str or None
+        Its unit, e.g. ``"length"`` or ``"time"``; None where it has none.
+    choices : tuple or None
+        The only values allowed; None for any.
+    minimum : float or None
+        Lower bound; None for unbounded.
+    maximum : float or None
+        Upper bound; None for unbounded.
+    exclusive : bool
+        Whether the bounds are strict.
+    flag : str
+        The CLI flag, e.g. ``"--t-final"``.
+    """
 
     name: str
     type: type  #: int, float, str or bool
@@ -137,7 +165,14 @@ class ParamInfo:
     flag: str
 
     def describe(self) -> str:
-        """The help line: meaning, unit, choices and default."""
+        """The help line: meaning, unit, choices and default.
+
+        Returns
+        -------
+        str
+            ``"<help> [<unit>] (default: <default>)"``, e.g.
+            ``"desired inter-agent distance r [length] (default: 1)"``.
+        """
         parts = [self.help]
         if self.unit:
             parts.append(f"[{self.unit}]")
@@ -146,7 +181,26 @@ class ParamInfo:
         return f"{text} (default: {default})"
 
     def check(self, value):
-        """``value`` checked against type, bounds and choices; an int is taken as a float."""
+        """``value`` checked against type, bounds and choices; an int is taken as a float.
+
+        Parameters
+        ----------
+        value : object
+            The value to check: a Python or NumPy scalar, or None.
+
+        Returns
+        -------
+        object
+            The value as the parameter's type: a NumPy scalar as its Python value,
+            an int as a float for a float parameter (a non-finite float is
+            refused); None where the parameter is optional and ``value`` is None.
+
+        Raises
+        ------
+        ParameterError
+            If ``value`` has the wrong type, is not one of the choices or lies
+            outside the bounds, naming the parameter, the bound and the value.
+        """
         name = self.name
         if value is None:
             if self.optional:
@@ -266,6 +320,19 @@ class Params:
     def from_dict(cls, mapping: dict, *, source: str | None = None):
         """Build from a mapping (a TOML table, a file's attributes); refuse unknown keys.
 
+        Parameters
+        ----------
+        mapping : dict
+            Parameter name to value; the names not given take their defaults.
+        source : str, optional, keyword-only
+            Where the mapping came from (e.g. a file's name), put in front of an
+            error message (default none).
+
+        Returns
+        -------
+        Params
+            An instance of this class, validated.
+
         Raises
         ------
         ParameterError
@@ -291,7 +358,14 @@ class Params:
             raise ParameterError(f"{where}{err}") from None
 
     def to_dict(self) -> dict:
-        """``{name: value}``, plain Python values (JSON/TOML/netCDF attributes)."""
+        """``{name: value}``, plain Python values (JSON/TOML/netCDF attributes).
+
+        Returns
+        -------
+        dict
+            Every parameter's name to its value, in declaration order;
+            :meth:`from_dict` rebuilds an equal instance from it.
+        """
         return {k: getattr(self, k) for k in self.info()}
 
 
@@ -371,7 +445,35 @@ def _thickness():
 
 @_system("aggregation")
 class AggregationParams(Params):
-    """The aggregation protocol of thesis Ch. 4 (eqs. 4.4-4.6) from a random connected start."""
+    """The aggregation protocol of thesis Ch. 4 (eqs. 4.4-4.6) from a random connected start.
+
+    Parameters
+    ----------
+    n : int, default 12
+        Number of agents, >= 2.
+    r : float, default 1.0
+        Desired inter-agent distance r (length), > 0.
+    s_over_r : float, default 1.2
+        Sensing radius over ``r``, > 1: the sensing radius is ``s = s_over_r · r``.
+    method : {"continuous", "discrete"}, default "continuous"
+        Continuous time, eq. (4.4), with located switches, or the discrete step
+        of eq. (4.6).
+    dt : float, default 0.05
+        The discrete step (time), > 0; in continuous time the recording interval.
+    t_final : float, default 300.0
+        Final time, > 0.
+    tol : float, default 1e-6
+        Stop when the largest speed ``max_i ‖u_i‖`` falls below it, > 0.
+
+    Examples
+    --------
+    >>> import dataclasses, distswarm as ds
+    >>> p = ds.AggregationParams(n=8, s_over_r=1.5)
+    >>> p.s
+    1.5
+    >>> dataclasses.replace(p, t_final=50.0).t_final
+    50.0
+    """
 
     n: int = param(12, "number of agents", minimum=2)
     r: float = _r()
@@ -396,7 +498,55 @@ class AggregationParams(Params):
 
 @_system("leader-follower")
 class LeaderFollowerParams(Params):
-    """A leader driving the swarm (thesis §5.3: eqs. 5.2, 5.6, 5.10-5.12)."""
+    """A leader driving the swarm (thesis §5.3: eqs. 5.2, 5.6, 5.10-5.12).
+
+    Parameters
+    ----------
+    n : int, default 12
+        Number of agents, the leader included, >= 2.
+    r : float, default 1.0
+        Desired inter-agent distance r (length), > 0.
+    s_over_r : float, default 1.5
+        Sensing radius over ``r``, > 1: the sensing radius is ``s = s_over_r · r``.
+    mode : {"mixed", "stubborn", "feedback"}, default "stubborn"
+        The leader's law: mixed input (eq. 5.2), stubborn (eq. 5.6) or distance
+        feedback (eqs. 5.10-5.12).
+    leader : str, default "random"
+        The leader: an agent index (as a string, e.g. ``"0"``), or a rule of
+        :func:`~distswarm.behaviors.choose_leader`: ``"last"``, ``"random"``,
+        ``"degree"``, ``"closeness"``, ``"eigenvector"``.
+    start : {"aggregated", "random_connected"}, default "aggregated"
+        A random connected start, run to rest first (``"aggregated"``) or not.
+    reference : {"step", "ramp", "waypoints"}, default "step"
+        The reference signal ``u_ref``.
+    speed : float, default 0.05
+        Step speed, ramp end speed or path speed of ``u_ref`` (length/time), > 0.
+    heading : float, default 0.0
+        Heading of the step and the ramp, in radians.
+    t0 : float, default 0.0
+        Time the reference starts, >= 0.
+    ramp_end : float, optional
+        Time the ramp reaches ``speed``, > ``t0``; needed by ``reference="ramp"``
+        (default None).
+    waypoints : str, optional
+        The path of ``reference="waypoints"`` (length), as ``"x,y;x,y;..."``
+        (default None).
+    isolated : {"stop", "reference"}, default "stop"
+        Whether a feedback leader with no neighbours stops or follows ``u_ref``.
+    dt : float, default 0.05
+        Recording interval, > 0.
+    t_final : float, default 100.0
+        Final time, > 0.
+    tol : float, default 1e-6
+        Stop when ``max_i ‖u_i − u_leader‖`` falls below it, > 0.
+
+    Examples
+    --------
+    >>> import distswarm as ds
+    >>> p = ds.LeaderFollowerParams(mode="feedback", speed=0.1)
+    >>> p.system, p.mode, p.s
+    ('leader-follower', 'feedback', 1.5)
+    """
 
     n: int = param(12, "number of agents, the leader included", minimum=2)
     r: float = _r()
@@ -467,7 +617,25 @@ class LeaderFollowerParams(Params):
 
 @_system("critical-speed")
 class CriticalSpeedParams(Params):
-    """The largest step speed a stubborn leader takes without splitting the graph (§5.3)."""
+    """The largest step speed a stubborn leader takes without splitting the graph (§5.3).
+
+    Parameters
+    ----------
+    n : int, default 12
+        Number of agents, the leader included, >= 2.
+    r : float, default 1.0
+        Desired inter-agent distance r (length), > 0.
+    s_over_r : float, default 1.5
+        Sensing radius over ``r``, > 1: the sensing radius is ``s = s_over_r · r``.
+    t_final : float, default 200.0
+        Each trial's final time, > 0.
+    tol : float, default 1e-5
+        Stop a trial once ``max_i ‖u_i − u_leader‖`` falls below it, > 0.
+    rel_tol : float, default 0.05
+        Bisect the speed to this relative width, in (0, 1).
+    compare_centrality : bool, default False
+        Also find the critical speed of the most central leaders.
+    """
 
     n: int = param(12, "number of agents, the leader included", minimum=2)
     r: float = _r()
@@ -489,7 +657,36 @@ class CriticalSpeedParams(Params):
 
 @_system("localization")
 class LocalizationParams(Params):
-    """Self-localization from collisions on the circular track (thesis §6.3, eqs. 6.1-6.9)."""
+    """Self-localization from collisions on the circular track (thesis §6.3, eqs. 6.1-6.9).
+
+    Parameters
+    ----------
+    agents : int, default 45
+        Number of robots N, the observed one included, >= 1.
+    epsilon : float, default 0.07
+        The chain's ``P(i, i) = epsilon / w_i`` (eq. 6.1), > 0.
+    steps : int, default 300
+        Iterations T, >= 1.
+    robot_radius : float, default 0.01
+        Footprint radius r (length), > 0: the collision area is ``π (2r)²``.
+    thickness : float, default 0.1
+        The track's band thickness (length), > 0.
+    measurements : {"model", "microscopic"}, default "model"
+        Bumps sampled from the mean-field model, or from simulated robots.
+    start : {"known", "unknown"}, default "known"
+        The filter's prior: the true start cell, or uniform.
+    filter_agents : int, default 0
+        The N the filter believes, >= 0 (0: the truth, ``agents``).
+    filter_epsilon : float, default 0.0
+        The epsilon the filter believes, >= 0 (0: the truth, ``epsilon``).
+
+    Examples
+    --------
+    >>> import distswarm as ds
+    >>> p = ds.LocalizationParams(agents=10, steps=50)
+    >>> p.system, p.agents, p.measurements
+    ('localization', 10, 'model')
+    """
 
     agents: int = param(45, "number of robots N, the observed one included", minimum=1)
     epsilon: float = param(0.07, "P(i, i) = epsilon / w_i, eq. (6.1)", minimum=0, exclusive=True)
@@ -513,7 +710,89 @@ class LocalizationParams(Params):
 
 @_system("pursuit")
 class HijackParams(Params):
-    """The MPC pursuer hijacking an avoiding evader (thesis §3.4, Figs. 3.9-3.10)."""
+    """The MPC pursuer hijacking an avoiding evader (thesis §3.4, Figs. 3.9-3.10).
+
+    Parameters
+    ----------
+    R_pz : float, default 1.0
+        Protected-zone radius ``R_pz`` (length), > 0.
+    v_e : float, default 1.0
+        The evader's speed (length/time), > 0.
+    phi_E : float, default 0.7
+        The evader's heading and its desired heading ``φ0``, in radians.
+    phi_T : float, default 1.25
+        The target heading the pursuer forces, in radians (not ``phi_E`` modulo 2π).
+    gain : float, default 2.0
+        The evader's heading gain (1/time), > 0.
+    omega_e_max : float, default 1.0
+        The evader's turn-rate bound (rad/time), > 0.
+    margin : float, default 0.05
+        The evader inflates ``R_pz`` by ``(1 + margin)``, >= 0.
+    policy : str, default "deterministic"
+        The evader's avoidance policy, one of :data:`ENCOUNTER_POLICIES`:
+        ``"deterministic"``, ``"random-side"``, ``"random-margin"``, ``"random"``
+        or ``"orca"``.
+    margin_spread : float, default 0.5
+        The random-margin policy's spread, >= 0.
+    boundary : {"current", "desired"}, default "current"
+        Which end of the gap eq. (3.12) steers to: the one closest to the current
+        or to the desired heading (``BOUNDARY_RULES``).
+    feedforward : bool, default False
+        Whether the evader adds the boundary's rate to its heading law (not in
+        eq. 3.13).
+    v_p : float, default 0.8
+        The pursuer's starting speed (length/time), >= 0.
+    v_p_max : float, default 1.0
+        The pursuer's top speed (length/time), > 0.
+    omega_p_max : float, default 2.0
+        The pursuer's turn-rate bound (rad/time), > 0.
+    start : {"guard", "pose"}, default "guard"
+        The pursuer's start: a pose of the guard set C (``guard_distance``,
+        ``guard_heading``) or a given pose (``start_x``, ``start_y``,
+        ``start_heading``).
+    guard_distance : float, default 3.0
+        Distance of the guard pose (length), > 0.
+    guard_heading : float, default π − 0.5
+        Relative heading of the guard pose, in radians.
+    start_x : float, default 6.0
+        The pursuer's start x (length) where ``start="pose"``.
+    start_y : float, default -3.0
+        The pursuer's start y (length) where ``start="pose"``.
+    start_heading : float, default 0.0
+        The pursuer's start heading, in radians, where ``start="pose"``.
+    approach : bool, default False
+        Approach a pose of C first, then force.
+    approach_distance : float, default 3.0
+        Distance of the approach target (length), > 0.
+    approach_inside : float, default 0.05
+        The approach target puts the evader this far inside the cone, in radians, >= 0.
+    approach_speed : float, default 0.95
+        The approach's top speed as a fraction of ``v_e``, in [0, 1].
+    method : {"nlp", "ltv"}, default "ltv"
+        The MPC: linear time-varying QPs (real-time: benchmarks/README.md) or
+        nonlinear (CasADi/IPOPT).
+    qp_solver : {"osqp", "qpoases"}, default "osqp"
+        The LTV method's QP solver.
+    horizon : int, default 20
+        MPC horizon N, in steps, >= 1.
+    dt : float, default 0.1
+        Control period, > 0.
+    t_final : float, default 30.0
+        Final time, > 0.
+    side : {1, -1}, default 1
+        Which side the pursuer forces from.
+    weight_heading : float, default 10.0
+        MPC weight on the heading error, >= 0.
+    weight_du : float, default 1.0
+        MPC weight on control changes, >= 0.
+
+    Examples
+    --------
+    >>> import distswarm as ds
+    >>> p = ds.HijackParams(phi_T=1.0, horizon=10)
+    >>> p.system, p.method, p.horizon
+    ('pursuit', 'ltv', 10)
+    """
 
     R_pz: float = param(
         1.0, "protected-zone radius R_pz", unit="length", minimum=0, exclusive=True, flag="--R-pz"
@@ -591,7 +870,36 @@ class HijackParams(Params):
 
 @_system("avoidance")
 class EncounterParams(Params):
-    """A random encounter: the evader flies to a goal through straight-line intruders (§3.3)."""
+    """A random encounter: the evader flies to a goal through straight-line intruders (§3.3).
+
+    Parameters
+    ----------
+    intruders : int, default 1
+        Number of straight-line intruders, each on a collision course, >= 1.
+    policy : str, default "deterministic"
+        The evader's avoidance policy, one of :data:`ENCOUNTER_POLICIES`:
+        ``"deterministic"``, ``"random-side"``, ``"random-margin"``, ``"random"``
+        or ``"orca"``.
+    boundary : {"current", "desired"}, default "current"
+        Which end of the gap eq. (3.12) steers to: the one closest to the current
+        or to the desired heading (``BOUNDARY_RULES``).
+    feedforward : bool, default False
+        Whether the evader adds the boundary's rate to its heading law (not in
+        eq. 3.13).
+    R_pz : float, default 1.0
+        Protected-zone radius ``R_pz`` (length), > 0.
+    dt : float, default 0.1
+        Control period, > 0.
+    t_final : float, default 60.0
+        Final time, > 0 (the goal is 40 ``R_pz`` ahead).
+
+    Examples
+    --------
+    >>> import distswarm as ds
+    >>> p = ds.EncounterParams(intruders=3, policy="random-side")
+    >>> p.system, p.intruders, p.boundary
+    ('avoidance', 3, 'current')
+    """
 
     intruders: int = param(1, "straight-line intruders, each on a collision course", minimum=1)
     policy: str = param(
@@ -613,7 +921,41 @@ class EncounterParams(Params):
 
 @_system("large")
 class LargeSwarmParams(Params):
-    """The aggregation protocol on a large swarm: Euler steps of eq. (4.6) on the cell grid."""
+    """The aggregation protocol on a large swarm: Euler steps of eq. (4.6) on the cell grid.
+
+    Parameters
+    ----------
+    n : int, default 100000
+        Number of agents, >= 1.
+    r : float, default 1.0
+        Desired inter-agent distance r (length), > 0.
+    s_over_r : float, default 1.2
+        Sensing radius over ``r``, > 1: the sensing radius is ``s = s_over_r · r``.
+    mean_degree : float, default 6.0
+        The uniform start's expected number of neighbours within s, > 0.
+    dt : float, default 0.05
+        Euler step, > 0.
+    steps : int, default 1000
+        Number of Euler steps, >= 1.
+    record_every : int, default 10
+        Record the metrics every this many steps, >= 1.
+    positions_every : int, default 0
+        Record positions at every k-th record, >= 0 (0: the first and last only).
+    components_every : int, default 0
+        Count connected components at every k-th record, >= 0 (0: the first and
+        last only).
+    tol : float, default 0.0
+        Stop once the largest speed falls below it, >= 0 (0: never).
+    checkpoint_every : int, default 100
+        With ``--out``, checkpoint every this many steps, >= 0 (0: never).
+
+    Examples
+    --------
+    >>> import distswarm as ds
+    >>> p = ds.LargeSwarmParams(n=1000, steps=20)
+    >>> p.system, p.n, round(p.s, 6)
+    ('large', 1000, 1.2)
+    """
 
     n: int = param(100_000, "number of agents", minimum=1)
     r: float = _r()
@@ -646,7 +988,28 @@ class LargeSwarmParams(Params):
 
 @_system("consensus")
 class ConsensusParams(Params):
-    """Linear consensus, thesis eqs. (2.6)-(2.7), on the s-disk graph or on the start's graph."""
+    """Linear consensus, thesis eqs. (2.6)-(2.7), on the s-disk graph or on the start's graph.
+
+    Parameters
+    ----------
+    n : int, default 12
+        Number of agents, >= 2.
+    r : float, default 1.0
+        The length scale of the comparison, > 0: the footprint is ``0.05 r`` (as
+        for aggregation).
+    s_over_r : float, default 1.2
+        Sensing radius over ``r``, > 1: the sensing radius is ``s = s_over_r · r``.
+    graph : {"s-disk", "fixed"}, default "s-disk"
+        The switching s-disk graph, or the start's s-disk graph kept fixed.
+    method : {"continuous", "discrete"}, default "continuous"
+        Continuous time, eq. (2.7), with located switches, or its Euler step.
+    dt : float, default 0.05
+        The discrete step (time), > 0; in continuous time the recording interval.
+    t_final : float, default 100.0
+        Final time, > 0.
+    tol : float, default 1e-6
+        Stop when the largest speed ``max_i ‖u_i‖`` falls below it, > 0.
+    """
 
     n: int = param(12, "number of agents", minimum=2)
     r: float = param(
@@ -679,7 +1042,31 @@ class ConsensusParams(Params):
 
 @_system("vicsek")
 class VicsekParams(Params):
-    """Vicsek et al. (1995): self-driven particles in a periodic box (not the thesis' law)."""
+    """Vicsek et al. (1995): self-driven particles in a periodic box (not the thesis' law).
+
+    Parameters
+    ----------
+    n : int, default 400
+        Number of particles N, >= 1.
+    density : float, default 4.0
+        Particles per unit area ``ρ = N / L²``, > 0 (it sets the box side L).
+    radius : float, default 1.0
+        Interaction radius R (length), > 0.
+    speed : float, default 0.03
+        The particles' constant speed v (length/step), >= 0.
+    eta : float, default 2.0
+        Noise width η in radians, in [0, 2π]: headings get uniform noise in
+        ``[−η/2, η/2]``.
+    steps : int, default 2000
+        Update steps (dt = 1), >= 1.
+    record_every : int, default 10
+        Record the order parameter every this many steps, >= 1.
+    positions_every : int, default 1
+        Keep positions at every k-th record, >= 0 (0: the first and last only).
+    backend : {"auto", "numba", "reference"}, default "auto"
+        The compiled cell-list step (``"numba"``), the naive O(N²) reference, or
+        ``"auto"`` (numba where available).
+    """
 
     n: int = param(400, "number of particles N", minimum=1)
     density: float = param(
@@ -712,7 +1099,44 @@ class VicsekParams(Params):
 
 @_system("flocking")
 class FlockingParams(Params):
-    """Olfati-Saber (2006), Algorithms 1 and 2: double-integrator flocking (not the thesis')."""
+    """Olfati-Saber (2006), Algorithms 1 and 2: double-integrator flocking (not the thesis').
+
+    Parameters
+    ----------
+    n : int, default 50
+        Number of agents, >= 2.
+    d : float, default 7.0
+        The α-lattice's desired distance d (length), > 0.
+    r_over_d : float, default 1.2
+        Interaction range over d, > 1: ``r = r_over_d · d`` (the paper's κ = 1.2).
+    epsilon : float, default 0.1
+        The σ-norm's ε, > 0.
+    a : float, default 5.0
+        The a of φ, ``0 < a <= b``.
+    b : float, default 5.0
+        The b of φ, > 0.
+    h : float, default 0.2
+        The h of the bump function ρ_h, in (0, 1).
+    gamma : bool, default True
+        Algorithm 2: add the γ-agent's navigational feedback.
+    c1 : float, default 0.2
+        The γ-agent's position gain c1, > 0.
+    c2 : float, optional
+        The γ-agent's velocity gain c2, > 0 (default None: ``2 √c1``).
+    gamma_speed : float, default 1.0
+        The γ-agent's constant speed along x (length/time), >= 0.
+    spread : float, default 20.0
+        Standard deviation of the Gaussian start positions (length), > 0.
+    start : {"random", "connected"}, default "random"
+        Gaussian positions with velocities uniform in ``[−2, −1]²`` (the
+        paper's), or a random connected start at rest (the comparison study's).
+    dt : float, default 0.01
+        Integration step (semi-implicit Euler), > 0.
+    t_final : float, default 60.0
+        Final time, > 0.
+    record_every : int, default 20
+        Record every this many steps, >= 1.
+    """
 
     n: int = param(50, "number of agents", minimum=2)
     d: float = param(
@@ -769,7 +1193,31 @@ class FlockingParams(Params):
 
 @_system("guidance")
 class GuidanceParams(Params):
-    """Probabilistic guidance, thesis eqs. (2.2)-(2.5): a Metropolis-Hastings chain over bins."""
+    """Probabilistic guidance, thesis eqs. (2.2)-(2.5): a Metropolis-Hastings chain over bins.
+
+    Parameters
+    ----------
+    agents : int, default 10000
+        Number of agents N, >= 1.
+    rows : int, default 10
+        Bins down the grid, >= 1.
+    cols : int, default 10
+        Bins across the grid, >= 2.
+    target : {"ring", "blob", "uniform"}, default "ring"
+        The target distribution π over the bins.
+    keep_out : {"none", "wall"}, default "wall"
+        Keep-out bins: none, or a wall over the middle half of the middle column.
+    start : {"corner", "uniform"}, default "corner"
+        Every agent in the bottom-left bin, or uniform over the allowed bins.
+    laziness : float, default 0.0
+        Extra probability l of proposing to stay, ``0 <= l < 1``:
+        ``K = (1 − l) K + l I``.
+    steps : int, default 400
+        Chain steps, >= 1.
+    remove_at : int, default 0
+        Remove the agents in the top half of the grid at this step, ``< steps``
+        (0: never).
+    """
 
     agents: int = param(10_000, "number of agents N", minimum=1)
     rows: int = param(10, "bins down the grid", minimum=1)
@@ -809,7 +1257,26 @@ class GuidanceParams(Params):
 @_system("track-guidance")
 class TrackGuidanceParams(Params):
     """Probabilistic guidance on the Ch. 6 track, each agent acting on its PMAP estimate of
-    its cell from bumps (eqs. 6.1-6.9) instead of a position fix (§2.4.2): beyond the thesis."""
+    its cell from bumps (eqs. 6.1-6.9) instead of a position fix (§2.4.2): beyond the thesis.
+
+    Parameters
+    ----------
+    agents : int, default 45
+        Number of robots N, >= 2.
+    steps : int, default 300
+        Chain steps, >= 1.
+    concentration : float, default 1.0
+        The c of the target ``π_j ∝ exp(c cos(2π j / M))``, >= 0: mass around cell 0.
+    slip : float, default 0.1
+        Probability that a commanded move is not made (the agent stays), in [0, 1).
+    robot_radius : float, default 0.01
+        Footprint radius r (length), > 0: the collision area is ``π (2r)²``.
+    thickness : float, default 0.1
+        The track's band thickness (length), > 0.
+    occupancy : {"chain", "uniform", "swarm"}, default "chain"
+        The occupancy each filter expects: the chain's density ``Mᵗ x0`` (eq. 2.5),
+        uniform, or the swarm's true histogram (an oracle: a bound, not a law).
+    """
 
     agents: int = param(45, "number of robots N", minimum=2)
     steps: int = param(300, "chain steps", minimum=1)
@@ -846,7 +1313,24 @@ COMPARISON_METHODS = ("aggregation", "consensus", "flocking", "flocking-gamma")
 @_system("comparison")
 class ComparisonParams(Params):
     """One run of the comparison study: a law from the aggregation runs' random connected
-    start, with the same sensing range and footprint (not a system with a run file)."""
+    start, with the same sensing range and footprint (not a system with a run file).
+
+    Parameters
+    ----------
+    n : int, default 12
+        Number of agents, >= 2.
+    method : {"aggregation", "consensus", "flocking", "flocking-gamma"}, default "aggregation"
+        The law: aggregation (eq. 4.6), consensus (eq. 2.6), Olfati-Saber's
+        Algorithm 1, or Algorithm 2 (a γ-agent at rest at the start's centroid).
+    s_over_r : float, default 1.2
+        Sensing radius over ``r``, > 1: the sensing radius is ``s = s_over_r · r``.
+    t_final : float, default 100.0
+        Final time, > 0.
+    dt : float, default 0.05
+        Euler step of the single integrators, > 0 (flocking: ``dt / 5``).
+    record_dt : float, default 0.5
+        The metrics' sampling interval, > 0.
+    """
 
     n: int = param(12, "number of agents", minimum=2)
     method: str = param(

@@ -52,29 +52,105 @@ class PairPotential(ABC, Serialisable):
     checked against :meth:`gain` on distances across ``(0, cutoff]``; a gain
     that does not compile or disagrees falls back to the NumPy path with a
     warning that says why, as does a potential with no compiled gain.
+
+    Examples
+    --------
+    A spring ``φ(d) = ½ d²`` between agents within ``s``:
+
+    >>> import numpy as np, distswarm as ds
+    >>> class Spring(ds.PairPotential):
+    ...     def __init__(self, s):
+    ...         self.s = s
+    ...         self.cutoff = s
+    ...
+    ...     def energy(self, d):
+    ...         return 0.5 * np.asarray(d, dtype=float) ** 2
+    ...
+    ...     def derivative(self, d):
+    ...         return np.asarray(d, dtype=float)
+    >>> Spring(1.5).gain(np.array([0.5, 1.0]))
+    array([1., 1.])
     """
 
     cutoff: float
     compiled_gain = None  #: scalar ``k(d, p)`` for the compiled field, or None
 
     def gain_parameters(self) -> tuple:
-        """The tuple ``p`` passed to :attr:`compiled_gain` (floats)."""
+        """The tuple ``p`` passed to :attr:`compiled_gain` (floats).
+
+        Returns
+        -------
+        tuple of float
+            The gain's parameters; empty here (a subclass with a compiled gain
+            overrides it).
+        """
         return ()
 
     @abstractmethod
     def energy(self, d: np.ndarray) -> np.ndarray:
-        """``φ(d)`` elementwise."""
+        """``φ(d)`` elementwise.
+
+        Parameters
+        ----------
+        d : ndarray
+            Distances, > 0 (at most the cutoff where the runner calls it).
+
+        Returns
+        -------
+        ndarray
+            The pair potential at each distance, the shape of ``d``.
+        """
 
     @abstractmethod
     def derivative(self, d: np.ndarray) -> np.ndarray:
-        """``φ'(d)`` elementwise."""
+        """``φ'(d)`` elementwise.
+
+        Parameters
+        ----------
+        d : ndarray
+            Distances, > 0.
+
+        Returns
+        -------
+        ndarray
+            The derivative of the pair potential at each distance, the shape of ``d``.
+        """
 
     def second_derivative(self, d: np.ndarray) -> np.ndarray:
-        """``φ''(d)`` elementwise (needed only by :func:`swarm_hessian`)."""
+        """``φ''(d)`` elementwise (needed only by :func:`swarm_hessian`).
+
+        Parameters
+        ----------
+        d : ndarray
+            Distances, > 0.
+
+        Returns
+        -------
+        ndarray
+            The second derivative of the pair potential at each distance, the
+            shape of ``d``.
+
+        Raises
+        ------
+        NotImplementedError
+            Here: a subclass that needs :func:`swarm_hessian` defines it.
+        """
         raise NotImplementedError(f"{type(self).__name__} does not define φ''")
 
     def gain(self, d: np.ndarray) -> np.ndarray:
-        """Radial gain ``k(d) = φ'(d)/d`` (the weight ``w_ij`` of thesis eq. 4.6)."""
+        """Radial gain ``k(d) = φ'(d)/d`` (the weight ``w_ij`` of thesis eq. 4.6).
+
+        Parameters
+        ----------
+        d : ndarray
+            Distances, > 0.
+
+        Returns
+        -------
+        ndarray
+            The gain at each distance, the shape of ``d``: the pair's force on
+            agent i is ``k(d) (x_j − x_i)``.
+        """
         return self.derivative(d) / d
 
 
@@ -92,6 +168,15 @@ class DistancePotential(PairPotential):
     -----
     ``φ'(d) = d − r`` and ``k(d) = (d − r)/d``, so the pair force has magnitude
     ``|d − r| <= r`` for ``d < r``: bounded repulsion (thesis eq. 4.12).
+
+    Examples
+    --------
+    >>> import numpy as np, distswarm as ds
+    >>> p = ds.DistancePotential(1.0, 1.5)
+    >>> p.energy(np.array([0.5, 1.0, 1.5]))
+    array([0.125, 0.   , 0.125])
+    >>> p.gain(np.array([0.5, 2.0]))
+    array([-1. ,  0.5])
     """
 
     compiled_gain = "aggregation"  #: the kernels' own distance_gain, cached on disk
@@ -101,15 +186,58 @@ class DistancePotential(PairPotential):
         self.cutoff = self.s
 
     def gain_parameters(self) -> tuple:
+        """The compiled gain's parameters: ``(r,)``.
+
+        Returns
+        -------
+        tuple of float
+            The desired distance ``r``, the one parameter of ``k(d) = (d − r)/d``.
+        """
         return (float(self.r),)
 
     def energy(self, d):
+        """``φ(d) = ½(d − r)²`` elementwise (eq. 4.5).
+
+        Parameters
+        ----------
+        d : ndarray
+            Distances, > 0.
+
+        Returns
+        -------
+        ndarray
+            ``½(d − r)²``, the shape of ``d``.
+        """
         return 0.5 * (d - self.r) ** 2
 
     def derivative(self, d):
+        """``φ'(d) = d − r`` elementwise.
+
+        Parameters
+        ----------
+        d : ndarray
+            Distances, > 0.
+
+        Returns
+        -------
+        ndarray
+            ``d − r``, the shape of ``d``: negative (repulsion) below r.
+        """
         return d - self.r
 
     def second_derivative(self, d):
+        """``φ''(d) = 1`` elementwise.
+
+        Parameters
+        ----------
+        d : ndarray
+            Distances, > 0.
+
+        Returns
+        -------
+        ndarray
+            Ones, the shape of ``d``.
+        """
         return np.ones_like(d)
 
     def __repr__(self) -> str:
@@ -265,6 +393,7 @@ def swarm_control(potential: PairPotential, x: np.ndarray, edges: np.ndarray) ->
     Parameters
     ----------
     potential : PairPotential
+        The pair potential ``φ``: its gain weights each edge.
     x : ndarray, shape (n, 2)
         Positions (trusted).
     edges : ndarray, shape (m, 2)
@@ -403,6 +532,7 @@ def agent_control(potential: PairPotential, relative_positions) -> np.ndarray:
     Parameters
     ----------
     potential : PairPotential
+        The pair potential ``φ``; its cutoff is the sensor's range.
     relative_positions : array_like, shape (k, 2)
         ``x_j − x_i`` for the agents the sensor returns. Only those within the
         potential's cutoff act (the sensor's range); no identities, no global
@@ -412,6 +542,11 @@ def agent_control(potential: PairPotential, relative_positions) -> np.ndarray:
     -------
     ndarray, shape (2,)
         ``u_i = Σ_j k(‖x_j − x_i‖)(x_j − x_i)``.
+
+    Raises
+    ------
+    CoincidentAgentsError
+        If a sensed neighbour is at distance 0 (the direction to it is undefined).
     """
     rel = np.asarray(relative_positions, dtype=np.float64).reshape(-1, 2)
     d = np.sqrt(np.einsum("ij,ij->i", rel, rel))

@@ -40,7 +40,24 @@ __all__ = [
 
 
 class Status(StrEnum):
-    """Why a run ended."""
+    """Why a run ended.
+
+    A :class:`enum.StrEnum`: each member is its value, the string a run file
+    stores in its ``status`` attribute.
+
+    Parameters
+    ----------
+    value : str
+        A member's value, e.g. ``"converged"``: ``Status("converged")`` is ``Status.CONVERGED``.
+
+    Examples
+    --------
+    >>> import distswarm as ds
+    >>> ds.Status("converged") is ds.Status.CONVERGED
+    True
+    >>> ds.Status.FINAL_TIME == "final_time"
+    True
+    """
 
     CONVERGED = "converged"  #: the equilibrium speed fell below the tolerance
     FINAL_TIME = "final_time"  #: reached t_final before converging
@@ -52,7 +69,17 @@ class Status(StrEnum):
 
 
 class EventKind(StrEnum):
-    """What happened at an event."""
+    """What happened at an event.
+
+    A :class:`enum.StrEnum`: each member is its value, the string a run file
+    stores in its ``event_kind`` variable.
+
+    Parameters
+    ----------
+    value : str
+        A member's value, e.g. ``"edge_born"``: ``EventKind("edge_born")`` is
+        ``EventKind.EDGE_BORN``.
+    """
 
     EDGE_BORN = "edge_born"
     EDGE_LOST = "edge_lost"
@@ -74,7 +101,19 @@ class EventKind(StrEnum):
 
 @dataclass(frozen=True)
 class Event:
-    """One event of a run: a time, a kind, the pair involved (or −1) and a message."""
+    """One event of a run: a time, a kind, the pair involved (or −1) and a message.
+
+    Parameters
+    ----------
+    time : float
+        When it happened, in the run's time.
+    kind : EventKind
+        What happened.
+    i, j : int, default -1
+        The agents involved (an edge's ends, a colliding pair), −1 where none is.
+    message : str, default ""
+        A human-readable account of the event.
+    """
 
     time: float
     kind: EventKind
@@ -168,24 +207,41 @@ def _params_v1(system: str, parameters: dict):
 class RecordedRun:
     """The fields every recorded run has (keyword-only, after the run's own arrays).
 
-    Attributes
+    Parameters
     ----------
-    events : list of Event
-    status : Status
-        Why the run ended.
-    message : str
-    parameters : dict
+    events : list of Event, keyword-only
+        The run's events, in the order recorded (default none).
+    status : Status, keyword-only
+        Why the run ended (default ``Status.FINAL_TIME``).
+    message : str, keyword-only
+        A human-readable account of how the run ended (default ``""``).
+    parameters : dict, keyword-only
         What the run function used, JSON-ready: enough to replay the run.
-    seed : int or None
-    version : str
+    seed : int or None, keyword-only
+        The seed recorded for provenance (e.g. the one that made the start);
+        None where none was given.
+    version : str, keyword-only
         The distswarm version that made the run.
-    system : str
+    system : str, keyword-only
         ``"aggregation"``, ``"leader-follower"``, ``"localization"``,
         ``"pursuit"``, ``"avoidance"``, ``"large"`` (the keys of
         :data:`distswarm.params.SYSTEMS`), ``"navigation"`` or ``"swarm"`` (a
         pair-potential behaviour of the user's).
-    params : Params or None
+    params : Params or None, keyword-only
         The system's parameter dataclass, where the run was made from one.
+
+    Examples
+    --------
+    Every run function returns a subclass (e.g. :class:`~distswarm.sim.SimulationResult`);
+    the fields shared by all of them:
+
+    >>> import distswarm as ds
+    >>> from distswarm.records import Event, EventKind
+    >>> run = ds.RecordedRun(
+    ...     events=[Event(1.5, EventKind.EDGE_LOST, 0, 2)], status=ds.Status.CONVERGED
+    ... )
+    >>> run.success, len(run.events_of("edge_lost"))
+    (True, 1)
     """
 
     FORMAT: ClassVar[str]  #: format name, e.g. "distswarm-run"
@@ -218,7 +274,23 @@ class RecordedRun:
         return self.status is not Status.FAILED
 
     def events_of(self, kind: EventKind | str) -> list[Event]:
-        """The events of one kind."""
+        """The events of one kind.
+
+        Parameters
+        ----------
+        kind : EventKind or str
+            The kind, or its value (e.g. ``"edge_born"``).
+
+        Returns
+        -------
+        list of Event
+            The run's events of that kind, in the order recorded.
+
+        Raises
+        ------
+        ValueError
+            If ``kind`` is not an :class:`EventKind` value.
+        """
         kind = EventKind(kind)
         return [e for e in self.events if e.kind is kind]
 
@@ -228,7 +300,15 @@ class RecordedRun:
         raise NotImplementedError
 
     def to_dataset(self):
-        """The run as an :class:`xarray.Dataset` (the kind's module docstring has the layout)."""
+        """The run as an :class:`xarray.Dataset` (the kind's module docstring has the layout).
+
+        Returns
+        -------
+        xarray.Dataset
+            The run's own variables and coordinates, the events along dimension
+            ``event`` (:func:`events_to_variables`) and the common attributes of
+            the module docstring (``format``, ``system``, ``status``, ...).
+        """
         import xarray as xr
 
         from ._io import strict_json
@@ -261,7 +341,28 @@ class RecordedRun:
 
     @classmethod
     def from_dataset(cls, ds, *, source="dataset") -> RecordedRun:
-        """Rebuild a run from :meth:`to_dataset`'s layout (this or an earlier version)."""
+        """Rebuild a run from :meth:`to_dataset`'s layout (this or an earlier version).
+
+        Parameters
+        ----------
+        ds : xarray.Dataset
+            A dataset of this kind's ``format``, of a version in :attr:`READS`.
+        source : str or path-like, keyword-only
+            Where the dataset came from (e.g. a file's path), named in the error
+            messages (default ``"dataset"``).
+
+        Returns
+        -------
+        RecordedRun
+            A run of this class.
+
+        Raises
+        ------
+        ParameterError
+            If the dataset is of another kind or of a format version this release
+            does not read, records parameters of an unknown system, or is damaged
+            (a missing or malformed variable or attribute).
+        """
         name, version = _parse_format(ds.attrs.get("format"), source, cls._reads())
         if name != cls.FORMAT:
             raise ParameterError(
@@ -319,13 +420,36 @@ class RecordedRun:
 
     @classmethod
     def read(cls, path) -> RecordedRun:
-        """Read a file of this kind (:func:`load` reads any kind)."""
+        """Read a file of this kind (:func:`~distswarm.load` reads any kind).
+
+        Parameters
+        ----------
+        path : str or path-like
+            A netCDF-4 file written by :meth:`save`.
+
+        Returns
+        -------
+        RecordedRun
+            A run of this class, as :meth:`from_dataset` rebuilds it.
+        """
         from ._io import read_netcdf
 
         return cls.from_dataset(read_netcdf(path), source=path)
 
     def save(self, path) -> Path:
-        """Write the run to a netCDF-4 file, atomically (temporary file, then rename)."""
+        """Write the run to a netCDF-4 file, atomically (temporary file, then rename).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file to write; its folder is made where missing, and an existing
+            file is replaced.
+
+        Returns
+        -------
+        pathlib.Path
+            The path written.
+        """
         from ._io import write_netcdf
 
         return write_netcdf(path, self.to_dataset())

@@ -81,7 +81,21 @@ class DenseGraphError(ParameterError):
 
 
 def backend() -> str:
-    """The neighbour backend in use: ``"numba"`` (default) or ``"reference"`` (NumPy/SciPy)."""
+    """The neighbour backend in use: ``"numba"`` (default) or ``"reference"`` (NumPy/SciPy).
+
+    Returns
+    -------
+    str
+        One of ``BACKENDS``, as :func:`use_backend` set it for this thread
+        (or ``DISTSWARM_BACKEND``, the default).
+
+    Examples
+    --------
+    >>> from distswarm.kernels import backend, use_backend
+    >>> with use_backend("reference"):
+    ...     print(backend())
+    reference
+    """
     return _BACKEND.get()
 
 
@@ -91,6 +105,23 @@ def use_backend(name: str):
 
     A context variable: the block's thread (and asyncio tasks started in it) see
     the change; other threads keep theirs.
+
+    Parameters
+    ----------
+    name : {"numba", "reference"}
+        The backend: the compiled kernels, or the NumPy/SciPy reference.
+
+    Yields
+    ------
+    None
+        Control returns to the block; the previous backend is restored when it
+        exits, however it exits.
+
+    Raises
+    ------
+    ParameterError
+        If ``name`` is not one of ``BACKENDS``, or is ``"numba"`` without
+        the numba package.
     """
     if name not in BACKENDS:
         raise ParameterError(f"backend must be one of {', '.join(BACKENDS)}, got {name!r}")
@@ -120,6 +151,22 @@ def use_parallel(mode: str):
     whose fastmath lets LLVM reassociate its sums differently in each build: they
     differ in the last bits. (Of several coincident pairs, the error may name
     another one.)
+
+    Parameters
+    ----------
+    mode : {"auto", "serial", "parallel"}
+        Which build runs (``PARALLEL_MODES``).
+
+    Yields
+    ------
+    None
+        Control returns to the block; the previous mode is restored when it
+        exits, however it exits.
+
+    Raises
+    ------
+    ParameterError
+        If ``mode`` is not one of ``PARALLEL_MODES``.
     """
     if mode not in PARALLEL_MODES:
         raise ParameterError(f"mode must be one of {', '.join(PARALLEL_MODES)}, got {mode!r}")
@@ -182,6 +229,22 @@ def kernel_threads(n: int | None):
     sweep task runs inside ``kernel_threads(threads_per_worker)`` (see
     :func:`limit_blas` for BLAS), so worker processes sharing the cores do not
     also share each kernel's threads.
+
+    Parameters
+    ----------
+    n : int or None
+        The most threads, >= 1; None leaves the count as it is.
+
+    Yields
+    ------
+    None
+        Control returns to the block; the previous thread count is restored when
+        it exits, however it exits.
+
+    Raises
+    ------
+    ParameterError
+        If ``n`` is not an integer >= 1 or None (checked where numba is installed).
     """
     if n is None or nb is None:
         yield
@@ -201,6 +264,16 @@ def limit_blas(n: int) -> None:
     BLAS thread pools are process-wide, so the limit is not restored: a context
     per task would race with other tasks of the same process (a ``dask worker``
     with several threads). For a worker process, which only runs tasks.
+
+    Parameters
+    ----------
+    n : int
+        The most BLAS threads, >= 1.
+
+    Raises
+    ------
+    ParameterError
+        If ``n`` is not an integer >= 1.
     """
     from threadpoolctl import threadpool_limits
 

@@ -30,7 +30,16 @@ __all__ = [
 
 @dataclass(frozen=True)
 class ClosestApproach:
-    """Time and distance of closest approach of two straight-line motions (eqs. 3.5-3.7)."""
+    """Time and distance of closest approach of two straight-line motions (eqs. 3.5-3.7).
+
+    Parameters
+    ----------
+    time : float
+        The time ``t*`` of closest approach, >= 0 (0 when the two are already
+        separating).
+    distance : float
+        The distance ``‖−r + w t*‖`` then, >= 0.
+    """
 
     time: float  #: t* >= 0 (0 when the two are already separating)
     distance: float  #: ‖−r + w t*‖

@@ -71,7 +71,7 @@ def random_encounter(
     margin : float, optional
         The evader's cone is computed for ``R_pz·(1 + margin)``, >= 0 (default 0.05).
     gain : float, optional
-        γ of the evader's heading law (eq. 3.13), > 0 (default 2.0).
+        The gain γ of the evader's heading law (eq. 3.13), > 0 (default 2.0).
     omega_max : float, optional
         The evader's turn-rate limit in rad/s, > 0 (default 1.0).
     speed_range : (float, float), optional

@@ -60,7 +60,7 @@ class CollisionAvoidance:
     margin_spread : float
         Upper bound of the random extra margin (``"random-margin"``, ``"random"``).
     orca_horizon : float
-        τ of the ``"orca"`` policy.
+        The time horizon τ of the ``"orca"`` policy, > 0.
     boundary : str
         Which end of the current gap eq. (3.12) steers to when the desired
         heading is blocked (:data:`~distswarm.params.BOUNDARY_RULES`):
@@ -98,10 +98,12 @@ class CollisionAvoidance:
 
     @property
     def random_side(self) -> bool:
+        """Whether the policy draws the boundary to turn to (``"random-side"``, ``"random"``)."""
         return self.policy in ("random-side", "random")
 
     @property
     def random_margin(self) -> bool:
+        """Whether the policy draws an extra margin (``"random-margin"``, ``"random"``)."""
         return self.policy in ("random-margin", "random")
 
 
@@ -112,6 +114,15 @@ class Navigator:
     ``waypoints`` (k, 2) are visited in order; the last one is the goal. A
     waypoint within ``tolerance`` counts as reached. With ``heading`` set the
     agent has no goal and never arrives.
+
+    Parameters
+    ----------
+    heading : float, optional
+        A fixed desired heading in radians, finite; give it or ``waypoints``.
+    waypoints : array_like, shape (k, 2), optional
+        Finite points to visit in order, k >= 1; give them or ``heading``.
+    tolerance : float, default 0.1
+        Distance within which a waypoint counts as reached, > 0.
     """
 
     heading: float | None = None
@@ -137,14 +148,44 @@ class Navigator:
 
     @classmethod
     def to_goal(cls, goal, *, tolerance: float = 0.1) -> Navigator:
+        """A navigator to one goal point.
+
+        Parameters
+        ----------
+        goal : array_like, shape (2,)
+            The goal position.
+        tolerance : float, keyword-only
+            Distance within which the goal counts as reached, > 0 (default 0.1).
+
+        Returns
+        -------
+        Navigator
+            With ``waypoints`` the single point ``goal``.
+        """
         return cls(waypoints=np.asarray(goal, dtype=np.float64).reshape(1, 2), tolerance=tolerance)
 
     @property
     def goal(self) -> np.ndarray | None:
+        """The last waypoint, shape (2,), or None with a fixed heading."""
         return None if self.waypoints is None else self.waypoints[-1]
 
     def desired(self, q) -> tuple[float, bool]:
-        """``(φ0, arrived)`` at position ``q``; advances past reached waypoints."""
+        """``(φ0, arrived)`` at position ``q``; advances past reached waypoints.
+
+        Parameters
+        ----------
+        q : ndarray, shape (2,)
+            The agent's position.
+
+        Returns
+        -------
+        phi0 : float
+            The desired heading in radians: the fixed heading, or the direction
+            to the next waypoint not yet reached (to the goal once all are).
+        arrived : bool
+            Whether the goal (the last waypoint) is reached; always False with a
+            fixed heading.
+        """
         if self.waypoints is None:
             return wrap_angle(self.heading), False
         while self.index < len(self.waypoints):
@@ -157,7 +198,15 @@ class Navigator:
 
 
 class ConstantVelocity:
-    """Non-reactive traffic: constant speed and turn rate (default straight)."""
+    """Non-reactive traffic: constant speed and turn rate (default straight).
+
+    Parameters
+    ----------
+    speed : float
+        The constant speed, >= 0.
+    omega : float
+        The constant turn rate in rad per unit time (default 0: a straight line).
+    """
 
     def __init__(self, speed: float, omega: float = 0.0):
         self.speed = check_positive("speed", speed, allow_zero=True)
@@ -167,6 +216,30 @@ class ConstantVelocity:
         self.done = False
 
     def control(self, i, t, poses, velocities, dt, rng):
+        """The inputs for the next period: always ``(speed, omega)``.
+
+        Parameters
+        ----------
+        i : int
+            This agent's index in ``poses``.
+        t : float
+            The time now.
+        poses : ndarray, shape (n, 3)
+            Every agent's pose ``[x, y, heading]``.
+        velocities : ndarray, shape (n, 2)
+            Every agent's velocity vector now (its held speed along its heading).
+        dt : float
+            The control period, > 0.
+        rng : numpy.random.Generator
+            The run's randomness.
+
+        Returns
+        -------
+        v : float
+            The speed.
+        omega : float
+            The turn rate.
+        """
         return self.speed, self.omega
 
 
@@ -180,8 +253,9 @@ class AvoidingUnicycle:
     navigator : Navigator
         Where it wants to go (φ0).
     avoidance : CollisionAvoidance
+        How it detects and resolves conflicts (radius, margin, policy).
     gain : float
-        γ of the heading law; ``gain·dt <= 1`` keeps the zero-order hold from
+        The gain γ of the heading law, > 0; ``gain·dt <= 1`` keeps the zero-order hold from
         overshooting (the turn is also capped at the remaining error).
     omega_max : float
         Turn-rate limit.
@@ -264,7 +338,26 @@ class AvoidingUnicycle:
         return desired, False, False
 
     def collision_set(self, i, poses, velocities) -> list:
-        """B_ep of agent i from the neighbours it senses (cone radius R_pz·(1 + margin))."""
+        """B_ep of agent i from the neighbours it senses (cone radius R_pz·(1 + margin)).
+
+        Within the inflated zone of a neighbour, the half circle toward the
+        nearest such one stands for its cone (the cone is undefined there).
+
+        Parameters
+        ----------
+        i : int
+            This agent's index in ``poses``.
+        poses : ndarray, shape (n, 3)
+            Every agent's pose ``[x, y, heading]``.
+        velocities : ndarray, shape (n, 2)
+            Every agent's velocity vector.
+
+        Returns
+        -------
+        list of (start, end)
+            The collision headings as merged counter-clockwise arcs, in radians;
+            ``[(−π, π)]`` when every heading collides, ``[]`` when none does.
+        """
         av = self.avoidance
         q = poses[i, :2]
         others = np.arange(len(poses)) != i
@@ -296,6 +389,35 @@ class AvoidingUnicycle:
         return collision_headings(q, self.speed, qp, vp, R)
 
     def control(self, i, t, poses, velocities, dt, rng):
+        """The inputs for the next period: the cruise speed and the heading law's turn rate.
+
+        Eq. (3.13) as read: the turn toward φ0, or toward the heading the policy
+        picks while avoiding; ``(0, 0)`` once the goal is reached with
+        ``stop_at_goal``. Sets ``info`` (see the notes) and appends a
+        ``goal_reached`` event when it arrives.
+
+        Parameters
+        ----------
+        i : int
+            This agent's index in ``poses``.
+        t : float
+            The time now.
+        poses : ndarray, shape (n, 3)
+            Every agent's pose ``[x, y, heading]``.
+        velocities : ndarray, shape (n, 2)
+            Every agent's velocity vector now (its held speed along its heading).
+        dt : float
+            The control period, > 0.
+        rng : numpy.random.Generator
+            The run's randomness.
+
+        Returns
+        -------
+        v : float
+            The speed: ``speed``, or 0 at the goal.
+        omega : float
+            The turn rate, within ``omega_max``, never past the target in one period.
+        """
         q, phi = poses[i, :2], float(poses[i, 2])
         desired, arrived = self.navigator.desired(q)
         if arrived and self.stop_at_goal:

@@ -36,6 +36,20 @@ class Behavior(Serialisable):
     ----------
     potential : PairPotential
         The pair potential; its ``cutoff`` is the sensing radius ``s``.
+
+    Examples
+    --------
+    >>> import numpy as np, distswarm as ds
+    >>> b = ds.Behavior(ds.DistancePotential(1.0, 1.5))
+    >>> x = np.array([[0.0, 0.0], [1.2, 0.0], [3.0, 0.0]])
+    >>> b.edges(x)
+    array([[0, 1]])
+    >>> b.control(x)
+    array([[ 0.2,  0. ],
+           [-0.2,  0. ],
+           [ 0. ,  0. ]])
+    >>> round(b.potential(x), 6), round(b.continuous_potential(x), 6)
+    (0.02, 0.27)
     """
 
     system = "swarm"  #: what a recorded run of it says it is (distswarm.records)
@@ -57,11 +71,38 @@ class Behavior(Serialisable):
 
     # -- trusted kernels used by the runner -------------------------------------
     def edges(self, x: np.ndarray) -> np.ndarray:
-        """Edges of the s-disk graph at ``x``, shape (m, 2), ``i < j``."""
+        """Edges of the s-disk graph at ``x``, shape (m, 2), ``i < j``.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, 2)
+            Positions (trusted: not validated).
+
+        Returns
+        -------
+        ndarray of int64, shape (m, 2)
+            The pairs within ``s``, ``i < j``, sorted lexicographically.
+        """
         return proximity_edges(x, self.s)
 
     def field(self, x: np.ndarray, edges: np.ndarray, t: float = 0.0) -> np.ndarray:
-        """Velocity of every agent at time ``t``, shape (n, 2), over the given edges."""
+        """Velocity of every agent at time ``t``, shape (n, 2), over the given edges.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, 2)
+            Positions (trusted: not validated).
+        edges : ndarray, shape (m, 2)
+            Edge list ``i < j`` (trusted), e.g. from :meth:`edges`.
+        t : float
+            Time (default 0); the field of this class does not depend on it.
+
+        Returns
+        -------
+        ndarray, shape (n, 2)
+            The pair-potential field :func:`~distswarm.potentials.swarm_control`
+            over ``edges``.
+        """
         return swarm_control(self.pair_potential, x, edges)
 
     def grid_field(self, x: np.ndarray, t: float = 0.0) -> np.ndarray | None:
@@ -71,18 +112,51 @@ class Behavior(Serialisable):
         the behaviour's field is the potential's own; None where it has none (the
         reference backend, a potential without the aggregation kernel, a subclass
         whose :meth:`field` or :meth:`edges` differs and that does not override this).
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, 2)
+            Positions (trusted: not validated).
+        t : float
+            Time (default 0); the field of this class does not depend on it.
+
+        Returns
+        -------
+        ndarray, shape (n, 2), or None
+            The velocities in the caller's order, or None where there is no such path.
         """
         if type(self).field is not Behavior.field or type(self).edges is not Behavior.edges:
             return None
         return grid_field(self.pair_potential, x)
 
     def check_state(self, x: np.ndarray) -> None:
-        """Refuse an initial state this behaviour cannot run from (none here)."""
+        """Refuse an initial state this behaviour cannot run from (none here).
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, 2)
+            Positions (trusted: not validated).
+
+        Raises
+        ------
+        ParameterError
+            In a subclass, for a state it cannot run from (here never).
+        """
 
     def equilibrium_speed(self, u: np.ndarray) -> float:
         """The speed that must fall below the runner's ``tol`` at an equilibrium.
 
         ``max_i ‖u_i‖``: every agent at rest (thesis eq. 4.16).
+
+        Parameters
+        ----------
+        u : ndarray, shape (n, 2)
+            The velocities, e.g. from :meth:`field`.
+
+        Returns
+        -------
+        float
+            The largest speed ``max_i ‖u_i‖``, >= 0.
         """
         return float(np.sqrt(np.einsum("ij,ij->i", u, u)).max())
 
@@ -91,15 +165,52 @@ class Behavior(Serialisable):
 
         The continuous runner ends an integration segment at each, and declares
         convergence only after the last.
+
+        Parameters
+        ----------
+        t_final : float
+            The run's final time.
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            The jump times, ascending; empty here.
         """
         return np.empty(0)
 
     def energy(self, x: np.ndarray, edges: np.ndarray) -> float:
-        """Potential summed over the given (current) edges (thesis eq. 4.8)."""
+        """Potential summed over the given (current) edges (thesis eq. 4.8).
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, 2)
+            Positions (trusted: not validated).
+        edges : ndarray, shape (m, 2)
+            Edge list ``i < j`` (trusted), e.g. from :meth:`edges`.
+
+        Returns
+        -------
+        float
+            ``Σ_k φ(‖z_k‖)`` over ``edges`` (:func:`~distswarm.potentials.edge_energy`).
+        """
         return edge_energy(self.pair_potential, x, edges)
 
     def continuous_energy(self, x: np.ndarray, edges: np.ndarray) -> float:
-        """Saturated all-pairs potential, continuous across switches."""
+        """Saturated all-pairs potential, continuous across switches.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, 2)
+            Positions (trusted: not validated).
+        edges : ndarray, shape (m, 2)
+            Every pair within ``s``, each once (trusted), e.g. from :meth:`edges`.
+
+        Returns
+        -------
+        float
+            The potential over ``edges`` plus ``φ(s)`` per pair farther than ``s``
+            (:func:`~distswarm.potentials.saturated_energy`).
+        """
         return saturated_energy(self.pair_potential, x, edges)
 
     # -- public, validated API --------------------------------------------------
@@ -109,6 +220,24 @@ class Behavior(Serialisable):
         In the caller's order. On the compiled backend the aggregation field runs on
         the large-swarm kernel (cells, no edge list: :meth:`grid_field`); otherwise
         over the edges (:meth:`edges`, :meth:`field`). The two agree to rounding.
+
+        Parameters
+        ----------
+        x : array_like, shape (n, 2)
+            Positions, one row per agent (validated).
+        t : float
+            Time (default 0), for a behaviour whose field depends on it.
+
+        Returns
+        -------
+        ndarray, shape (n, 2)
+            Every agent's velocity, in the order of ``x``.
+
+        Raises
+        ------
+        ParameterError
+            If ``x`` is not a finite (n, 2) array, or the behaviour cannot run
+            from it (:meth:`check_state`).
         """
         x = check_positions(x, min_agents=1)
         self.check_state(x)
@@ -117,7 +246,19 @@ class Behavior(Serialisable):
         return self.field(x, self.edges(x), t) if u is None else u
 
     def agent_control(self, relative_positions) -> np.ndarray:
-        """Control of one agent from the relative positions ``x_j − x_i`` it senses, shape (2,)."""
+        """Control of one agent from the relative positions ``x_j − x_i`` it senses, shape (2,).
+
+        Parameters
+        ----------
+        relative_positions : array_like, shape (k, 2)
+            ``x_j − x_i`` for the agents the sensor returns; only those within
+            ``s`` act.
+
+        Returns
+        -------
+        ndarray, shape (2,)
+            The agent's velocity (:func:`~distswarm.potentials.agent_control`).
+        """
         return agent_control(self.pair_potential, relative_positions)
 
     def potential(self, x) -> float:
@@ -125,12 +266,33 @@ class Behavior(Serialisable):
 
         Jumps by ``φ(s)`` each time an edge appears or disappears; see
         :meth:`continuous_potential` for the one that is non-increasing.
+
+        Parameters
+        ----------
+        x : array_like, shape (n, 2)
+            Positions, one row per agent (validated).
+
+        Returns
+        -------
+        float
+            ``Σ_k φ(‖z_k‖)`` over the edges of the s-disk graph of ``x``.
         """
         x = check_positions(x, min_agents=1)
         return self.energy(x, self.edges(x))
 
     def continuous_potential(self, x) -> float:
-        """All-pairs saturated potential (reading notes on Lemma 2): non-increasing."""
+        """All-pairs saturated potential (reading notes on Lemma 2): non-increasing.
+
+        Parameters
+        ----------
+        x : array_like, shape (n, 2)
+            Positions, one row per agent (validated).
+
+        Returns
+        -------
+        float
+            :meth:`potential` plus ``φ(s)`` per pair farther than ``s``.
+        """
         x = check_positions(x, min_agents=1)
         return self.continuous_energy(x, self.edges(x))
 
@@ -169,6 +331,27 @@ class Aggregation(Behavior):
         """Edge residuals ``δ_k = ‖z_k‖ − r`` (thesis eq. 4.14), shape (m,).
 
         ``edges`` defaults to the s-disk graph of ``x``.
+
+        Parameters
+        ----------
+        x : array_like, shape (n, 2)
+            Positions, one row per agent (validated).
+        edges : array_like, shape (m, 2), optional
+            Edge list of node indices in ``[0, n)`` (validated); default the
+            s-disk graph of ``x``.
+
+        Returns
+        -------
+        ndarray, shape (m,)
+            ``‖x_i − x_j‖ − r`` per edge, in the order of ``edges``: negative for
+            an edge shorter than r.
+
+        Raises
+        ------
+        ParameterError
+            If ``x`` or ``edges`` is malformed.
+        CoincidentAgentsError
+            If an edge has zero length.
         """
         x = check_positions(x)
         if edges is None:

@@ -33,19 +33,81 @@ class ConsensusPotential(PairPotential):
 
     @staticmethod
     def compiled_gain(d, p):
+        """The scalar gain ``k(d) = 1`` the compiled field runs (Numba compiles it).
+
+        Parameters
+        ----------
+        d : float
+            A distance.
+        p : tuple
+            The gain's parameters,
+            :meth:`~distswarm.potentials.PairPotential.gain_parameters` (empty: unused).
+
+        Returns
+        -------
+        float
+            1.0 at every distance.
+        """
         return 1.0
 
     def energy(self, d):
+        """``φ(d) = ½ d²`` elementwise.
+
+        Parameters
+        ----------
+        d : array_like
+            Distances, >= 0.
+
+        Returns
+        -------
+        ndarray
+            ``½ d²``, the shape of ``d``.
+        """
         return 0.5 * np.asarray(d, dtype=float) ** 2
 
     def derivative(self, d):
+        """``φ'(d) = d`` elementwise.
+
+        Parameters
+        ----------
+        d : array_like
+            Distances, >= 0.
+
+        Returns
+        -------
+        ndarray
+            ``d`` as floats.
+        """
         return np.asarray(d, dtype=float)
 
     def second_derivative(self, d):
+        """``φ''(d) = 1`` elementwise.
+
+        Parameters
+        ----------
+        d : array_like
+            Distances, >= 0.
+
+        Returns
+        -------
+        ndarray
+            Ones, the shape of ``d``.
+        """
         return np.ones_like(np.asarray(d, dtype=float))
 
     def gain(self, d):
-        """``k(d) = 1`` (also at d = 0, where ``φ'(d)/d`` is 0/0)."""
+        """``k(d) = 1`` (also at d = 0, where ``φ'(d)/d`` is 0/0).
+
+        Parameters
+        ----------
+        d : array_like
+            Distances, >= 0.
+
+        Returns
+        -------
+        ndarray
+            Ones, the shape of ``d``: the consensus weight ``w_ij = 1``.
+        """
         return np.ones_like(np.asarray(d, dtype=float))
 
     def __repr__(self) -> str:
@@ -92,6 +154,20 @@ class Consensus(Behavior):
         Written as the Laplacian, not through the pair-potential field: the weight is 1
         at every distance, so agents that meet (as consensus makes them) are no
         singularity here, where the field of a ``φ'(d)/d`` gain refuses them.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, 2)
+            Positions (trusted: not validated).
+        edges : ndarray, shape (m, 2)
+            Edge list (trusted), e.g. from :meth:`edges`.
+        t : float
+            Time (default 0); the field does not depend on it.
+
+        Returns
+        -------
+        ndarray, shape (n, 2)
+            ``u_i = Σ_{j∈N_i} (x_j − x_i)``: the row i of ``−L x``.
         """
         n = x.shape[0]
         u = np.zeros_like(x)
@@ -106,7 +182,18 @@ class Consensus(Behavior):
         return u
 
     def laplacian(self, x) -> np.ndarray:
-        """``L`` of eq. (2.7) at positions ``x`` (of the graph :meth:`edges` gives), (n, n)."""
+        """``L`` of eq. (2.7) at positions ``x`` (of the graph :meth:`edges` gives), (n, n).
+
+        Parameters
+        ----------
+        x : array_like, shape (n, 2)
+            Positions, one row per agent (validated).
+
+        Returns
+        -------
+        ndarray, shape (n, n)
+            The dense graph Laplacian: degrees on the diagonal, −1 per edge off it.
+        """
         from .._validate import check_positions
         from ..graphs.matrices import laplacian
 
@@ -146,10 +233,33 @@ class FixedGraphConsensus(Consensus):
         return {"s": self.s, "edges": self.fixed.tolist()}
 
     def edges(self, x: np.ndarray) -> np.ndarray:
-        """The fixed graph."""
+        """The fixed graph.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, 2)
+            Positions; not used (the graph does not depend on them).
+
+        Returns
+        -------
+        ndarray of int64, shape (m, 2)
+            The ``edges`` given to the constructor.
+        """
         return self.fixed
 
     def check_state(self, x: np.ndarray) -> None:
+        """Refuse a state whose agents the fixed graph's indices do not fit.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, 2)
+            Positions (only ``n`` is read).
+
+        Raises
+        ------
+        ParameterError
+            If an edge names a node outside ``[0, n)``.
+        """
         check_edges(self.fixed, x.shape[0])
 
     def __repr__(self) -> str:

@@ -51,11 +51,12 @@ def sigma_norm(z, epsilon: float) -> np.ndarray:
     z : array_like, shape (..., 2)
         Vectors.
     epsilon : float
-        ε > 0.
+        The σ-norm's ε, > 0.
 
     Returns
     -------
     ndarray, shape (...)
+        The σ-norm of each vector, >= 0 (``‖z‖²/2`` as ε → 0).
     """
     z = np.asarray(z, dtype=float)
     return (np.sqrt(1.0 + epsilon * np.sum(z * z, axis=-1)) - 1.0) / epsilon
@@ -131,7 +132,19 @@ class Flocking(Serialisable):
 
     @classmethod
     def from_params(cls, params) -> Flocking:
-        """The protocol of a :class:`~distswarm.params.FlockingParams` (c2 = 2√c1 when unset)."""
+        """The protocol of a :class:`~distswarm.params.FlockingParams` (c2 = 2√c1 when unset).
+
+        Parameters
+        ----------
+        params : FlockingParams
+            Its ``d``, ``r`` (``r_over_d · d``), ``epsilon``, ``a``, ``b``, ``h``,
+            ``gamma``, ``c1`` and ``c2`` are used.
+
+        Returns
+        -------
+        Flocking
+            The protocol with those arguments.
+        """
         c2 = 2.0 * math.sqrt(params.c1) if params.c2 is None else params.c2
         return cls(
             d=params.d,
@@ -147,17 +160,51 @@ class Flocking(Serialisable):
 
     # -- the paper's functions ------------------------------------------------------
     def phi(self, z) -> np.ndarray:
-        """``φ(z) = ½((a + b)σ₁(z + c) + (a − b))`` (eq. 15)."""
+        """``φ(z) = ½((a + b)σ₁(z + c) + (a − b))`` (eq. 15).
+
+        Parameters
+        ----------
+        z : array_like
+            Arguments (σ-norm differences ``z − d_α`` for φ_α).
+
+        Returns
+        -------
+        ndarray
+            ``φ(z)`` elementwise, in ``(−b, a)``.
+        """
         t = np.asarray(z, dtype=float) + self.c
         return 0.5 * ((self.a + self.b) * t / np.sqrt(1.0 + t * t) + (self.a - self.b))
 
     def phi_alpha(self, z) -> np.ndarray:
-        """``φ_α(z) = ρ_h(z/r_α) φ(z − d_α)`` (eq. 16), z a σ-norm."""
+        """``φ_α(z) = ρ_h(z/r_α) φ(z − d_α)`` (eq. 16), z a σ-norm.
+
+        Parameters
+        ----------
+        z : array_like
+            The σ-norms ``‖q_j − q_i‖_σ``.
+
+        Returns
+        -------
+        ndarray
+            ``φ_α(z)`` elementwise: the pair's action along ``n_ij``, zero from
+            ``z = r_α`` on.
+        """
         z = np.asarray(z, dtype=float)
         return bump(z / self.r_alpha, self.h) * self.phi(z - self.d_alpha)
 
     def adjacency(self, z) -> np.ndarray:
-        """``a_ij = ρ_h(z/r_α)`` of a σ-norm ``z`` (eq. 11)."""
+        """``a_ij = ρ_h(z/r_α)`` of a σ-norm ``z`` (eq. 11).
+
+        Parameters
+        ----------
+        z : array_like
+            The σ-norms ``‖q_j − q_i‖_σ``.
+
+        Returns
+        -------
+        ndarray
+            The adjacency weights elementwise, in [0, 1].
+        """
         return bump(np.asarray(z, dtype=float) / self.r_alpha, self.h)
 
     # -- the control --------------------------------------------------------------
@@ -170,6 +217,11 @@ class Flocking(Serialisable):
             Positions and velocities.
         gamma_state : tuple of ndarray (2,), optional
             ``(q_r, p_r)``; with :attr:`gamma`, the γ-agent's feedback is added.
+
+        Returns
+        -------
+        ndarray, shape (n, 2)
+            The accelerations ``u_i``.
         """
         q = np.asarray(q, dtype=float)
         p = np.asarray(p, dtype=float)
@@ -185,7 +237,20 @@ class Flocking(Serialisable):
 
     def control(self, q, p, gamma_state=None) -> np.ndarray:
         """``u`` of eq. (23)/(24) over the neighbours found by the cell list, compiled
-        where Numba is available (:func:`control_reference` otherwise), shape (n, 2)."""
+        where Numba is available (:meth:`control_reference` otherwise), shape (n, 2).
+
+        Parameters
+        ----------
+        q, p : array_like, shape (n, 2)
+            Positions and velocities.
+        gamma_state : tuple of ndarray (2,), optional
+            ``(q_r, p_r)``; with :attr:`gamma`, the γ-agent's feedback is added.
+
+        Returns
+        -------
+        ndarray, shape (n, 2)
+            The accelerations ``u_i``, equal to :meth:`control_reference`'s to rounding.
+        """
         from .. import _kernels
 
         q = np.ascontiguousarray(q, dtype=float)
@@ -242,6 +307,7 @@ def deviation_energy(q, *, d: float, r: float) -> float:
     Returns
     -------
     float
+        The normalised deviation energy, >= 0.
     """
     e, dist = _pairs(np.asarray(q, dtype=float), r)
     return float(np.sum((dist - d) ** 2) / (e.shape[0] + 1) / d**2)
@@ -259,6 +325,7 @@ def velocity_mismatch(p) -> float:
     Returns
     -------
     float
+        ``K / n``, >= 0: 0 when every agent moves with the same velocity.
     """
     p = np.asarray(p, dtype=float)
     v = p - p.mean(axis=0)

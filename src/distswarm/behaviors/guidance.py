@@ -42,6 +42,12 @@ def keep_out_mask(rows: int, cols: int, kind: str) -> np.ndarray:
     Returns
     -------
     ndarray of bool, shape (rows·cols,)
+        True on the keep-out bins (none for ``"none"``).
+
+    Raises
+    ------
+    ParameterError
+        If ``kind`` is neither, or ``"wall"`` has ``cols < 3``.
     """
     mask = np.zeros((rows, cols), dtype=bool)
     if kind == "wall":
@@ -69,9 +75,14 @@ def grid_target(rows: int, cols: int, kind: str, keep_out: np.ndarray) -> np.nda
     -------
     ndarray, shape (rows·cols,)
         ``"uniform"``; ``"ring"``: weight ``exp(−(ρ − R)²/(2w²))`` of the distance ρ of a
-    bin's centre from the grid's centre, ``R`` a third of the smaller side, ``w`` a
-    tenth of it, plus 1 % uniform; ``"blob"``: a Gaussian around the top-right
-    quarter's centre, plus 1 % uniform. Zero on keep-out bins; sums to 1.
+        bin's centre from the grid's centre, ``R`` a third of the smaller side, ``w`` a
+        tenth of it, plus 1 % uniform; ``"blob"``: a Gaussian around the top-right
+        quarter's centre, plus 1 % uniform. Zero on keep-out bins; sums to 1.
+
+    Raises
+    ------
+    ParameterError
+        If ``kind`` is not one of the three.
     """
     yy, xx = np.mgrid[0:rows, 0:cols].astype(float) + 0.5
     side = min(rows, cols)
@@ -107,6 +118,7 @@ def grid_proposal(rows: int, cols: int, keep_out=None, laziness: float = 0.0) ->
     Returns
     -------
     ndarray, shape (m, m)
+        The column-stochastic proposal ``K``, ``m = rows·cols``.
     """
     m = rows * cols
     bad = np.zeros(m, dtype=bool) if keep_out is None else np.asarray(keep_out, dtype=bool)
@@ -248,7 +260,27 @@ class GuidanceChain:
             self.cum[j, : idx.size] = c
 
     def step(self, bins, *, rng) -> np.ndarray:
-        """Each agent's next bin, drawn from ``M[:, bins[a]]`` independently, shape (N,)."""
+        """Each agent's next bin, drawn from ``M[:, bins[a]]`` independently, shape (N,).
+
+        Parameters
+        ----------
+        bins : array_like of int, shape (N,)
+            Each agent's current bin, in ``[0, m)``.
+        rng : numpy.random.Generator, int, numpy.random.SeedSequence or None, keyword-only
+            Source of the draws (one uniform number per agent): a Generator is used
+            as it is, an int seed or a SeedSequence seeds a fresh one, None is fresh
+            entropy (not reproducible).
+
+        Returns
+        -------
+        ndarray of int64, shape (N,)
+            Each agent's next bin.
+
+        Raises
+        ------
+        ParameterError
+            If a bin is outside ``[0, m)`` or ``rng`` is invalid.
+        """
         rng = check_rng(rng)
         bins = np.asarray(bins, dtype=np.int64)
         m = self.M.shape[0]
@@ -265,7 +297,18 @@ class GuidanceChain:
         """``|λ₂|``, the second largest eigenvalue modulus of ``M`` on ``support`` (bool
         (m,), default every bin): the distance of ``Mᵗx₀`` to π decays as ``|λ₂|ᵗ`` for a
         start on the support (keep-out bins, where ``M`` is the identity, each add an
-        eigenvalue 1 of their own)."""
+        eigenvalue 1 of their own).
+
+        Parameters
+        ----------
+        support : ndarray of bool, shape (m,), optional
+            The bins to restrict ``M`` to (default every bin).
+
+        Returns
+        -------
+        float
+            ``|λ₂|`` of ``M`` restricted to ``support``, in [0, 1]; 0.0 for a single bin.
+        """
         M = self.M if support is None else self.M[np.ix_(support, support)]
         ev = np.sort(np.abs(np.linalg.eigvals(M)))[::-1]
         return float(ev[1]) if ev.size > 1 else 0.0

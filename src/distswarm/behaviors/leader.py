@@ -77,10 +77,24 @@ class LeaderFollower(Aggregation):
         Index of the leader, in ``[0, n)`` (checked when a run starts); see
         :func:`choose_leader`.
     mode : {"mixed", "stubborn", "feedback"}
+        The leader's law: eq. (5.2), eq. (5.6) or eqs. (5.10-5.12), above.
     reference : Reference
-        E.g. ``Step.polar(0.05)``.
+        The reference velocity ``u_ref(t)``, e.g. ``Step.polar(0.05)``.
     isolated : {"stop", "reference"}
         Feedback mode only: what a leader with no neighbours does.
+
+    Examples
+    --------
+    A stubborn leader (agent 0) pulls away from a follower at rest at distance r:
+
+    >>> import numpy as np, distswarm as ds
+    >>> from distswarm.behaviors import Step
+    >>> lf = ds.LeaderFollower(
+    ...     r=1.0, s=1.5, leader=0, mode="stubborn", reference=Step.polar(0.05)
+    ... )
+    >>> lf.control(np.array([[0.0, 0.0], [1.0, 0.0]]))
+    array([[0.05, 0.  ],
+           [0.  , 0.  ]])
     """
 
     system = "leader-follower"
@@ -113,7 +127,18 @@ class LeaderFollower(Aggregation):
 
     # -- the runner's interface ---------------------------------------------------
     def check_state(self, x: np.ndarray) -> None:
-        """Refuse a state the leader index does not fit (called by the runner)."""
+        """Refuse a state the leader index does not fit (called by the runner).
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, 2)
+            Positions (only ``n`` is read).
+
+        Raises
+        ------
+        ParameterError
+            If ``leader >= n``.
+        """
         n = x.shape[0]
         if self.leader >= n:
             raise ParameterError(
@@ -121,13 +146,42 @@ class LeaderFollower(Aggregation):
             )
 
     def field(self, x, edges, t=0.0):
-        """Velocities (n, 2) at time t: eq. (5.2), (5.6) or (5.12) by ``mode``."""
+        """Velocities (n, 2) at time t: eq. (5.2), (5.6) or (5.12) by ``mode``.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, 2)
+            Positions (trusted: not validated).
+        edges : ndarray, shape (m, 2)
+            Edge list (trusted), e.g. from :meth:`edges`.
+        t : float
+            Time, at which the reference is read (default 0).
+
+        Returns
+        -------
+        ndarray, shape (n, 2)
+            The followers' protocol velocities, and the leader's by ``mode``.
+        """
         u = swarm_control(self.pair_potential, x, edges)
         return self._lead(u, x, lambda: self.neighbors(edges), t)
 
     def grid_field(self, x, t=0.0):
         """:meth:`field` without an edge list (the aggregation field on the compiled
-        cell-order kernel, the leader's row set as in :meth:`field`), or None."""
+        cell-order kernel, the leader's row set as in :meth:`field`), or None.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n, 2)
+            Positions (trusted: not validated).
+        t : float
+            Time, at which the reference is read (default 0).
+
+        Returns
+        -------
+        ndarray, shape (n, 2), or None
+            The velocities in the caller's order, or None where there is no such
+            path (the reference backend, a subclass whose field or edges differ).
+        """
         if (
             type(self).field is not LeaderFollower.field
             or type(self).edges is not Aggregation.edges
@@ -152,6 +206,24 @@ class LeaderFollower(Aggregation):
         ``protocol``: its aggregation input ``−(A(x)ᵀδ)_ℓ``; ``position``: ``x_ℓ``;
         ``neighbour_positions()``: the positions (k, 2) of ``N_ℓ`` (called in feedback
         mode only). Trusted input: the runners' one place for the leader's law.
+
+        Parameters
+        ----------
+        protocol : ndarray, shape (2,)
+            The leader's aggregation input ``−(A(x)ᵀδ)_ℓ``.
+        position : ndarray, shape (2,)
+            The leader's position ``x_ℓ``.
+        neighbour_positions : callable
+            Called with no argument, returns the positions (k, 2) of ``N_ℓ``
+            (feedback mode only).
+        t : float
+            Time, at which the reference is read.
+
+        Returns
+        -------
+        ndarray, shape (2,)
+            ``protocol + u_ref(t)`` (mixed), ``u_ref(t)`` (stubborn) or
+            ``u_ref(t)(1 − ψ)`` (feedback).
         """
         ref = self.reference.velocity(t)
         if self.mode == "mixed":
@@ -161,16 +233,50 @@ class LeaderFollower(Aggregation):
         return ref * (1.0 - self._psi_at(position, neighbour_positions()))
 
     def equilibrium_speed(self, u):
-        """``max_i ‖u_i − u_ℓ‖``: zero when the swarm translates rigidly with its leader."""
+        """``max_i ‖u_i − u_ℓ‖``: zero when the swarm translates rigidly with its leader.
+
+        Parameters
+        ----------
+        u : ndarray, shape (n, 2)
+            The velocities, e.g. from :meth:`field`.
+
+        Returns
+        -------
+        float
+            The largest speed relative to the leader, >= 0.
+        """
         d = u - u[self.leader]
         return float(np.sqrt(np.einsum("ij,ij->i", d, d)).max())
 
     def breakpoints(self, t_final):
+        """Times in ``(0, t_final)`` where the reference, and so :meth:`field`, jumps.
+
+        Parameters
+        ----------
+        t_final : float
+            The run's final time.
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            The reference's :meth:`~distswarm.behaviors.Reference.breakpoints`.
+        """
         return self.reference.breakpoints(t_final)
 
     # -- leader quantities ----------------------------------------------------------
     def neighbors(self, edges: np.ndarray) -> np.ndarray:
-        """Indices of the leader's neighbours ``N_ℓ`` over ``edges``, sorted."""
+        """Indices of the leader's neighbours ``N_ℓ`` over ``edges``, sorted.
+
+        Parameters
+        ----------
+        edges : ndarray, shape (m, 2)
+            Edge list (trusted), e.g. from :meth:`edges`.
+
+        Returns
+        -------
+        ndarray of int, shape (k,)
+            The agents sharing an edge with the leader, ascending.
+        """
         ell = self.leader
         at = edges == ell
         return np.sort(np.concatenate([edges[at[:, 0], 1], edges[at[:, 1], 0]]))
@@ -187,7 +293,21 @@ class LeaderFollower(Aggregation):
         return (dist - self.r) / (self.s - self.r)
 
     def psi(self, x, edges=None) -> float:
-        """The loss ψ(x_ℓ, x̂_ℓ) of eq. (5.11) (with the ``isolated`` rule when N_ℓ is empty)."""
+        """The loss ψ(x_ℓ, x̂_ℓ) of eq. (5.11) (with the ``isolated`` rule when N_ℓ is empty).
+
+        Parameters
+        ----------
+        x : array_like, shape (n, 2)
+            Positions, one row per agent (validated).
+        edges : array_like, shape (m, 2), optional
+            Edge list (validated); default the s-disk graph of ``x``.
+
+        Returns
+        -------
+        float
+            ``ψ = (‖x_ℓ − x̂_ℓ‖ − r)/(s − r)``, <= 1 over the s-disk graph; 1
+            (``isolated="stop"``) or 0 (``"reference"``) with no neighbours.
+        """
         from .._validate import check_edges, check_positions
 
         x = check_positions(x)
@@ -200,6 +320,18 @@ class LeaderFollower(Aggregation):
 
         The velocity of its neighbours' centroid (eq. 5.9): the mean of the
         neighbours' protocol velocities ``−(A(x)ᵀδ)_j``; zeros with no neighbours.
+
+        Parameters
+        ----------
+        x : array_like, shape (n, 2)
+            Positions, one row per agent (validated).
+        edges : array_like, shape (m, 2), optional
+            Edge list (validated); default the s-disk graph of ``x``.
+
+        Returns
+        -------
+        ndarray, shape (2,)
+            The measurement ``y``.
         """
         from .._validate import check_edges, check_positions
 
@@ -224,6 +356,7 @@ def choose_leader(x, *, s: float, rule: str = "last", index: int | None = None, 
     Parameters
     ----------
     x : array_like, shape (n, 2)
+        Positions, one row per agent, n >= 2.
     s : float
         Sensing radius of the s-disk graph the centralities are computed on.
     rule : {"index", "last", "random", "degree", "closeness", "eigenvector"}
@@ -239,6 +372,13 @@ def choose_leader(x, *, s: float, rule: str = "last", index: int | None = None, 
     Returns
     -------
     int
+        The leader's index, in ``[0, n)``.
+
+    Raises
+    ------
+    ParameterError
+        If ``x`` is invalid, ``rule`` unknown, or ``index`` missing or out of range
+        for ``rule="index"``.
     """
     from .._validate import check_positions
     from ..graphs.proximity import proximity_edges

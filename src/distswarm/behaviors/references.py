@@ -35,19 +35,59 @@ class Reference(ABC, Serialisable):
 
     @abstractmethod
     def velocity(self, t: float) -> np.ndarray:
-        """``u_ref(t)``, shape (2,)."""
+        """``u_ref(t)``, shape (2,).
+
+        Parameters
+        ----------
+        t : float
+            Time.
+
+        Returns
+        -------
+        ndarray, shape (2,)
+            The reference velocity at ``t``.
+        """
 
     @abstractmethod
     def displacement(self, t: float) -> np.ndarray:
-        """``∫₀ᵗ u_ref(τ) dτ``, shape (2,): where the reference has gone by ``t``."""
+        """``∫₀ᵗ u_ref(τ) dτ``, shape (2,): where the reference has gone by ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time.
+
+        Returns
+        -------
+        ndarray, shape (2,)
+            The displacement, 0 at ``t = 0``.
+        """
 
     @abstractmethod
     def breakpoints(self, t_final: float) -> np.ndarray:
-        """Times where ``u_ref`` jumps (or its slope does)."""
+        """Times where ``u_ref`` jumps (or its slope does).
+
+        Parameters
+        ----------
+        t_final : float
+            The run's final time.
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            The times in ``(0, t_final)``, ascending.
+        """
 
     @abstractmethod
     def as_dict(self) -> dict:
-        """JSON-ready description."""
+        """JSON-ready description.
+
+        Returns
+        -------
+        dict
+            ``"kind"`` (``"step"``, ``"ramp"`` or ``"waypoints"``) and the
+            signal's arguments, lists for vectors.
+        """
 
     _peak_speed: float
 
@@ -78,22 +118,80 @@ class Step(Reference):
 
     @classmethod
     def polar(cls, speed: float, heading: float = 0.0, *, t0: float = 0.0) -> Step:
-        """A step of the given speed (> 0) along ``heading`` (radians)."""
+        """A step of the given speed (> 0) along ``heading`` (radians).
+
+        Parameters
+        ----------
+        speed : float
+            The step's speed ``‖u_ref‖``, > 0.
+        heading : float
+            Its direction in radians, finite (default 0: along +x).
+        t0 : float, keyword-only
+            Step time, >= 0 (default 0).
+
+        Returns
+        -------
+        Step
+            ``Step(speed · (cos heading, sin heading), t0=t0)``.
+        """
         speed = check_positive("speed", speed)
         if not np.isfinite(heading):
             raise ParameterError(f"heading must be finite, got heading={heading!r}")
         return cls(speed * np.array([np.cos(heading), np.sin(heading)]), t0=t0)
 
     def velocity(self, t):
+        """``u_ref(t)``, shape (2,): ``velocity`` from ``t0`` on, 0 before.
+
+        Parameters
+        ----------
+        t : float
+            Time.
+
+        Returns
+        -------
+        ndarray, shape (2,)
+            The reference velocity at ``t``.
+        """
         return self.v.copy() if t >= self.t0 else np.zeros(2)
 
     def displacement(self, t):
+        """``∫₀ᵗ u_ref(τ) dτ``, shape (2,): ``velocity · max(0, t − t0)``.
+
+        Parameters
+        ----------
+        t : float
+            Time.
+
+        Returns
+        -------
+        ndarray, shape (2,)
+            Where the reference has gone by ``t``.
+        """
         return self.v * max(0.0, t - self.t0)
 
     def breakpoints(self, t_final):
+        """Times in ``(0, t_final)`` where ``u_ref`` jumps: ``t0`` where it lies there.
+
+        Parameters
+        ----------
+        t_final : float
+            The run's final time.
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            The breakpoints, ascending.
+        """
         return np.array([self.t0]) if 0.0 < self.t0 < t_final else np.empty(0)
 
     def as_dict(self):
+        """JSON-ready description: ``{"kind": "step", "velocity": [vx, vy], "t0": t0}``.
+
+        Returns
+        -------
+        dict
+            The signal's kind and arguments, lists for vectors.
+        """
         return {"kind": "step", "velocity": self.v.tolist(), "t0": self.t0}
 
     def __repr__(self):
@@ -133,17 +231,64 @@ class Ramp(Reference):
         return tau if self.t1 is None else min(tau, self.t1 - self.t0)
 
     def velocity(self, t):
+        """``u_ref(t)``, shape (2,): ``acceleration · clip(t − t0, 0, t1 − t0)``.
+
+        Parameters
+        ----------
+        t : float
+            Time.
+
+        Returns
+        -------
+        ndarray, shape (2,)
+            The reference velocity at ``t``.
+        """
         return self.a * self._tau(t)
 
     def displacement(self, t):
+        """``∫₀ᵗ u_ref(τ) dτ``, shape (2,): quadratic along the ramp, linear after ``t1``.
+
+        Parameters
+        ----------
+        t : float
+            Time.
+
+        Returns
+        -------
+        ndarray, shape (2,)
+            Where the reference has gone by ``t``.
+        """
         tau = self._tau(t)
         return self.a * (0.5 * tau**2 + tau * max(0.0, t - self.t0 - tau))
 
     def breakpoints(self, t_final):
+        """Times in ``(0, t_final)`` where the slope of ``u_ref`` jumps: ``t0`` and ``t1``.
+
+        Each where it lies in the range (``t1`` where the ramp ends).
+
+        Parameters
+        ----------
+        t_final : float
+            The run's final time.
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            The breakpoints, ascending.
+        """
         b = [self.t0] + ([] if self.t1 is None else [self.t1])
         return np.array([v for v in b if 0.0 < v < t_final])
 
     def as_dict(self):
+        """JSON-ready description.
+
+        ``{"kind": "ramp", "acceleration": [ax, ay], "t0": t0, "t1": t1}``.
+
+        Returns
+        -------
+        dict
+            The signal's kind and arguments, lists for vectors.
+        """
         return {"kind": "ramp", "acceleration": self.a.tolist(), "t0": self.t0, "t1": self.t1}
 
     def __repr__(self):
@@ -160,7 +305,7 @@ class Waypoints(Reference):
     Parameters
     ----------
     points : array_like, shape (k, 2)
-        k >= 2 finite points, consecutive points distinct.
+        The path's k >= 2 finite points, consecutive points distinct.
     speed : float
         Path speed, > 0.
     t0 : float
@@ -192,19 +337,66 @@ class Waypoints(Reference):
         return int(np.searchsorted(self._times, t, side="right") - 1)
 
     def velocity(self, t):
+        """``u_ref(t)``, shape (2,): ``speed`` along the segment in force.
+
+        Zero before ``t0`` and after the last point.
+
+        Parameters
+        ----------
+        t : float
+            Time.
+
+        Returns
+        -------
+        ndarray, shape (2,)
+            The reference velocity at ``t``.
+        """
         k = self._segment(t)
         return np.zeros(2) if k < 0 else self.speed * self._dirs[k]
 
     def displacement(self, t):
+        """``∫₀ᵗ u_ref(τ) dτ``, shape (2,): the point reached, relative to the first one.
+
+        Parameters
+        ----------
+        t : float
+            Time.
+
+        Returns
+        -------
+        ndarray, shape (2,)
+            Where the reference has gone by ``t``.
+        """
         tc = min(max(t, self.t0), self._times[-1])
         k = min(int(np.searchsorted(self._times, tc, side="right") - 1), len(self._dirs) - 1)
         base = self.points[k] - self.points[0]
         return base + self.speed * (tc - self._times[k]) * self._dirs[k]
 
     def breakpoints(self, t_final):
+        """Times in ``(0, t_final)`` where ``u_ref`` jumps: ``t0`` and the arrival at each point.
+
+        Parameters
+        ----------
+        t_final : float
+            The run's final time.
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            The breakpoints, ascending.
+        """
         return self._times[(self._times > 0.0) & (self._times < t_final)].copy()
 
     def as_dict(self):
+        """JSON-ready description.
+
+        ``{"kind": "waypoints", "points": [[x, y], ...], "speed": speed, "t0": t0}``.
+
+        Returns
+        -------
+        dict
+            The signal's kind and arguments, lists for vectors.
+        """
         return {
             "kind": "waypoints",
             "points": self.points.tolist(),

@@ -49,6 +49,14 @@ _ROBOTARIUM = (
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``distswarm`` command's argument parser, with every subcommand.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The top-level parser (``prog="distswarm"``); each subcommand's parsed
+        arguments carry ``func``, the function that runs it.
+    """
     p = argparse.ArgumentParser(
         prog="distswarm",
         description="Simulate, analyse and reproduce the distance-based swarm behaviours of "
@@ -336,6 +344,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Run the ``distswarm`` command line (the console script's entry point).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after the program name (default None: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success, 1 when the command ran but its result failed
+        (a run that did not succeed, a thesis claim that failed in ``reproduce``,
+        simulator errors counted in a Robotarium run), 2 when a
+        ``DistswarmError`` or an ``OSError`` was reported on stderr, 130 when a
+        sweep was interrupted. Usage errors exit through ``SystemExit`` (status 2),
+        as argparse does.
+    """
     import warnings
 
     parser = build_parser()

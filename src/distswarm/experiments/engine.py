@@ -35,7 +35,29 @@ MODES = ("serial", "local", "scheduler")
 
 @dataclass
 class SweepOutcome:
-    """What a sweep call did."""
+    """What a sweep call did.
+
+    Parameters
+    ----------
+    out : Path
+        The sweep folder the rows were written to.
+    table : pandas.DataFrame or None
+        The final table (``results.parquet``), one row a task; None if the call
+        was interrupted.
+    total : int
+        Number of tasks in the spec.
+    ran : int
+        Number of tasks run by this call.
+    skipped : int
+        Number of tasks already done before this call (not run again).
+    failed : int
+        Number of the tasks of this call that raised (rows with
+        ``status='error'``).
+    elapsed_s : float
+        Wall-clock time of the call, in seconds.
+    interrupted : bool, default False
+        True if the call was stopped by Ctrl-C before every task ran.
+    """
 
     out: Path
     table: pd.DataFrame | None  #: the final table (None if interrupted)
@@ -131,7 +153,14 @@ class _Flusher:
 
 
 def default_workers() -> int:
-    """The local cluster's default size: one worker a core this process may run on."""
+    """The local cluster's default size: one worker a core this process may run on.
+
+    Returns
+    -------
+    int
+        The number of cores this process may run on (its CPU affinity on Linux,
+        ``os.cpu_count()`` elsewhere), >= 1.
+    """
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not on Linux
@@ -181,6 +210,7 @@ def sweep(
     Parameters
     ----------
     spec : SweepSpec
+        The sweep to run: its task kind, grid, replicas and root seed.
     out : path
         Sweep folder. A folder holding another spec is refused; one holding
         this spec is resumed (only the missing tasks run).
@@ -193,19 +223,22 @@ def sweep(
         Address for ``mode="scheduler"``; giving it implies that mode.
     workers : int, optional
         LocalCluster size (default: one worker a core, :func:`default_workers`).
+    batch_size : int
+        Rows are written in a part file every ``batch_size`` rows or
+        ``flush_seconds``, whichever comes first; >= 1.
+    flush_seconds : float
+        Seconds after which buffered rows are written anyway (see
+        ``batch_size``); > 0.
+    csv : bool
+        Also write ``results.csv``.
+    connect_timeout : float
+        Seconds to wait for a scheduler before failing.
     threads_per_worker : int, optional
         Threads each task's compiled kernels and BLAS may use. On workers
         (``"local"`` and ``"scheduler"`` mode) the default is 1: the worker
         processes already share the cores (the worker itself runs one task at
         a time on the local cluster; a ``dask worker --nthreads K`` runs K).
         In ``"serial"`` mode the default leaves this process as it is.
-    batch_size, flush_seconds
-        Rows are written in a part file every ``batch_size`` rows or
-        ``flush_seconds``, whichever comes first.
-    csv : bool
-        Also write ``results.csv``.
-    connect_timeout : float
-        Seconds to wait for a scheduler before failing.
     progress : callable, optional
         ``progress(done, failed, total)`` after each task.
 

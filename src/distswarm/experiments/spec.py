@@ -30,7 +30,24 @@ _TOP_KEYS = {"task", "name", "replicas", "seed", "fixed", "grid", "points", "des
 
 @dataclass(frozen=True)
 class Task:
-    """One task of a sweep."""
+    """One task of a sweep.
+
+    Parameters
+    ----------
+    point : int
+        Index of the grid point in the spec's order (:meth:`SweepSpec.grid_points`),
+        from 0.
+    replica : int
+        Replica index at that point, from 0 to ``replicas - 1``.
+    params : dict
+        All parameters of the task: the kind's defaults, overridden by the fixed
+        and then the grid values.
+    seed : int
+        The task's integer seed, :func:`task_seed` of the root seed, ``key`` and
+        ``replica``: in ``[0, 2**63)``.
+    key : int
+        The point's stable hash, :func:`point_key` of its swept values.
+    """
 
     point: int  #: index of the grid point in the spec's order
     replica: int
@@ -40,6 +57,14 @@ class Task:
 
     @property
     def task_id(self) -> str:
+        """The task's identity in the result table: ``"{key:016x}-{replica}"``.
+
+        Returns
+        -------
+        str
+            The point's key as 16 hex digits, a dash and the replica index; it
+            does not depend on the point's position in the grid.
+        """
         return f"{self.key:016x}-{self.replica}"
 
 
@@ -183,7 +208,14 @@ class SweepSpec:
 
     # -- expansion ---------------------------------------------------------------
     def grid_points(self) -> list[dict]:
-        """The swept values of each grid point, in order (product, then points)."""
+        """The swept values of each grid point, in order (product, then points).
+
+        Returns
+        -------
+        list of dict
+            One dict a point, swept parameter name to its canonical value; a
+            single empty dict when there is neither a grid nor explicit points.
+        """
         names = list(self.grid)
         pts = [
             dict(zip(names, combo, strict=True)) for combo in itertools.product(*self.grid.values())
@@ -194,7 +226,14 @@ class SweepSpec:
         return [{k: _canonical(v) for k, v in p.items()} for p in pts]
 
     def tasks(self) -> list[Task]:
-        """Every task, point-major then replica."""
+        """Every task, point-major then replica.
+
+        Returns
+        -------
+        list of Task
+            ``len(grid_points()) * replicas`` tasks, each with its full parameter
+            set and seed.
+        """
         out = []
         for i, vals in enumerate(self.grid_points()):
             key = point_key(vals)
@@ -213,6 +252,15 @@ class SweepSpec:
 
     # -- (de)serialisation -------------------------------------------------------
     def as_dict(self) -> dict:
+        """The spec as a plain table, the keys of a TOML spec file.
+
+        Returns
+        -------
+        dict
+            ``task``, ``name``, ``description``, ``replicas``, ``seed``, ``fixed``,
+            ``grid`` and ``points``, with values made JSON-canonical (integral
+            numbers as int, other reals as float); :meth:`from_dict` reads it back.
+        """
         return {
             "task": self.task,
             "name": self.name,
@@ -225,13 +273,40 @@ class SweepSpec:
         }
 
     def canonical_json(self) -> str:
-        """JSON that two equal specs share (used to refuse mixing results)."""
+        """JSON that two equal specs share (used to refuse mixing results).
+
+        Returns
+        -------
+        str
+            :meth:`as_dict` without ``description``, dumped with sorted keys.
+        """
         d = self.as_dict()
         d.pop("description")
         return json.dumps(d, sort_keys=True)
 
     @classmethod
     def from_dict(cls, d: dict, *, source: str = "spec") -> SweepSpec:
+        """Build a spec from a table, as read from a TOML file or :meth:`as_dict`.
+
+        Parameters
+        ----------
+        d : dict
+            The spec's keys (see :class:`SweepSpec`); ``task`` is required.
+        source : str, keyword-only
+            Where the table came from (a file name), put at the start of error
+            messages (default ``"spec"``).
+
+        Returns
+        -------
+        SweepSpec
+            The validated spec.
+
+        Raises
+        ------
+        ParameterError
+            If ``d`` is not a dict, has an unknown key or no ``task``, or the spec
+            is invalid.
+        """
         if not isinstance(d, dict):
             raise ParameterError(f"{source}: a spec must be a table")
         unknown = sorted(set(d) - _TOP_KEYS)

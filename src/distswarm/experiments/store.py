@@ -95,6 +95,8 @@ class ResultStore:
         differs from ``spec``, :class:`ParameterError` is raised and nothing is
         written.
     spec : SweepSpec
+        The sweep whose rows the folder holds; it gives the table's schema
+        (:func:`table_schema`) and is written to ``spec.json`` in a new folder.
     """
 
     def __init__(self, out, spec: SweepSpec):
@@ -125,7 +127,24 @@ class ResultStore:
 
     @classmethod
     def open(cls, out) -> ResultStore:
-        """Open an existing sweep folder with the spec it holds (for resuming)."""
+        """Open an existing sweep folder with the spec it holds (for resuming).
+
+        Parameters
+        ----------
+        out : path
+            Sweep folder holding a ``spec.json``.
+
+        Returns
+        -------
+        ResultStore
+            The store of that folder, with the spec read from ``spec.json``.
+
+        Raises
+        ------
+        ParameterError
+            If ``out`` holds no ``spec.json``, the stored spec is invalid, or its
+            task defaults changed since the sweep started.
+        """
         path = Path(out) / "spec.json"
         if not path.is_file():
             raise ParameterError(f"{out} is not a sweep folder: no spec.json")
@@ -136,14 +155,48 @@ class ResultStore:
         return cls(out, spec)
 
     def part_files(self) -> list[Path]:
+        """The part files written so far.
+
+        Returns
+        -------
+        list of Path
+            The ``parts/part-*.parquet`` files, sorted by name (the order they
+            were written in).
+        """
         return sorted(p for p in self.parts.glob("part-*.parquet"))
 
     def frame(self, rows: list[dict]) -> pd.DataFrame:
+        """Rows as a table with the sweep's columns and dtypes.
+
+        Parameters
+        ----------
+        rows : list of dict
+            Table rows, as :func:`~distswarm.experiments.engine.execute_task`
+            returns them; a column a row lacks is missing (NA) there.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row a dict, with the columns of :func:`table_schema` in its
+            order and dtypes; keys outside the schema are dropped.
+        """
         df = pd.DataFrame.from_records(rows, columns=list(self.schema))
         return df.astype(self.schema)
 
     def write_part(self, rows: list[dict]) -> Path | None:
-        """Write rows as one new part file, atomically."""
+        """Write rows as one new part file, atomically.
+
+        Parameters
+        ----------
+        rows : list of dict
+            Table rows, as :func:`~distswarm.experiments.engine.execute_task`
+            returns them.
+
+        Returns
+        -------
+        Path or None
+            The new part file, or None (nothing written) if ``rows`` is empty.
+        """
         if not rows:
             return None
         name = f"part-{time.time_ns():020d}-{os.getpid()}-{uuid.uuid4().hex[:6]}.parquet"
@@ -151,6 +204,15 @@ class ResultStore:
         return atomic_write(self.parts / name, lambda tmp: df.to_parquet(tmp, index=False))
 
     def read_parts(self) -> pd.DataFrame:
+        """Every row written so far, from all part files.
+
+        Returns
+        -------
+        pandas.DataFrame
+            The part files' rows concatenated in file order, with the schema's
+            dtypes; empty (with the columns) if there is no part yet. A task may
+            appear twice (see :meth:`finalize`).
+        """
         files = self.part_files()
         if not files:
             return self.frame([])
@@ -158,7 +220,13 @@ class ResultStore:
         return df.astype(self.schema)
 
     def done_ids(self) -> set[str]:
-        """Task ids that already have a row."""
+        """Task ids that already have a row.
+
+        Returns
+        -------
+        set of str
+            The ``task_id`` of every row in the part files, failed rows included.
+        """
         return set(self.read_parts()["task_id"].tolist())
 
     def finalize(self, *, csv: bool = False) -> pd.DataFrame:
@@ -167,6 +235,17 @@ class ResultStore:
         Rows of tasks that are not (or no longer) in the spec are dropped, and a
         task with two rows (it can happen if a client died between writing a part
         and noting it) keeps the first.
+
+        Parameters
+        ----------
+        csv : bool, keyword-only
+            Also write the table to ``results.csv`` (default False).
+
+        Returns
+        -------
+        pandas.DataFrame
+            The final table, as written: one row a task that has one, in spec
+            order, with a fresh 0-based index.
         """
         df = self.read_parts().drop_duplicates("task_id", keep="first")
         order = {t.task_id: k for k, t in enumerate(self.spec.tasks())}
@@ -179,6 +258,15 @@ class ResultStore:
         return df
 
     def log_session(self, entry: dict) -> None:
+        """Append one session's record to the log ``sweep.json``.
+
+        Parameters
+        ----------
+        entry : dict
+            The session's record, JSON-serialisable
+            (:func:`~distswarm.experiments.engine.sweep` writes its start time,
+            elapsed seconds, mode, workers and counts).
+        """
         path = self.out / "sweep.json"
         log = json.loads(path.read_text()) if path.exists() else []
         log.append(entry)

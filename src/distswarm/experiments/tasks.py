@@ -8,6 +8,7 @@ pure: the same parameters and seed give the same row on any worker.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -40,12 +41,30 @@ __all__ = [
     "hijack_task",
     "leader_step_task",
     "localization_task",
+    "steady_centroid_velocity",
 ]
 
 
 @dataclass(frozen=True)
 class TaskKind:
-    """A runnable task kind: its function, parameter defaults and types."""
+    """A runnable task kind: its function, parameter defaults and types.
+
+    Parameters
+    ----------
+    name : str
+        The kind's key in :data:`TASKS`, the ``task`` of a sweep spec.
+    func : callable
+        ``func(params, seed) -> dict``: runs one task and returns its row.
+    defaults : dict
+        Every parameter the function takes, with its default value.
+    types : dict
+        The type (or tuple of types) each parameter's value must have.
+    schema : dict
+        Metric column -> pandas dtype of the row, in order.
+    system : type, optional
+        The system's parameter class in :mod:`distswarm.params`, whose fields check the
+        task's parameters (default None: the kind checks its own).
+    """
 
     name: str
     func: Callable[[dict, int], dict]
@@ -61,10 +80,19 @@ class TaskKind:
 
     @property
     def parameters(self) -> list[str]:
+        """The names of the parameters the function takes, in the defaults' order."""
         return list(self.defaults)
 
     def check(self, name: str, value) -> None:
-        """Raise :class:`ParameterError` if ``value`` has the wrong type for ``name``."""
+        """Raise :class:`ParameterError` if ``value`` has the wrong type for ``name``.
+
+        Parameters
+        ----------
+        name : str
+            A parameter of the kind, a key of ``types``.
+        value : object
+            The value given for it.
+        """
         check_type(name, value, self.types[name])
 
 
@@ -273,7 +301,55 @@ LEADER_STEP_SCHEMA = {
     **{f"velocity_error_{m}": "Float64" for m in LEADER_MODES_ORDER},
     **{f"followers_with_leader_{m}": "Float64" for m in LEADER_MODES_ORDER},
     "feedback_speed_ratio": "Float64",
+    **{f"settled_{m}": "boolean" for m in LEADER_MODES_ORDER},
+    **{f"steady_speed_ratio_{m}": "Float64" for m in LEADER_MODES_ORDER},
 }
+
+#: the centroid's steady state: each leader-step run is continued from its end to the
+#: time ``STEADY_HORIZON``; the centroid's mean velocity over the last ``STEADY_WINDOW``
+#: time units is compared with the window before, settled when they differ by at most
+#: ``STEADY_TOLERANCE`` times the step's speed. (At t = 100 most feedback runs at speed
+#: 0.02-0.05 have not settled; by t = 300 they have.)
+STEADY_HORIZON = 300.0
+STEADY_WINDOW = 25.0
+STEADY_TOLERANCE = 0.05
+
+
+def steady_centroid_velocity(times, centroid, speed: float) -> tuple[bool, float]:
+    """The centroid's speed at steady state, over the step's speed.
+
+    The mean centroid velocity over the last ``w`` = :data:`STEADY_WINDOW` of the run
+    (half the run if it is shorter than ``2 w``),
+    ``(x̂(T) − x̂(T − w)) / w``, from the recorded centroid (positions linearly
+    interpolated between records), is compared with the same over ``[T − 2w, T − w]``.
+
+    Parameters
+    ----------
+    times : numpy.ndarray
+        Record times, shape ``(k,)``, increasing.
+    centroid : numpy.ndarray
+        The swarm's centroid at each record, shape ``(k, 2)``.
+    speed : float
+        The step's speed ‖u_ref‖ (> 0).
+
+    Returns
+    -------
+    settled : bool
+        Whether the two windows' mean velocities differ by at most
+        :data:`STEADY_TOLERANCE` times ``speed``.
+    ratio : float
+        The last window's mean centroid speed over ``speed``.
+    """
+    t = np.asarray(times, dtype=float)
+    c = np.asarray(centroid, dtype=float)
+    w = min(STEADY_WINDOW, (t[-1] - t[0]) / 2)  # a run shorter than 2w: two halves
+    at = [
+        np.array([np.interp(tk, t, c[:, 0]), np.interp(tk, t, c[:, 1])])
+        for tk in (t[-1] - 2 * w, t[-1] - w, t[-1])
+    ]
+    v_before, v_last = (at[1] - at[0]) / w, (at[2] - at[1]) / w
+    settled = bool(np.linalg.norm(v_last - v_before) <= STEADY_TOLERANCE * speed)
+    return settled, float(np.linalg.norm(v_last) / speed)
 
 
 def leader_step_task(params: dict, seed: int) -> dict:
@@ -284,8 +360,12 @@ def leader_step_task(params: dict, seed: int) -> dict:
     ``kept_<mode>`` (connected at every record), ``time_to_disconnect_<mode>``,
     ``velocity_error_<mode>`` (‖ẋ̂ − u_ref‖ at the end), and
     ``followers_with_leader_<mode>`` (fraction of followers in the leader's
-    component at the end); ``feedback_speed_ratio``: the feedback leader's
-    final speed over ``speed``.
+    component at the end); ``feedback_speed_ratio``: the feedback *leader's*
+    speed at ``t_final`` over ``speed``. Then each run goes on from its end to
+    ``STEADY_HORIZON`` (300; the reference is a step, so this is the same run, longer):
+    ``settled_<mode>`` and ``steady_speed_ratio_<mode>`` say whether the swarm's centroid
+    has reached a steady velocity there and, where it has, its speed over ``speed``
+    (:func:`steady_centroid_velocity`; NaN where not settled).
 
     Parameters
     ----------
@@ -314,6 +394,7 @@ def leader_step_task(params: dict, seed: int) -> dict:
     from ..sim import simulate
     from ..sim.leader import aggregated_start
     from ..sim.metrics import leader_metrics
+    from ..sim.runner import DisconnectedStartWarning
 
     LeaderFollowerParams.from_dict(dict(params))
     n, r = params["n"], params["r"]
@@ -335,6 +416,19 @@ def leader_step_task(params: dict, seed: int) -> dict:
         row[f"followers_with_leader_{mode}"] = m["followers_with_leader"]
         if mode == "feedback":
             row["feedback_speed_ratio"] = m["leader_speed_final"] / params["speed"]
+        if res.times[-1] < STEADY_HORIZON:  # the same step, from where the run ended
+            with warnings.catch_warnings():  # a split swarm: already in the columns above
+                warnings.simplefilter("ignore", DisconnectedStartWarning)
+                res = simulate(
+                    b,
+                    res.final_positions,
+                    t_final=STEADY_HORIZON - res.times[-1],
+                    tol=params["tol"],
+                    record_dt=1.0,
+                )
+        settled, ratio = steady_centroid_velocity(res.times, res.centroid, params["speed"])
+        row[f"settled_{mode}"] = settled
+        row[f"steady_speed_ratio_{mode}"] = ratio if settled else math.nan
     return row
 
 
@@ -415,7 +509,7 @@ HIJACK_SCHEMA = {
 def hijack_start(params: dict, seed: int):
     """The run :func:`hijack_task` makes of ``params`` and ``seed``: ``(HijackParams, rng,
     guard_distance, guard_heading)``, for a study that runs the same starts otherwise
-    (``docs/studies/side-reading/``). See :func:`hijack_task` for the keys and the draw."""
+    (``studies/side-reading/``). See :func:`hijack_task` for the keys and the draw."""
     from ..errors import ParameterError
     from ..pursuit.guard import guard_pose
 

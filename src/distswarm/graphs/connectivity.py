@@ -77,6 +77,14 @@ def is_connected(n, edges) -> bool:
     ------
     ParameterError
         If ``n`` or ``edges`` is invalid.
+
+    Examples
+    --------
+    >>> import distswarm as ds
+    >>> ds.is_connected(3, [[0, 1], [1, 2]])
+    True
+    >>> ds.is_connected(3, [[0, 1]])
+    False
     """
     n = check_int("n", n, minimum=1)
     return _component_count(n, check_edges(edges, n)) == 1
@@ -99,7 +107,7 @@ def algebraic_connectivity(n, edges) -> float:
     Returns
     -------
     float
-        λ₂ of :func:`distswarm.graphs.matrices.laplacian`, clipped below at 0
+        The λ₂ of :func:`distswarm.graphs.matrices.laplacian`, clipped below at 0
         (round-off); 0.0 for ``n = 1``.
 
     Raises

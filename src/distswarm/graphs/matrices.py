@@ -95,6 +95,18 @@ def weighted_laplacian(n, edges, weights) -> sp.csr_array:
     weights : array_like, shape (m,)
         Edge weights; may be negative (the aggregation weights
         ``w_ij = (‖z‖ − r)/‖z‖`` of eq. 4.6 are negative for edges shorter than r).
+
+    Returns
+    -------
+    scipy.sparse.csr_array, shape (n, n)
+        ``L_w = D W Dᵀ`` with ``D`` of :func:`incidence_matrix`: the sum of each
+        node's edge weights on the diagonal, ``−w_k`` at both off-diagonal
+        entries of edge k.
+
+    Raises
+    ------
+    ParameterError
+        If ``n`` or ``edges`` is invalid, or ``weights`` is not finite of shape (m,).
     """
     from ..errors import ParameterError
 

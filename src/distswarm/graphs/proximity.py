@@ -65,7 +65,10 @@ def _kdtree_edges(x: np.ndarray, s: float) -> np.ndarray:
 class ProximityGraph:
     """An s-disk proximity graph over ``n`` agents.
 
-    Attributes
+    Made by :func:`proximity_graph`, which validates the positions; the
+    constructor checks nothing.
+
+    Parameters
     ----------
     n : int
         Number of nodes (agents).
@@ -86,11 +89,29 @@ class ProximityGraph:
         return int(self.edges.shape[0])
 
     def degrees(self) -> np.ndarray:
-        """Node degrees, shape (n,)."""
+        """Node degrees, shape (n,).
+
+        Returns
+        -------
+        ndarray of int, shape (n,)
+            The number of neighbours of each node.
+        """
         return np.bincount(self.edges.ravel(), minlength=self.n)
 
     def neighbors(self, i: int) -> np.ndarray:
-        """Sorted neighbour indices of node ``i``."""
+        """Sorted neighbour indices of node ``i``.
+
+        Parameters
+        ----------
+        i : int
+            A node, in ``[0, n)``.
+
+        Returns
+        -------
+        ndarray of int, shape (k,)
+            The nodes sharing an edge with ``i``, ascending (empty for an
+            isolated node).
+        """
         e = self.edges
         return np.sort(np.concatenate([e[e[:, 0] == i, 1], e[e[:, 1] == i, 0]]))
 
@@ -114,6 +135,15 @@ def proximity_graph(x, s) -> ProximityGraph:
     -----
     Uses a cell list (or, with the reference backend, :class:`scipy.spatial.cKDTree`),
     never all pairs, so the cost is O(n + m) (O(n log n + m)).
+
+    Examples
+    --------
+    >>> import numpy as np, distswarm as ds
+    >>> g = ds.proximity_graph(np.array([[0.0, 0.0], [1.0, 0.0], [3.0, 0.0]]), 1.5)
+    >>> g.n, g.m, g.edges.tolist()
+    (3, 1, [[0, 1]])
+    >>> g.degrees()
+    array([1, 1, 0])
     """
     x = check_positions(x)
     s = check_positive("s", s)

@@ -118,6 +118,16 @@ def rigidity_matrix(x, edges, *, scaling: str = "thesis") -> sp.csr_array:
     -------
     scipy.sparse.csr_array, shape (m, 2n)
         Row k holds ``z_kᵀ`` in node i's columns and ``−z_kᵀ`` in node j's.
+
+    Examples
+    --------
+    >>> import numpy as np, distswarm as ds
+    >>> x = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.8]])
+    >>> R = ds.rigidity_matrix(x, [[0, 1], [0, 2], [1, 2]])
+    >>> R.shape
+    (3, 6)
+    >>> R.toarray()[0]
+    array([-1.,  0.,  1.,  0.,  0.,  0.])
     """
     if scaling not in _SCALINGS:
         raise ParameterError(f"scaling must be one of {_SCALINGS}, got scaling={scaling!r}")
@@ -145,6 +155,7 @@ def normalized_rigidity_matrix(x, edges) -> sp.csr_array:
     Returns
     -------
     scipy.sparse.csr_array, shape (m, 2n)
+        Row k holds ``b_kᵀ`` in the head's columns and ``−b_kᵀ`` in the tail's.
 
     Raises
     ------
@@ -164,7 +175,9 @@ def normalized_rigidity_matrix(x, edges) -> sp.csr_array:
 class RankResult:
     """Numerical rank of a matrix with the evidence behind it.
 
-    Attributes
+    Made by :func:`numerical_rank` and :func:`rigidity_rank`.
+
+    Parameters
     ----------
     rank : int
         Number of singular values above ``tol``.
@@ -194,6 +207,18 @@ def numerical_rank(M, *, tol: float | None = None) -> RankResult:
         Densified for the SVD: meant for frameworks up to a few thousand nodes.
     tol : float, optional, keyword-only
         Threshold; default ``σ_max · max(p, q) · eps`` (as :func:`numpy.linalg.matrix_rank`).
+
+    Returns
+    -------
+    RankResult
+        The number of singular values above the threshold, all of them, the
+        threshold used and the gap across it (rank 0, gap ``nan`` for an empty
+        matrix).
+
+    Raises
+    ------
+    ParameterError
+        If ``M`` is not two-dimensional or ``tol`` is not finite and >= 0.
     """
     A = M.toarray() if sp.issparse(M) else np.asarray(M, dtype=np.float64)
     if A.ndim != 2:
@@ -269,6 +294,15 @@ def is_infinitesimally_rigid(x, edges, *, tol: float | None = None) -> bool:
     ------
     ParameterError
         If ``x``, ``edges`` or ``tol`` is invalid.
+
+    Examples
+    --------
+    >>> import numpy as np, distswarm as ds
+    >>> x = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.8]])
+    >>> ds.is_infinitesimally_rigid(x, [[0, 1], [0, 2], [1, 2]])
+    True
+    >>> ds.is_infinitesimally_rigid(x, [[0, 1], [1, 2]])
+    False
     """
     x = check_positions(x)
     return rigidity_rank(x, edges, tol=tol).rank == _target_rank(x.shape[0])
@@ -310,7 +344,9 @@ def is_minimally_rigid(x, edges, *, tol: float | None = None) -> bool:
 class PebbleGameResult:
     """Outcome of the (2, 3) pebble game.
 
-    Attributes
+    Made by :func:`pebble_game`.
+
+    Parameters
     ----------
     independent : ndarray of bool, shape (m,)
         Whether edge k was accepted as independent (in input order).
@@ -350,6 +386,17 @@ def pebble_game(n, edges) -> PebbleGameResult:
         Number of nodes.
     edges : array_like, shape (m, 2)
         Undirected edge list.
+
+    Returns
+    -------
+    PebbleGameResult
+        Which edges were accepted as independent (in input order), their
+        number (the generic rank of the rigidity matrix) and ``n``.
+
+    Raises
+    ------
+    ParameterError
+        If ``n`` or ``edges`` is invalid.
     """
     n = check_int("n", n, minimum=1)
     edges = check_edges(edges, n)
@@ -469,7 +516,9 @@ def triangle_composition(t, *, length: float = 1.0, pattern: str = "strip", rng=
     Returns
     -------
     x : ndarray, shape (t + 2, 2)
-    edges : ndarray, shape (2t + 1, 2), with ``i < j``
+        Node positions, the first triangle's base from the origin along +x.
+    edges : ndarray, shape (2t + 1, 2)
+        The edge list (int64), each with ``i < j``, sorted.
     """
     from .._validate import check_positive, check_rng
 

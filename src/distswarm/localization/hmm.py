@@ -132,10 +132,12 @@ def forward_filter(transition, emission, observations, prior, *, return_loglik: 
 
     Parameters
     ----------
-    transition : array_like (M, M), column-stochastic (eq. 6.4)
+    transition : array_like (M, M)
+        Column-stochastic (eq. 6.4), ``P[i, j] = Prob(q[k+1] = i | q[k] = j)``, M >= 2.
     emission : array_like (T, O, M)
         Time-varying observation probabilities (eqs. 6.6-6.7).
-    observations : array_like (T,), integers in [0, O)
+    observations : array_like (T,)
+        Integers in ``[0, O)``, one per emission row.
     prior : array_like (M,)
         Distribution of q[0]; the prediction ``P δ`` comes before each update.
     return_loglik : bool
@@ -145,7 +147,9 @@ def forward_filter(transition, emission, observations, prior, *, return_loglik: 
     -------
     beliefs : ndarray (T, M)
         Row k is δ after the k-th observation; every row sums to 1.
-    loglik : float, only if ``return_loglik``
+    loglik : float
+        The log-likelihood ``log Prob(γ[1..T])``, returned (after ``beliefs``, as a
+        tuple) only if ``return_loglik``.
     """
     P, E, obs, p0 = _check_inputs(transition, emission, observations, prior)
     beliefs, log_norm = _forward(P, E, obs, p0)
@@ -263,7 +267,8 @@ class HMMFilter:
 
     Parameters
     ----------
-    transition : array_like (M, M), column-stochastic
+    transition : array_like (M, M)
+        Column-stochastic, ``P[i, j] = Prob(q[k+1] = i | q[k] = j)`` (eq. 6.4), M >= 2.
     prior : array_like (M,)
         Distribution of q[0].
 
@@ -284,16 +289,38 @@ class HMMFilter:
 
     @property
     def M(self) -> int:
+        """Number of cells."""
         return self.P.shape[0]
 
     def predict(self) -> np.ndarray:
-        """The belief one transition ahead, without changing the state."""
+        """The belief one transition ahead, without changing the state.
+
+        Returns
+        -------
+        ndarray, shape (M,)
+            ``P δ``, the current belief pushed through the transition matrix.
+        """
         return self.P @ self.belief
 
     def step(self, observation, emission) -> tuple[np.ndarray, int]:
         """Predict, then update with ``observation`` and its ``emission`` (O × M) of this step.
 
         Returns the new belief (a copy) and its PMAP cell.
+
+        Parameters
+        ----------
+        observation : int
+            This step's reading, an integer in ``[0, O)`` (a bump sensor: 0 or 1).
+        emission : array_like (O, M)
+            This step's observation probabilities,
+            ``emission[o, j] = Prob(γ = o | q = j)``.
+
+        Returns
+        -------
+        belief : ndarray, shape (M,)
+            The updated belief (a copy); it sums to 1.
+        estimate : int
+            Its PMAP cell (eq. 6.9), the most probable (ties: the lowest).
         """
         E, o = _check_step(emission, observation, self.M)
         b, log_norm = _forward(self.P, E, o, self.belief)

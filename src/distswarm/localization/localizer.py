@@ -36,10 +36,25 @@ class CollisionLocalizer:
 
     @property
     def belief(self) -> np.ndarray:
+        """The current belief about the robot's cell, shape (M,) (a copy)."""
         return self.filter.belief.copy()
 
     def step(self, bump) -> tuple[np.ndarray, int]:
-        """One bump reading (0 or 1): the new belief and the PMAP estimate."""
+        """One bump reading (0 or 1): the new belief and the PMAP estimate.
+
+        Parameters
+        ----------
+        bump : int or bool
+            The bump sensor's reading this step: 1 (or True) for a collision, 0 (or
+            False) for none.
+
+        Returns
+        -------
+        belief : ndarray, shape (M,)
+            The updated belief (a copy); it sums to 1.
+        estimate : int
+            Its PMAP cell (eq. 6.9).
+        """
         if bump not in (0, 1, True, False):
             raise ParameterError(f"a bump reading must be 0 or 1, got {bump!r}")
         self.mu = self.model.P @ self.mu

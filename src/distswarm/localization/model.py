@@ -61,7 +61,7 @@ def track_transition(widths, epsilon: float) -> np.ndarray:
     widths : array_like (M,)
         Cell widths ``w_i``, M >= 2, finite and > 0.
     epsilon : float
-        ε, >= 0 and <= ``min(widths)``.
+        The ε of ``P(i, i) = ε / w_i``, >= 0 and <= ``min(widths)``.
 
     Returns
     -------
@@ -98,6 +98,14 @@ class CircularTrack:
     Unrolled, cell j is the rectangle ``[start_j, start_j + w_j) × [0, thickness)``
     of a strip of length ``L = Σ w`` whose ends are joined. Its area is
     ``D_j = w_j · thickness`` (the reading notes' D_j of eq. 6.1).
+
+    Parameters
+    ----------
+    widths : tuple of float
+        The cell lengths ``w_j`` along the track, M >= 2, finite and > 0 (stored as
+        a tuple of floats).
+    thickness : float
+        The band thickness, > 0 (default 0.1, in the widths' length unit).
     """
 
     widths: tuple
@@ -109,26 +117,42 @@ class CircularTrack:
 
     @property
     def M(self) -> int:
+        """Number of cells."""
         return len(self.widths)
 
     @property
     def w(self) -> np.ndarray:
+        """The cell widths ``w_j`` as an array, shape (M,)."""
         return np.asarray(self.widths)
 
     @property
     def areas(self) -> np.ndarray:
+        """The cell areas ``D_j = w_j · thickness``, shape (M,)."""
         return self.w * self.thickness
 
     @property
     def length(self) -> float:
+        """The track's length ``L = Σ w``."""
         return float(self.w.sum())
 
     @property
     def starts(self) -> np.ndarray:
+        """Where each cell begins along the unrolled track, shape (M,) (0 first)."""
         return np.concatenate([[0.0], np.cumsum(self.w)[:-1]])
 
     def transition(self, epsilon: float) -> np.ndarray:
-        """:func:`track_transition` of this track's widths."""
+        """:func:`track_transition` of this track's widths.
+
+        Parameters
+        ----------
+        epsilon : float
+            The ε of ``P(i, i) = ε / w_i``, >= 0 and <= ``min(widths)``.
+
+        Returns
+        -------
+        ndarray, shape (M, M)
+            The column-stochastic transition matrix P (eq. 6.4).
+        """
         return track_transition(self.w, epsilon)
 
 
@@ -165,16 +189,47 @@ class CollisionModel:
 
     @classmethod
     def for_radius(cls, transition, areas, *, agents: int, robot_radius: float, mu0=None):
-        """The model with ``A = π(2r)²`` for robots of footprint radius ``r``."""
+        """The model with ``A = π(2r)²`` for robots of footprint radius ``r``.
+
+        Parameters
+        ----------
+        transition : array_like (M, M)
+            Column-stochastic P (eq. 6.4).
+        areas : array_like (M,)
+            Cell areas ``D_j`` (> 0).
+        agents : int
+            Number of robots N (>= 1), the observed one included.
+        robot_radius : float
+            Footprint radius r, > 0.
+        mu0 : array_like (M,), optional
+            Initial occupancy ``μ[0]``; default uniform over the cells.
+
+        Returns
+        -------
+        CollisionModel
+            The model with ``collision_area = π(2r)²``.
+        """
         r = check_positive("robot_radius", robot_radius)
         return cls(transition, areas, agents=agents, collision_area=math.pi * (2 * r) ** 2, mu0=mu0)
 
     @property
     def M(self) -> int:
+        """Number of cells."""
         return self.P.shape[0]
 
     def occupancy(self, steps: int) -> np.ndarray:
-        """``μ[0..steps]`` by ``μ[k+1] = P μ[k]`` (eq. 6.5), shape (steps + 1, M)."""
+        """``μ[0..steps]`` by ``μ[k+1] = P μ[k]`` (eq. 6.5), shape (steps + 1, M).
+
+        Parameters
+        ----------
+        steps : int
+            Number of steps, >= 0.
+
+        Returns
+        -------
+        ndarray, shape (steps + 1, M)
+            Row k is the occupancy ``μ[k]``, a distribution over the cells.
+        """
         steps = check_int("steps", steps, minimum=0)
         mu = np.empty((steps + 1, self.M))
         mu[0] = self.mu0
@@ -183,12 +238,36 @@ class CollisionModel:
         return mu
 
     def collision_probability(self, steps: int) -> np.ndarray:
-        """``φ_j[k] = 1 − exp(−μ_j[k] N A / D_j)`` (eqs. 6.1-6.2), shape (steps + 1, M)."""
+        """``φ_j[k] = 1 − exp(−μ_j[k] N A / D_j)`` (eqs. 6.1-6.2), shape (steps + 1, M).
+
+        Parameters
+        ----------
+        steps : int
+            Number of steps, >= 0.
+
+        Returns
+        -------
+        ndarray, shape (steps + 1, M)
+            Row k holds, per cell, the probability ``φ[k]`` that a robot there bumps
+            into another at step k.
+        """
         lam = self.occupancy(steps) * self.agents / self.areas
         return -np.expm1(-lam * self.collision_area)
 
     def emission(self, steps: int) -> np.ndarray:
-        """``G[k]`` for k = 1..steps (eqs. 6.6-6.7), shape (steps, 2, M): ``[1 − φ, φ]``."""
+        """``G[k]`` for k = 1..steps (eqs. 6.6-6.7), shape (steps, 2, M): ``[1 − φ, φ]``.
+
+        Parameters
+        ----------
+        steps : int
+            Number of steps, >= 0.
+
+        Returns
+        -------
+        ndarray, shape (steps, 2, M)
+            Entry ``[k - 1, γ, j]`` is the probability of reading ``γ`` (0: no bump,
+            1: a bump) at step k in cell j.
+        """
         phi = self.collision_probability(steps)[1:]
         return np.stack([1.0 - phi, phi], axis=1)
 
@@ -198,10 +277,21 @@ class CollisionModel:
         ``q[0]`` is ``q0`` or drawn from ``μ[0]``; ``q[k+1]`` from column
         ``q[k]`` of P; ``γ[k] ~ Bernoulli(φ_{q[k]}[k])`` for k = 1..steps.
 
+        Parameters
+        ----------
+        steps : int
+            Number of steps, >= 1.
+        rng : numpy.random.Generator, int, SeedSequence or None
+            Randomness (:func:`distswarm._validate.check_rng`'s convention).
+        q0 : int, optional
+            The start cell, in ``[0, M)`` (default drawn from ``μ[0]``).
+
         Returns
         -------
-        cells : ndarray (steps + 1,) int, ``q[0..steps]``
-        observations : ndarray (steps,) int in {0, 1}, ``γ[1..steps]``
+        cells : ndarray of int, shape (steps + 1,)
+            The cell path ``q[0..steps]``.
+        observations : ndarray of int, shape (steps,)
+            The bumps ``γ[1..steps]``, each 0 or 1.
         """
         rng = check_rng(rng)
         steps = check_int("steps", steps, minimum=1)
@@ -223,7 +313,20 @@ class CollisionModel:
         return int(q0)
 
     def with_parameters(self, *, agents=None, transition=None) -> CollisionModel:
-        """A copy with another N or P (a filter that believes the wrong numbers)."""
+        """A copy with another N or P (a filter that believes the wrong numbers).
+
+        Parameters
+        ----------
+        agents : int, optional
+            The number of robots N the copy believes in (default this model's).
+        transition : array_like (M, M), optional
+            The transition matrix P the copy believes in (default this model's).
+
+        Returns
+        -------
+        CollisionModel
+            A new model with the same areas, collision area and ``μ[0]``.
+        """
         return CollisionModel(
             self.P if transition is None else transition,
             self.areas,
@@ -235,7 +338,19 @@ class CollisionModel:
 
 @dataclass(frozen=True)
 class MicroscopicRun:
-    """A microscopic run: every robot's cell, robot 0's bumps and positions."""
+    """A microscopic run: every robot's cell, robot 0's bumps and positions.
+
+    Parameters
+    ----------
+    cells : ndarray of int, shape (steps + 1, N)
+        The cell of every robot at each step.
+    observations : ndarray of int, shape (steps,)
+        Whether robot 0 bumped into someone at k = 1..steps: 1 if so, else 0.
+    positions : ndarray, shape (steps + 1, N, 2)
+        Every robot's position in unrolled track coordinates.
+    contacts : ndarray of int, shape (steps,)
+        How many robots overlapped robot 0 at k = 1..steps.
+    """
 
     cells: np.ndarray  #: (steps + 1, N) int: cell of every robot
     observations: np.ndarray  #: (steps,) int: robot 0 bumped into someone at k = 1..steps

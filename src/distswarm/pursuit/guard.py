@@ -269,6 +269,28 @@ def approach_target(distance, R_evader, *, inside: float = 0.05, side: int = 1) 
     the guard bearing is ``−s·asin(R/d)`` (eq. 3.16 with w' along the x axis). At v_p = v_e
     there is no relative motion and no conflict, which is why the approach runs slightly
     slower than the evader (``approach_speed``): the evader closes in and switches.
+
+    Parameters
+    ----------
+    distance : float
+        Distance of the target pose from the evader, > ``R_evader``.
+    R_evader : float
+        Radius of the evader's cone, the protected zone inflated by its margin.
+    inside : float, optional
+        How far (rad) the evader's heading lies within the cone at the target pose
+        (default 0.05).
+    side : {1, -1}, optional
+        The tangent: +1 (default) λ_f, −1 λ_r (the sign ``s`` of eq. 3.16).
+
+    Returns
+    -------
+    ndarray (3,)
+        ``(x', y', 0)`` in the evader's frame, at bearing ``−s·asin(R/d) + s·inside``.
+
+    Raises
+    ------
+    ParameterError
+        If ``distance`` is not greater than ``R_evader``.
     """
     if not distance > R_evader:
         raise ParameterError(f"approach_distance must be > R_evader={R_evader:g}, got {distance!r}")

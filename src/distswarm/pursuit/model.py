@@ -187,7 +187,7 @@ def pair_step(X, U, *, dt, v_e, gain, omega_max, R, side, root=1, turn=0.0):
     v_e : float
         Evader speed (keyword-only).
     gain : float
-        γ of the evader's heading law (eq. 3.13) (keyword-only).
+        The gain γ of the evader's heading law (eq. 3.13) (keyword-only).
     omega_max : float
         The evader's turn-rate limit: ``ω_e`` is saturated to ``±omega_max``
         (keyword-only).

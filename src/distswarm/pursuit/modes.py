@@ -33,7 +33,23 @@ _APEX = 1e-9
 
 @dataclass(frozen=True)
 class EvaderMode:
-    """What the evader does now, as its policy decides it from the measured state."""
+    """What the evader does now, as its policy decides it from the measured state.
+
+    Parameters
+    ----------
+    target : float
+        The heading β̂ it steers to (rad, a boundary of B_ep).
+    side : int
+        The tangent ray of β̂ (+1 or −1).
+    root : int
+        The root of β̂ on that ray (+1 or −1).
+    other : tuple of (int, int) or None
+        The label ``(side, root)`` of the gap's other end (None: no other end).
+    turn : float
+        The signed turn to β̂ within the gap (rad; may exceed π).
+    arc_other : tuple of (int, int) or None, optional
+        The label ``(side, root)`` of the other end of β̂'s arc (default None).
+    """
 
     target: float  #: β̂, the heading it steers to (a boundary of B_ep)
     side: int  #: the tangent ray of β̂ (+1 or −1)

@@ -87,7 +87,27 @@ def check_weight(name: str, W, size: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class MPCStep:
-    """One MPC solve: the first input and what the solver said."""
+    """One MPC solve: the first input and what the solver said.
+
+    Parameters
+    ----------
+    u : ndarray (2,)
+        ``(v_p, ω_p)`` to apply: the first input of the solution, clipped to the bounds
+        (of a failed solve: the solver's last iterate, or ``u_prev`` held).
+    success : bool
+        Whether the solver reported success.
+    status : str
+        The solver's return status (e.g. IPOPT's ``"Solve_Succeeded"``), or
+        ``"non-finite linearisation"`` where the LTV model could not be formed.
+    iterations : int
+        The solver's iteration count (−1 where it reports none).
+    solve_time : float
+        Wall seconds of the solve, problem set-up included.
+    cost : float
+        The objective's value at the solution (NaN where unavailable).
+    predicted : ndarray (N+1, nx)
+        The predicted states over the horizon (NaN where unavailable).
+    """
 
     u: np.ndarray  #: (2,) v_p, ω_p to apply
     success: bool
@@ -229,14 +249,18 @@ class ForcingMPC(_Base):
     Parameters
     ----------
     target_heading : float
-        φ_T.
-    target_position : array_like (2,), optional
-        q_T; if given, the position error enters the cost with ``R[:2, :2]``.
+        The target heading φ_T the evader is forced to (rad).
     desired_heading : float
         The evader's own desired heading φ0 (known to the attacker).
     v_e, gain, omega_e_max, R_evader : float
         The evader's speed, heading gain γ, turn-rate limit and the radius
         its cone uses (``R_pz·(1 + margin)``).
+    R_pz : float
+        Separation the pursuer keeps: ``‖q_p − q_e‖ >= max(R_pz, R_evader)·(1 + separation)``
+        on every predicted step (soft), and ``>= max(R_pz, R_evader)`` after the first
+        step, hard (the evader's next position does not depend on the pursuer's input:
+        exact in the nonlinear MPC for the evader it models; the LTV MPC writes it on its
+        linearised pursuer step, as the half-plane beyond the disc).
     side : int
         +1 or −1: the boundary of B_ep the evader is held on when its mode cannot
         be read from the state (:meth:`solve`'s ``mode`` is None).
@@ -244,17 +268,25 @@ class ForcingMPC(_Base):
         The evader's rule (:data:`~distswarm.params.BOUNDARY_RULES`): with
         ``"desired"`` the MPC also keeps the boundary it holds the evader on the
         gap end closer to φ0, so that the evader keeps choosing it.
-    R_pz : float
-        Separation the pursuer keeps: ``‖q_p − q_e‖ >= max(R_pz, R_evader)·(1 + separation)``
-        on every predicted step (soft), and ``>= max(R_pz, R_evader)`` after the first
-        step, hard (the evader's next position does not depend on the pursuer's input:
-        exact in the nonlinear MPC for the evader it models; the LTV MPC writes it on its
-        linearised pursuer step, as the half-plane beyond the disc).
+    target_position : array_like (2,), optional
+        The target position q_T; if given, the position error enters the cost with
+        ``R[:2, :2]``.
     horizon, dt : int, float
         N and the control period.
-    v_bounds, omega_max : the pursuer's input bounds.
-    R, Q : cost weights (3.29).
-    method : "nlp" or "ltv".
+    v_bounds : tuple of float
+        The pursuer's speed bounds ``(v_min, v_max)``, ``0 <= v_min <= v_max < inf``.
+    omega_max : float
+        The pursuer's turn-rate bound: ``|ω_p| <= omega_max``, > 0.
+    R : array_like (3, 3) or (3,)
+        Cost weight (3.29) on the tracking error of ``y = (x, y, φ)``: a symmetric
+        positive semi-definite matrix or its diagonal.
+    Q : array_like (2, 2) or (2,)
+        Cost weight (3.29) on the input change ``Δu``: a symmetric positive
+        semi-definite matrix or its diagonal.
+    method : {"nlp", "ltv"}
+        The full nonlinear prediction solved by IPOPT, or the thesis' version, one QP
+        per period on the model linearised along the previous solution (see the
+        module docstring).
     qp_solver : "osqp" (default) or "qpoases"
         The QP solver of the LTV method. From random starts of the guard set at
         N = 10, OSQP (ADMM) often stops at its iteration limit on these small,
@@ -262,20 +294,24 @@ class ForcingMPC(_Base):
         faster; qpOASES's dense solves grow fast with N, though: at N = 20 its
         mean is above OSQP's and its cold start takes about a second, at N = 40
         it is not real-time (benchmarks/README.md).
+    separation : float
+        The relative buffer of the soft separation constraint (see ``R_pz``), >= 0.
     inside_margin : float
         How far inside the cone (radians) φ0 is held, so the evader stays in ν = 1.
     slack_weight : float
         Weight of the L1 slack on the soft constraints; each constraint is scaled
         to be dimensionless first (the separation by the radius it keeps).
-    apex_margin : float
-        The held boundary's relative speed ``ρ`` (eq. 3.9) kept above this fraction of
-        ``v_e``: at ``ρ = 0`` the two fly in formation at the cone's apex, where the
-        boundary's sensitivity to the pursuer vanishes and the MPC stalls.
     v_linearise : float
         The LTV method linearises along the previous solution shifted by one period,
         with the pursuer's speed there bounded below by this fraction of its top
         speed: at v = 0 the pursuer's position does not depend on its turn input, and
         a model linearised there can only move along one ray.
+    apex_margin : float
+        The held boundary's relative speed ``ρ`` (eq. 3.9) kept above this fraction of
+        ``v_e``: at ``ρ = 0`` the two fly in formation at the cone's apex, where the
+        boundary's sensitivity to the pursuer vanishes and the MPC stalls.
+    max_iter : int
+        IPOPT's iteration limit (``method="nlp"``), >= 1.
 
     Notes
     -----
@@ -543,6 +579,22 @@ class ForcingMPC(_Base):
         mode read from the same state and held over the horizon; None holds the
         configured ``side`` on the root +1 (the single-boundary model of a slower
         pursuer).
+
+        Parameters
+        ----------
+        state : array_like (7,)
+            ``(x_e, y_e, φ_e, x_p, y_p, φ_p, v_held)``: the evader's pose, the pursuer's
+            pose and the pursuer speed held from the last period.
+        u_prev : array_like (2,)
+            The pursuer's previous input ``(v_p, ω_p)`` (the ``Δu`` cost starts from it).
+        mode : EvaderMode, optional
+            The evader's mode read from ``state`` (default None: the configured side).
+
+        Returns
+        -------
+        MPCStep
+            The input to apply and the solver's report; a failed solve has
+            ``success=False`` and still an input within the bounds.
         """
         x0 = np.asarray(state, dtype=np.float64).reshape(7)
         u_prev = np.asarray(u_prev, dtype=np.float64).reshape(2)
@@ -590,6 +642,30 @@ class ApproachMPC(_Base):
     ``y_aᵀ R y_a + Δuᵀ Q Δu`` (3.25) and input bounds (3.26). The evader's
     turn rate is measured and held over the horizon. See
     :mod:`distswarm.pursuit.model` for the frame.
+
+    Parameters
+    ----------
+    target : array_like (3,)
+        The target relative pose ``(x', y', φ')``, a pose of C in the evader's frame
+        (e.g. :func:`~distswarm.pursuit.guard.approach_target`).
+    v_e : float
+        The evader's speed, > 0.
+    horizon : int
+        The prediction horizon N, >= 1 (default 20).
+    dt : float
+        The control period, > 0 (default 0.1).
+    v_bounds : tuple of float
+        The pursuer's speed bounds ``(v_min, v_max)``, ``0 <= v_min <= v_max < inf``.
+    omega_max : float
+        The pursuer's turn-rate bound: ``|ω_p| <= omega_max``, > 0.
+    R : array_like (3, 3) or (3,)
+        Cost weight (3.25) on the error ``y_a`` of the relative pose: a symmetric
+        positive semi-definite matrix or its diagonal.
+    Q : array_like (2, 2) or (2,)
+        Cost weight (3.25) on the input change ``Δu``: a symmetric positive
+        semi-definite matrix or its diagonal.
+    max_iter : int
+        IPOPT's iteration limit, >= 1.
     """
 
     def __init__(
@@ -636,7 +712,22 @@ class ApproachMPC(_Base):
         self._problem = (opti, Z, U, P)
 
     def solve(self, rel_state, u_prev, omega_e: float = 0.0) -> MPCStep:
-        """Solve from the pursuer's pose in the evader's frame; omega_e: the evader's turn."""
+        """Solve from the pursuer's pose in the evader's frame; omega_e: the evader's turn.
+
+        Parameters
+        ----------
+        rel_state : array_like (3,)
+            The pursuer's pose ``(x', y', φ')`` in the evader's frame.
+        u_prev : array_like (2,)
+            The pursuer's previous input ``(v_p, ω_p)`` (the ``Δu`` cost starts from it).
+        omega_e : float
+            The evader's measured turn rate ω_e, held over the horizon (default 0).
+
+        Returns
+        -------
+        MPCStep
+            The input to apply and the solver's report.
+        """
         z0 = np.asarray(rel_state, dtype=np.float64).reshape(3)
         u_prev = np.asarray(u_prev, dtype=np.float64).reshape(2)
         t0 = time.perf_counter()

@@ -92,6 +92,8 @@ class HijackingPursuer:
     evader : int
         The evader's agent index.
     forcing : ForcingMPC
+        The forcing MPC run once the evader avoids; its bounds are the pursuer's
+        input limits.
     approach : ApproachMPC, optional
         Without it the pursuer starts in ``"force"`` mode.
     u0 : (2,)
@@ -153,6 +155,26 @@ class HijackingPursuer:
         the gap end, when known, as there); a subclass that models the evader
         otherwise (for example one that reads a random-side evader's side,
         ``docs/studies/side-reading/``) overrides it.
+
+        Parameters
+        ----------
+        t : float
+            The time of the solve (unused here; for a subclass that needs it).
+        evader_pose : array_like (3,)
+            The evader's pose ``(x, y, φ_e)``.
+        position : array_like (2,)
+            The pursuer's position.
+        velocity : array_like (2,)
+            The pursuer's velocity as the evader measures it.
+        side : {None, "cw", "ccw"}, optional
+            The gap end the evader turns to, when known (default None: the one its
+            rule picks).
+
+        Returns
+        -------
+        EvaderMode or None
+            The mode the forcing MPC holds; None when the evader is not avoiding on a
+            labelled boundary (the MPC then holds its configured ``side``).
         """
         f = self.forcing
         return evader_mode(
@@ -167,6 +189,34 @@ class HijackingPursuer:
         )
 
     def control(self, i, t, poses, velocities, dt, rng):
+        """The input for this control period, as the unicycle runner asks for it.
+
+        Runs the approach or forcing MPC (switching to forcing once the evader
+        avoids), passes its input through the safety filter and records ``info``
+        and the events of the step.
+
+        Parameters
+        ----------
+        i : int
+            This pursuer's agent index.
+        t : float
+            The time at the start of the period.
+        poses : ndarray (n, 3)
+            Every agent's pose ``(x, y, heading)``.
+        velocities : ndarray (n, 2)
+            Every agent's velocity, from the speeds held over the last period.
+        dt : float
+            The control period.
+        rng : numpy.random.Generator
+            The run's randomness (unused: the pursuer is deterministic).
+
+        Returns
+        -------
+        v : float
+            The speed ``v_p`` to hold over the period.
+        omega : float
+            The turn rate ``ω_p`` to hold over the period.
+        """
         e, p = poses[self.evader], poses[i]
         held = float(np.hypot(*velocities[i]))
         f = self.forcing

@@ -39,7 +39,18 @@ FILTER_OUTCOMES = ("kept", "filtered", "modelled", "backup")
 
 @dataclass(frozen=True)
 class SafeInput:
-    """The input to apply and what the filter did to get it."""
+    """The input to apply and what the filter did to get it.
+
+    Parameters
+    ----------
+    u : ndarray (2,)
+        The input ``(v_p, ω_p)`` to apply.
+    outcome : str
+        What the filter did, one of :data:`FILTER_OUTCOMES`.
+    margin : float
+        The robust barrier's left side minus its right side at ``u`` (>= 0: the
+        robust condition holds; NaN for the backup manoeuvre of an infeasible MPC).
+    """
 
     u: np.ndarray  #: (2,) v_p, ω_p
     outcome: str  #: one of :data:`FILTER_OUTCOMES`

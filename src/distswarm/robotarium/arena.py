@@ -163,6 +163,7 @@ class Ring:
 
     @property
     def M(self) -> int:
+        """The number of cells ``M``, the length of ``widths``."""
         return self.widths.size
 
     @property
@@ -177,13 +178,37 @@ class Ring:
 
     def cell_of(self, xy) -> np.ndarray:
         """The cell of each point (2, N) by its angle about the centre (wherever its
-        radius)."""
+        radius).
+
+        Parameters
+        ----------
+        xy : array_like (2, N)
+            Points in the arena's frame, m.
+
+        Returns
+        -------
+        ndarray (N,) of int
+            Each point's cell index, in ``[0, M)``.
+        """
         d = np.asarray(xy, dtype=float) - self.centre[:, None]
         a = np.mod(np.arctan2(d[1], d[0]), 2 * math.pi)
         return np.clip(np.searchsorted(self.starts, a, side="right") - 1, 0, self.M - 1)
 
     def sample(self, cells, *, rng) -> np.ndarray:
-        """A point uniform in the area of each cell of ``cells``, (2, len(cells))."""
+        """A point uniform in the area of each cell of ``cells``, (2, len(cells)).
+
+        Parameters
+        ----------
+        cells : array_like (K,) of int
+            Cell indices, in ``[0, M)``; one may repeat.
+        rng : numpy.random.Generator, keyword-only
+            The source of the random angles and radii.
+
+        Returns
+        -------
+        ndarray (2, K)
+            One point a cell of ``cells``, in the arena's frame, m.
+        """
         c = np.asarray(cells, dtype=int)
         a = self.starts[c] + self.angles[c] * rng.random(c.size)
         rho = np.sqrt(self.r_in**2 + rng.random(c.size) * (self.r_out**2 - self.r_in**2))

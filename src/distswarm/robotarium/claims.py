@@ -256,7 +256,7 @@ def claims(res, *, config=None) -> list[dict]:
 
 
 def ideal_run(res):
-    """distswarm's own simulation of the same scenario: the law without the robots.
+    """Distswarm's own simulation of the same scenario: the law without the robots.
 
     Aggregation and leader-follower: :func:`distswarm.simulate` in discrete time from the
     points the law steered at the start, with the step the robots took in the law's time

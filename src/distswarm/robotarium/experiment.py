@@ -82,6 +82,8 @@ class UnicycleController:
     Parameters
     ----------
     evaders : list of AvoidingUnicycle
+        One evader a robot, in the robots' order: its speed, navigator, avoidance
+        and turn-rate limit.
     speeds0 : array_like (N,)
         The speeds sensed before the first command.
     seed : int
@@ -126,6 +128,7 @@ class LocalizationController:
     Parameters
     ----------
     ring : Ring
+        The ring's M cells on the arena, where the robots move.
     P : ndarray (M, M)
         Column-stochastic (eq. 6.4).
     filters : list of CollisionLocalizer
@@ -133,8 +136,14 @@ class LocalizationController:
     cells : array_like (N,)
         The chain's cell of each robot at the start.
     step_iterations : int
-    bump_distance, gain, speed : float
-        m, 1/s, m/s.
+        Simulator iterations (of ``time_step`` each) per step of the chain, >= 1.
+    bump_distance : float
+        A robot's bump sensor reads 1 when another robot's centre is within this
+        distance of its own, m.
+    gain : float
+        The drive's proportional gain on the steered point's error, 1/s.
+    speed : float
+        The cap on the steered point's speed, m/s.
     si_to_uni, uni_to_si_states : callable
         The simulator's mapping.
     rng : numpy.random.Generator
@@ -212,7 +221,13 @@ class LocalizationController:
 
     def finish(self, poses) -> None:
         """The last step's end: its positions, bumps and beliefs (after the last
-        iteration)."""
+        iteration).
+
+        Parameters
+        ----------
+        poses : ndarray (3, N)
+            The robots' poses after the last iteration (x, y in m, heading in rad).
+        """
         if self.k > 0 and self.k % self.per == 0:
             self.history["positions"].append(np.asarray(poses[:2], dtype=float).T.copy())
             self._measure(poses)
@@ -235,6 +250,9 @@ def build(config: dict):
     Returns
     -------
     (callable, callable or None)
+        The controller, ``controller(poses, t) -> (dxu, info)`` as :func:`run` calls it,
+        and the simulator's unicycle barrier certificate (with the arena's walls) when
+        ``config["barrier"]`` is true, else None (always None for the avoidance).
     """
     from rps.utilities.barrier_certificates import (
         create_unicycle_barrier_certificate_with_boundary,
@@ -282,13 +300,15 @@ def run(robotarium, controller, iterations: int, *, barrier=None, record=None) -
     Parameters
     ----------
     robotarium : rps.robotarium.Robotarium
+        The simulator or the testbed's object, with its robots at their initial poses.
     controller : callable
         ``controller(poses, t) -> (dxu (2, N), info)``, t in seconds.
     iterations : int
+        Number of ``step()`` calls, each of ``time_step`` s.
     barrier : callable, optional
         ``barrier(dxu, poses)``: the simulator's unicycle barrier certificate; its output
         is saturated again and its change reported in ``info["barrier_change"]``
-        ((2, N): |Δv|, |Δω|).
+        ((2, N): ``|Δv|``, ``|Δω|``).
     record : callable, optional
         ``record(k, poses, dxu, info)`` at each step (after the last: ``dxu`` and
         ``info`` None).

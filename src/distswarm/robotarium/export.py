@@ -98,6 +98,11 @@ def experiment_modules() -> list[str]:
     ``sys.modules`` (so nothing is guessed), as paths relative to the package's parent,
     the packages' ``__init__.py`` included.
 
+    Returns
+    -------
+    list of str
+        Sorted POSIX paths such as ``distswarm/robotarium/experiment.py``.
+
     Raises
     ------
     ParameterError
@@ -128,8 +133,10 @@ def export_robotarium(params, out, *, seed: int = 0) -> list[Path]:
 
     Parameters
     ----------
-    params : RobotariumAggregationParams, RobotariumLeaderParams, RobotariumAvoidanceParams or
-        RobotariumLocalizationParams
+    params : Params
+        The experiment: a RobotariumAggregationParams, RobotariumLeaderParams,
+        RobotariumAvoidanceParams or RobotariumLocalizationParams (its ``system``
+        picks the law).
     out : str or Path
         The folder (created; files written atomically).
     seed : int, keyword-only

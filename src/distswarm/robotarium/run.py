@@ -47,14 +47,21 @@ def experiment_config(params, *, seed: int = 0) -> dict:
 
     Parameters
     ----------
-    params : RobotariumAggregationParams, RobotariumLeaderParams, RobotariumAvoidanceParams or
-        RobotariumLocalizationParams
+    params : Params
+        The experiment: a RobotariumAggregationParams, RobotariumLeaderParams,
+        RobotariumAvoidanceParams or RobotariumLocalizationParams (its ``system``
+        picks the law).
     seed : int, keyword-only
         Seed of the start's headings.
 
     Returns
     -------
     dict
+        JSON-ready: what :func:`~distswarm.robotarium.experiment.build` takes and a
+        submission's ``experiment.json`` holds. Every system's has ``system``, ``n``,
+        ``iterations``, ``initial_conditions`` (the (3, n) start poses: m, m, rad),
+        ``seed`` and ``scaling`` (the units, ``time_step`` and the run's length in
+        ``seconds``), beside the law's own parameters (lengths in m, gains in 1/s).
 
     Raises
     ------
@@ -609,8 +616,10 @@ def run_robotarium(params, *, seed: int = 0):
 
     Parameters
     ----------
-    params : RobotariumAggregationParams, RobotariumLeaderParams, RobotariumAvoidanceParams or
-        RobotariumLocalizationParams
+    params : Params
+        The experiment: a RobotariumAggregationParams, RobotariumLeaderParams,
+        RobotariumAvoidanceParams or RobotariumLocalizationParams (its ``system``
+        picks the law).
     seed : int, keyword-only
         Seed of the start's headings (and of a stochastic avoidance policy; of the
         localization's start, chain and points).

@@ -61,6 +61,31 @@ class BaselineScenario:
     ``system="vicsek"`` with ``etas`` and ``sizes``, the scenario is the v_a(η)
     curve of Vicsek et al.'s Fig. 2a: one run per (N, η), ``steps`` each, v_a
     averaged over the second half.
+
+    Parameters
+    ----------
+    name : str
+        Registry key, e.g. ``"fig2.2"``.
+    group : str
+        The figure it belongs to (figures and group claims are per group).
+    reference : str
+        Thesis section / source paper / figure.
+    title : str
+        One line for plots and tables.
+    system : {"consensus", "vicsek", "flocking", "guidance", "track-guidance"}
+        The baseline run.
+    params : dict
+        Overrides of the system's parameter defaults, by field name (default none).
+    seed : int
+        The seed of every run (default 0).
+    etas : tuple of float
+        Vicsek only: the noises η of the v_a(η) curve (default none: one run).
+    sizes : tuple of int
+        Vicsek only: the swarm sizes N of the curve.
+    behavior : str
+        The kind of scenario ``distswarm reproduce`` dispatches on (``"baseline"``).
+    notes : str
+        Choices the sources leave open.
     """
 
     name: str
@@ -76,10 +101,24 @@ class BaselineScenario:
     notes: str = ""
 
     def parameters(self):
-        """The system's parameter dataclass of this scenario."""
+        """The system's parameter dataclass of this scenario.
+
+        Returns
+        -------
+        Params
+            The system's parameter dataclass (e.g.
+            :class:`~distswarm.params.VicsekParams`) with ``params`` applied.
+        """
         return _SYSTEMS[self.system](**self.params)
 
     def as_dict(self) -> dict:
+        """The scenario as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            Every field by name, ``etas`` and ``sizes`` as lists.
+        """
         d = asdict(self)
         d["etas"], d["sizes"] = list(self.etas), list(self.sizes)
         return d
@@ -99,6 +138,7 @@ def run_baseline_scenario(sc: BaselineScenario):
         With the scenario in ``run.parameters["scenario"]``; a Vicsek curve's run is
         its largest N at the smallest η, and the curve is in ``run.parameters["curve"]``.
     claims : list of Claim
+        The scenario's checks (:func:`baseline_claims`), each saying whether it holds.
     """
     from ..sim.baselines import run_consensus, run_flocking, run_guidance, run_vicsek
 
@@ -125,7 +165,7 @@ def run_baseline_scenario(sc: BaselineScenario):
 
 
 def vicsek_curve(p: VicsekParams, sizes, etas, *, seed: int = 0) -> dict:
-    """v_a against η for each N (Vicsek et al. 1995, Fig. 2a), one run per point.
+    """The order v_a against η for each N (Vicsek et al. 1995, Fig. 2a), one run per point.
 
     Parameters
     ----------

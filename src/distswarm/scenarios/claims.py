@@ -42,7 +42,23 @@ TOLERANCES = {
 
 @dataclass(frozen=True)
 class Claim:
-    """A thesis statement checked on a run."""
+    """A thesis statement checked on a run.
+
+    Parameters
+    ----------
+    scenario : str
+        The name of the scenario whose run was checked.
+    reference : str
+        Where the thesis states it, e.g. ``"Lemma 3"``.
+    claim : str
+        The statement, in words (e.g. ``"the centroid is stationary"``).
+    measured : str
+        What the run measured, in words, with the tolerance used.
+    holds : bool
+        Whether the run bears the statement out.
+    value : float, optional
+        The measured number the check compared (default None: none).
+    """
 
     scenario: str
     reference: str
@@ -52,6 +68,13 @@ class Claim:
     value: float | None = None
 
     def as_dict(self) -> dict:
+        """The claim as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            Every field by name, ``holds`` as a Python bool.
+        """
         d = asdict(self)
         d["holds"] = bool(self.holds)
         return d

@@ -23,6 +23,39 @@ class LocalizationScenario:
     """A localization run of thesis §6.3.1, and the seeds its claims are measured on.
 
     The figure shows seed ``seed``; the claims use seeds ``0 .. seeds − 1``.
+
+    Parameters
+    ----------
+    name : str
+        Registry key, e.g. ``"fig6.3"``.
+    group : str
+        The figure it belongs to (figures and group claims are per group).
+    reference : str
+        Thesis section / figure / equations.
+    title : str
+        One line for plots and tables.
+    measurements : {"model", "microscopic"}
+        Bumps sampled from the mean-field model, or from simulated robots.
+    start : {"known", "unknown"}
+        The filter's prior: the true start cell, or uniform.
+    agents : int
+        Number of robots N, the observed one included, >= 1.
+    epsilon : float
+        The chain's ``P(i, i) = epsilon / w_i``, > 0.
+    steps : int
+        Iterations T, >= 1.
+    robot_radius : float
+        Footprint radius r (length), > 0: the collision area is ``π (2r)²``.
+    thickness : float
+        The track's band thickness (length), > 0.
+    seed : int
+        The seed of the figure's run.
+    seeds : int
+        How many seeds (``0 .. seeds − 1``) the claims are measured over.
+    behavior : str
+        The kind of scenario ``distswarm reproduce`` dispatches on (``"localization"``).
+    notes : str
+        Choices the thesis leaves open.
     """
 
     name: str
@@ -42,9 +75,28 @@ class LocalizationScenario:
     notes: str = ""
 
     def as_dict(self) -> dict:
+        """The scenario as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            Every field by name.
+        """
         return asdict(self)
 
     def run(self, seed: int | None = None):
+        """One run of the scenario (:func:`~distswarm.sim.localization.run_localization`).
+
+        Parameters
+        ----------
+        seed : int, optional
+            The run's seed (default the scenario's ``seed``, the figure's run).
+
+        Returns
+        -------
+        LocalizationResult
+            The run, with the scenario's parameters.
+        """
         params = LocalizationParams(
             epsilon=self.epsilon,
             agents=self.agents,
@@ -157,7 +209,7 @@ def single_run_claim(res, name: str, seed) -> Claim:
         The run.
     name : str
         The scenario name the claim carries.
-    seed
+    seed : int
         The run's seed, as shown in the claim's text.
 
     Returns

@@ -28,7 +28,29 @@ HOLD = 20.0  #: s, the final window over which φ_T must hold
 
 @dataclass(frozen=True)
 class PursuitScenario:
-    """A Ch. 3 run: ``kind`` "hijack" (unicycles, MPC) or "navigation" (§3.5)."""
+    """A Ch. 3 run: ``kind`` "hijack" (unicycles, MPC) or "navigation" (§3.5).
+
+    Parameters
+    ----------
+    name : str
+        Registry key, e.g. ``"fig3.9"``.
+    group : str
+        The figure it belongs to (figures and group claims are per group).
+    reference : str
+        Thesis section / figure / equations.
+    title : str
+        One line for plots and tables.
+    kind : {"hijack", "navigation"}
+        The run: the hijack (:func:`distswarm.sim.run_hijack`) or the §3.5
+        navigation-function run (:func:`distswarm.sim.navigation.run_navigation`).
+    params : dict
+        The run's parameters: overrides of :class:`~distswarm.params.HijackParams`
+        for a hijack, the keyword arguments of ``run_navigation`` for a navigation run.
+    behavior : str
+        The kind of scenario ``distswarm reproduce`` dispatches on (``"pursuit"``).
+    notes : str
+        Choices the thesis leaves open.
+    """
 
     name: str
     group: str
@@ -40,9 +62,24 @@ class PursuitScenario:
     notes: str = ""
 
     def as_dict(self) -> dict:
+        """The scenario as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            Every field by name.
+        """
         return asdict(self)
 
     def run(self):
+        """Run the scenario.
+
+        Returns
+        -------
+        UnicycleResult or tuple of NavigationRun
+            A hijack's run; for a navigation scenario, the herded run and its
+            baseline (the same start with the pursuer still, ``herd=False``).
+        """
         if self.kind == "navigation":
             return run_navigation(**self.params), run_navigation(**{**self.params, "herd": False})
         return run_hijack(HijackParams.from_dict(self.params, source=f"scenario {self.name}"))

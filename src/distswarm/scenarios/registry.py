@@ -45,7 +45,7 @@ LEADER_CLAIMS = ("centroid_leader", "collisions")
 class Scenario:
     """A reproducible run of the thesis.
 
-    Attributes
+    Parameters
     ----------
     name : str
         Registry key, e.g. ``"fig4.4a"``.
@@ -55,8 +55,16 @@ class Scenario:
         Thesis section / figure / equations.
     title : str
         One line for plots and tables.
-    n, r, s_over_r, seed : parameters of the aggregation run.
+    n : int
+        Number of agents (a parameter of the aggregation run).
+    s_over_r : float
+        The sensing radius as a multiple of the desired distance, s/r.
+    seed : int
+        The seed of the one generator that draws the start (and the leader).
+    r : float
+        The desired inter-agent distance (default 1.0); ``s = s_over_r · r``.
     behavior : {"aggregation", "leader-follower"}
+        The system run (default ``"aggregation"``).
     initial : {"random_connected", "hexagon", "aggregated"}
         Initial-condition recipe, seeded by ``numpy.random.default_rng(seed)``:
         :func:`distswarm.random_connected`; a centred regular hexagon of side
@@ -64,14 +72,28 @@ class Scenario:
         ``initial_noise · r`` on every coordinate; or ``"aggregated"``, a
         random connected start run to rest by the aggregation protocol
         (:func:`distswarm.sim.leader.aggregated_start`).
-    mode, speed, heading, leader_rule : leader-follower only
-        Architecture (``mixed``, ``stubborn``, ``feedback``), step speed and
-        heading (radians) of the reference, and how the leader is chosen
+    initial_noise : float
+        The hexagon's noise: its standard deviation in units of ``r`` (default 0).
+    method : {"continuous", "discrete"}
+        Passed to :func:`distswarm.simulate`.
+    t_final : float
+        Passed to :func:`distswarm.simulate`.
+    tol : float
+        Passed to :func:`distswarm.simulate`.
+    claims : tuple of str
+        Names of the checks in :mod:`distswarm.scenarios.claims`.
+    notes : str
+        Choices the thesis leaves open.
+    mode : str
+        Leader-follower only: the architecture (``mixed``, ``stubborn``, ``feedback``).
+    speed : float
+        Leader-follower only: the step speed of the reference.
+    heading : float
+        Leader-follower only: the step heading of the reference (radians).
+    leader_rule : str
+        Leader-follower only: how the leader is chosen
         (:func:`distswarm.behaviors.choose_leader`; ``"random"`` draws from the
         same generator, after the start).
-    method, t_final, tol : passed to :func:`distswarm.simulate`.
-    claims : names of the checks in :mod:`distswarm.scenarios.claims`.
-    notes : choices the thesis leaves open.
     """
 
     name: str
@@ -97,9 +119,17 @@ class Scenario:
 
     @property
     def s(self) -> float:
+        """The sensing radius ``s = s_over_r · r``."""
         return self.s_over_r * self.r
 
     def as_dict(self) -> dict:
+        """The scenario as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            Every field by name, ``claims`` as a list.
+        """
         d = asdict(self)
         d["claims"] = list(self.claims)
         return d
@@ -255,7 +285,16 @@ SCENARIOS: dict[str, Scenario] = {
 
 def all_scenarios() -> dict:
     """Every registered scenario: the swarm runs, the Ch. 6 localization runs, the Ch. 3 runs,
-    the Ch. 2 baselines."""
+    the Ch. 2 baselines.
+
+    Returns
+    -------
+    dict
+        Scenario name to its scenario (:class:`Scenario`,
+        :class:`~distswarm.scenarios.localization.LocalizationScenario`,
+        :class:`~distswarm.scenarios.pursuit.PursuitScenario` or
+        :class:`~distswarm.scenarios.baselines.BaselineScenario`), in that order.
+    """
     from .baselines import BASELINE_SCENARIOS
     from .localization import LOCALIZATION_SCENARIOS
     from .pursuit import PURSUIT_SCENARIOS
@@ -303,6 +342,7 @@ def make_behavior(sc: Scenario, *, leader: int | None = None):
     Returns
     -------
     Aggregation or LeaderFollower
+        A new behaviour with the scenario's ``r`` and ``s``.
 
     Raises
     ------
@@ -380,8 +420,13 @@ def run_scenario(sc: Scenario, *, progress=None) -> tuple[SimulationResult, list
     Returns
     -------
     result : SimulationResult
+        The run; its ``parameters`` hold the scenario (``as_dict()``), ``r``, ``s``
+        and ``s_over_r``.
     claims : list of Claim
-    behavior : the behaviour object used
+        The checks ``sc.claims`` names that apply to the run, each saying whether it
+        holds (:func:`~distswarm.scenarios.claims.check_claims`).
+    behavior : Aggregation or LeaderFollower
+        The behaviour object used.
     """
     behavior, x0 = scenario_setup(sc)
     res = simulate(

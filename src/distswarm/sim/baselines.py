@@ -42,7 +42,47 @@ _FRAMES = ("positions", "velocities", "heading", "bin")
 
 @dataclass
 class BaselineRun(RecordedRun):
-    """One run of a Ch. 2 baseline (T records, F frames, n agents): see the module."""
+    """One run of a Ch. 2 baseline (T records, F frames, n agents): see the module.
+
+    Parameters
+    ----------
+    times : ndarray, shape (T,)
+        The record times (guidance: the steps, as floats).
+    series : dict of str to ndarray
+        Per-record series by name, each (T,) float: e.g. Vicsek's ``order`` v_a,
+        flocking's ``deviation_energy``, guidance's ``distance``.
+    frame_times : ndarray, shape (F,)
+        The times of the frames.
+    positions : ndarray, shape (F, n, 2), optional
+        Every agent's position at each frame, where the system has positions.
+    velocities : ndarray, shape (F, n, 2), optional
+        Every agent's velocity at each frame, where the system has velocities.
+    heading : ndarray, shape (F, n), optional
+        Every agent's heading at each frame, where the system has headings (Vicsek).
+    bins : ndarray of int, shape (F, n), optional
+        Every agent's bin of the grid at each frame (guidance; −1: a removed agent).
+    arrays : dict of str to ndarray
+        Constants of the run by name (guidance's target ``pi``, chain ``M`` and
+        ``keep_out`` mask); empty when none.
+    box : float
+        The periodic box side (0: none).
+    events : list of Event
+        The run's events in time order (:class:`~distswarm.records.Event`).
+    status : Status
+        Why the run ended.
+    message : str
+        How the run ended, in words (e.g. ``"reached t_final"``).
+    parameters : dict
+        What the run function used, JSON-ready: enough to replay the run.
+    seed : int or None
+        The seed recorded for provenance, None where the run was given none.
+    version : str
+        The distswarm version that made the run.
+    system : str
+        The system simulated (as :class:`~distswarm.records.RecordedRun` lists them).
+    params : Params or None
+        The system's parameter dataclass, where the run was made from one.
+    """
 
     FORMAT = "distswarm-baseline"
     READS = (2,)
@@ -59,6 +99,7 @@ class BaselineRun(RecordedRun):
 
     @property
     def n(self) -> int:
+        """Number of agents (from the frames, else from the run's parameters; 0 if neither)."""
         for a in (self.positions, self.heading, self.bins):
             if a is not None:
                 return int(a.shape[1])
@@ -127,8 +168,9 @@ def run_consensus(params: ConsensusParams | None = None, *, seed: int = 0, x0=No
     Parameters
     ----------
     params : ConsensusParams, optional
-        n, r, s/r, the graph (``"s-disk"`` switching, or ``"fixed"``: the start's
-        s-disk graph kept), the time model, dt, t_final, tol.
+        The set-up (default ``ConsensusParams()``): n, r, s/r, the graph (``"s-disk"``
+        switching, or ``"fixed"``: the start's s-disk graph kept), the time model, dt,
+        t_final, tol.
     seed : int, keyword-only
         ``numpy.random.default_rng(seed)`` draws the start
         (:func:`distswarm.random_connected`), as ``distswarm run aggregation --seed``.

@@ -29,6 +29,20 @@ def run_encounter(params: EncounterParams | None = None, *, seed: int) -> Unicyc
     seed : int
         ``numpy.random.default_rng(seed)`` draws the encounter and the policy's
         randomness.
+
+    Returns
+    -------
+    UnicycleResult
+        The evader (agent 0, its goal along +x) and the intruders, of system
+        ``"avoidance"``; it runs to ``t_final`` (the evader stops at its goal), and
+        ``parameters`` holds ``params.to_dict()`` with ``kind="encounter"``.
+
+    Examples
+    --------
+    >>> import distswarm as ds
+    >>> res = ds.run_encounter(ds.EncounterParams(intruders=1, t_final=2.0), seed=0)
+    >>> print(res.status, res.system, res.n, res.poses.shape)
+    final_time avoidance 2 (21, 2, 3)
     """
     if params is None:
         params = EncounterParams()

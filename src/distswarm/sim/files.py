@@ -53,6 +53,7 @@ def load(path) -> RecordedRun:
     Parameters
     ----------
     path : str or Path
+        The run file (netCDF-4), e.g. one written by a run's ``save``.
 
     Returns
     -------
@@ -65,6 +66,20 @@ def load(path) -> RecordedRun:
     ParameterError
         If the file is missing, not netCDF-4, of another format or of a newer
         version (the message names what was found and what this release reads).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import distswarm as ds
+    >>> res = ds.simulate(ds.Aggregation(r=1.0, s=1.2), ds.lattice(4, spacing=1.1),
+    ...                   method="discrete", t_final=1.0)
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     saved = res.save(os.path.join(folder, "run.nc"))
+    ...     back = ds.load(saved)
+    ...     print(type(back).__name__, back.format, back.status)
+    ...     print(bool((back.positions == res.positions).all()))
+    SimulationResult distswarm-run/2 final_time
+    True
     """
     from .._io import read_netcdf
 

@@ -57,6 +57,15 @@ def run_hijack(
     UnicycleResult
         Evader (agent 0) and pursuer (agent 1); ``parameters`` holds
         ``params.to_dict()``.
+
+    Examples
+    --------
+    A short run with a small MPC horizon:
+
+    >>> import distswarm as ds
+    >>> res = ds.run_hijack(ds.HijackParams(t_final=1.0, horizon=5))
+    >>> print(res.status, res.system, res.n, res.poses.shape)
+    final_time pursuit 2 (11, 2, 3)
     """
     if params is None:
         params = HijackParams()

@@ -101,6 +101,47 @@ class LargeRunResult(RecordedRun):
     ``positions`` (snapshots, n, 2) at ``position_steps``, and ``final_positions``;
     the fields of every :class:`~distswarm.records.RecordedRun` (no events: this
     runner records none).
+
+    Parameters
+    ----------
+    steps : ndarray of int, shape (records,)
+        The step of each record (0 first, the last step run last).
+    times : ndarray, shape (records,)
+        The time of each record, ``steps * dt``.
+    metrics : dict of str to ndarray
+        One (records,) array per name of ``METRICS``: ``edge_count``, ``potential``
+        (eq. 4.8), ``max_speed``, ``mean_speed``, ``max_degree``, ``min_distance`` (inf
+        if every pair is farther than about ``s``) and ``isolated`` (agents with no
+        neighbour); the counts are int64.
+    centroid : ndarray, shape (records, 2)
+        The swarm's centroid at each record.
+    components : ndarray of int, shape (records,)
+        The number of connected components of the s-disk graph at each record, −1
+        where not computed.
+    position_steps : ndarray of int, shape (snapshots,)
+        The steps at which positions were kept.
+    positions : ndarray, shape (snapshots, n, 2)
+        The positions at ``position_steps``.
+    final_positions : ndarray, shape (n, 2)
+        The positions at the end of the run.
+    resumed_from : int
+        The step this run resumed from (0: a fresh start).
+    events : list of Event
+        The run's events in time order (:class:`~distswarm.records.Event`).
+    status : Status
+        Why the run ended.
+    message : str
+        How the run ended, in words (e.g. ``"reached t_final"``).
+    parameters : dict
+        What the run function used, JSON-ready: enough to replay the run.
+    seed : int or None
+        The seed recorded for provenance, None where the run was given none.
+    version : str
+        The distswarm version that made the run.
+    system : str
+        The system simulated (as :class:`~distswarm.records.RecordedRun` lists them).
+    params : Params or None
+        The system's parameter dataclass, where the run was made from one.
     """
 
     FORMAT = "distswarm-large"
@@ -160,6 +201,7 @@ def load_large(path) -> LargeRunResult:
     Returns
     -------
     LargeRunResult
+        The recorded summary run.
 
     Raises
     ------
@@ -250,6 +292,19 @@ def simulate_large(
     Returns
     -------
     LargeRunResult
+        The summary records; ``status`` is ``final_time``, ``converged`` (the speed
+        fell below ``tol``) or ``failed`` (coincident agents or a non-finite state,
+        the step in ``message``), and ``system`` is ``"large"``.
+
+    Examples
+    --------
+    >>> import distswarm as ds
+    >>> x0 = ds.lattice(16, spacing=1.1)
+    >>> res = ds.simulate_large(ds.Aggregation(r=1.0, s=1.2), x0, dt=0.05, steps=20)
+    >>> print(res.status, res.steps, res.final_positions.shape)
+    final_time [ 0 10 20] (16, 2)
+    >>> res.metrics["edge_count"].tolist()
+    [33, 33, 33]
     """
     from ..behaviors.aggregation import Aggregation
     from ..behaviors.leader import LeaderFollower

@@ -27,6 +27,47 @@ class LocalizationResult(RecordedRun):
     The fields of every :class:`~distswarm.records.RecordedRun` besides; a
     localization run has no events and ends at its last step (status
     ``final_time``).
+
+    Parameters
+    ----------
+    cells : ndarray of int, shape (T + 1,)
+        The observed robot's true cell ``q[0..T]``.
+    observations : ndarray, shape (T,)
+        The bumps ``γ[1..T]`` (1: a collision at that step, 0: none).
+    beliefs : ndarray, shape (T, M)
+        The filtered beliefs ``δ_k`` (eq. 6.8), one distribution over the cells per step.
+    smoothed : ndarray, shape (T, M)
+        The forward-backward posteriors.
+    viterbi : ndarray of int, shape (T,)
+        The most probable path of cells.
+    prior_only : ndarray, shape (T, M)
+        ``P^k δ_0``: the belief with no measurement.
+    occupancy : ndarray, shape (T + 1, M)
+        The filter's ``μ[k]`` (eq. 6.5).
+    collision_probability : ndarray, shape (T + 1, M)
+        The filter's ``φ[k]`` (eq. 6.2).
+    robots : dict of str to ndarray, optional
+        Every robot of a run with several filters (the Robotarium's), or None:
+        ``cells`` (T + 1, N) true cells, ``assigned`` (T + 1, N) the chain's cells,
+        ``positions`` (T + 1, N, 2) the centres at each step's end, ``observations``
+        (T, N) bumps, ``beliefs`` (T, N, M) filtered, ``prior_only`` (T, N, M); robot 0
+        is the run's own.
+    events : list of Event
+        The run's events in time order (:class:`~distswarm.records.Event`).
+    status : Status
+        Why the run ended.
+    message : str
+        How the run ended, in words (e.g. ``"reached t_final"``).
+    parameters : dict
+        What the run function used, JSON-ready: enough to replay the run.
+    seed : int or None
+        The seed recorded for provenance, None where the run was given none.
+    version : str
+        The distswarm version that made the run.
+    system : str
+        The system simulated (as :class:`~distswarm.records.RecordedRun` lists them).
+    params : Params or None
+        The system's parameter dataclass, where the run was made from one.
     """
 
     FORMAT = "distswarm-localization"
@@ -52,6 +93,7 @@ class LocalizationResult(RecordedRun):
 
     @property
     def M(self) -> int:
+        """Number of cells of the track."""
         return self.beliefs.shape[1]
 
     @property
@@ -152,12 +194,26 @@ def run_localization(
         the thesis' set-up; 0.01 and 0.1 for the footprint and thickness are
         ours, the thesis gives neither). ``filter_agents`` / ``filter_epsilon``
         of 0 mean the truth.
+    seed : int
+        ``numpy.random.default_rng(seed)`` draws everything.
     widths : sequence of float
         The track's cell widths (default the thesis', §6.3.1).
     collision_area : float, optional
         A of eq. (6.2); default ``π(2r)²`` with r = ``params.robot_radius``.
-    seed : int
-        ``numpy.random.default_rng(seed)`` draws everything.
+
+    Returns
+    -------
+    LocalizationResult
+        The true cells, the bumps and what the filter made of them (filtered,
+        smoothed, Viterbi, prior alone); ``parameters`` holds ``params.to_dict()``
+        with the widths, the collision area and the filter's N and ε as used.
+
+    Examples
+    --------
+    >>> import distswarm as ds
+    >>> res = ds.run_localization(ds.LocalizationParams(steps=50), seed=1)
+    >>> print(res.status, res.system, res.cells.shape, res.beliefs.shape)
+    final_time localization (51,) (50, 10)
     """
     if params is None:
         params = LocalizationParams()

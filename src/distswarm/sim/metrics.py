@@ -73,6 +73,8 @@ def leader_series(result: SimulationResult, behavior) -> dict:
     result : SimulationResult
         A run of ``behavior``.
     behavior : distswarm.behaviors.LeaderFollower
+        The leader-follower behaviour the run was made with (its leader, reference
+        and field are evaluated at every record).
 
     Returns
     -------

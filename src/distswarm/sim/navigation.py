@@ -34,6 +34,39 @@ class NavigationRun(RecordedRun):
     and attributes ``baseline_reached_target``, ``baseline_min_target_distance``),
     so that its figure and its claim (herded into T, not alone) come from the
     file alone.
+
+    Parameters
+    ----------
+    times : ndarray, shape (T,)
+        The record times.
+    evader : ndarray, shape (T, 2)
+        The evader's position at each record.
+    pursuer : ndarray, shape (T, 2)
+        The pursuer's position at each record.
+    reached_target : bool
+        Whether the evader entered the target set T.
+    time_in_target : float
+        The first time inside T (NaN if never).
+    min_target_distance : float
+        The closest approach of the evader to c_T, the target's centre.
+    baseline : NavigationRun, optional
+        The same start with the pursuer still (None: no baseline kept).
+    events : list of Event
+        The run's events in time order (:class:`~distswarm.records.Event`).
+    status : Status
+        Why the run ended.
+    message : str
+        How the run ended, in words (e.g. ``"reached t_final"``).
+    parameters : dict
+        What the run function used, JSON-ready: enough to replay the run.
+    seed : int or None
+        The seed recorded for provenance, None where the run was given none.
+    version : str
+        The distswarm version that made the run.
+    system : str
+        The system simulated (as :class:`~distswarm.records.RecordedRun` lists them).
+    params : Params or None
+        The system's parameter dataclass, where the run was made from one.
     """
 
     FORMAT = "distswarm-navigation"
@@ -47,7 +80,18 @@ class NavigationRun(RecordedRun):
     baseline: NavigationRun | None = None  #: the same start with the pursuer still
 
     def with_baseline(self, alone: NavigationRun) -> NavigationRun:
-        """This run with ``alone`` (``herd=False``) as its baseline, kept in its file."""
+        """This run with ``alone`` (``herd=False``) as its baseline, kept in its file.
+
+        Parameters
+        ----------
+        alone : NavigationRun
+            The run of the same start with the pursuer still (``herd=False``).
+
+        Returns
+        -------
+        NavigationRun
+            A copy of this run whose ``baseline`` is ``alone``.
+        """
         return dataclasses.replace(self, baseline=alone)
 
     def _layout(self):

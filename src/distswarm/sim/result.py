@@ -35,32 +35,66 @@ __all__ = ["Event", "EventKind", "SimulationResult", "Status", "load"]
 class SimulationResult(RecordedRun):
     """Everything a run of :func:`distswarm.simulate` recorded (T records, n agents).
 
-    Attributes
+    Parameters
     ----------
     times : ndarray (T,)
+        The record times.
     positions : ndarray (T, n, 2)
+        Every agent's position at each record.
     potential : ndarray (T,)
         Total potential over the current edges (thesis eq. 4.8).
     continuous_potential : ndarray (T,)
         All-pairs saturated potential (reading notes on Lemma 2).
     edge_count : ndarray (T,) int
+        The number of edges of the s-disk graph at each record.
     connected : ndarray (T,) bool
+        Whether the s-disk graph is connected at each record.
     min_distance : ndarray (T,)
         Smallest distance over all pairs.
     max_speed : ndarray (T,)
         Largest agent speed ``max_i ‖u_i‖``.
     centroid : ndarray (T, 2)
+        The agents' mean position at each record.
     final_edges : ndarray (m, 2)
         The graph in force at the last record.
+    method : str
+        The time model that ran, ``"continuous"`` or ``"discrete"``.
     edges_born, edges_lost, collisions : ndarray (T,) int, or None
         The edges born, edges lost and collisions begun since the record before (at the
         first record: at its time). With ``parameters["events"] == "counted"`` these
         counts are all the run kept of them (no per-edge events); otherwise they are
         the events binned by record. None in files written before they were recorded.
-    method : str
-    events, status, message, parameters, seed, version, system, params
-        As every :class:`~distswarm.records.RecordedRun`; ``parameters["behavior"]``
-        is the behaviour serialised (:meth:`behavior`).
+    events : list of Event
+        The run's events in time order (edges born and lost, collisions, failures,
+        ...), as every :class:`~distswarm.records.RecordedRun`.
+    status : Status
+        Why the run ended.
+    message : str
+        How the run ended, in words (with the step or time and the cause of a failure).
+    parameters : dict
+        What :func:`distswarm.simulate` used, JSON-ready: enough to replay the run;
+        ``parameters["behavior"]`` is the behaviour serialised (:meth:`behavior`).
+    seed : int or None
+        The seed recorded for provenance (the one that made ``x0``), or None.
+    version : str
+        The distswarm version that made the run.
+    system : str
+        The system simulated, e.g. ``"aggregation"`` or ``"leader-follower"``.
+    params : Params or None
+        The system's parameter dataclass, where the run was made from one.
+
+    Examples
+    --------
+    >>> import distswarm as ds
+    >>> x0 = ds.lattice(7, spacing=1.1)
+    >>> res = ds.simulate(ds.Aggregation(r=1.0, s=1.2), x0, method="discrete", t_final=50.0,
+    ...                   tol=1e-4)
+    >>> print(res.status, res.n, res.positions.shape[1:], res.method)
+    converged 7 (7, 2) discrete
+    >>> int(res.edge_count[-1]), bool(res.connected.all()), round(float(res.min_distance[-1]), 2)
+    (10, True, 1.0)
+    >>> res.behavior()
+    Aggregation(r=1.0, s=1.2)
     """
 
     FORMAT = "distswarm-run"
@@ -101,6 +135,12 @@ class SimulationResult(RecordedRun):
     def behavior(self):
         """The behaviour the run was made with, rebuilt from the file's record of it.
 
+        Returns
+        -------
+        Behavior
+            A new behaviour of the recorded class and parameters (e.g. an
+            :class:`~distswarm.behaviors.Aggregation`).
+
         Raises
         ------
         SerialisationError
@@ -140,6 +180,14 @@ class SimulationResult(RecordedRun):
         return data, coords, {"method": self.method}
 
     def to_dataset(self):
+        """The run as an :class:`xarray.Dataset` (the module docstring has the layout).
+
+        Returns
+        -------
+        xarray.Dataset
+            The variables and attributes the run file holds, the potentials, the
+            connectivity and the per-record counts carrying a ``description``.
+        """
         ds = super().to_dataset()
         ds["potential"].attrs["description"] = "sum of 0.5*(d-r)^2 over current edges (eq. 4.8)"
         ds["continuous_potential"].attrs["description"] = "all-pairs saturated potential"
@@ -191,6 +239,7 @@ def load(path) -> SimulationResult:
     Returns
     -------
     SimulationResult
+        The recorded run, from this or an earlier format version.
 
     Raises
     ------

@@ -358,6 +358,18 @@ def simulate(
     -----
     DisconnectedStartWarning
         If the initial graph is disconnected (also recorded as an event).
+
+    Examples
+    --------
+    Seven agents of a triangular lattice, spaced 1.1, settle at the desired distance:
+
+    >>> import distswarm as ds
+    >>> x0 = ds.lattice(7, spacing=1.1)
+    >>> res = ds.simulate(ds.Aggregation(r=1.0, s=1.2), x0, t_final=50.0, tol=1e-4)
+    >>> print(res.status, res.method, res.final_positions.shape)
+    converged continuous (7, 2)
+    >>> int(res.edge_count[-1]), round(float(res.min_distance[-1]), 2)
+    (10, 1.0)
     """
     from ..initial import as_positions
 

@@ -44,6 +44,40 @@ class UnicycleResult(RecordedRun):
 
     ``system`` is ``"pursuit"`` (a hijack, :func:`distswarm.sim.run_hijack`) or
     ``"avoidance"`` (an encounter, :func:`distswarm.sim.run_encounter`).
+
+    Parameters
+    ----------
+    times : ndarray, shape (T,)
+        Record times, one per control period: ``0, dt, 2 dt, ...``.
+    poses : ndarray, shape (T, n, 3)
+        Each agent's ``[x, y, heading]`` at each record (heading in rad).
+    speed : ndarray, shape (T, n)
+        The speed ``v`` held from that record to the next; NaN at the last record.
+    turn_rate : ndarray, shape (T, n)
+        The turn rate ``ω`` (rad/s) held from that record to the next; NaN at the last
+        record.
+    min_distance : ndarray, shape (T,)
+        The smallest pair distance over the period ending at that record (at the
+        first: at the start).
+    info : dict of str to ndarray
+        Per controller info key, a (T, n) array of what each agent reported at each
+        control period (NaN where an agent does not report it, and at the last record).
+    events : list of Event
+        The run's events in time order (:class:`~distswarm.records.Event`).
+    status : Status
+        Why the run ended.
+    message : str
+        How the run ended, in words (e.g. ``"reached t_final"``).
+    parameters : dict
+        What the run function used, JSON-ready: enough to replay the run.
+    seed : int or None
+        The seed recorded for provenance, None where the run was given none.
+    version : str
+        The distswarm version that made the run.
+    system : str
+        The system simulated (as :class:`~distswarm.records.RecordedRun` lists them).
+    params : Params or None
+        The system's parameter dataclass, where the run was made from one.
     """
 
     FORMAT = "distswarm-unicycle"
@@ -57,10 +91,12 @@ class UnicycleResult(RecordedRun):
 
     @property
     def n(self) -> int:
+        """Number of agents."""
         return int(self.poses.shape[1])
 
     @property
     def separation_kept(self) -> bool:
+        """True if the run recorded no ``collision`` event (no pair came within ``R_pz``)."""
         return not self.events_of(EventKind.COLLISION)
 
     def _layout(self):
@@ -149,6 +185,7 @@ def simulate_unicycles(
     dt : float
         Control period (inputs held over it).
     t_final : float
+        Final time, > 0: the run takes ``ceil(t_final / dt)`` control periods.
     R_pz : float, optional
         Protected-zone radius for the separation check; no check if None.
     speeds0 : array_like (n,), optional
@@ -166,6 +203,13 @@ def simulate_unicycles(
         End with ``Status.ARRIVED`` once every controller reports ``done``.
     parameters : dict, optional
         Recorded with the result (JSON-serialisable).
+
+    Returns
+    -------
+    UnicycleResult
+        The recorded run; ``status`` is ``final_time``, ``arrived`` (every controller
+        done) or ``separation_lost`` (with ``stop_on_collision``), and ``parameters``
+        holds ``parameters`` with ``dt``, ``t_final``, ``R_pz`` and ``substeps`` added.
     """
     p = np.asarray(poses0, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3 or len(p) < 1 or not np.all(np.isfinite(p)):

@@ -3,8 +3,8 @@
 Figures are built on :class:`matplotlib.figure.Figure` directly (no pyplot
 state, no GUI backend) and written atomically as PNG.
 
-One module a domain: :mod:`.swarm` (Ch. 4-5 and large swarms), :mod:`.pursuit`
-(Ch. 3), :mod:`.localization` (Ch. 6), :mod:`.sweeps`, :mod:`.recorded` (the figure
+One module a domain: ``viz.swarm`` (Ch. 4-5 and large swarms), ``viz.pursuit``
+(Ch. 3), ``viz.localization`` (Ch. 6), ``viz.sweeps``, ``viz.recorded`` (the figure
 of any run file).
 """
 

@@ -9,7 +9,23 @@ from .._io import atomic_write
 
 
 def save_figure(fig: Figure, path, *, dpi: int = 130):
-    """Save ``fig`` as PNG, atomically."""
+    """Save ``fig`` as PNG, atomically.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure, saved with a tight bounding box.
+    path : str or path-like
+        The PNG file; its folder is created if missing, and an existing file is
+        replaced only once the new one is complete.
+    dpi : int, keyword-only
+        Resolution, dots per inch (default 130).
+
+    Returns
+    -------
+    Path
+        The file written, ``path``.
+    """
     return atomic_write(
         path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi, bbox_inches="tight")
     )

@@ -44,6 +44,8 @@ def frame_indices(count: int, max_frames: int) -> np.ndarray:
     Returns
     -------
     ndarray of int
+        Increasing record indices in ``[0, count)``: all of them when
+        ``count <= max_frames``, else ``max_frames`` of them.
     """
     if count <= max_frames:
         return np.arange(count)
@@ -63,6 +65,7 @@ def frame_count(res, max_frames: int = 200) -> int:
     Returns
     -------
     int
+        The number of frames, ``min(records, max_frames)``.
 
     Raises
     ------

@@ -48,6 +48,9 @@ def plot_vicsek(res, *, title: str = "") -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+        Two panels, the last frame's headings and v_a against the step, and a third
+        with the v_a(η) curve when one was recorded; a ``Figure`` not attached to
+        pyplot.
     """
     curve = res.parameters.get("curve")
     fig = Figure(figsize=(12 if curve else 9, 4.2), layout="constrained")
@@ -88,6 +91,9 @@ def plot_flocking(res, *, title: str = "") -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+        Two panels: the paths with the last frame's velocities (and the γ-agent's
+        path when recorded), and the deviation energy, velocity mismatch and
+        connectivity against t; a ``Figure`` not attached to pyplot.
     """
     fig = Figure(figsize=(11, 4.2), layout="constrained")
     a, b = fig.subplots(1, 2)
@@ -129,6 +135,10 @@ def plot_guidance(res, *, title: str = "") -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+        Three panels: the target π and the swarm's last histogram on the grid (the
+        keep-out cells masked, one colour scale), and the swarm's total variation
+        to π against the step, beside that of the density ``x(t) = Mᵗx₀`` and the
+        1/√N floor; a ``Figure`` not attached to pyplot.
     """
     p = res.parameters
     rows, cols = int(p["rows"]), int(p["cols"])
@@ -171,6 +181,9 @@ def plot_track_guidance(res, *, title: str = "") -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+        Two panels against the step: the total variation to π of both swarms with
+        the 1/√N floor, and the fraction of agents whose PMAP cell is their own
+        with the chance level; a ``Figure`` not attached to pyplot.
     """
     fig = Figure(figsize=(10, 4), layout="constrained")
     a, b = fig.subplots(1, 2)

@@ -10,7 +10,20 @@ from ._common import _panel
 
 
 def plot_track(ax, widths, *, title: str | None = None):
-    """The circular track of thesis Fig. 6.2: one annular sector per cell, sized by its width."""
+    """The circular track of thesis Fig. 6.2: one annular sector per cell, sized by its width.
+
+    Cell 0 starts at the top and the cells follow clockwise, each labelled with its
+    index inside and its width outside.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw in.
+    widths : array_like (M,)
+        The cells' widths; each sector's angle is its width's share of the sum.
+    title : str, optional, keyword-only
+        The axes' title (default None: no title).
+    """
     from matplotlib.patches import Wedge
 
     w = np.asarray(widths, dtype=float)
@@ -50,7 +63,17 @@ def plot_track(ax, widths, *, title: str | None = None):
 
 
 def plot_cells(ax, res, *, title: str | None = None):
-    """True cell against the PMAP estimate over time (thesis Fig. 6.3), bumps as ticks."""
+    """True cell against the PMAP estimate over time (thesis Fig. 6.3), bumps as ticks.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw in.
+    res : LocalizationResult
+        The run: its true cells, bumps and filtered beliefs over T steps, M cells.
+    title : str, optional, keyword-only
+        The axes' title (default None: no title).
+    """
     k = np.arange(1, res.observations.size + 1)
     ax.step(k, res.cells[1:], where="post", color="k", lw=1.2, label="true cell")
     ax.plot(k, res.estimate, ".", color="C3", ms=3, label="PMAP estimate (eq. 6.9)")
@@ -66,7 +89,17 @@ def plot_cells(ax, res, *, title: str | None = None):
 
 
 def plot_beliefs(ax, res, *, title: str | None = None):
-    """The filtered belief δ_k (eq. 6.8) as a heat map, the true cell on top."""
+    """The filtered belief δ_k (eq. 6.8) as a heat map, the true cell on top.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw in; a colour bar (belief, 0 to 1) is added beside it.
+    res : LocalizationResult
+        The run: its true cells, bumps and filtered beliefs over T steps, M cells.
+    title : str, optional, keyword-only
+        The axes' title (default None: no title).
+    """
     T = res.observations.size
     im = ax.imshow(
         res.beliefs.T,
@@ -86,7 +119,21 @@ def plot_beliefs(ax, res, *, title: str | None = None):
 
 
 def plot_localization(res, *, title: str = "") -> Figure:
-    """Three panels: the track, true cell against the estimate, the belief."""
+    """Three panels: the track, true cell against the estimate, the belief.
+
+    Parameters
+    ----------
+    res : LocalizationResult
+        The run; ``parameters["widths"]`` gives the track.
+    title : str, keyword-only
+        Put before the second and third panels' titles (default ``""``: none).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One row of the three panels (:func:`plot_track`, :func:`plot_cells`,
+        :func:`plot_beliefs`); a ``Figure`` not attached to pyplot.
+    """
     fig = Figure(figsize=(15, 3.8), layout="constrained")
     a, b, c = fig.subplots(1, 3, width_ratios=[1, 2, 2])
     plot_track(a, res.parameters["widths"], title="track (cell: width)")
@@ -96,7 +143,20 @@ def plot_localization(res, *, title: str = "") -> Figure:
 
 
 def localization_group_figure(runs) -> Figure:
-    """Fig. 6.2-6.3: one row per run ``(scenario, result)``."""
+    """Fig. 6.2-6.3: one row per run ``(scenario, result)``.
+
+    Parameters
+    ----------
+    runs : list of tuple
+        ``(Scenario, LocalizationResult)`` pairs, one a row, in order; the
+        scenario's ``reference``, ``title`` and ``seed`` go in the titles.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``len(runs)`` rows of the three panels of :func:`plot_localization`; a
+        ``Figure`` not attached to pyplot.
+    """
     fig = Figure(figsize=(15, 3.8 * len(runs)), layout="constrained")
     axes = fig.subplots(len(runs), 3, squeeze=False, width_ratios=[1, 2, 2])
     for row, (sc, res) in zip(axes, runs, strict=True):

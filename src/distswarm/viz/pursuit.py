@@ -10,7 +10,23 @@ from matplotlib.figure import Figure
 def plot_unicycle_paths(
     ax, res, *, labels=None, R_pz: float | None = None, title: str | None = None
 ):
-    """Paths of a unicycle run, start marked, protected zones drawn at the end."""
+    """Paths of a unicycle run, start marked, protected zones drawn at the end.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw in (equal aspect, with a legend).
+    res : UnicycleResult
+        The run: its ``poses`` (T, n, 3); each agent's last heading is drawn as a
+        unit arrow.
+    labels : list of str, optional, keyword-only
+        The agents' legend labels, one an agent (default None: ``"agent i"``).
+    R_pz : float, optional, keyword-only
+        Radius of the protected zone drawn (dotted) about each agent's last
+        position (default None: none drawn).
+    title : str, optional, keyword-only
+        The axes' title (default None: no title).
+    """
     from matplotlib.patches import Circle
 
     P = res.poses
@@ -40,7 +56,23 @@ def plot_unicycle_paths(
 
 
 def plot_hijack(res, *, title: str = "") -> Figure:
-    """Fig. 3.7-3.10 style: paths; evader heading, its target β̂ and φ_T; separation."""
+    """Fig. 3.7-3.10 style: paths; evader heading, its target β̂ and φ_T; separation.
+
+    Parameters
+    ----------
+    res : UnicycleResult
+        A hijack run (evader agent 0, pursuer agent 1); ``info`` holds ``target``
+        and ``solve_time``, ``parameters`` ``R_pz``, ``phi_T``, ``phi_E`` and ``dt``.
+    title : str, keyword-only
+        Put above the note of how the run ended (default ``""``: the note alone).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels: the paths; the evader's heading, the heading it steers to,
+        φ_T and φ0 against t; the pair's distance against R_pz, with the MPC
+        solve time (ms) against Δt; a ``Figure`` not attached to pyplot.
+    """
     p = res.parameters
     fig = Figure(figsize=(12, 4.2), layout="constrained")
     a, b, c = fig.subplots(1, 3)
@@ -92,6 +124,9 @@ def plot_snapshots(res, *, times=None, title: str = "") -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+        Two panels (a) and (b), one a time, each with the paths so far, both
+        headings, the circles R_pz and R_pz(1 + margin) about the pursuer, and
+        the evader's steered-to heading; a ``Figure`` not attached to pyplot.
     """
     from matplotlib.patches import Circle
 
@@ -152,6 +187,8 @@ def plot_approach(res, *, title: str = "") -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+        One panel: β̂ and the evader's heading φ_E (rad) against t up to the switch
+        (the whole run if there is none), the switch marked; a ``Figure`` not attached to pyplot.
     """
     t = res.times
     mode = res.info["mode"][:, 1]
@@ -189,6 +226,8 @@ def plot_guard_set(poses, *, title: str = "") -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+        One 3-D scatter of the poses coloured by φ', the evader at the origin;
+        a ``Figure`` not attached to pyplot.
     """
     P = np.asarray(poses, dtype=np.float64)
     fig = Figure(figsize=(6.5, 5.5), layout="constrained")
@@ -205,7 +244,25 @@ def plot_guard_set(poses, *, title: str = "") -> Figure:
 
 
 def plot_navigation(herded, alone=None, *, title: str = "") -> Figure:
-    """Fig. 3.11 style: the evader herded into T against its path without the pursuer."""
+    """Fig. 3.11 style: the evader herded into T against its path without the pursuer.
+
+    Parameters
+    ----------
+    herded : NavigationRun
+        The herded run: the evader's and the pursuer's paths, with the target set
+        T (``target_center``, ``target_radius``) and the goal ``q_G`` in its
+        ``parameters``.
+    alone : NavigationRun, optional
+        The evader's run without the pursuer, drawn dotted (default None:
+        ``herded.baseline``, if it carries one).
+    title : str, keyword-only
+        The axes' title (default ``""``: ``"navigation-function evader (eq. 3.31)"``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel: T, the paths and the goal, in the plane; a ``Figure`` not attached to pyplot.
+    """
     from matplotlib.patches import Circle
 
     p = herded.parameters
@@ -227,7 +284,20 @@ def plot_navigation(herded, alone=None, *, title: str = "") -> Figure:
 
 
 def plot_encounter(res, *, title: str = "") -> Figure:
-    """An avoidance encounter: the evader's and the intruders' paths, R_pz drawn at the end."""
+    """An avoidance encounter: the evader's and the intruders' paths, R_pz drawn at the end.
+
+    Parameters
+    ----------
+    res : UnicycleResult
+        An avoidance run: the evader agent 0, the intruders the others.
+    title : str, keyword-only
+        The axes' title (default ``""``: ``"encounter"``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel of :func:`plot_unicycle_paths`; a ``Figure`` not attached to pyplot.
+    """
     fig = Figure(figsize=(7, 4), layout="constrained")
     plot_unicycle_paths(
         fig.subplots(),

@@ -15,6 +15,29 @@ def plot_recorded(res, *, behavior=None, title: str | None = None) -> Figure:
     ``behavior``: a leader-follower run's behaviour where the caller has it
     (default: rebuilt from the run's record); ``title`` defaults to
     :func:`distswarm.scenarios.recorded.run_title`.
+
+    Parameters
+    ----------
+    res : RecordedRun
+        The run, as returned by a run function or read back from its file; its
+        ``system`` picks the figure.
+    behavior : LeaderFollower, optional, keyword-only
+        For a leader-follower run only, as above (default None: ``res.behavior()``).
+    title : str, optional, keyword-only
+        The figure's title, as above (default None: the run's own title).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The system's figure (:func:`~distswarm.viz.swarm.plot_run`,
+        :func:`~distswarm.viz.localization.plot_localization`,
+        :func:`~distswarm.viz.pursuit.plot_hijack` and so on); a ``Figure`` not
+        attached to pyplot.
+
+    Raises
+    ------
+    ParameterError
+        If no figure is drawn for the run's system.
     """
     from ..scenarios.recorded import run_title
 

@@ -41,6 +41,9 @@ def run_files(path) -> tuple[Path, list[str]]:
     Returns
     -------
     (Path, list of str)
+        The root, an absolute folder (a file's own folder), and the files under it,
+        as sorted POSIX paths relative to it (a file: its name alone; a folder: every
+        ``*.nc`` under it, links that lead outside it left out).
 
     Raises
     ------
@@ -66,7 +69,18 @@ def run_files(path) -> tuple[Path, list[str]]:
 
 
 class ViewerServer(ThreadingHTTPServer):
-    """The viewer's HTTP server: ``root`` and the relative ``files`` it may serve."""
+    """The viewer's HTTP server: ``root`` and the relative ``files`` it may serve.
+
+    Parameters
+    ----------
+    address : tuple
+        ``(host, port)`` to bind to; a host with a ``:`` is bound as IPv6.
+    root : Path
+        The folder the files are relative to (:func:`run_files`).
+    files : list of str
+        The run files it may serve, POSIX paths relative to ``root``; a request for
+        any other is refused (403).
+    """
 
     daemon_threads = True
 
@@ -80,6 +94,7 @@ class ViewerServer(ThreadingHTTPServer):
 
     @property
     def url(self) -> str:
+        """The page's address, ``http://HOST:PORT/`` (a wildcard host as 127.0.0.1)."""
         host, port = self.server_address[:2]
         if host in ("0.0.0.0", "", "::"):
             host = "127.0.0.1"
@@ -87,25 +102,65 @@ class ViewerServer(ThreadingHTTPServer):
 
     @property
     def loopback(self) -> bool:
+        """Whether the server is bound to a loopback address (127.0.0.1 or ::1)."""
         return self.server_address[0] in ("127.0.0.1", "::1")
 
     def host_allowed(self, header: str | None) -> bool:
         """Served on loopback, a request must name loopback in its ``Host`` (a page of
-        another site that rebinds its name to 127.0.0.1 gets 403, not the runs)."""
+        another site that rebinds its name to 127.0.0.1 gets 403, not the runs).
+
+        Parameters
+        ----------
+        header : str or None
+            The request's ``Host`` header (None: it sent none).
+
+        Returns
+        -------
+        bool
+            True if the request may be answered: always when the server is not on
+            loopback, else only for ``127.0.0.1``, ``localhost`` or ``[::1]`` with
+            the server's port.
+        """
         if not self.loopback:
             return True
         port = self.server_address[1]
         return header in (f"127.0.0.1:{port}", f"localhost:{port}", f"[::1]:{port}")
 
     def handle_error(self, request, client_address):
-        """A browser that closed its tab mid-transfer is not an error to print."""
+        """A browser that closed its tab mid-transfer is not an error to print.
+
+        Other errors are printed as ``socketserver.BaseServer.handle_error`` does.
+
+        Parameters
+        ----------
+        request : socket.socket
+            The request's connection.
+        client_address : tuple
+            The client's ``(host, port)``.
+        """
         exc = sys.exc_info()[1]
         if isinstance(exc, ConnectionError):
             return
         super().handle_error(request, client_address)
 
     def scene_of(self, rel: str):
-        """The scene of an offered file (cached: the last four opened)."""
+        """The scene of an offered file (cached: the last four opened).
+
+        Parameters
+        ----------
+        rel : str
+            The file, one of ``files`` (relative to ``root``).
+
+        Returns
+        -------
+        Scene
+            The file's run as :func:`distswarm.viz.view.scene` gives it.
+
+        Raises
+        ------
+        PermissionError
+            If ``rel`` is not one of ``files``.
+        """
         if rel not in self.files:
             raise PermissionError(rel)
         with self._lock:

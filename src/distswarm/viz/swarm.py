@@ -10,7 +10,21 @@ from ._common import _time_axis, _value_axis
 
 
 def plot_configuration(ax, x, edges, *, color="C0", label=None):
-    """Agents as dots and the graph's edges as segments."""
+    """Agents as dots and the graph's edges as segments.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw in.
+    x : array_like (n, 2)
+        The agents' positions.
+    edges : array_like (m, 2) of int
+        The graph's edges as pairs of agent indices (drawn in grey).
+    color : color, keyword-only
+        The dots' matplotlib colour (default ``"C0"``).
+    label : str, optional, keyword-only
+        The dots' legend label (default None: none).
+    """
     x = np.asarray(x)
     edges = np.asarray(edges).reshape(-1, 2)
     for i, j in edges:
@@ -20,7 +34,19 @@ def plot_configuration(ax, x, edges, *, color="C0", label=None):
 
 
 def plot_trajectories(ax, result, *, title: str | None = None):
-    """Trajectories from hollow initial points to the final graph."""
+    """Trajectories from hollow initial points to the final graph.
+
+    The initial centroid is marked with a red ``+``.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw in.
+    result : SimulationResult
+        The run: its positions (T, n, 2), final graph and time series.
+    title : str, optional, keyword-only
+        The axes' title (default None: no title).
+    """
     pos = result.positions
     for i in range(result.n):
         ax.plot(pos[:, i, 0], pos[:, i, 1], lw=0.9, color=f"C{i % 10}", alpha=0.8)
@@ -56,6 +82,16 @@ def plot_potentials(ax, result, *, title: str | None = None):
 
     Time runs on a symlog axis where the record spans decades (the dynamics is
     over early), and the potentials on a symlog axis where they span decades.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw in.
+    result : SimulationResult
+        The run: its ``potential`` (eq. 4.8), ``continuous_potential`` (drawn
+        shifted to end on the same value) and ``edge_count`` over ``times``.
+    title : str, optional, keyword-only
+        The axes' title (default None: no title).
     """
     t = result.times
     ax.plot(t, result.potential, label="over current edges (eq. 4.8)", color="C0")
@@ -85,7 +121,22 @@ def plot_potentials(ax, result, *, title: str | None = None):
 
 
 def plot_run(result, *, title: str = "") -> Figure:
-    """Two panels: trajectories and potentials; the run's status and separation above."""
+    """Two panels: trajectories and potentials; the run's status and separation above.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run: its positions (T, n, 2), final graph and time series.
+    title : str, keyword-only
+        Put above the note of the run's status and separation (default ``""``:
+        the note alone).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The panels of :func:`plot_trajectories` and :func:`plot_potentials`; a
+        ``Figure`` not attached to pyplot.
+    """
     fig = Figure(figsize=(10, 4.4), layout="constrained")
     a, b = fig.subplots(1, 2)
     plot_trajectories(a, result, title="trajectories")
@@ -95,7 +146,23 @@ def plot_run(result, *, title: str = "") -> Figure:
 
 
 def plot_leader_trajectories(ax, result, behavior, *, title: str | None = None):
-    """Followers' paths in grey, the leader's in red, the centroid's dashed; final graph."""
+    """Followers' paths in grey, the leader's in red, the centroid's dashed; final graph.
+
+    The leader's position at the first ``connectivity_lost`` event, if any, is
+    marked with a cross.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw in.
+    result : SimulationResult
+        A leader-follower run.
+    behavior : LeaderFollower
+        The behaviour the run was made with: its ``leader`` index and, for the
+        speeds, its reference and field, evaluated at every record.
+    title : str, optional, keyword-only
+        The axes' title (default None: no title).
+    """
     pos = result.positions
     ell = behavior.leader
     for i in range(result.n):
@@ -118,7 +185,23 @@ def plot_leader_trajectories(ax, result, behavior, *, title: str | None = None):
 
 
 def plot_leader_speeds(ax, result, behavior, *, title: str | None = None, psi: bool = False):
-    """‖ẋ_i‖ of every agent over time (thesis Fig. 5.2 c, d), with ‖u_ref‖ and ‖ẋ̂‖."""
+    """‖ẋ_i‖ of every agent over time (thesis Fig. 5.2 c, d), with ‖u_ref‖ and ‖ẋ̂‖.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw in.
+    result : SimulationResult
+        A leader-follower run; its first ``connectivity_lost`` event, if any, is
+        marked.
+    behavior : LeaderFollower
+        The behaviour the run was made with: its ``leader`` index and, for the
+        speeds, its reference and field, evaluated at every record.
+    title : str, optional, keyword-only
+        The axes' title (default None: no title).
+    psi : bool, keyword-only
+        Also draw ψ (eq. 5.11) on a second axis (default False).
+    """
     from ..sim.metrics import leader_series
 
     ser = leader_series(result, behavior)
@@ -148,7 +231,26 @@ def plot_leader_speeds(ax, result, behavior, *, title: str | None = None, psi: b
 
 
 def plot_leader_run(result, behavior, *, title: str = "") -> Figure:
-    """Two panels: trajectories and speeds of a leader-follower run; status above."""
+    """Two panels: trajectories and speeds of a leader-follower run; status above.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A leader-follower run.
+    behavior : LeaderFollower
+        The behaviour the run was made with: its ``leader`` index and, for the
+        speeds, its reference and field, evaluated at every record.
+    title : str, keyword-only
+        Put above the note of the run's status and separation (default ``""``:
+        the note alone).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The panels of :func:`plot_leader_trajectories` and
+        :func:`plot_leader_speeds` (with ψ for a ``"feedback"`` leader); a
+        ``Figure`` not attached to pyplot.
+    """
     fig = Figure(figsize=(10, 4.4), layout="constrained")
     a, b = fig.subplots(1, 2)
     plot_leader_trajectories(a, result, behavior, title="trajectories")
@@ -163,6 +265,21 @@ def scenario_group_figure(group: str, runs) -> Figure:
     ``runs`` holds ``(scenario, behavior, result)`` triples. Fig. 4.4: final
     configurations side by side; Fig. 4.7: trajectories over potentials;
     leader-follower groups (Fig. 5.2, 5.4, eq. 5.3): trajectories over speeds.
+
+    Parameters
+    ----------
+    group : str
+        The scenarios' group, e.g. ``"fig4.4"`` or ``"fig4.7"`` (a leader-follower
+        group is told by its first scenario's ``behavior``).
+    runs : list of tuple
+        ``(Scenario, behavior, SimulationResult)`` triples, one a column, in order;
+        the scenarios' fields go in the panel titles.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One column a run: two rows for the leader-follower groups and Fig. 4.7, one
+        row of final configurations otherwise; a ``Figure`` not attached to pyplot.
     """
     k = len(runs)
     if runs and runs[0][0].behavior == "leader-follower":
@@ -201,7 +318,22 @@ def scenario_group_figure(group: str, runs) -> Figure:
 
 
 def plot_large(res, *, title: str = "") -> Figure:
-    """A large-swarm run: the last snapshot of positions; edges and speed over time."""
+    """A large-swarm run: the last snapshot of positions; edges and speed over time.
+
+    Parameters
+    ----------
+    res : LargeRunResult
+        The run: its ``final_positions`` and the ``edge_count`` and ``max_speed``
+        metrics over ``times``.
+    title : str, keyword-only
+        The figure's title (default ``""``: ``"large swarm"``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels: the final positions, and the edge count with the max speed (log
+        scale) against t; a ``Figure`` not attached to pyplot.
+    """
     fig = Figure(figsize=(11, 4), layout="constrained")
     a, b = fig.subplots(1, 2)
     x = res.final_positions

@@ -106,6 +106,27 @@ def plot_sweep_summary(
 
     ``summary`` is the output of :func:`distswarm.experiments.summarize`;
     panels whose columns are missing are skipped.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        One row a grid point, with the swept parameters and the metric columns
+        ``<stem>_frac``, ``<stem>_mean``/``_std`` or ``<stem>_median``/``_p25``/``_p75``.
+    x : str, keyword-only
+        The swept parameter on the horizontal axis.
+    line : str, optional, keyword-only
+        A swept parameter drawn as one line per value (default None: one line).
+    panels : sequence of tuple, keyword-only
+        ``(column stem, label, kind)`` of each panel, kind ``"frac"`` (a fraction),
+        ``"spread"`` (mean with a ±1 std band) or ``"median"`` (median with its IQR
+        band); default ``SWEEP_PANELS``.
+    title : str, keyword-only
+        The figure's title (default ``""``: none).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A grid of the panels found, two or three a row; a ``Figure`` not attached to pyplot.
     """
     panels = [p for p in panels if f"{p[0]}_frac" in summary or f"{p[0]}_mean" in summary]
     cols = 3 if len(panels) > 4 else 2
@@ -162,6 +183,26 @@ def plot_localization_study(summary, *, base: dict, title: str = "") -> Figure:
     Solid: PMAP accuracy (mean ± std); dashed: the prior alone; dotted: chance.
     The last panel tests the mean field: the microscopic bump rate against the
     rate the model predicts, at every point of the study.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        The localization study's summary (:func:`distswarm.experiments.summarize`):
+        the factors, ``measurements``, ``accuracy_mean``/``_std``,
+        ``prior_accuracy_mean``, ``chance_mean``, ``bump_rate_mean`` and
+        ``model_bump_rate_mean``; a ``filter_agents`` or ``filter_epsilon`` of 0
+        (the filter believes the truth) is drawn at the true value.
+    base : dict, keyword-only
+        Factor name to its base value (``agents``, ``epsilon``, ...): a factor's
+        panel keeps the rows where every other factor is at its base value.
+    title : str, keyword-only
+        The figure's title (default ``""``: none).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A 2 × 3 grid: one panel a factor present in ``summary``, then the
+        mean-field test; a ``Figure`` not attached to pyplot.
     """
     from matplotlib.ticker import NullLocator, ScalarFormatter
 

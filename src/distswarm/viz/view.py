@@ -50,7 +50,7 @@ CHUNK_BYTES = 1 << 22
 class Scene:
     """A run as the viewer draws it.
 
-    Attributes
+    Parameters
     ----------
     mode : str
         ``"points"`` or ``"bars"``.
@@ -67,8 +67,6 @@ class Scene:
         bars ``marker`` (F, 1): the highlighted cell.
     s : float or None
         The s-disk radius: edges ``‖x_i − x_j‖ <= s`` are drawn (None: no graph).
-    strict : bool
-        Edges ``‖x_i − x_j‖ < s`` instead (flocking's r-disk neighbours).
     zone : float or None
         A protected-zone radius drawn around each agent.
     roles : dict
@@ -84,6 +82,17 @@ class Scene:
         ``{"t", "frame", "kind", "i", "j", "message", "source"}``: ``source`` is
         ``"file"`` (the run's own events) or ``"derived"`` (read off a record:
         avoidance switching on or off, a bump).
+    box : float
+        The side of the periodic box the agents move in: the view is that square
+        (0: none, the view fits the positions and shapes).
+    trails : bool
+        Draw each agent's path up to the frame shown (the positions of every frame go
+        in :meth:`meta`).
+    strict : bool
+        Edges ``‖x_i − x_j‖ < s`` instead (flocking's r-disk neighbours).
+    speed_label : str
+        What the page calls the ``speed`` field (``"speed between records"`` where it
+        is a finite difference).
     missing : str or None
         Why there is nothing to draw (a run that kept no positions): the page says it.
     overlays : list or None
@@ -117,6 +126,7 @@ class Scene:
 
     @property
     def frame_count(self) -> int:
+        """Frames to draw: ``F``, or 0 when there is nothing to draw (``missing``)."""
         return 0 if self.missing else int(self.times.size)
 
     @property
@@ -133,7 +143,15 @@ class Scene:
         return self.width * base + sum(int(a.shape[1]) for a in self.fields.values())
 
     def bounds(self) -> list[float]:
-        """``[x0, x1, y0, y1]`` over every frame and shape (bars: the cells and [0, 1])."""
+        """``[x0, x1, y0, y1]`` over every frame and shape (bars: the cells and [0, 1]).
+
+        Returns
+        -------
+        list of float
+            The view's limits: points, those of the positions and shapes padded by
+            5 % of the larger side and the zone radius (the box, if there is one);
+            bars, ``[-0.5, m - 0.5, 0, 1.05 × the tallest bar or reference]``.
+        """
         if self.missing:
             return [0.0, 1.0, 0.0, 1.0]
         if self.mode == "bars":
@@ -158,7 +176,14 @@ class Scene:
         return [float(lo[0] - pad), float(hi[0] + pad), float(lo[1] - pad), float(hi[1] + pad)]
 
     def chunk(self) -> int:
-        """Frames per page request (at least 1)."""
+        """Frames per page request (at least 1).
+
+        Returns
+        -------
+        int
+            The most frames whose float32 blocks fit in ``CHUNK_BYTES``, at most
+            the frame count and at least 1.
+        """
         return max(1, min(self.frame_count, CHUNK_BYTES // max(4 * self.block, 1)))
 
     def meta(self, frames: np.ndarray | None = None) -> dict:
@@ -169,6 +194,15 @@ class Scene:
         frames : ndarray of int, optional
             The frame indices kept (an exported page may keep fewer): event frames and
             times refer to them.
+
+        Returns
+        -------
+        dict
+            JSON-ready (NaN aside: see ``clean_json``): ``format``
+            (``"distswarm-view/1"``), the scene's fields, ``frames`` (the count kept),
+            ``width``, ``block``, ``fields`` as ``[name, columns]`` pairs, the kept
+            ``times``, ``chunk``, ``bounds``, each event with its ``frame`` among the
+            kept ones, and ``trails`` and ``overlays`` of the kept frames.
         """
         keep = np.arange(self.frame_count) if frames is None else np.asarray(frames)
         times = self.times[keep] if self.frame_count else np.zeros(0)
@@ -210,6 +244,22 @@ class Scene:
 
     def frames(self, start: int, count: int, keep: np.ndarray | None = None) -> bytes:
         """Frames ``start .. start + count − 1`` (of ``keep``, default all) as float32 bytes.
+
+        Parameters
+        ----------
+        start : int
+            The first frame, in ``[0, F)`` (F the frames, or ``len(keep)``).
+        count : int
+            The most frames, >= 1; fewer are sent where the run ends.
+        keep : ndarray of int, optional
+            The frame indices kept (an exported page may keep fewer); ``start`` and
+            ``count`` count among them (default None: every frame).
+
+        Returns
+        -------
+        bytes
+            Little-endian float32, frame after frame: a frame's positions (n × 2, or
+            the m bar values), then each per-agent field in ``fields``' order.
 
         Raises
         ------
@@ -622,6 +672,9 @@ def page_html(config: dict, *, embedded: dict | None = None) -> str:
     Returns
     -------
     str
+        The whole HTML document, ``<!doctype html>`` first: ``config`` (and an
+        exported page's meta) as JSON safe inside its ``<script>`` elements, an
+        exported page's frames as base64.
     """
 
     def js(s):  # our own scripts' text: nothing in it may close the element
