@@ -82,7 +82,6 @@ numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
 numpydoc_validation_checks: set[str] = set()  # validated in tests/test_docstrings.py
 autosummary_imported_members = False
-autodoc_default_options = {"members": False}
 autodoc_typehints = "none"
 
 sphinx_gallery_conf = {
@@ -200,6 +199,14 @@ def write_api_pages(app, config=None) -> None:
     out = HERE / "api"
     out.mkdir(exist_ok=True)
     pages = api_owners()
+    # a page autosummary wrote for an object that is gone would fail the build
+    wanted = {f"{m}.{n}.rst" for m, names in pages.items() for n in names}
+    for stale in (out / "generated").glob("*.rst"):
+        if stale.name not in wanted:
+            stale.unlink()
+    for stale in out.glob("*.rst"):
+        if stale.stem not in pages and stale.stem not in ("index", "distswarm"):
+            stale.unlink()
     order = [m for m in _public_modules() if m in pages]
     for modname in order:
         mod = importlib.import_module(modname)

@@ -14,6 +14,7 @@ import sys
 from html.parser import HTMLParser
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 import distswarm
@@ -28,6 +29,8 @@ class _Page(HTMLParser):
     def __init__(self) -> None:
         super().__init__()
         self.images: list[str] = []
+        self.alts: dict[str, str] = {}  # alt text -> src
+        self.ids: set[str] = set()
         self.rows: list[list[str]] = []
         self.text: list[str] = []
         self._row: list[str] | None = None
@@ -35,8 +38,11 @@ class _Page(HTMLParser):
 
     def handle_starttag(self, tag, attrs):
         a = dict(attrs)
+        if a.get("id"):
+            self.ids.add(a["id"])
         if tag == "img" and a.get("src"):
             self.images.append(a["src"])
+            self.alts[a.get("alt") or ""] = a["src"]
         elif tag == "tr":
             self._row = []
         elif tag in ("td", "th") and self._row is not None:
@@ -112,6 +118,18 @@ def test_the_site_builds_with_its_pages(site):
         "development",
     ):
         assert (site / f"{page}.html").stat().st_size > 5_000, page
+    # every image a page shows is in the site (Sphinx copies the figures it finds;
+    # a Markdown image of a missing file would leave a broken <img>)
+    shown = 0
+    for html in site.rglob("*.html"):
+        for src in _read(html).images:
+            if src.startswith(("http:", "https:", "data:")):
+                continue
+            assert (html.parent / src.split("#")[0]).is_file(), f"{html.name}: {src}"
+            shown += 1
+    assert shown > 100
+    for chapter in "23456":
+        assert _read(site / f"chapter{chapter}.html").images, chapter
 
 
 @pytest.mark.slow
@@ -126,7 +144,7 @@ def test_each_chapter_page_shows_its_claims(site, chapter):
     assert f"{held} of {len(wanted)} claims held" in "".join(page.text)
     # the rows are the table's, in its order: compare scenario and claim text
     for row, line in zip(shown, wanted, strict=True):
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
         assert row[0] == cells[0]
         assert row[4] == cells[4]
 
@@ -151,9 +169,16 @@ def test_the_gallery_runs_every_scenario_and_study(site):
     for name in STUDIES:
         stem = "plot_study_" + name.replace("-", "_")
         page = _read(pages[stem])
-        assert any(i.endswith("summary.png") for i in page.images), name
-        text = "".join(page.text)
-        assert "status" in text and "ok" in text  # the task's row, run in process
+        # the study's own committed figure, byte for byte
+        src = page.alts[f"summary of the {name} study"]
+        committed = (ROOT / "studies" / name / "summary.png").read_bytes()
+        assert (pages[stem].parent / src).read_bytes() == committed, name
+        # the task run in process: its row, with its identity and no error status
+        row = {r[0]: r[1] for r in page.rows if len(r) == 2}
+        assert row.get("task_id") and row.get("error") == "None", name
+        # the committed summary, a row per grid point
+        grid = len(pd.read_csv(ROOT / "studies" / name / "summary.csv"))
+        assert sum(1 for r in page.rows if len(r) >= 3) >= grid, name
 
 
 @pytest.mark.slow
@@ -162,8 +187,60 @@ def test_the_api_reference_documents_the_core(site):
     core = [n for n in distswarm.__all__ if not n.startswith("_")]
     for name in core:
         assert f"ds.{name}" in index, name
+    # each core class's page documents its public methods and properties
+    import inspect
+
+    for name in core:
+        obj = getattr(distswarm, name)
+        if not inspect.isclass(obj):
+            continue
+        found = list((site / "api" / "generated").glob(f"*.{name}.html"))
+        assert len(found) == 1, name
+        ids = _read(found[0]).ids
+        members = [
+            m
+            for m, v in vars(obj).items()
+            if not m.startswith("_") and (inspect.isfunction(v) or isinstance(v, property))
+        ]
+        for m in members:
+            assert any(i.endswith(f".{name}.{m}") for i in ids), f"{name}.{m}"
     page = _read(site / "api" / "generated" / "distswarm.sim.simulate.html")
     text = " ".join("".join(page.text).split())
     # numpydoc's sections rendered from the docstring, with the thesis' equation cited
     for word in ("Parameters", "Returns", "Examples", "behavior", "x0", "t_final"):
         assert word in text, word
+
+
+def test_the_claims_table_keeps_a_pipe_inside_its_cell():
+    """A measured value with an absolute value, ``|a − b|``, stays in its cell when the
+    table is rendered (markdown-it, the parser MyST uses, as a reader of the Markdown)."""
+    from markdown_it import MarkdownIt
+
+    from distswarm.cli.reproduce import _claims_markdown
+    from distswarm.scenarios import Claim
+
+    claim = Claim(
+        scenario="x", reference="eq. (1)", claim="c", measured="max |a − b| = 2", holds=False
+    )
+    page = _Page()
+    page.feed(MarkdownIt("commonmark").enable("table").render(_claims_markdown([claim])))
+    assert page.rows[-1] == ["x", "eq. (1)", "c", "max |a − b| = 2", "no"]
+
+
+def test_every_markdown_table_row_has_its_header_cells():
+    """A ``|`` inside a table cell (an alternative in ``"a"|"b"``, an absolute value)
+    must be escaped, code spans included, or it splits the cell: GitHub and MyST both
+    drop the cells past the header's count without a word."""
+    bad = []
+    for page in [ROOT / "README.md", *sorted(DOCS.glob("*.md"))]:
+        header = None
+        for k, line in enumerate(page.read_text(encoding="utf-8").splitlines(), 1):
+            if not line.startswith("|"):
+                header = None
+                continue
+            cells = len(re.findall(r"(?<!\\)\|", line.rstrip()))
+            if header is None:
+                header = cells
+            elif cells != header:
+                bad.append(f"{page.name}:{k}: {cells - 1} cells, header {header - 1}")
+    assert not bad, "\n".join(bad)

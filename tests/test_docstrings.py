@@ -89,15 +89,36 @@ def public_objects() -> list[str]:
             if home != "distswarm" and not home.startswith("distswarm."):
                 continue
             found.add(f"{home}.{obj.__qualname__}")
-            if inspect.isclass(obj):
-                for attr, value in vars(obj).items():
+            if not inspect.isclass(obj):
+                continue
+            # its public methods and properties, those it inherits from distswarm's own
+            # (private) bases included, each named where it is defined
+            for base in obj.__mro__:
+                where = getattr(base, "__module__", "") or ""
+                if not where.startswith("distswarm"):
+                    continue
+                for attr, value in vars(base).items():
                     if attr.startswith("_"):
                         continue
                     if inspect.isfunction(value) or isinstance(
                         value, (property, classmethod, staticmethod)
                     ):
-                        found.add(f"{home}.{obj.__qualname__}.{attr}")
+                        found.add(f"{where}.{base.__qualname__}.{attr}")
     return sorted(found)
+
+
+def example_modules() -> list[str]:
+    """The modules whose examples run: the public ones and the private homes of public
+    objects (a re-export's examples live where it is defined)."""
+    modules = set(public_modules())
+    for name in public_objects():
+        parts = name.split(".")
+        for k in range(len(parts) - 1, 0, -1):
+            mod = ".".join(parts[:k])
+            if mod in sys.modules:
+                modules.add(mod)
+                break
+    return sorted(modules)
 
 
 def failures(prefix: str = "distswarm") -> list[str]:
@@ -173,7 +194,7 @@ def run_examples(mod, name: str) -> doctest.TestResults:
     return runner.summarize(verbose=False)
 
 
-@pytest.mark.parametrize("modname", public_modules())
+@pytest.mark.parametrize("modname", example_modules())
 def test_docstring_examples_run(modname):
     result = run_examples(importlib.import_module(modname), modname)
     assert result.failed == 0, f"{result.failed} of {result.attempted} examples failed"

@@ -88,24 +88,32 @@ def test_the_notebook_runs_cell_by_cell(tmp_path, monkeypatch, capsys):
     assert "UnicycleResult avoidance EncounterParams(" in out
 
 
-def test_the_readme_python_blocks_run_without_deprecated_names(tmp_path):
-    """Each ```python block of README.md runs on its own, with no DeprecationWarning from
-    distswarm (the 10⁶-agent block is the benchmark's, left out)."""
+def test_the_readme_and_docs_python_blocks_run_without_deprecated_names(tmp_path):
+    """Each ```python block of README.md and of the site's pages (docs/*.md) runs on its
+    own, with no DeprecationWarning from distswarm (the 10⁶-agent block is the
+    benchmark's, left out)."""
     import re
 
-    text = (EXAMPLES.parent / "README.md").read_text()
-    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    root = EXAMPLES.parent
+    pages = [root / "README.md", *sorted((root / "docs").glob("*.md"))]
     ran = 0
-    for k, block in enumerate(blocks):
-        if "1_000_000" in block or "1000000" in block:
-            continue
-        script = tmp_path / f"readme_{k}.py"
-        script.write_text(
-            "import warnings\nwarnings.simplefilter('error', DeprecationWarning)\n" + block
-        )
-        proc = subprocess.run(
-            [sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=600
-        )
-        assert proc.returncode == 0, f"README block {k}:\n{block}\n{proc.stderr[-1500:]}"
-        ran += 1
-    assert ran >= 5
+    for page in pages:
+        blocks = re.findall(r"```python\n(.*?)```", page.read_text(encoding="utf-8"), re.S)
+        for k, block in enumerate(blocks):
+            if "1_000_000" in block or "1000000" in block:
+                continue
+            script = tmp_path / f"{page.stem}_{k}.py"
+            script.write_text(
+                "import warnings\nwarnings.simplefilter('error', DeprecationWarning)\n" + block
+            )
+            proc = subprocess.run(
+                [sys.executable, str(script)],
+                cwd=tmp_path,
+                capture_output=True,
+                text=True,
+                timeout=600,
+            )
+            where = f"{page.name} block {k}"
+            assert proc.returncode == 0, f"{where}:\n{block}\n{proc.stderr[-1500:]}"
+            ran += 1
+    assert ran >= 7  # 7 when the pages were cut from the README (issue 18)

@@ -449,23 +449,29 @@ def test_discrete_runner_stops_on_disconnect():
     assert res.times[-1] == pytest.approx(math.log(2.0), abs=0.02)
 
 
-def test_steady_centroid_velocity_against_closed_forms():
-    """The leader-step study's steady speed (issue 18): a centroid in uniform motion is
-    settled at its speed; one still accelerating, or turning, is not."""
-    from distswarm.experiments.tasks import steady_centroid_velocity
+def test_feedback_steady_state_against_the_two_agent_closed_form():
+    """The leader-step study's steady speed (issue 18): two agents under a feedback leader
+    settle at d* = r + v(s − r)/(s − r + v) and move at v(s − r)/(s − r + v); the centroid
+    with them. Continued from an unsettled run, as the study does."""
+    from distswarm.experiments.tasks import feedback_steady_state
 
-    t = np.arange(0.0, 100.5, 1.0)
-    v = np.array([0.03, 0.04])  # speed 0.05
-    uniform = np.outer(t, v) + np.array([2.0, -1.0])
-    settled, ratio = steady_centroid_velocity(t, uniform, 0.1)
-    assert settled and ratio == pytest.approx(0.5, rel=1e-12)
-    # x = a t² / 2: the window means are a (T - w/2) and a (T - 3w/2), a w apart
-    a = 0.004 / 25  # a w = 0.004 = 4 % of the speed 0.1: settled; 6 %: not
-    accel = np.c_[a * t**2 / 2, 0 * t]
-    assert steady_centroid_velocity(t, accel, 0.1) == (True, pytest.approx(a * 87.5 / 0.1))
-    assert not steady_centroid_velocity(t, accel * 1.5, 0.1)[0]
-    turning = np.c_[np.cos(t / 30), np.sin(t / 30)]  # speed 1/30, turned 50° across the windows
-    assert not steady_centroid_velocity(t, turning, 1 / 30)[0]
-    # a run shorter than two windows is split in halves
-    short = t[:21]
-    assert steady_centroid_velocity(short, uniform[:21], 0.05) == (True, pytest.approx(1.0))
+    v = 0.5
+    b = _lf("feedback", Step([v, 0.0]), leader=1)
+    early = ds.simulate(b, _pair(), t_final=3.0, tol=1e-10)
+    assert early.status is Status.FINAL_TIME
+    st = feedback_steady_state(b, early, tol=1e-10)
+    assert st["steady"] and st["time"] > 3.0
+    assert st["speed_ratio"] == pytest.approx((S - R) / (S - R + v), rel=1e-6)
+    # a run that has already settled is read as it is
+    done = ds.simulate(b, _pair(), t_final=500.0, tol=1e-10)
+    assert done.status is Status.CONVERGED
+    again = feedback_steady_state(b, done, tol=1e-10)
+    assert again["time"] == done.times[-1]
+    assert again["speed_ratio"] == pytest.approx(st["speed_ratio"], rel=1e-6)
+    # a stubborn leader too fast for its follower splits the pair: no steady state
+    split = _lf("stubborn", Step([2 * (S - R), 0.0]), leader=1)
+    gone = ds.simulate(split, _pair(), t_final=1.0)
+    out = feedback_steady_state(split, gone, tol=1e-10, horizon=50.0)
+    assert out["steady"] is False and np.isnan(out["speed_ratio"])
+    with pytest.raises(ds.ParameterError, match="a step from t = 0"):
+        feedback_steady_state(_lf("feedback", Step([v, 0.0], t0=1.0)), early, tol=1e-10)

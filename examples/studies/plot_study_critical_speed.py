@@ -26,6 +26,8 @@ import pandas as pd
 
 from distswarm.experiments import execute_task, study_spec
 
+pd.set_option("display.max_rows", 500)  # the tables below in full
+
 spec = study_spec("critical-speed")
 task = spec.tasks()[0]
 row = execute_task(spec.task, task, spec.swept)
@@ -34,7 +36,11 @@ pd.Series(row).to_frame("value")
 # %%
 # The committed results: a row per grid point
 # (statistics over its replicas), read with pandas.
-study = Path(__file__).resolve().parents[2] / "studies" / "critical-speed"
+try:
+    here = Path(__file__).resolve().parent
+except NameError:  # sphinx-gallery runs an example in its own folder, without __file__
+    here = Path.cwd()
+study = here.parents[1] / "studies" / "critical-speed"
 summary = pd.read_csv(study / "summary.csv")
 summary.filter(
     regex=r"^(n|s_over_r|compare_centrality|tasks|critical_speed_median|critical_speed_p25|critical_speed_p75|feedback_kept_.*)$"

@@ -24,6 +24,8 @@ import pandas as pd
 
 from distswarm.experiments import execute_task, study_spec
 
+pd.set_option("display.max_rows", 500)  # the tables below in full
+
 spec = study_spec("leader-step")
 task = spec.tasks()[0]
 row = execute_task(spec.task, task, spec.swept)
@@ -32,10 +34,14 @@ pd.Series(row).to_frame("value")
 # %%
 # The committed results: a row per grid point
 # (statistics over its replicas), read with pandas.
-study = Path(__file__).resolve().parents[2] / "studies" / "leader-step"
+try:
+    here = Path(__file__).resolve().parent
+except NameError:  # sphinx-gallery runs an example in its own folder, without __file__
+    here = Path.cwd()
+study = here.parents[1] / "studies" / "leader-step"
 summary = pd.read_csv(study / "summary.csv")
 summary.filter(
-    regex=r"^(speed|tasks|kept_.*_frac|settled_.*_frac|steady_speed_ratio_.*_median|feedback_speed_ratio_median)$"
+    regex=r"^(speed|tasks|kept_.*_frac|feedback_speed_ratio_median|steady_feedback_frac|steady_speed_ratio_feedback_(median|p25|p75))$"
 )
 
 # %%

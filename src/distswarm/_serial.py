@@ -53,17 +53,46 @@ class Serialisable:
     def to_dict(self) -> dict:
         """``{"type": "module:QualName", "args": {...}}``, JSON-ready.
 
+        Returns
+        -------
+        dict
+            ``type``, the class as ``"module:QualName"``, and ``args``, each ``__init__``
+            argument by name in its JSON form (a nested object as its own dict).
+
         Raises
         ------
         SerialisationError
             If an ``__init__`` argument is not kept under its own name (define
             ``_init_args()`` then) or has no JSON form.
+
+        Examples
+        --------
+        >>> import distswarm as ds
+        >>> ds.Aggregation(r=1.0, s=1.2).to_dict()["args"]
+        {'r': 1.0, 's': 1.2}
         """
         return to_spec(self)
 
     @classmethod
     def from_dict(cls, spec: dict):
-        """Rebuild an object from :meth:`to_dict`'s dictionary; it must be a ``cls``."""
+        """Rebuild an object from :meth:`to_dict`'s dictionary; it must be a ``cls``.
+
+        Parameters
+        ----------
+        spec : dict
+            What :meth:`to_dict` returned (or its JSON read back).
+
+        Returns
+        -------
+        object
+            A new instance equal in its arguments to the one ``spec`` came from.
+
+        Raises
+        ------
+        SerialisationError
+            If ``spec`` names a class that is not ``cls`` (or a subclass), or cannot be
+            imported.
+        """
         obj = from_spec(spec)
         if not isinstance(obj, cls):
             raise SerialisationError(f"{spec['type']} is not a {cls.__name__}")

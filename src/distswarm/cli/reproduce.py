@@ -9,6 +9,11 @@ from .._version import __version__
 from ._common import _summary, _write_run
 
 
+def _cell(text) -> str:
+    """A Markdown table cell: a ``|`` inside (an absolute value, ``|a − b|``) escaped."""
+    return str(text).replace("|", "\\|")
+
+
 def _claims_markdown(claims) -> str:
     lines = [
         "# Thesis claims, as measured by `distswarm reproduce`",
@@ -20,10 +25,8 @@ def _claims_markdown(claims) -> str:
         "| --- | --- | --- | --- | --- |",
     ]
     for c in claims:
-        lines.append(
-            f"| {c.scenario} | {c.reference} | {c.claim} | {c.measured} | "
-            f"{'yes' if c.holds else 'no'} |"
-        )
+        cells = [_cell(v) for v in (c.scenario, c.reference, c.claim, c.measured)]
+        lines.append(f"| {' | '.join(cells)} | {'yes' if c.holds else 'no'} |")
     return "\n".join(lines) + "\n"
 
 

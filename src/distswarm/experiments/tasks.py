@@ -38,10 +38,10 @@ __all__ = [
     "comparison_task",
     "critical_speed_task",
     "encounter_task",
+    "feedback_steady_state",
     "hijack_task",
     "leader_step_task",
     "localization_task",
-    "steady_centroid_velocity",
 ]
 
 
@@ -301,55 +301,76 @@ LEADER_STEP_SCHEMA = {
     **{f"velocity_error_{m}": "Float64" for m in LEADER_MODES_ORDER},
     **{f"followers_with_leader_{m}": "Float64" for m in LEADER_MODES_ORDER},
     "feedback_speed_ratio": "Float64",
-    **{f"settled_{m}": "boolean" for m in LEADER_MODES_ORDER},
-    **{f"steady_speed_ratio_{m}": "Float64" for m in LEADER_MODES_ORDER},
+    "steady_feedback": "boolean",
+    "time_to_steady_feedback": "Float64",
+    "steady_speed_ratio_feedback": "Float64",
 }
 
-#: the centroid's steady state: each leader-step run is continued from its end to the
-#: time ``STEADY_HORIZON``; the centroid's mean velocity over the last ``STEADY_WINDOW``
-#: time units is compared with the window before, settled when they differ by at most
-#: ``STEADY_TOLERANCE`` times the step's speed. (At t = 100 most feedback runs at speed
-#: 0.02-0.05 have not settled; by t = 300 they have.)
-STEADY_HORIZON = 300.0
-STEADY_WINDOW = 25.0
-STEADY_TOLERANCE = 0.05
+#: how long a feedback run of the leader-step study may go on to reach its steady state
+STEADY_HORIZON = 3000.0
 
 
-def steady_centroid_velocity(times, centroid, speed: float) -> tuple[bool, float]:
-    """The centroid's speed at steady state, over the step's speed.
+def feedback_steady_state(behavior, result, *, tol: float, horizon: float = STEADY_HORIZON) -> dict:
+    """A leader-follower run continued until it translates rigidly, and its speed there.
 
-    The mean centroid velocity over the last ``w`` = :data:`STEADY_WINDOW` of the run
-    (half the run if it is shorter than ``2 w``),
-    ``(x̂(T) − x̂(T − w)) / w``, from the recorded centroid (positions linearly
-    interpolated between records), is compared with the same over ``[T − 2w, T − w]``.
+    The steady state is the runner's own, status ``converged``: every agent moves with
+    the leader, ``max_i ‖u_i − u_ℓ‖ < tol`` (``LeaderFollower.equilibrium_speed``). A
+    run that has not reached it is continued from its last positions; the reference
+    must be a step from t = 0 (constant from then on), so that this is the same run,
+    longer. The swarm's speed there is the centroid's, from the last two records.
 
     Parameters
     ----------
-    times : numpy.ndarray
-        Record times, shape ``(k,)``, increasing.
-    centroid : numpy.ndarray
-        The swarm's centroid at each record, shape ``(k, 2)``.
-    speed : float
-        The step's speed ‖u_ref‖ (> 0).
+    behavior : distswarm.behaviors.LeaderFollower
+        The behaviour of the run, its reference a :class:`~distswarm.behaviors.Step`
+        from t = 0.
+    result : SimulationResult
+        The run so far (at least two records).
+    tol : float, keyword-only
+        The steady state's tolerance on ``max_i ‖u_i − u_ℓ‖`` (> 0).
+    horizon : float, keyword-only
+        The longest continuation, in the law's time units (default
+        :data:`STEADY_HORIZON`).
 
     Returns
     -------
-    settled : bool
-        Whether the two windows' mean velocities differ by at most
-        :data:`STEADY_TOLERANCE` times ``speed``.
-    ratio : float
-        The last window's mean centroid speed over ``speed``.
+    dict
+        ``steady`` (the steady state was reached with the graph connected at every
+        record of the continuation), ``time`` (when, from the run's start; NaN where
+        not steady) and ``speed_ratio`` (the centroid's speed there over ‖u_ref‖; NaN
+        where not steady).
+
+    Raises
+    ------
+    ParameterError
+        If the reference is not a step from t = 0.
     """
-    t = np.asarray(times, dtype=float)
-    c = np.asarray(centroid, dtype=float)
-    w = min(STEADY_WINDOW, (t[-1] - t[0]) / 2)  # a run shorter than 2w: two halves
-    at = [
-        np.array([np.interp(tk, t, c[:, 0]), np.interp(tk, t, c[:, 1])])
-        for tk in (t[-1] - 2 * w, t[-1] - w, t[-1])
-    ]
-    v_before, v_last = (at[1] - at[0]) / w, (at[2] - at[1]) / w
-    settled = bool(np.linalg.norm(v_last - v_before) <= STEADY_TOLERANCE * speed)
-    return settled, float(np.linalg.norm(v_last) / speed)
+    from ..behaviors import Step
+    from ..errors import ParameterError
+    from ..sim import simulate
+    from ..sim.result import Status
+    from ..sim.runner import DisconnectedStartWarning
+
+    ref = behavior.reference
+    if not isinstance(ref, Step) or ref.t0 != 0.0:
+        raise ParameterError(
+            f"the steady state is measured under a step from t = 0 only, got {ref!r}"
+        )
+    t0 = float(result.times[-1])
+    res = result
+    if res.status is not Status.CONVERGED:
+        with warnings.catch_warnings():  # a split swarm: ``steady`` is False below
+            warnings.simplefilter("ignore", DisconnectedStartWarning)
+            res = simulate(behavior, res.final_positions, t_final=horizon, tol=tol, record_dt=10.0)
+    steady = res.status is Status.CONVERGED and bool(res.connected.all()) and res.times.size > 1
+    if not steady:
+        return {"steady": False, "time": math.nan, "speed_ratio": math.nan}
+    v = (res.centroid[-1] - res.centroid[-2]) / (res.times[-1] - res.times[-2])
+    return {
+        "steady": True,
+        "time": float(res.times[-1]) + (0.0 if res is result else t0),
+        "speed_ratio": float(np.linalg.norm(v) / np.linalg.norm(ref.v)),
+    }
 
 
 def leader_step_task(params: dict, seed: int) -> dict:
@@ -361,11 +382,11 @@ def leader_step_task(params: dict, seed: int) -> dict:
     ``velocity_error_<mode>`` (‖ẋ̂ − u_ref‖ at the end), and
     ``followers_with_leader_<mode>`` (fraction of followers in the leader's
     component at the end); ``feedback_speed_ratio``: the feedback *leader's*
-    speed at ``t_final`` over ``speed``. Then each run goes on from its end to
-    ``STEADY_HORIZON`` (300; the reference is a step, so this is the same run, longer):
-    ``settled_<mode>`` and ``steady_speed_ratio_<mode>`` say whether the swarm's centroid
-    has reached a steady velocity there and, where it has, its speed over ``speed``
-    (:func:`steady_centroid_velocity`; NaN where not settled).
+    speed at ``t_final`` over ``speed``. Then the feedback run goes on from its end
+    to its steady state (:func:`feedback_steady_state`, at most ``STEADY_HORIZON``
+    more): ``steady_feedback``, ``time_to_steady_feedback`` (from t = 0; NaN if not
+    reached) and
+    ``steady_speed_ratio_feedback``, the swarm's centroid speed there over ``speed``.
 
     Parameters
     ----------
@@ -394,7 +415,6 @@ def leader_step_task(params: dict, seed: int) -> dict:
     from ..sim import simulate
     from ..sim.leader import aggregated_start
     from ..sim.metrics import leader_metrics
-    from ..sim.runner import DisconnectedStartWarning
 
     LeaderFollowerParams.from_dict(dict(params))
     n, r = params["n"], params["r"]
@@ -416,19 +436,10 @@ def leader_step_task(params: dict, seed: int) -> dict:
         row[f"followers_with_leader_{mode}"] = m["followers_with_leader"]
         if mode == "feedback":
             row["feedback_speed_ratio"] = m["leader_speed_final"] / params["speed"]
-        if res.times[-1] < STEADY_HORIZON:  # the same step, from where the run ended
-            with warnings.catch_warnings():  # a split swarm: already in the columns above
-                warnings.simplefilter("ignore", DisconnectedStartWarning)
-                res = simulate(
-                    b,
-                    res.final_positions,
-                    t_final=STEADY_HORIZON - res.times[-1],
-                    tol=params["tol"],
-                    record_dt=1.0,
-                )
-        settled, ratio = steady_centroid_velocity(res.times, res.centroid, params["speed"])
-        row[f"settled_{mode}"] = settled
-        row[f"steady_speed_ratio_{mode}"] = ratio if settled else math.nan
+            st = feedback_steady_state(b, res, tol=params["tol"])
+            row["steady_feedback"] = st["steady"]
+            row["time_to_steady_feedback"] = st["time"]
+            row["steady_speed_ratio_feedback"] = st["speed_ratio"]
     return row
 
 

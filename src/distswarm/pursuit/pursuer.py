@@ -154,7 +154,7 @@ class HijackingPursuer:
         (:func:`~distswarm.pursuit.modes.evader_mode` with the evader's rule; ``side``
         the gap end, when known, as there); a subclass that models the evader
         otherwise (for example one that reads a random-side evader's side,
-        ``docs/studies/side-reading/``) overrides it.
+        ``studies/side-reading/``) overrides it.
 
         Parameters
         ----------

@@ -33,7 +33,7 @@ STEP_PANELS = (
     ("kept_feedback", "feedback (eq. 5.12): fraction keeping connectivity", "frac"),
     ("kept_mixed", "mixed (eq. 5.2): fraction keeping connectivity", "frac"),
     ("followers_with_leader_stubborn", "stubborn: followers still with the leader", "spread"),
-    ("feedback_speed_ratio", "feedback leader's final speed / ‖u_ref‖", "median"),
+    ("steady_speed_ratio_feedback", "feedback: the swarm's steady speed / ‖u_ref‖", "median"),
     ("velocity_error_feedback", "feedback: final ‖ẋ̂ − u_ref‖ (median, IQR)", "median"),
 )
 
