@@ -1,6 +1,7 @@
 """Sphinx configuration of distswarm's documentation site.
 
-Build it (what ``.ci/run`` does, warnings as errors)::
+Build it, warnings as errors (``tests/test_docs.py`` does, in the slow set that
+``.ci/run`` runs)::
 
     pip install '.[docs]'
     sphinx-build -W --keep-going -b html docs docs/_build/html
@@ -22,7 +23,7 @@ import distswarm
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 os.environ.setdefault("MPLBACKEND", "Agg")
-sys.path.insert(0, str(HERE))  # for the gallery's scraper helpers, if any
+sys.path.insert(0, str(HERE))  # the gallery's image scraper, sg_figures.py
 
 project = "distswarm"
 author = "distswarm developers"
@@ -105,13 +106,7 @@ sphinx_gallery_conf = {
     "plot_gallery": "True",
 }
 
-CHAPTERS = {
-    "2": "chapter2",
-    "3": "chapter3",
-    "4": "chapter4",
-    "5": "chapter5",
-    "6": "chapter6",
-}
+CHAPTERS = ("2", "3", "4", "5", "6")  # the pages chapter2.md ... chapter6.md
 
 
 def chapter_of(row: str) -> str | None:
@@ -128,7 +123,7 @@ def chapter_of(row: str) -> str | None:
     return None
 
 
-def write_claims_tables(app, config=None) -> None:
+def write_claims_tables() -> None:
     """``docs/_generated/claims-chapterN.md``: the rows of ``docs/claims.md`` of chapter N."""
     lines = (HERE / "claims.md").read_text(encoding="utf-8").splitlines()
     header = [ln for ln in lines if ln.startswith("| scenario") or ln.startswith("| ---")]
@@ -145,8 +140,7 @@ def write_claims_tables(app, config=None) -> None:
         held = sum(r.rstrip().endswith("| yes |") for r in body)
         text = "\n".join(
             [
-                f"{held} of {len(body)} claims held (`distswarm reproduce`, "
-                "the whole table: claims).",
+                f"{held} of {len(body)} claims held in the run of `distswarm reproduce`.",
                 "",
                 *header,
                 *body,
@@ -191,7 +185,7 @@ def api_owners() -> dict[str, list[str]]:
     return pages
 
 
-def write_api_pages(app, config=None) -> None:
+def write_api_pages() -> None:
     """``docs/api/<module>.rst``: each public module's own objects, through autosummary
     (one generated page per object, from its numpydoc docstring)."""
     import importlib
@@ -276,6 +270,6 @@ def _write_if_changed(path: Path, text: str) -> None:
 
 # the generated pages exist before Sphinx looks for sources; autosummary is given the API
 # pages by name (it writes one page per object into docs/api/generated/)
-write_claims_tables(None)
-write_api_pages(None)
+write_claims_tables()
+write_api_pages()
 autosummary_generate = sorted(str(p.relative_to(HERE)) for p in (HERE / "api").glob("*.rst"))

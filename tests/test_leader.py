@@ -468,6 +468,14 @@ def test_feedback_steady_state_against_the_two_agent_closed_form():
     again = feedback_steady_state(b, done, tol=1e-10)
     assert again["time"] == done.times[-1]
     assert again["speed_ratio"] == pytest.approx(st["speed_ratio"], rel=1e-6)
+    # one that ended (final time) already settled to the tolerance: read from its records
+    finer = ds.simulate(b, _pair(), t_final=500.0, tol=1e-14)
+    assert finer.status is Status.CONVERGED and finer.times[-1] > done.times[-1]
+    late = ds.simulate(b, _pair(), t_final=(done.times[-1] + finer.times[-1]) / 2, tol=1e-14)
+    assert late.status is Status.FINAL_TIME
+    at_end = feedback_steady_state(b, late, tol=1e-10)
+    assert at_end["steady"] and at_end["time"] == late.times[-1]
+    assert at_end["speed_ratio"] == pytest.approx(st["speed_ratio"], rel=1e-6)
     # a stubborn leader too fast for its follower splits the pair: no steady state
     split = _lf("stubborn", Step([2 * (S - R), 0.0]), leader=1)
     gone = ds.simulate(split, _pair(), t_final=1.0)

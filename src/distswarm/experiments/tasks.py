@@ -356,19 +356,21 @@ def feedback_steady_state(behavior, result, *, tol: float, horizon: float = STEA
         raise ParameterError(
             f"the steady state is measured under a step from t = 0 only, got {ref!r}"
         )
-    t0 = float(result.times[-1])
-    res = result
-    if res.status is not Status.CONVERGED:
+    res, start, settled = result, 0.0, result.status is Status.CONVERGED
+    if not settled:
         with warnings.catch_warnings():  # a split swarm: ``steady`` is False below
             warnings.simplefilter("ignore", DisconnectedStartWarning)
-            res = simulate(behavior, res.final_positions, t_final=horizon, tol=tol, record_dt=10.0)
-    steady = res.status is Status.CONVERGED and bool(res.connected.all()) and res.times.size > 1
+            more = simulate(behavior, res.final_positions, t_final=horizon, tol=tol, record_dt=10.0)
+        settled = more.status is Status.CONVERGED
+        if not (settled and more.times.size == 1):  # else settled right at the run's end:
+            res, start = more, float(result.times[-1])  # the run's own records give the speed
+    steady = settled and res.times.size > 1 and bool(res.connected.all())
     if not steady:
         return {"steady": False, "time": math.nan, "speed_ratio": math.nan}
     v = (res.centroid[-1] - res.centroid[-2]) / (res.times[-1] - res.times[-2])
     return {
         "steady": True,
-        "time": float(res.times[-1]) + (0.0 if res is result else t0),
+        "time": start + float(res.times[-1]),
         "speed_ratio": float(np.linalg.norm(v) / np.linalg.norm(ref.v)),
     }
 
