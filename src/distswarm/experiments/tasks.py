@@ -335,10 +335,11 @@ def feedback_steady_state(behavior, result, *, tol: float, horizon: float = STEA
     Returns
     -------
     dict
-        ``steady`` (the steady state was reached with the graph connected at every
-        record of the continuation), ``time`` (when, from the run's start; NaN where
-        not steady) and ``speed_ratio`` (the centroid's speed there over ‖u_ref‖; NaN
-        where not steady).
+        ``steady`` (the steady state was reached with the graph connected at the run's
+        last record and at every record after it), ``time`` (when, from the run's
+        start; NaN where not steady; for a run that ended settled to ``tol`` but not
+        declared so, its end, an upper bound) and ``speed_ratio`` (the centroid's speed
+        there over ‖u_ref‖, from the last two records; NaN where not steady).
 
     Raises
     ------
@@ -357,14 +358,16 @@ def feedback_steady_state(behavior, result, *, tol: float, horizon: float = STEA
             f"the steady state is measured under a step from t = 0 only, got {ref!r}"
         )
     res, start, settled = result, 0.0, result.status is Status.CONVERGED
+    connected = bool(result.connected[-1])
     if not settled:
         with warnings.catch_warnings():  # a split swarm: ``steady`` is False below
             warnings.simplefilter("ignore", DisconnectedStartWarning)
             more = simulate(behavior, res.final_positions, t_final=horizon, tol=tol, record_dt=10.0)
         settled = more.status is Status.CONVERGED
+        connected = connected and bool(more.connected.all())
         if not (settled and more.times.size == 1):  # else settled right at the run's end:
             res, start = more, float(result.times[-1])  # the run's own records give the speed
-    steady = settled and res.times.size > 1 and bool(res.connected.all())
+    steady = settled and connected and res.times.size > 1
     if not steady:
         return {"steady": False, "time": math.nan, "speed_ratio": math.nan}
     v = (res.centroid[-1] - res.centroid[-2]) / (res.times[-1] - res.times[-2])
@@ -379,7 +382,8 @@ def leader_step_task(params: dict, seed: int) -> dict:
     """The three leader architectures of §5.3 under one step, on the same start.
 
     Start and leader as in :func:`critical_speed_task`. Each mode runs the
-    step ``speed`` (heading 0) for ``t_final`` (no early stop). Row per mode:
+    step ``speed`` (heading 0) for ``t_final`` (stopping early only if the swarm
+    settles first). Row per mode:
     ``kept_<mode>`` (connected at every record), ``time_to_disconnect_<mode>``,
     ``velocity_error_<mode>`` (‖ẋ̂ − u_ref‖ at the end), and
     ``followers_with_leader_<mode>`` (fraction of followers in the leader's
