@@ -142,7 +142,7 @@ def test_each_chapter_page_shows_its_claims(site, chapter):
     assert len(shown) == len(wanted)
     held = sum(line.rstrip().endswith("| yes |") for line in wanted)
     assert f"{held} of {len(wanted)} claims held" in "".join(page.text)
-    # the rows are the table's, in its order: compare scenario and claim text
+    # the rows are the table's, in its order: the scenario and the verdict of each
     for row, line in zip(shown, wanted, strict=True):
         cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
         assert row[0] == cells[0]
@@ -163,7 +163,7 @@ def test_the_gallery_runs_every_scenario_and_study(site):
         assert figures, f"{name}: no figure was drawn"
         for img in figures:
             assert (pages[stem].parent / img).stat().st_size > 5_000, img
-        # the claims table the example printed: a row per claim, each yes/no (True/False)
+        # the claims table the example showed: a row per claim, its verdict True or False
         claims = [r for r in page.rows if r and r[-1] in ("True", "False")]
         assert claims, f"{name}: no claims table"
     for name in STUDIES:
