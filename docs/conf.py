@@ -69,13 +69,7 @@ html_theme_options = {
 }
 html_show_sourcelink = False
 # the left sidebar only where a section has pages to list (the API, the gallery)
-html_sidebars = {
-    page: []
-    for page in (
-        "index getting-started cli sweeps large-swarms viewer robotarium chapter2 chapter3 "
-        "chapter4 chapter5 chapter6 baselines claims mutations benchmarks testing development"
-    ).split()
-}
+html_sidebars = {page.stem: [] for page in HERE.glob("*.md")}  # the top-level pages
 
 # numpydoc: the docstrings' sections; autosummary writes one page per public object
 numpydoc_show_class_members = False
